@@ -1,0 +1,133 @@
+# pendulumd: build, test, bench, lint.
+#
+#   make          build bin/pendulumd (installs missing Debian packages first)
+#   make run      build and start the daemon on ./var/pendulumd.db
+#   make test     build and run every test (unit, sanitizers, valgrind, CLI, references)
+#   make bench    benchmarks against GSL and SciPy (and later PyTorch), printed as ratios
+#   make lint     cppcheck + clang-tidy + clang-format check
+#
+# Dependencies are resolved by tools/deps.sh, then the real work happens in a
+# sub-make so that pkg-config runs only once the packages are there.
+
+BUILD     ?= build
+SAN       ?= 0
+CC        ?= cc
+PYTHON    ?= /usr/bin/python3
+
+DEPS_BUILD = pkg-config libmicrohttpd-dev libjansson-dev libopenblas-dev libsqlite3-dev \
+             libcurl4-openssl-dev
+DEPS_TEST  = python3-scipy python3-numpy valgrind
+DEPS_BENCH = libgsl-dev python3-scipy python3-numpy
+
+PKGS      = jansson libmicrohttpd sqlite3 libcurl openblas
+PKG_CFLAGS = $(shell pkg-config --cflags $(PKGS))
+PKG_LIBS   = $(shell pkg-config --libs $(PKGS))
+
+WARN      = -Wall -Wextra -Werror -Wshadow -Wstrict-prototypes -Wmissing-prototypes
+CFLAGS_BASE = -std=c11 -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -g $(WARN)
+ifeq ($(SAN),1)
+  OPT     = -O1 -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all
+  LDSAN   = -fsanitize=address,undefined
+else
+  OPT     = -O2
+  LDSAN   =
+endif
+CORE_CFLAGS   = $(CFLAGS_BASE) $(OPT) -Icore $(shell pkg-config --cflags openblas)
+SERVER_CFLAGS = $(CFLAGS_BASE) $(OPT) -Icore -Iserver $(PKG_CFLAGS)
+LDLIBS        = $(PKG_LIBS) -lpthread -lm
+
+CORE_SRC   = $(wildcard core/*.c)
+SERVER_SRC = $(filter-out server/main.c,$(wildcard server/*.c))
+UNIT_SRC   = $(wildcard tests/unit/*.c)
+CORE_OBJ   = $(CORE_SRC:%.c=$(BUILD)/%.o)
+SERVER_OBJ = $(SERVER_SRC:%.c=$(BUILD)/%.o)
+UNIT_OBJ   = $(UNIT_SRC:%.c=$(BUILD)/%.o)
+
+BIN        = $(BUILD)/pendulumd
+UNIT_BIN   = $(BUILD)/unit_tests
+
+.PHONY: all deps test-deps bench-deps build run test check unit cli-tests ref-tests \
+        memcheck bench lint format clean
+
+all: deps
+	@$(MAKE) --no-print-directory build
+	@mkdir -p bin && ln -sf ../$(BIN) bin/pendulumd
+
+deps:
+	@sh tools/deps.sh $(DEPS_BUILD)
+
+test-deps: deps
+	@sh tools/deps.sh $(DEPS_TEST)
+
+bench-deps: deps
+	@sh tools/deps.sh $(DEPS_BENCH)
+
+build: $(BIN) $(UNIT_BIN)
+
+run: all
+	./bin/pendulumd serve
+
+test: test-deps
+	@$(MAKE) --no-print-directory check
+
+# Every suite runs even when an earlier one fails; the exit status is the OR.
+check: build
+	@status=0; \
+	$(MAKE) --no-print-directory unit || status=1; \
+	$(MAKE) --no-print-directory BUILD=build/san SAN=1 unit || status=1; \
+	$(MAKE) --no-print-directory memcheck || status=1; \
+	$(MAKE) --no-print-directory cli-tests || status=1; \
+	$(MAKE) --no-print-directory ref-tests || status=1; \
+	if [ $$status -eq 0 ]; then echo "make test: all suites passed"; \
+	else echo "make test: FAILED"; fi; exit $$status
+
+unit: $(UNIT_BIN)
+	@echo "== unit tests ($(BUILD))"
+	@$(UNIT_BIN)
+
+memcheck: $(UNIT_BIN)
+	@echo "== valgrind memcheck (unit tests)"
+	@valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect \
+	    $(UNIT_BIN) > $(BUILD)/memcheck.log 2>&1 || { cat $(BUILD)/memcheck.log; exit 1; }
+	@tail -n 1 $(BUILD)/memcheck.log
+
+cli-tests: $(BIN)
+	@echo "== CLI tests"
+	@sh tests/cli/run.sh $(BIN)
+
+ref-tests: $(BIN)
+	@echo "== reference tests (SciPy)"
+	@$(PYTHON) tests/ref/check_scipy.py $(BIN)
+
+bench: bench-deps
+	@$(MAKE) --no-print-directory build
+	@sh bench/run.sh $(BUILD)
+
+lint: deps
+	@sh tools/lint.sh
+
+format:
+	clang-format -i core/*.[ch] server/*.[ch] tests/unit/*.[ch]
+
+clean:
+	rm -rf build bin
+
+$(BIN): $(BUILD)/server/main.o $(SERVER_OBJ) $(CORE_OBJ)
+	$(CC) $(LDSAN) -o $@ $^ $(LDLIBS)
+
+$(UNIT_BIN): $(UNIT_OBJ) $(SERVER_OBJ) $(CORE_OBJ)
+	$(CC) $(LDSAN) -o $@ $^ $(LDLIBS)
+
+$(BUILD)/core/%.o: core/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CORE_CFLAGS) -MMD -MP -c -o $@ $<
+
+$(BUILD)/server/%.o: server/%.c
+	@mkdir -p $(@D)
+	$(CC) $(SERVER_CFLAGS) -MMD -MP -c -o $@ $<
+
+$(BUILD)/tests/unit/%.o: tests/unit/%.c
+	@mkdir -p $(@D)
+	$(CC) $(SERVER_CFLAGS) -Itests/unit -MMD -MP -c -o $@ $<
+
+-include $(CORE_OBJ:.o=.d) $(SERVER_OBJ:.o=.d) $(UNIT_OBJ:.o=.d) $(BUILD)/server/main.d

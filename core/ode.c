@@ -1,0 +1,491 @@
+/*
+** ode.c: the adaptive Runge-Kutta driver behind ode.h.
+**
+** One generic step routine serves every tableau; the methods differ only in
+** their coefficients, their error norm (dop853 blends a 5th- and a
+** 3rd-order estimate, as Hairer's code does) and their dense output.
+** Workspace is allocated once per integration, so a step does no
+** allocation and touches only the stage array.
+*/
+#include "ode.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "rk_tableau.h"
+
+#define ODE_SAFETY 0.9
+#define ODE_MIN_FACTOR 0.2
+#define ODE_MAX_FACTOR 10.0
+#define ODE_DEFAULT_MAX_STEPS 10000000L
+
+struct ode_stepper {
+    const rk_tableau *tab;
+    ode_rhs_fn f;
+    void *ctx;
+    size_t n;
+    ode_options opt;
+    double t, t_old, t_bound, h_abs, h_prev;
+    double error_exponent;
+    double *y, *y_old, *y_tmp, *k;  /* k: (stages + 1 + extra) rows of n */
+    double *dense;                  /* dop853: 7 rows of n, built lazily */
+    int stepped, dense_ready, done;
+    ode_stats stats;
+};
+
+static const rk_tableau *ode_tableau(ode_method m)
+{
+    switch (m) {
+    case ODE_DOPRI5: return &rk_dopri5;
+    case ODE_RKF45: return &rk_rkf45;
+    case ODE_DOP853: return &rk_dop853;
+    }
+    return NULL;
+}
+
+void ode_options_default(ode_options *o, double *atol_storage)
+{
+    *atol_storage = 1e-6;
+    o->method = ODE_DOPRI5;
+    o->rtol = 1e-3;
+    o->atol = atol_storage;
+    o->n_atol = 1;
+    o->first_step = 0.0;
+    o->max_step = 0.0;
+    o->max_steps = 0;
+}
+
+const char *ode_method_name(ode_method m)
+{
+    const rk_tableau *t = ode_tableau(m);
+    return t ? t->name : "unknown";
+}
+
+int ode_method_parse(const char *name, ode_method *out)
+{
+    static const ode_method all[] = {ODE_DOPRI5, ODE_RKF45, ODE_DOP853};
+    for (size_t i = 0; i < sizeof all / sizeof all[0]; i++) {
+        if (strcmp(name, ode_method_name(all[i])) == 0) {
+            *out = all[i];
+            return 0;
+        }
+    }
+    return -1;
+}
+
+int ode_method_order(ode_method m)
+{
+    const rk_tableau *t = ode_tableau(m);
+    return t ? t->order : 0;
+}
+
+const char *ode_status_name(ode_status s)
+{
+    static const char *const names[] = {"success",    "step_limit", "step_underflow", "nonfinite",
+                                        "rhs_failed", "bad_input",  "no_memory"};
+    return (unsigned)s < sizeof names / sizeof names[0] ? names[s] : "unknown";
+}
+
+/* ---- helpers ----------------------------------------------------------- */
+
+static double ode_atol(const ode_options *o, size_t i)
+{
+    return o->n_atol == 1 ? o->atol[0] : o->atol[i];
+}
+
+static int ode_all_finite(const double *v, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        if (!isfinite(v[i])) return 0;
+    return 1;
+}
+
+static int ode_eval(ode_stepper *s, double t, const double *y, double *dydt)
+{
+    s->stats.nfev++;
+    return s->f(t, y, dydt, s->ctx);
+}
+
+/* RMS norm of v / (atol + rtol |ref|). */
+static double ode_scaled_norm(const ode_stepper *s, const double *v, const double *ref)
+{
+    double sum = 0.0;
+    for (size_t i = 0; i < s->n; i++) {
+        double sc = ode_atol(&s->opt, i) + s->opt.rtol * fabs(ref[i]);
+        double q = v[i] / sc;
+        sum += q * q;
+    }
+    return sqrt(sum / (double)s->n);
+}
+
+/* Row i of the stage array. */
+static double *ode_k(const ode_stepper *s, int i)
+{
+    return s->k + (size_t)i * s->n;
+}
+
+/* out = y + h * sum_{j < nrow} w[j] k_j */
+static void ode_combine(const ode_stepper *s, const double *y, double h, const double *w, int nrow,
+                        double *out)
+{
+    for (size_t i = 0; i < s->n; i++) {
+        double acc = 0.0;
+        for (int j = 0; j < nrow; j++) acc += w[j] * s->k[(size_t)j * s->n + i];
+        out[i] = y[i] + h * acc;
+    }
+}
+
+/* The stages of one step of size h from (t, y); k_0 must hold f(t, y).
+** Leaves y_new in `out` and f(t + h, y_new) in k_s. */
+static int ode_rk_stages(ode_stepper *s, double t, const double *y, double h, double *out)
+{
+    const rk_tableau *tb = s->tab;
+    for (int i = 1; i < tb->stages; i++) {
+        ode_combine(s, y, h, tb->a + (size_t)i * RK_MAX_STAGES, i, s->y_tmp);
+        if (ode_eval(s, t + tb->c[i] * h, s->y_tmp, ode_k(s, i))) return -1;
+    }
+    ode_combine(s, y, h, tb->b, tb->stages, out);
+    return ode_eval(s, t + h, out, ode_k(s, tb->stages)) ? -1 : 0;
+}
+
+/* Scaled error norm of the step just computed (y -> y_new, size h). */
+static double ode_error_norm(ode_stepper *s, const double *y_new, double h)
+{
+    const rk_tableau *tb = s->tab;
+    size_t n = s->n;
+    double e5 = 0.0, e3 = 0.0;
+    for (size_t i = 0; i < n; i++) {
+        double sc = ode_atol(&s->opt, i) + s->opt.rtol * fmax(fabs(s->y[i]), fabs(y_new[i]));
+        double a5 = 0.0, a3 = 0.0;
+        for (int j = 0; j <= tb->stages; j++) {
+            double kj = s->k[(size_t)j * n + i];
+            a5 += tb->e[j] * kj;
+            if (tb->e3) a3 += tb->e3[j] * kj;
+        }
+        e5 += (a5 / sc) * (a5 / sc);
+        e3 += (a3 / sc) * (a3 / sc);
+    }
+    if (!tb->e3) return fabs(h) * sqrt(e5 / (double)n);
+    /* DOP853: err = |h| e5^2 / sqrt((e5^2 + 0.01 e3^2) n) */
+    double denom = e5 + 0.01 * e3;
+    return denom > 0.0 ? fabs(h) * e5 / sqrt(denom * (double)n) : 0.0;
+}
+
+/* Hairer's starting step (Solving ODEs I, II.4), as in solve_ivp. */
+static int ode_initial_step(ode_stepper *s, double *h_out)
+{
+    size_t n = s->n;
+    double *f0 = ode_k(s, 0), *y1 = s->y_tmp, *f1 = ode_k(s, 1);
+    double span = s->t_bound - s->t;
+    double d0 = ode_scaled_norm(s, s->y, s->y), d1 = ode_scaled_norm(s, f0, s->y);
+    double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+    h0 = fmin(h0, span);
+    for (size_t i = 0; i < n; i++) y1[i] = s->y[i] + h0 * f0[i];
+    if (ode_eval(s, s->t + h0, y1, f1)) return -1;
+    for (size_t i = 0; i < n; i++) y1[i] = f1[i] - f0[i];
+    double d2 = ode_scaled_norm(s, y1, s->y) / h0;
+    double h1;
+    if (d1 <= 1e-15 && d2 <= 1e-15)
+        h1 = fmax(1e-6, h0 * 1e-3);
+    else
+        h1 = pow(0.01 / fmax(d1, d2), 1.0 / (s->tab->error_order + 1));
+    *h_out = fmin(fmin(100.0 * h0, h1), span);
+    return 0;
+}
+
+/* ---- stepper ----------------------------------------------------------- */
+
+static int ode_options_valid(const ode_options *o, size_t n)
+{
+    if (!ode_tableau(o->method) || !o->atol || (o->n_atol != 1 && o->n_atol != n)) return 0;
+    if (!(o->rtol >= 0.0) || !isfinite(o->rtol)) return 0;
+    for (size_t i = 0; i < o->n_atol; i++)
+        if (!(o->atol[i] >= 0.0) || !isfinite(o->atol[i])) return 0;
+    if (!(o->first_step >= 0.0) || !(o->max_step >= 0.0) || o->max_steps < 0) return 0;
+    return 1;
+}
+
+static ode_stepper *ode_stepper_alloc(const rk_tableau *tab, size_t n)
+{
+    size_t rows = (size_t)tab->stages + 1 + (size_t)tab->extra;
+    size_t total = 3 * n + rows * n + 7 * n;
+    ode_stepper *s = calloc(1, sizeof *s);
+    double *mem = calloc(total, sizeof *mem);
+    if (!s || !mem) {
+        free(s);
+        free(mem);
+        return NULL;
+    }
+    s->y = mem;
+    s->y_old = mem + n;
+    s->y_tmp = mem + 2 * n;
+    s->k = mem + 3 * n;
+    s->dense = s->k + rows * n;
+    return s;
+}
+
+ode_stepper *ode_stepper_new(ode_rhs_fn f, void *ctx, size_t n, double t0, const double *y0,
+                             double t_bound, const ode_options *opt, ode_status *status)
+{
+    *status = ODE_BAD_INPUT;
+    if (!f || n == 0 || !y0 || !opt || !ode_options_valid(opt, n)) return NULL;
+    if (!isfinite(t0) || !isfinite(t_bound) || !(t_bound > t0) || !ode_all_finite(y0, n))
+        return NULL;
+    const rk_tableau *tab = ode_tableau(opt->method);
+    ode_stepper *s = ode_stepper_alloc(tab, n);
+    if (!s) {
+        *status = ODE_NO_MEMORY;
+        return NULL;
+    }
+    s->tab = tab;
+    s->f = f;
+    s->ctx = ctx;
+    s->n = n;
+    s->opt = *opt;
+    s->opt.rtol = fmax(opt->rtol, 100.0 * DBL_EPSILON);
+    if (s->opt.max_step == 0.0) s->opt.max_step = INFINITY;
+    if (s->opt.max_steps == 0) s->opt.max_steps = ODE_DEFAULT_MAX_STEPS;
+    s->t = s->t_old = t0;
+    s->t_bound = t_bound;
+    s->error_exponent = -1.0 / (tab->error_order + 1);
+    memcpy(s->y, y0, n * sizeof *y0);
+    *status = ODE_RHS_FAILED;
+    if (ode_eval(s, t0, s->y, ode_k(s, 0))) goto fail;
+    if (opt->first_step > 0.0)
+        s->h_abs = fmin(opt->first_step, t_bound - t0);
+    else if (ode_initial_step(s, &s->h_abs))
+        goto fail;
+    *status = ODE_SUCCESS;
+    return s;
+fail:
+    ode_stepper_free(s);
+    return NULL;
+}
+
+void ode_stepper_free(ode_stepper *s)
+{
+    if (!s) return;
+    free(s->y); /* the start of the single workspace block */
+    free(s);
+}
+
+int ode_stepper_done(const ode_stepper *s) { return s->done; }
+double ode_stepper_t(const ode_stepper *s) { return s->t; }
+double ode_stepper_t_old(const ode_stepper *s) { return s->t_old; }
+const double *ode_stepper_y(const ode_stepper *s) { return s->y; }
+const ode_stats *ode_stepper_stats(const ode_stepper *s) { return &s->stats; }
+
+/* Make the trial step just computed (y_new in y_tmp's partner) current. */
+static void ode_accept(ode_stepper *s, double t_new, double h, double *y_new)
+{
+    size_t n = s->n;
+    memcpy(s->y_old, s->y, n * sizeof *s->y);
+    memcpy(s->y, y_new, n * sizeof *s->y);
+    s->t_old = s->t;
+    s->t = t_new;
+    s->h_prev = h;
+    s->stepped = 1;
+    s->dense_ready = 0;
+    s->stats.naccept++;
+    if (t_new >= s->t_bound) s->done = 1;
+}
+
+ode_status ode_stepper_step(ode_stepper *s)
+{
+    if (s->done) return ODE_SUCCESS;
+    size_t n = s->n;
+    int rejected = 0, nonfinite = 0;
+    double *y_new = s->dense; /* scratch: dense data is rebuilt after every step */
+    double min_step = 10.0 * fabs(nextafter(s->t, INFINITY) - s->t);
+    double h_abs = fmin(s->h_abs, s->opt.max_step);
+    /* k_0 = f(t, y): from the constructor, or the last step's FSAL stage. */
+    if (s->stepped) memcpy(ode_k(s, 0), ode_k(s, s->tab->stages), n * sizeof *s->k);
+    for (;;) {
+        if (h_abs < min_step) return nonfinite ? ODE_NONFINITE : ODE_STEP_UNDERFLOW;
+        if (s->stats.naccept + s->stats.nreject >= s->opt.max_steps) return ODE_STEP_LIMIT;
+        double t_new = s->t + h_abs;
+        if (t_new > s->t_bound) t_new = s->t_bound;
+        double h = t_new - s->t;
+        if (ode_rk_stages(s, s->t, s->y, h, y_new)) return ODE_RHS_FAILED;
+        double err = ode_error_norm(s, y_new, h);
+        nonfinite = !isfinite(err) || !ode_all_finite(y_new, n);
+        if (!nonfinite && err < 1.0) {
+            double factor = err == 0.0 ? ODE_MAX_FACTOR
+                                       : fmin(ODE_MAX_FACTOR, ODE_SAFETY * pow(err, s->error_exponent));
+            if (rejected) factor = fmin(1.0, factor);
+            s->h_abs = h * factor;
+            ode_accept(s, t_new, h, y_new);
+            return ODE_SUCCESS;
+        }
+        double shrink = nonfinite ? ODE_MIN_FACTOR
+                                  : fmax(ODE_MIN_FACTOR, ODE_SAFETY * pow(err, s->error_exponent));
+        h_abs = h * shrink;
+        rejected = 1;
+        s->stats.nreject++;
+    }
+}
+
+/* ---- dense output ------------------------------------------------------ */
+
+static void ode_dense_poly(const ode_stepper *s, double x, double *y)
+{
+    const rk_tableau *tb = s->tab;
+    int deg = tb->dense_degree;
+    double h = s->t - s->t_old;
+    for (size_t i = 0; i < s->n; i++) {
+        double acc = 0.0;
+        for (int j = 0; j <= tb->stages; j++) {
+            /* sum_q p[j][q] x^(q+1) by Horner */
+            const double *p = tb->p + (size_t)j * deg;
+            double poly = 0.0;
+            for (int q = deg - 1; q >= 0; q--) poly = (poly + p[q]) * x;
+            acc += poly * s->k[(size_t)j * s->n + i];
+        }
+        y[i] = s->y_old[i] + h * acc;
+    }
+}
+
+static void ode_dense_hermite(const ode_stepper *s, double x, double *y)
+{
+    double h = s->t - s->t_old;
+    const double *f0 = ode_k(s, 0), *f1 = ode_k(s, s->tab->stages);
+    double h00 = (1.0 + 2.0 * x) * (1.0 - x) * (1.0 - x), h10 = x * (1.0 - x) * (1.0 - x);
+    double h01 = x * x * (3.0 - 2.0 * x), h11 = x * x * (x - 1.0);
+    for (size_t i = 0; i < s->n; i++)
+        y[i] = h00 * s->y_old[i] + h01 * s->y[i] + h * (h10 * f0[i] + h11 * f1[i]);
+}
+
+/* DOP853's 7 interpolation rows (Hairer's CONTD8), from 3 extra stages. */
+static int ode_dense_dop853_build(ode_stepper *s)
+{
+    const rk_tableau *tb = s->tab;
+    size_t n = s->n;
+    double h = s->h_prev;
+    for (int e = 0; e < tb->extra; e++) {
+        int row = tb->stages + 1 + e;
+        ode_combine(s, s->y_old, h, tb->a + (size_t)row * RK_MAX_STAGES, row, s->y_tmp);
+        if (ode_eval(s, s->t_old + tb->c[row] * h, s->y_tmp, ode_k(s, row))) return -1;
+    }
+    const double *f_old = ode_k(s, 0), *f_new = ode_k(s, tb->stages);
+    int rows = tb->stages + 1 + tb->extra;
+    for (size_t i = 0; i < n; i++) {
+        double dy = s->y[i] - s->y_old[i];
+        s->dense[0 * n + i] = dy;
+        s->dense[1 * n + i] = h * f_old[i] - dy;
+        s->dense[2 * n + i] = 2.0 * dy - h * (f_new[i] + f_old[i]);
+        for (int r = 0; r < 4; r++) {
+            double acc = 0.0;
+            for (int j = 0; j < rows; j++) acc += tb->d[(size_t)r * RK_MAX_STAGES + j] * s->k[(size_t)j * n + i];
+            s->dense[(size_t)(3 + r) * n + i] = h * acc;
+        }
+    }
+    return 0;
+}
+
+static void ode_dense_dop853(const ode_stepper *s, double x, double *y)
+{
+    size_t n = s->n;
+    for (size_t i = 0; i < n; i++) {
+        double acc = 0.0;
+        for (int r = 6; r >= 0; r--) {
+            acc += s->dense[(size_t)r * n + i];
+            acc *= ((6 - r) % 2 == 0) ? x : (1.0 - x);
+        }
+        y[i] = s->y_old[i] + acc;
+    }
+}
+
+ode_status ode_stepper_dense(ode_stepper *s, double t, double *y)
+{
+    if (!s->stepped || !(t >= s->t_old) || !(t <= s->t)) return ODE_BAD_INPUT;
+    double x = (t - s->t_old) / (s->t - s->t_old);
+    switch (s->tab->dense) {
+    case RK_DENSE_POLY: ode_dense_poly(s, x, y); break;
+    case RK_DENSE_HERMITE3: ode_dense_hermite(s, x, y); break;
+    case RK_DENSE_DOP853:
+        if (!s->dense_ready) {
+            if (ode_dense_dop853_build(s)) return ODE_RHS_FAILED;
+            s->dense_ready = 1;
+        }
+        ode_dense_dop853(s, x, y);
+        break;
+    }
+    return ODE_SUCCESS;
+}
+
+/* ---- drivers ----------------------------------------------------------- */
+
+static int ode_t_eval_valid(const double *t_eval, size_t n_eval, double t0, double t1)
+{
+    for (size_t k = 0; k < n_eval; k++) {
+        if (!isfinite(t_eval[k]) || t_eval[k] < t0 || t_eval[k] > t1) return 0;
+        if (k > 0 && !(t_eval[k] > t_eval[k - 1])) return 0;
+    }
+    return 1;
+}
+
+static void ode_store(double *y_out, size_t n, size_t n_eval, size_t k, const double *y)
+{
+    for (size_t i = 0; i < n; i++) y_out[i * n_eval + k] = y[i];
+}
+
+ode_status ode_solve(ode_rhs_fn f, void *ctx, size_t n, double t0, const double *y0, double t1,
+                     const double *t_eval, size_t n_eval, double *y_out, const ode_options *opt,
+                     ode_stats *stats)
+{
+    ode_status st;
+    size_t k = 0;
+    if (stats) memset(stats, 0, sizeof *stats);
+    if (n_eval && (!t_eval || !y_out || !ode_t_eval_valid(t_eval, n_eval, t0, t1)))
+        return ODE_BAD_INPUT;
+    ode_stepper *s = ode_stepper_new(f, ctx, n, t0, y0, t1, opt, &st);
+    if (!s) goto fill;
+    for (; k < n_eval && t_eval[k] <= t0; k++) ode_store(y_out, n, n_eval, k, y0);
+    while (!s->done) {
+        st = ode_stepper_step(s);
+        if (st != ODE_SUCCESS) break;
+        for (; k < n_eval && t_eval[k] <= s->t; k++) {
+            if (t_eval[k] == s->t) {
+                ode_store(y_out, n, n_eval, k, s->y);
+                continue;
+            }
+            st = ode_stepper_dense(s, t_eval[k], s->y_tmp);
+            if (st != ODE_SUCCESS) goto done;
+            ode_store(y_out, n, n_eval, k, s->y_tmp);
+        }
+    }
+done:
+    if (stats) *stats = s->stats;
+    ode_stepper_free(s);
+fill:
+    for (; k < n_eval; k++)
+        for (size_t i = 0; i < n; i++) y_out[i * n_eval + k] = NAN;
+    return st;
+}
+
+ode_status ode_solve_fixed(ode_method m, ode_rhs_fn f, void *ctx, size_t n, double t0,
+                           const double *y0, double h, long nsteps, double *y_end,
+                           ode_stats *stats)
+{
+    double atol = 1.0;
+    ode_options opt;
+    ode_status st;
+    ode_options_default(&opt, &atol);
+    opt.method = m;
+    opt.first_step = h;
+    if (!(h > 0.0) || nsteps < 0) return ODE_BAD_INPUT;
+    ode_stepper *s = ode_stepper_new(f, ctx, n, t0, y0, t0 + h * (double)(nsteps + 1), &opt, &st);
+    if (!s) return st;
+    st = ODE_SUCCESS;
+    for (long i = 0; i < nsteps && st == ODE_SUCCESS; i++) {
+        if (i > 0) memcpy(ode_k(s, 0), ode_k(s, s->tab->stages), n * sizeof *s->k);
+        if (ode_rk_stages(s, s->t, s->y, h, s->dense)) st = ODE_RHS_FAILED;
+        else ode_accept(s, t0 + h * (double)(i + 1), h, s->dense);
+    }
+    memcpy(y_end, s->y, n * sizeof *y_end);
+    if (stats) *stats = s->stats;
+    ode_stepper_free(s);
+    return st;
+}

@@ -1,0 +1,108 @@
+/*
+** ode.h: adaptive explicit Runge-Kutta integration of y' = f(t, y).
+**
+** The solver knows nothing about pendulums: the system comes in as a
+** callback with a context pointer, so tests drive it with problems that have
+** exact solutions. Three embedded pairs (rk_tableau.h): dopri5 (default),
+** rkf45 (the paper's method) and dop853 (tight tolerances). Error control
+** follows SciPy's solve_ivp: the RMS norm of the local error estimate scaled
+** by atol + rtol * max(|y|, |y_new|), safety factor 0.9, step changes bounded
+** to [0.2, 10], no growth right after a rejection, Hairer's automatic first
+** step. Output at requested times comes from each method's continuous
+** extension, so t_eval never forces the step size.
+**
+** Two layers: ode_stepper is the step-by-step engine (one accepted step per
+** call, dense output over the last step), ode_solve drives it over a span
+** and samples it at t_eval. Integration runs forward in time only.
+** Memory: ode_stepper_new allocates; everything else uses caller buffers.
+*/
+#ifndef ODE_H
+#define ODE_H
+
+#include <stddef.h>
+
+/* Right-hand side: write f(t, y) into dydt (n values; no aliasing with y).
+** Return 0, or non-zero to abort the integration with ODE_RHS_FAILED. */
+typedef int (*ode_rhs_fn)(double t, const double *y, double *dydt, void *ctx);
+
+typedef enum { ODE_DOPRI5 = 0, ODE_RKF45 = 1, ODE_DOP853 = 2 } ode_method;
+
+typedef enum {
+    ODE_SUCCESS = 0,      /* reached the end of the span */
+    ODE_STEP_LIMIT,       /* max_steps step attempts used up */
+    ODE_STEP_UNDERFLOW,   /* the step size fell below 10 ulp of t */
+    ODE_NONFINITE,        /* the state became NaN/Inf and shrinking did not help */
+    ODE_RHS_FAILED,       /* the callback returned non-zero */
+    ODE_BAD_INPUT,        /* invalid arguments (see ode_solve) */
+    ODE_NO_MEMORY
+} ode_status;
+
+typedef struct ode_options {
+    ode_method method;
+    double rtol;         /* relative tolerance; values below 100 eps are raised to it */
+    const double *atol;  /* absolute tolerance: n_atol == 1 (scalar) or n values */
+    size_t n_atol;
+    double first_step;   /* initial step; 0 selects it automatically */
+    double max_step;     /* largest step; 0 means unbounded */
+    long max_steps;      /* most step attempts (accepted + rejected); 0 means 1e7 */
+} ode_options;
+
+typedef struct ode_stats {
+    long nfev;     /* right-hand side evaluations */
+    long naccept;  /* accepted steps */
+    long nreject;  /* rejected steps */
+} ode_stats;
+
+/* solve_ivp's defaults: dopri5, rtol 1e-3, atol 1e-6 (the caller's
+** *atol_storage must outlive the options). */
+void ode_options_default(ode_options *o, double *atol_storage);
+
+/* "dopri5", "rkf45", "dop853"; ode_method_parse returns 0 on a match. */
+const char *ode_method_name(ode_method m);
+int ode_method_parse(const char *name, ode_method *out);
+/* Order of the propagated solution (5, 5, 8). */
+int ode_method_order(ode_method m);
+/* "success", "step_limit", "step_underflow", "nonfinite", "rhs_failed", ... */
+const char *ode_status_name(ode_status s);
+
+typedef struct ode_stepper ode_stepper;
+
+/* Start an integration from (t0, y0) towards t_bound > t0. Evaluates f once
+** (twice more when the first step is automatic). Returns NULL with *status
+** set on bad input, allocation failure or a failing first evaluation. The
+** stepper copies y0 and *opt (but not the atol array, which must outlive it). */
+ode_stepper *ode_stepper_new(ode_rhs_fn f, void *ctx, size_t n, double t0, const double *y0,
+                             double t_bound, const ode_options *opt, ode_status *status);
+void ode_stepper_free(ode_stepper *s);
+
+/* Take one accepted step (rejections happen inside). ODE_SUCCESS means a
+** step was accepted or the end was already reached (see ode_stepper_done). */
+ode_status ode_stepper_step(ode_stepper *s);
+int ode_stepper_done(const ode_stepper *s);
+double ode_stepper_t(const ode_stepper *s);      /* end of the last step */
+double ode_stepper_t_old(const ode_stepper *s);  /* start of the last step */
+const double *ode_stepper_y(const ode_stepper *s);
+const ode_stats *ode_stepper_stats(const ode_stepper *s);
+
+/* Continuous extension over the last accepted step: y(t) for t in
+** [t_old, t]. dop853 spends 3 extra evaluations per step, once, on the
+** first call. Returns ODE_BAD_INPUT before any step or outside the step. */
+ode_status ode_stepper_dense(ode_stepper *s, double t, double *y);
+
+/* Integrate from (t0, y0) to t1 > t0 and sample at the n_eval increasing
+** times t_eval (all in [t0, t1]). y_out receives n * n_eval values, column
+** by component: y_out[i * n_eval + k] is component i at t_eval[k]. On
+** failure the samples not reached are NaN and the status says why. stats
+** may be NULL. */
+ode_status ode_solve(ode_rhs_fn f, void *ctx, size_t n, double t0, const double *y0, double t1,
+                     const double *t_eval, size_t n_eval, double *y_out, const ode_options *opt,
+                     ode_stats *stats);
+
+/* nsteps fixed steps of size h with the method's propagating formula (no
+** error control): for order-of-convergence studies. y_end gets the state at
+** t0 + nsteps h. */
+ode_status ode_solve_fixed(ode_method m, ode_rhs_fn f, void *ctx, size_t n, double t0,
+                           const double *y0, double h, long nsteps, double *y_end,
+                           ode_stats *stats);
+
+#endif

@@ -1,0 +1,129 @@
+/*
+** pendulum.c: equations of motion, Jacobian, energy and normal modes of the
+** dual-spring pendulum. The derivation (Euler-Lagrange with generalized
+** forces for damping and forcing) is in docs/MODEL.md; the code follows it
+** term by term so that the two can be read side by side.
+*/
+#include "pendulum.h"
+
+#include <math.h>
+#include <stddef.h>
+
+const char *const pendulum_state_names[PENDULUM_DIM] = {"x", "theta", "v", "omega"};
+const char *const pendulum_param_names[10] = {"M", "m", "l", "k1", "k2", "g",
+                                              "c_x", "c_theta", "F0", "Omega"};
+
+void pendulum_params_default(pendulum_params *p)
+{
+    p->M = 1.0;
+    p->m = 0.5;
+    p->l = 1.0;
+    p->k1 = 5.0;
+    p->k2 = 5.0;
+    p->g = 9.81;
+    p->c_x = 0.0;
+    p->c_theta = 0.0;
+    p->F0 = 0.0;
+    p->Omega = 0.0;
+}
+
+double *pendulum_param_ref(pendulum_params *p, int i)
+{
+    double *fields[10] = {&p->M, &p->m, &p->l, &p->k1, &p->k2, &p->g,
+                          &p->c_x, &p->c_theta, &p->F0, &p->Omega};
+    return (i >= 0 && i < 10) ? fields[i] : NULL;
+}
+
+const char *pendulum_params_validate(const pendulum_params *p, const char **why)
+{
+    /* 0: must be > 0, 1: must be >= 0, 2: any finite value */
+    static const int rule[10] = {0, 0, 0, 1, 1, 1, 1, 1, 2, 1};
+    static const char *const text[3] = {"must be a finite number greater than 0",
+                                        "must be a finite number greater than or equal to 0",
+                                        "must be a finite number"};
+    pendulum_params q = *p;
+    for (int i = 0; i < 10; i++) {
+        double v = *pendulum_param_ref(&q, i);
+        int bad = !isfinite(v) || (rule[i] == 0 && !(v > 0)) || (rule[i] == 1 && !(v >= 0));
+        if (bad) {
+            if (why) *why = text[rule[i]];
+            return pendulum_param_names[i];
+        }
+    }
+    return NULL;
+}
+
+/* The generalized forces R1, R2 of model.md and the mass-matrix determinant
+** D / l; shared by the right-hand side and the Jacobian. */
+typedef struct {
+    double s, c, D, R1, R2;
+} pendulum_terms;
+
+static pendulum_terms pendulum_eval_terms(const pendulum_params *p, double t, const double *y)
+{
+    pendulum_terms k;
+    double K = p->k1 + p->k2;
+    double force = p->F0 != 0.0 ? p->F0 * cos(p->Omega * t) : 0.0;
+    k.s = sin(y[PENDULUM_THETA]);
+    k.c = cos(y[PENDULUM_THETA]);
+    k.D = p->M + p->m * k.s * k.s;
+    k.R1 = p->m * p->l * y[PENDULUM_OMEGA] * y[PENDULUM_OMEGA] * k.s - K * y[PENDULUM_X] + force -
+           p->c_x * y[PENDULUM_V];
+    k.R2 = -p->g * k.s - p->c_theta * y[PENDULUM_OMEGA] / (p->m * p->l);
+    return k;
+}
+
+void pendulum_rhs(const pendulum_params *p, double t, const double *y, double *dydt)
+{
+    pendulum_terms k = pendulum_eval_terms(p, t, y);
+    dydt[PENDULUM_X] = y[PENDULUM_V];
+    dydt[PENDULUM_THETA] = y[PENDULUM_OMEGA];
+    dydt[PENDULUM_V] = (k.R1 - p->m * k.c * k.R2) / k.D;
+    dydt[PENDULUM_OMEGA] = ((p->M + p->m) * k.R2 - k.c * k.R1) / (p->l * k.D);
+}
+
+void pendulum_jacobian(const pendulum_params *p, double t, const double *y, double *J)
+{
+    pendulum_terms k = pendulum_eval_terms(p, t, y);
+    double K = p->k1 + p->k2, m = p->m, l = p->l, w = y[PENDULUM_OMEGA];
+    /* Partial derivatives of R1, R2 and D with respect to [x, theta, v, omega]. */
+    double dR1[4] = {-K, m * l * w * w * k.c, -p->c_x, 2.0 * m * l * w * k.s};
+    double dR2[4] = {0.0, -p->g * k.c, 0.0, -p->c_theta / (m * l)};
+    double dD[4] = {0.0, 2.0 * m * k.s * k.c, 0.0, 0.0};
+    double dc[4] = {0.0, -k.s, 0.0, 0.0};
+    double na = k.R1 - m * k.c * k.R2;                 /* numerator of x'' */
+    double nb = (p->M + m) * k.R2 - k.c * k.R1;        /* numerator of l theta'' */
+    for (int j = 0; j < 4; j++) {
+        double dna = dR1[j] - m * (dc[j] * k.R2 + k.c * dR2[j]);
+        double dnb = (p->M + m) * dR2[j] - (dc[j] * k.R1 + k.c * dR1[j]);
+        J[0 * 4 + j] = (j == PENDULUM_V);
+        J[1 * 4 + j] = (j == PENDULUM_OMEGA);
+        J[2 * 4 + j] = (dna * k.D - na * dD[j]) / (k.D * k.D);
+        J[3 * 4 + j] = (dnb * k.D - nb * dD[j]) / (l * k.D * k.D);
+    }
+}
+
+double pendulum_energy(const pendulum_params *p, const double *y)
+{
+    double x = y[PENDULUM_X], th = y[PENDULUM_THETA], v = y[PENDULUM_V], w = y[PENDULUM_OMEGA];
+    double kinetic = 0.5 * (p->M + p->m) * v * v + p->m * p->l * v * w * cos(th) +
+                     0.5 * p->m * p->l * p->l * w * w;
+    double potential = 0.5 * (p->k1 + p->k2) * x * x - p->m * p->g * p->l * cos(th);
+    return kinetic + potential;
+}
+
+void pendulum_normal_modes(const pendulum_params *p, double w[2])
+{
+    /* det(Kmat - w^2 Mmat) = 0 with Mmat = [[M+m, m l], [1, l]] and
+    ** Kmat = diag(K, g): a quadratic in lambda = w^2,
+    ** (M l) lambda^2 - (K l + (M+m) g) lambda + K g = 0. */
+    double K = p->k1 + p->k2;
+    double a = p->M * p->l, b = -(K * p->l + (p->M + p->m) * p->g), c = K * p->g;
+    double disc = sqrt(fmax(b * b - 4.0 * a * c, 0.0));
+    /* The numerically stable pair of roots. */
+    double q = -0.5 * (b - disc);
+    double l1 = q != 0.0 ? c / q : 0.0, l2 = q / a;
+    double lo = fmin(l1, l2), hi = fmax(l1, l2);
+    w[0] = sqrt(fmax(lo, 0.0));
+    w[1] = sqrt(fmax(hi, 0.0));
+}

@@ -1,0 +1,103 @@
+/*
+** sim.c: runs the solver on pendulum_rhs and derives the energy figures.
+*/
+#include "sim.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+void sim_spec_default(sim_spec *s)
+{
+    memset(s, 0, sizeof *s);
+    pendulum_params_default(&s->params);
+    s->t0 = 0.0;
+    s->t1 = 10.0;
+    s->n_points = 1001;
+    s->method = ODE_DOPRI5;
+    s->rtol = 1e-9;
+    for (int i = 0; i < PENDULUM_DIM; i++) s->atol[i] = 1e-12;
+}
+
+void sim_spec_free(sim_spec *s)
+{
+    free(s->t_eval);
+    s->t_eval = NULL;
+}
+
+void sim_spec_times(const sim_spec *s, double *t)
+{
+    size_t n = s->n_points;
+    if (s->t_eval) {
+        memcpy(t, s->t_eval, n * sizeof *t);
+        return;
+    }
+    for (size_t k = 0; k < n; k++)
+        t[k] = n == 1 ? s->t1 : s->t0 + (s->t1 - s->t0) * ((double)k / (double)(n - 1));
+    if (n > 1) t[n - 1] = s->t1; /* exact end point, free of rounding */
+}
+
+double sim_rel_drift(double e, double e0)
+{
+    return fabs(e - e0) / fmax(fabs(e0), DBL_MIN);
+}
+
+static int sim_rhs(double t, const double *y, double *dydt, void *ctx)
+{
+    pendulum_rhs(ctx, t, y, dydt);
+    return 0;
+}
+
+static void sim_energy(const sim_spec *s, sim_result *r)
+{
+    double yk[PENDULUM_DIM];
+    r->energy_initial = pendulum_energy(&s->params, s->y0);
+    r->max_rel_drift = 0.0;
+    for (size_t k = 0; k < r->n; k++) {
+        for (int c = 0; c < PENDULUM_DIM; c++) yk[c] = r->y[(size_t)c * r->n + k];
+        r->energy[k] = pendulum_energy(&s->params, yk);
+        double d = sim_rel_drift(r->energy[k], r->energy_initial);
+        if (d > r->max_rel_drift || isnan(d)) r->max_rel_drift = d;
+    }
+    r->energy_final = r->n ? r->energy[r->n - 1] : r->energy_initial;
+}
+
+int sim_run(const sim_spec *s, sim_result *r)
+{
+    size_t n = s->n_points;
+    ode_options opt;
+    double unused;
+    memset(r, 0, sizeof *r);
+    r->n = n;
+    r->t = malloc((n ? n : 1) * sizeof *r->t);
+    r->y = malloc((n ? n : 1) * PENDULUM_DIM * sizeof *r->y);
+    r->energy = malloc((n ? n : 1) * sizeof *r->energy);
+    if (!r->t || !r->y || !r->energy) {
+        sim_result_free(r);
+        return -1;
+    }
+    sim_spec_times(s, r->t);
+    ode_options_default(&opt, &unused);
+    opt.method = s->method;
+    opt.rtol = s->rtol;
+    opt.atol = s->atol;
+    opt.n_atol = PENDULUM_DIM;
+    opt.first_step = s->first_step;
+    opt.max_step = s->max_step;
+    opt.max_steps = s->max_steps;
+    pendulum_params p = s->params;
+    r->status = ode_solve(sim_rhs, &p, PENDULUM_DIM, s->t0, s->y0, s->t1, r->t, n, r->y, &opt,
+                          &r->stats);
+    sim_energy(s, r);
+    return 0;
+}
+
+void sim_result_free(sim_result *r)
+{
+    free(r->t);
+    free(r->y);
+    free(r->energy);
+    r->t = r->y = r->energy = NULL;
+    r->n = 0;
+}

@@ -1,0 +1,100 @@
+/*
+** render.c: JSON and CSV writers for simulation results (see render.h).
+*/
+#include "render.h"
+
+#include <math.h>
+
+json_t *render_real(double v, size_t *nonfinite)
+{
+    if (isfinite(v)) return json_real(v);
+    if (nonfinite) (*nonfinite)++;
+    return json_null();
+}
+
+json_t *render_array(const double *v, size_t n, size_t *nonfinite)
+{
+    json_t *a = json_array();
+    for (size_t i = 0; a && i < n; i++) {
+        if (json_array_append_new(a, render_real(v[i], nonfinite))) {
+            json_decref(a);
+            return NULL;
+        }
+    }
+    return a;
+}
+
+json_t *render_sim_spec(const sim_spec *s)
+{
+    json_t *params = json_object(), *y0 = json_object();
+    pendulum_params p = s->params;
+    for (int i = 0; i < 10; i++)
+        json_object_set_new(params, pendulum_param_names[i], json_real(*pendulum_param_ref(&p, i)));
+    for (int i = 0; i < PENDULUM_DIM; i++)
+        json_object_set_new(y0, pendulum_state_names[i], json_real(s->y0[i]));
+    json_t *spec = json_pack("{s:o, s:o, s:[f,f], s:s, s:f, s:o}", "params", params, "y0", y0,
+                             "t_span", s->t0, s->t1, "method", ode_method_name(s->method),
+                             "rtol", s->rtol, "atol", render_array(s->atol, PENDULUM_DIM, NULL));
+    if (!spec) return NULL;
+    if (s->t_eval) json_object_set_new(spec, "t_eval", render_array(s->t_eval, s->n_points, NULL));
+    else json_object_set_new(spec, "n_points", json_integer((json_int_t)s->n_points));
+    if (s->first_step > 0) json_object_set_new(spec, "first_step", json_real(s->first_step));
+    if (s->max_step > 0) json_object_set_new(spec, "max_step", json_real(s->max_step));
+    if (s->max_steps > 0) json_object_set_new(spec, "max_steps", json_integer(s->max_steps));
+    return spec;
+}
+
+static json_t *render_columns(const sim_result *r, size_t *nonfinite)
+{
+    json_t *y = json_object();
+    for (int c = 0; y && c < PENDULUM_DIM; c++)
+        json_object_set_new(y, pendulum_state_names[c],
+                            render_array(r->y + (size_t)c * r->n, r->n, nonfinite));
+    return y;
+}
+
+json_t *render_sim_result(const sim_spec *s, const sim_result *r, int with_arrays)
+{
+    size_t nonfinite = 0;
+    json_t *energy = json_object(), *doc = json_object();
+    if (!energy || !doc) {
+        json_decref(energy);
+        json_decref(doc);
+        return NULL;
+    }
+    json_object_set_new(energy, "initial", render_real(r->energy_initial, &nonfinite));
+    json_object_set_new(energy, "final", render_real(r->energy_final, &nonfinite));
+    json_object_set_new(energy, "max_rel_drift", render_real(r->max_rel_drift, &nonfinite));
+    json_object_set_new(doc, "status", json_string(ode_status_name(r->status)));
+    json_object_set_new(doc, "n_points", json_integer((json_int_t)r->n));
+    if (with_arrays) {
+        json_object_set_new(doc, "t", render_array(r->t, r->n, &nonfinite));
+        json_object_set_new(doc, "y", render_columns(r, &nonfinite));
+        json_object_set_new(energy, "values", render_array(r->energy, r->n, &nonfinite));
+    }
+    json_object_set_new(doc, "energy", energy);
+    json_object_set_new(doc, "stats", json_pack("{s:I, s:I, s:I}", "nfev", (json_int_t)r->stats.nfev,
+                                                 "naccept", (json_int_t)r->stats.naccept,
+                                                 "nreject", (json_int_t)r->stats.nreject));
+    json_object_set_new(doc, "spec", render_sim_spec(s));
+    json_object_set_new(doc, "nonfinite", json_integer((json_int_t)nonfinite));
+    return doc;
+}
+
+static int render_csv_cell(FILE *out, double v, const char *sep)
+{
+    if (isfinite(v)) return fprintf(out, "%.17g%s", v, sep) < 0 ? -1 : 0;
+    return fputs(sep, out) < 0 ? -1 : 0;
+}
+
+int render_sim_csv(const sim_result *r, FILE *out)
+{
+    if (fputs("t,x,theta,v,omega,energy\n", out) < 0) return -1;
+    for (size_t k = 0; k < r->n; k++) {
+        int bad = render_csv_cell(out, r->t[k], ",");
+        for (int c = 0; c < PENDULUM_DIM; c++) bad |= render_csv_cell(out, r->y[(size_t)c * r->n + k], ",");
+        bad |= render_csv_cell(out, r->energy[k], "\n");
+        if (bad) return -1;
+    }
+    return 0;
+}

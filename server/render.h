@@ -1,0 +1,39 @@
+/*
+** render.h: core results into JSON documents and CSV text.
+**
+** Trajectories are columnar (one array per state component, as NumPy and
+** pandas users expect). A non-finite number cannot be written in JSON, so
+** it becomes null and is counted in the document's "nonfinite" field:
+** never silently dropped. Reals are written with 17 significant digits, so
+** a float64 survives the round trip exactly.
+*/
+#ifndef RENDER_H
+#define RENDER_H
+
+#include <jansson.h>
+#include <stdio.h>
+
+#include "sim.h"
+
+/* Flags for json_dumps and friends used for every document we emit. */
+#define RENDER_JSON_FLAGS (JSON_COMPACT | JSON_REAL_PRECISION(17))
+
+/* A real, or null (and ++*nonfinite) when v is NaN or infinite. */
+json_t *render_real(double v, size_t *nonfinite);
+
+/* Array of n reals (nulls for non-finite values). */
+json_t *render_array(const double *v, size_t n, size_t *nonfinite);
+
+/* The spec as it was understood, with every default filled in. */
+json_t *render_sim_spec(const sim_spec *s);
+
+/* The simulation result: status, t, y (columns), energy, stats, spec, and
+** nonfinite. with_arrays = 0 leaves out t, y and energy.values (a summary).
+** Returns a new reference or NULL when memory ran out. */
+json_t *render_sim_result(const sim_spec *s, const sim_result *r, int with_arrays);
+
+/* CSV with header "t,x,theta,v,omega,energy"; non-finite values are empty
+** cells. Returns 0, or -1 on a write error. */
+int render_sim_csv(const sim_result *r, FILE *out);
+
+#endif

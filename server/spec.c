@@ -1,0 +1,424 @@
+/*
+** spec.c: parsing and validation of request bodies (see spec.h).
+**
+** Each part of a spec has a small parser that checks types first, then
+** ranges, and records every problem it finds rather than stopping at the
+** first, so that a client fixes its request in one round trip. Cross-field
+** rules (t_eval inside t_span, first_step inside the span) run last, only
+** when the fields they relate parsed cleanly.
+*/
+#include "spec.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+void spec_limits_default(spec_limits *lim)
+{
+    lim->max_points = 100000;
+    lim->max_steps = 10000000L;
+}
+
+void spec_errors_add(spec_errors *err, const char *field, const char *fmt, ...)
+{
+    if (err->n >= SPEC_MAX_ERRORS) {
+        err->truncated = 1;
+        return;
+    }
+    spec_error *e = &err->e[err->n++];
+    va_list ap;
+    snprintf(e->field, sizeof e->field, "%s", field);
+    va_start(ap, fmt);
+    vsnprintf(e->message, sizeof e->message, fmt, ap);
+    va_end(ap);
+}
+
+void spec_errors_format(const spec_errors *err, char *buf, size_t size)
+{
+    size_t used = 0;
+    buf[0] = '\0';
+    for (int i = 0; i < err->n && used < size; i++) {
+        int w = snprintf(buf + used, size - used, "%s%s", i ? "; " : "", err->e[i].message);
+        if (w < 0) break;
+        used += (size_t)w;
+    }
+}
+
+/* ---- loading ----------------------------------------------------------- */
+
+/* Copy of buf in which bare NaN/Infinity tokens outside strings are quoted. */
+static char *spec_quote_nonfinite(const char *buf, size_t len, size_t *out_len)
+{
+    static const char *const tokens[] = {"-Infinity", "Infinity", "NaN"};
+    char *out = malloc(len + len / 3 * 2 + 3); /* each token grows by 2 bytes at most */
+    size_t o = 0;
+    int in_string = 0;
+    if (!out) return NULL;
+    for (size_t i = 0; i < len; i++) {
+        char ch = buf[i];
+        if (in_string) {
+            out[o++] = ch;
+            if (ch == '\\' && i + 1 < len) out[o++] = buf[++i];
+            else if (ch == '"') in_string = 0;
+            continue;
+        }
+        if (ch == '"') in_string = 1;
+        size_t k = 0;
+        for (; k < sizeof tokens / sizeof tokens[0]; k++) {
+            size_t tl = strlen(tokens[k]);
+            if (len - i >= tl && memcmp(buf + i, tokens[k], tl) == 0) break;
+        }
+        if (k == sizeof tokens / sizeof tokens[0]) {
+            out[o++] = ch;
+            continue;
+        }
+        size_t tl = strlen(tokens[k]);
+        out[o++] = '"';
+        memcpy(out + o, tokens[k], tl);
+        o += tl;
+        out[o++] = '"';
+        i += tl - 1;
+    }
+    *out_len = o;
+    return out;
+}
+
+json_t *spec_load(const char *buf, size_t len, spec_errors *err)
+{
+    json_error_t jerr;
+    size_t qlen = 0;
+    char *quoted = spec_quote_nonfinite(buf, len, &qlen);
+    if (!quoted) {
+        spec_errors_add(err, "", "out of memory while reading the body");
+        return NULL;
+    }
+    json_t *root = json_loadb(quoted, qlen, JSON_REJECT_DUPLICATES, &jerr);
+    free(quoted);
+    if (!root)
+        spec_errors_add(err, "", "malformed JSON at line %d, column %d: %s", jerr.line,
+                        jerr.column, jerr.text);
+    return root;
+}
+
+/* ---- typed getters ----------------------------------------------------- */
+
+static const char *spec_nonfinite_name(const json_t *v)
+{
+    const char *s = json_is_string(v) ? json_string_value(v) : NULL;
+    if (s && (!strcmp(s, "NaN") || !strcmp(s, "Infinity") || !strcmp(s, "-Infinity"))) return s;
+    return NULL;
+}
+
+/* A finite JSON number (integer or real) into *out. */
+static int spec_number(const json_t *v, const char *field, double *out, spec_errors *err)
+{
+    const char *nf = spec_nonfinite_name(v);
+    if (nf) {
+        spec_errors_add(err, field, "%s must be a finite number, got %s", field, nf);
+        return -1;
+    }
+    if (!json_is_number(v)) {
+        spec_errors_add(err, field, "%s must be a number", field);
+        return -1;
+    }
+    *out = json_number_value(v);
+    if (!isfinite(*out)) {
+        spec_errors_add(err, field, "%s must be a finite number", field);
+        return -1;
+    }
+    return 0;
+}
+
+/* A whole number in [lo, hi]; 1001 and 1001.0 alike. */
+static int spec_count(const json_t *v, const char *field, long lo, long hi, long *out,
+                      spec_errors *err)
+{
+    double d;
+    if (spec_number(v, field, &d, err)) return -1;
+    if (d != floor(d)) {
+        spec_errors_add(err, field, "%s must be a whole number, got %g", field, d);
+        return -1;
+    }
+    if (d < (double)lo || d > (double)hi) {
+        spec_errors_add(err, field, "%s must be between %ld and %ld, got %.0f", field, lo, hi, d);
+        return -1;
+    }
+    *out = (long)d;
+    return 0;
+}
+
+/* Report keys of obj that are not in allowed[] (NULL-terminated). */
+static int spec_known_keys(const json_t *obj, const char *prefix, const char *const *allowed,
+                           spec_errors *err)
+{
+    const char *key;
+    json_t *val;
+    int bad = 0;
+    json_object_foreach((json_t *)obj, key, val) {
+        int ok = 0;
+        for (const char *const *a = allowed; *a && !ok; a++) ok = !strcmp(key, *a);
+        if (ok) continue;
+        char field[SPEC_FIELD_MAX];
+        snprintf(field, sizeof field, "%s%s%s", prefix, *prefix ? "." : "", key);
+        spec_errors_add(err, field, "unknown field %s", field);
+        bad = 1;
+    }
+    return bad ? -1 : 0;
+}
+
+/* An array of finite numbers into out[len] (len fixed when want > 0). */
+static int spec_number_array(const json_t *v, const char *field, size_t want, size_t max,
+                             double *out, spec_errors *err)
+{
+    char item[SPEC_FIELD_MAX];
+    size_t n = json_array_size(v);
+    if (!json_is_array(v) || (want && n != want)) {
+        if (want) spec_errors_add(err, field, "%s must be an array of %zu numbers", field, want);
+        else spec_errors_add(err, field, "%s must be an array of numbers", field);
+        return -1;
+    }
+    if (n == 0 || n > max) {
+        spec_errors_add(err, field, "%s must have between 1 and %zu values, got %zu", field, max, n);
+        return -1;
+    }
+    int bad = 0;
+    for (size_t i = 0; i < n; i++) {
+        snprintf(item, sizeof item, "%s[%zu]", field, i);
+        if (spec_number(json_array_get(v, i), item, &out[i], err)) bad = 1;
+    }
+    return bad ? -1 : 0;
+}
+
+/* ---- parts of a simulation spec --------------------------------------- */
+
+static int spec_parse_params(const json_t *v, pendulum_params *p, spec_errors *err)
+{
+    static const char *const keys[] = {"M", "m", "l", "k1", "k2", "g",
+                                       "c_x", "c_theta", "F0", "Omega", NULL};
+    char field[SPEC_FIELD_MAX];
+    const char *why = NULL;
+    if (!json_is_object(v)) {
+        spec_errors_add(err, "params", "params must be an object");
+        return -1;
+    }
+    int bad = spec_known_keys(v, "params", keys, err);
+    for (int i = 0; i < 10; i++) {
+        const json_t *x = json_object_get(v, pendulum_param_names[i]);
+        snprintf(field, sizeof field, "params.%s", pendulum_param_names[i]);
+        if (x && spec_number(x, field, pendulum_param_ref(p, i), err)) bad = 1;
+    }
+    if (bad) return -1;
+    const char *name = pendulum_params_validate(p, &why);
+    if (name) {
+        snprintf(field, sizeof field, "params.%s", name);
+        spec_errors_add(err, field, "%s %s", field, why);
+        return -1;
+    }
+    return 0;
+}
+
+static int spec_parse_y0(const json_t *v, double *y0, spec_errors *err)
+{
+    static const char *const keys[] = {"x", "theta", "v", "omega", NULL};
+    char field[SPEC_FIELD_MAX];
+    if (json_is_array(v)) return spec_number_array(v, "y0", PENDULUM_DIM, PENDULUM_DIM, y0, err);
+    if (!json_is_object(v)) {
+        spec_errors_add(err, "y0", "y0 must be an object {x, theta, v, omega} or an array of 4 numbers");
+        return -1;
+    }
+    int bad = spec_known_keys(v, "y0", keys, err);
+    for (int i = 0; i < PENDULUM_DIM; i++) {
+        const json_t *x = json_object_get(v, pendulum_state_names[i]);
+        snprintf(field, sizeof field, "y0.%s", pendulum_state_names[i]);
+        if (!x) {
+            spec_errors_add(err, field, "%s is required", field);
+            bad = 1;
+        } else if (spec_number(x, field, &y0[i], err)) {
+            bad = 1;
+        }
+    }
+    return bad ? -1 : 0;
+}
+
+static int spec_parse_span(const json_t *v, sim_spec *s, spec_errors *err)
+{
+    double span[2];
+    if (spec_number_array(v, "t_span", 2, 2, span, err)) return -1;
+    if (!(span[1] > span[0])) {
+        spec_errors_add(err, "t_span", "t_span must be increasing: t_span[1] (%g) must be greater "
+                        "than t_span[0] (%g)", span[1], span[0]);
+        return -1;
+    }
+    s->t0 = span[0];
+    s->t1 = span[1];
+    return 0;
+}
+
+static int spec_parse_t_eval(const json_t *v, const spec_limits *lim, sim_spec *s,
+                             spec_errors *err)
+{
+    size_t n = json_array_size(v);
+    if (json_is_array(v) && n > lim->max_points) {
+        spec_errors_add(err, "t_eval", "t_eval has %zu times, more than the limit of %zu", n,
+                        lim->max_points);
+        return -1;
+    }
+    s->t_eval = malloc((n ? n : 1) * sizeof *s->t_eval);
+    if (!s->t_eval) {
+        spec_errors_add(err, "t_eval", "out of memory reading t_eval");
+        return -1;
+    }
+    if (spec_number_array(v, "t_eval", 0, lim->max_points, s->t_eval, err)) return -1;
+    for (size_t k = 1; k < n; k++) {
+        if (!(s->t_eval[k] > s->t_eval[k - 1])) {
+            spec_errors_add(err, "t_eval", "t_eval must be strictly increasing, but t_eval[%zu] "
+                            "(%g) <= t_eval[%zu] (%g)", k, s->t_eval[k], k - 1, s->t_eval[k - 1]);
+            return -1;
+        }
+    }
+    s->n_points = n;
+    return 0;
+}
+
+static int spec_parse_times(const json_t *root, const spec_limits *lim, sim_spec *s,
+                            spec_errors *err)
+{
+    const json_t *np = json_object_get(root, "n_points"), *te = json_object_get(root, "t_eval");
+    long n;
+    if (np && te) {
+        spec_errors_add(err, "t_eval", "give either n_points or t_eval, not both");
+        return -1;
+    }
+    if (te) return spec_parse_t_eval(te, lim, s, err);
+    if (!np) return 0;
+    if (spec_count(np, "n_points", 1, (long)lim->max_points, &n, err)) return -1;
+    s->n_points = (size_t)n;
+    return 0;
+}
+
+static int spec_parse_atol(const json_t *v, double *atol, spec_errors *err)
+{
+    char field[SPEC_FIELD_MAX];
+    if (json_is_array(v)) {
+        if (spec_number_array(v, "atol", PENDULUM_DIM, PENDULUM_DIM, atol, err)) return -1;
+    } else {
+        if (spec_number(v, "atol", &atol[0], err)) return -1;
+        for (int i = 1; i < PENDULUM_DIM; i++) atol[i] = atol[0];
+    }
+    for (int i = 0; i < PENDULUM_DIM; i++) {
+        snprintf(field, sizeof field, json_is_array(v) ? "atol[%d]" : "atol", i);
+        if (atol[i] < 0.0) {
+            spec_errors_add(err, field, "%s must be >= 0, got %g", field, atol[i]);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* Optional positive number: absent leaves *out alone. */
+static int spec_positive(const json_t *root, const char *key, double *out, spec_errors *err)
+{
+    const json_t *v = json_object_get(root, key);
+    double d;
+    if (!v) return 0;
+    if (spec_number(v, key, &d, err)) return -1;
+    if (!(d > 0.0)) {
+        spec_errors_add(err, key, "%s must be greater than 0, got %g", key, d);
+        return -1;
+    }
+    *out = d;
+    return 0;
+}
+
+static int spec_parse_solver(const json_t *root, const spec_limits *lim, sim_spec *s,
+                             spec_errors *err)
+{
+    const json_t *v;
+    int bad = 0;
+    if ((v = json_object_get(root, "method"))) {
+        if (!json_is_string(v) || ode_method_parse(json_string_value(v), &s->method)) {
+            spec_errors_add(err, "method", "method must be one of \"dopri5\", \"rkf45\", "
+                            "\"dop853\"%s%s%s", json_is_string(v) ? ", got \"" : "",
+                            json_is_string(v) ? json_string_value(v) : "",
+                            json_is_string(v) ? "\"" : "");
+            bad = 1;
+        }
+    }
+    if ((v = json_object_get(root, "rtol"))) {
+        double r;
+        if (spec_number(v, "rtol", &r, err)) {
+            bad = 1;
+        } else if (r < 100.0 * DBL_EPSILON || r >= 1.0) {
+            spec_errors_add(err, "rtol", "rtol must be in [%.3g, 1), got %g", 100.0 * DBL_EPSILON, r);
+            bad = 1;
+        } else {
+            s->rtol = r;
+        }
+    }
+    if ((v = json_object_get(root, "atol")) && spec_parse_atol(v, s->atol, err)) bad = 1;
+    if (spec_positive(root, "first_step", &s->first_step, err)) bad = 1;
+    if (spec_positive(root, "max_step", &s->max_step, err)) bad = 1;
+    if ((v = json_object_get(root, "max_steps")) &&
+        spec_count(v, "max_steps", 1, lim->max_steps, &s->max_steps, err))
+        bad = 1;
+    return bad ? -1 : 0;
+}
+
+static int spec_parse_request_id(const json_t *root, char *request_id, spec_errors *err)
+{
+    const json_t *v = json_object_get(root, "request_id");
+    const char *s = json_string_value(v);
+    if (request_id) request_id[0] = '\0';
+    if (!v) return 0;
+    if (!s || !*s || strlen(s) > SPEC_REQUEST_ID_MAX) {
+        spec_errors_add(err, "request_id", "request_id must be a string of 1 to %d characters",
+                        SPEC_REQUEST_ID_MAX);
+        return -1;
+    }
+    if (request_id) snprintf(request_id, SPEC_REQUEST_ID_MAX + 1, "%s", s);
+    return 0;
+}
+
+/* Rules between fields, once each field is valid on its own. */
+static int spec_check_consistency(sim_spec *s, spec_errors *err)
+{
+    if (s->t_eval && (s->t_eval[0] < s->t0 || s->t_eval[s->n_points - 1] > s->t1)) {
+        spec_errors_add(err, "t_eval", "t_eval must lie within t_span [%g, %g]", s->t0, s->t1);
+        return -1;
+    }
+    if (s->first_step > s->t1 - s->t0) {
+        spec_errors_add(err, "first_step", "first_step (%g) must not exceed the span length (%g)",
+                        s->first_step, s->t1 - s->t0);
+        return -1;
+    }
+    return 0;
+}
+
+spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, sim_spec *out,
+                                  char *request_id, spec_errors *err)
+{
+    static const char *const keys[] = {"params", "y0", "t_span", "n_points", "t_eval", "method",
+                                       "rtol", "atol", "first_step", "max_step", "max_steps",
+                                       "request_id", NULL};
+    const json_t *v;
+    int bad = 0;
+    sim_spec_default(out);
+    if (!json_is_object(root)) {
+        spec_errors_add(err, "", "the simulation spec must be a JSON object");
+        return SPEC_INVALID;
+    }
+    bad |= spec_known_keys(root, "", keys, err);
+    if ((v = json_object_get(root, "params"))) bad |= spec_parse_params(v, &out->params, err);
+    if ((v = json_object_get(root, "y0"))) bad |= spec_parse_y0(v, out->y0, err);
+    else spec_errors_add(err, "y0", "y0 is required"), bad = -1;
+    if ((v = json_object_get(root, "t_span"))) bad |= spec_parse_span(v, out, err);
+    else spec_errors_add(err, "t_span", "t_span is required"), bad = -1;
+    bad |= spec_parse_times(root, lim, out, err);
+    bad |= spec_parse_solver(root, lim, out, err);
+    bad |= spec_parse_request_id(root, request_id, err);
+    if (!bad) bad |= spec_check_consistency(out, err);
+    return bad ? SPEC_INVALID : SPEC_OK;
+}

@@ -1,0 +1,70 @@
+/*
+** spec.h: request bodies (JSON) into validated core structs.
+**
+** ALL validation of user input lives here, and both the command line
+** (`pendulumd simulate`) and the HTTP handlers call it, so a spec is accepted
+** or refused identically everywhere, with the same messages. Errors name
+** the field with a dotted path (`params.M`, `y0.theta`, `t_eval[3]`) so that
+** the HTTP layer can put them straight into an RFC 9457 problem document.
+*/
+#ifndef SPEC_H
+#define SPEC_H
+
+#include <jansson.h>
+#include <stddef.h>
+
+#include "sim.h"
+
+#define SPEC_MAX_ERRORS 16
+#define SPEC_FIELD_MAX 64
+#define SPEC_MESSAGE_MAX 200
+#define SPEC_REQUEST_ID_MAX 128
+
+typedef struct spec_error {
+    char field[SPEC_FIELD_MAX];     /* "" for the body as a whole */
+    char message[SPEC_MESSAGE_MAX]; /* complete sentence naming the field */
+} spec_error;
+
+typedef enum {
+    SPEC_OK = 0,
+    SPEC_MALFORMED, /* not JSON at all (HTTP 400) */
+    SPEC_INVALID    /* JSON, but wrong types or values (HTTP 422) */
+} spec_status;
+
+typedef struct spec_errors {
+    spec_error e[SPEC_MAX_ERRORS];
+    int n;          /* errors recorded (at most SPEC_MAX_ERRORS) */
+    int truncated;  /* more errors were found than recorded */
+} spec_errors;
+
+typedef struct spec_limits {
+    size_t max_points; /* largest n_points / t_eval length */
+    long max_steps;    /* largest max_steps a client may ask for */
+} spec_limits;
+
+/* Defaults: 100000 points, 10^7 steps. */
+void spec_limits_default(spec_limits *lim);
+
+/* Parse a request body. Strict JSON (duplicate keys are an error) with one
+** extension: bare NaN / Infinity / -Infinity tokens, as Python's json
+** module writes them, become the strings "NaN" etc. so that validation can
+** name the field that holds them. Returns a new reference, or NULL with the
+** reason in *err (status SPEC_MALFORMED). */
+json_t *spec_load(const char *buf, size_t len, spec_errors *err);
+
+/* Validate `root` as a simulation spec and fill *out (sim_spec_free it
+** afterwards, also on error). request_id (if not NULL, at least
+** SPEC_REQUEST_ID_MAX + 1 bytes) receives the optional client request id,
+** "" when absent. Returns SPEC_OK or SPEC_INVALID with *err filled. */
+spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, sim_spec *out,
+                                  char *request_id, spec_errors *err);
+
+/* Record an error (printf-style message). Used by the parsers and by
+** callers that add checks of their own on top. */
+void spec_errors_add(spec_errors *err, const char *field, const char *fmt, ...)
+    __attribute__((format(printf, 3, 4)));
+
+/* "field: message" lines joined by "; " into buf (for logs and the CLI). */
+void spec_errors_format(const spec_errors *err, char *buf, size_t size);
+
+#endif
