@@ -2,7 +2,8 @@
 #
 #   make          build bin/pendulumd (installs missing Debian packages first)
 #   make run      build and start the daemon on ./var/pendulumd.db
-#   make test     build and run every test (unit, sanitizers, valgrind, CLI, references)
+#   make test     build and run every test: unit (plain, ASan+UBSan, valgrind), then
+#                 every tests/*/run.sh suite (CLI, references, daemon)
 #   make bench    benchmarks against GSL and SciPy (and later PyTorch), printed as ratios
 #   make lint     cppcheck + clang-tidy + clang-format check
 #
@@ -46,7 +47,7 @@ UNIT_OBJ   = $(UNIT_SRC:%.c=$(BUILD)/%.o)
 BIN        = $(BUILD)/pendulumd
 UNIT_BIN   = $(BUILD)/unit_tests
 
-.PHONY: all deps test-deps bench-deps build run test check unit cli-tests ref-tests \
+.PHONY: all deps test-deps bench-deps build run test check unit suite \
         memcheck bench lint format clean
 
 all: deps
@@ -76,8 +77,9 @@ check: build
 	$(MAKE) --no-print-directory unit || status=1; \
 	$(MAKE) --no-print-directory BUILD=build/san SAN=1 unit || status=1; \
 	$(MAKE) --no-print-directory memcheck || status=1; \
-	$(MAKE) --no-print-directory cli-tests || status=1; \
-	$(MAKE) --no-print-directory ref-tests || status=1; \
+	for suite in tests/*/run.sh; do \
+	    echo "== $$suite"; sh $$suite $(BUILD) || status=1; \
+	done; \
 	if [ $$status -eq 0 ]; then echo "make test: all suites passed"; \
 	else echo "make test: FAILED"; fi; exit $$status
 
@@ -91,13 +93,10 @@ memcheck: $(UNIT_BIN)
 	    $(UNIT_BIN) > $(BUILD)/memcheck.log 2>&1 || { cat $(BUILD)/memcheck.log; exit 1; }
 	@tail -n 1 $(BUILD)/memcheck.log
 
-cli-tests: $(BIN)
-	@echo "== CLI tests"
-	@sh tests/cli/run.sh $(BIN)
-
-ref-tests: $(BIN)
-	@echo "== reference tests (SciPy)"
-	@$(PYTHON) tests/ref/check_scipy.py $(BIN)
+# One suite per folder: tests/NAME/run.sh BUILD_DIR (real binary, real files,
+# real daemon where needed). `make suite S=cli` runs one.
+suite: $(BIN)
+	@sh tests/$(S)/run.sh $(BUILD)
 
 bench: bench-deps
 	@$(MAKE) --no-print-directory build
