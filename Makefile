@@ -40,8 +40,12 @@ LDLIBS        = $(PKG_LIBS) -lpthread -lm
 CORE_SRC   = $(wildcard core/*.c)
 SERVER_SRC = $(filter-out server/main.c,$(wildcard server/*.c))
 UNIT_SRC   = $(wildcard tests/unit/*.c)
+# Files compiled into the binary (server/embed.h).
+EMBED_FILES = $(sort $(wildcard migrations/*.sql)) $(wildcard server/openapi.json) \
+              $(sort $(wildcard client/dashboard/*.html client/dashboard/*.js client/dashboard/*.css))
+EMBED_OBJ  = $(BUILD)/gen/embedded.o
 CORE_OBJ   = $(CORE_SRC:%.c=$(BUILD)/%.o)
-SERVER_OBJ = $(SERVER_SRC:%.c=$(BUILD)/%.o)
+SERVER_OBJ = $(SERVER_SRC:%.c=$(BUILD)/%.o) $(EMBED_OBJ)
 UNIT_OBJ   = $(UNIT_SRC:%.c=$(BUILD)/%.o)
 
 BIN        = $(BUILD)/pendulumd
@@ -124,6 +128,13 @@ $(BUILD)/core/%.o: core/%.c
 $(BUILD)/server/%.o: server/%.c
 	@mkdir -p $(@D)
 	$(CC) $(SERVER_CFLAGS) -MMD -MP -c -o $@ $<
+
+$(BUILD)/gen/embedded.c: $(EMBED_FILES) tools/embed.sh Makefile
+	@mkdir -p $(@D)
+	sh tools/embed.sh $@ $(EMBED_FILES)
+
+$(BUILD)/gen/embedded.o: $(BUILD)/gen/embedded.c
+	$(CC) $(SERVER_CFLAGS) -Wno-missing-prototypes -c -o $@ $<
 
 $(BUILD)/tests/unit/%.o: tests/unit/%.c
 	@mkdir -p $(@D)
