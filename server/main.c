@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "serve.h"
 
 static void main_usage(FILE *out)
 {
@@ -30,6 +31,7 @@ int main(int argc, char **argv)
         return 0;
     }
     if (!strcmp(argv[1], "simulate")) return cli_simulate(argc - 1, argv + 1);
+    if (!strcmp(argv[1], "serve")) return serve_main(argc - 1, argv + 1);
     fprintf(stderr, "pendulumd: unknown command '%s'\n", argv[1]);
     main_usage(stderr);
     return 2;

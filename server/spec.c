@@ -422,3 +422,82 @@ spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, si
     if (!bad) bad |= spec_check_consistency(out, err);
     return bad ? SPEC_INVALID : SPEC_OK;
 }
+
+/* ---- daemon requests ---- */
+
+spec_status spec_parse_page(const char *limit, const char *cursor, int *out_limit,
+                            long long *before, spec_errors *err)
+{
+    int bad = 0;
+    char *end;
+    *out_limit = SPEC_PAGE_DEFAULT;
+    *before = 0;
+    if (limit) {
+        long n = strtol(limit, &end, 10);
+        if (!*limit || *end || n < 1 || n > SPEC_PAGE_MAX) {
+            spec_errors_add(err, "limit", "limit must be a whole number between 1 and %d, got '%.40s'",
+                            SPEC_PAGE_MAX, limit);
+            bad = 1;
+        } else {
+            *out_limit = (int)n;
+        }
+    }
+    if (cursor) {
+        /* "c" + decimal position: opaque to clients, cheap to check here. */
+        long long p = cursor[0] == 'c' && cursor[1] ? strtoll(cursor + 1, &end, 10) : -1;
+        if (p <= 0 || *end) {
+            spec_errors_add(err, "cursor", "cursor must be a next_cursor value returned by a "
+                            "previous page, got '%.40s'", cursor);
+            bad = 1;
+        } else {
+            *before = p;
+        }
+    }
+    return bad ? SPEC_INVALID : SPEC_OK;
+}
+
+void spec_format_cursor(long long seq, char *buf, size_t size)
+{
+    snprintf(buf, size, "c%lld", seq);
+}
+
+spec_status spec_parse_sim_view(const char *format, const char *fields, const char *accept,
+                                spec_view *out, spec_errors *err)
+{
+    int csv = 0, summary = 0, bad = 0;
+    if (format) {
+        if (!strcmp(format, "csv")) csv = 1;
+        else if (strcmp(format, "json")) {
+            spec_errors_add(err, "format", "format must be \"json\" or \"csv\", got '%.40s'", format);
+            bad = 1;
+        }
+    } else if (accept && strstr(accept, "text/csv")) {
+        csv = 1;
+    }
+    if (fields) {
+        if (!strcmp(fields, "summary")) summary = 1;
+        else if (strcmp(fields, "all")) {
+            spec_errors_add(err, "fields", "fields must be \"all\" or \"summary\", got '%.40s'",
+                            fields);
+            bad = 1;
+        }
+    }
+    if (!bad && csv && summary) {
+        spec_errors_add(err, "fields", "fields=summary has no CSV form: use format=json");
+        bad = 1;
+    }
+    *out = csv ? SPEC_VIEW_CSV : summary ? SPEC_VIEW_SUMMARY : SPEC_VIEW_FULL;
+    return bad ? SPEC_INVALID : SPEC_OK;
+}
+
+spec_status spec_parse_flag(const char *name, const char *value, int *out, spec_errors *err)
+{
+    *out = 0;
+    if (!value) return SPEC_OK;
+    if (!strcmp(value, "true") || !strcmp(value, "1")) *out = 1;
+    else if (strcmp(value, "false") && strcmp(value, "0")) {
+        spec_errors_add(err, name, "%s must be true or false, got '%.40s'", name, value);
+        return SPEC_INVALID;
+    }
+    return SPEC_OK;
+}

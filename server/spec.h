@@ -67,4 +67,31 @@ void spec_errors_add(spec_errors *err, const char *field, const char *fmt, ...)
 /* "field: message" lines joined by "; " into buf (for logs and the CLI). */
 void spec_errors_format(const spec_errors *err, char *buf, size_t size);
 
+
+/* ---- daemon requests ---- */
+/* Query parameters and bodies of the HTTP API (server/api_*.c). Query
+** values arrive as strings (NULL when absent); errors name the parameter. */
+
+#define SPEC_PAGE_DEFAULT 20
+#define SPEC_PAGE_MAX 100
+
+/* ?limit=N&cursor=C of a list: limit in [1, SPEC_PAGE_MAX] (default
+** SPEC_PAGE_DEFAULT); cursor is the opaque next_cursor of the previous page
+** (it encodes a position: *before, 0 when absent). */
+spec_status spec_parse_page(const char *limit, const char *cursor, int *out_limit,
+                            long long *before, spec_errors *err);
+
+/* The cursor string for a page that ended at position seq (buf >= 24 bytes). */
+void spec_format_cursor(long long seq, char *buf, size_t size);
+
+typedef enum { SPEC_VIEW_FULL = 0, SPEC_VIEW_SUMMARY, SPEC_VIEW_CSV } spec_view;
+
+/* How to return a simulation: ?format=json|csv (or Accept: text/csv when
+** format is absent) and ?fields=all|summary. CSV has no summary form. */
+spec_status spec_parse_sim_view(const char *format, const char *fields, const char *accept,
+                                spec_view *out, spec_errors *err);
+
+/* A boolean query parameter "true"/"false"/"1"/"0" (absent: *out = 0). */
+spec_status spec_parse_flag(const char *name, const char *value, int *out, spec_errors *err);
+
 #endif

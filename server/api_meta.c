@@ -1,0 +1,91 @@
+/*
+** api_meta.c: health, readiness, metrics and the OpenAPI document (see
+** api_meta.h).
+*/
+#include "api_meta.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "embed.h"
+#include "serve.h"
+
+void api_meta_healthz(http_request *req, http_response *res)
+{
+    (void)req;
+    http_reply_json(res, 200, json_pack("{s:s}", "status", "ok"));
+}
+
+int api_meta_ready(void *ctx)
+{
+    serve_app *app = ctx;
+    if (atomic_load(&app->draining)) return 0;
+    store *s = store_pool_get(app->pool);
+    int ok = store_ping(s) == 0;
+    store_pool_put(app->pool, s);
+    return ok;
+}
+
+void api_meta_readyz(http_request *req, http_response *res)
+{
+    serve_app *app = req->app;
+    if (atomic_load(&app->draining)) {
+        http_problem(res, 503, "the daemon is shutting down", NULL);
+        return;
+    }
+    if (!api_meta_ready(app)) {
+        http_problem(res, 503, "the database is not reachable or its schema is not current", NULL);
+        return;
+    }
+    http_reply_json(res, 200, json_pack("{s:s, s:i}", "status", "ready", "schema_version",
+                                        store_latest_version()));
+}
+
+/* Gauges read from the database at scrape time. */
+static int api_meta_store_gauges(serve_app *app, FILE *f)
+{
+    int64_t sims = 0, models = 0;
+    store *s = store_pool_get(app->pool);
+    int rc = store_count(s, "simulations", &sims) != STORE_OK || store_count(s, "models", &models) != STORE_OK;
+    store_pool_put(app->pool, s);
+    rc |= metrics_write_sample(f, "pendulumd_simulations", "gauge", "Stored simulations.", "",
+                               (double)sims);
+    rc |= metrics_write_sample(f, "pendulumd_models", "gauge", "Models in the registry.", "",
+                               (double)models);
+    return rc ? -1 : 0;
+}
+
+void api_meta_metrics(http_request *req, http_response *res)
+{
+    serve_app *app = req->app;
+    char *buf = NULL;
+    size_t len = 0;
+    FILE *f = open_memstream(&buf, &len);
+    if (!f) {
+        http_problem(res, 500, "out of memory", NULL);
+        return;
+    }
+    int bad = metrics_write(app->metrics, f);
+    bad |= api_meta_store_gauges(app, f);
+    if (fclose(f) || bad) {
+        free(buf);
+        http_problem(res, 500, "cannot collect the metrics", NULL);
+        return;
+    }
+    http_reply_body(res, 200, "text/plain; version=0.0.4; charset=utf-8", buf, len);
+}
+
+void api_meta_openapi(http_request *req, http_response *res)
+{
+    const embed_file *f = embed_find("server/openapi.json");
+    (void)req;
+    char *copy = f ? malloc(f->len + 1) : NULL;
+    if (!copy) {
+        http_problem(res, f ? 500 : 404, f ? "out of memory" : "no OpenAPI document in this build",
+                     NULL);
+        return;
+    }
+    memcpy(copy, f->data, f->len + 1);
+    http_reply_body(res, 200, "application/json", copy, f->len);
+}

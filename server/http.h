@@ -1,0 +1,128 @@
+/*
+** http.h: the HTTP layer on libmicrohttpd: routing, limits, auth, errors.
+**
+** The server owns everything that is the same for every endpoint, so that
+** handlers only read a complete, size-checked body and fill a response:
+**   - a fixed route table ("/v1/simulations/{id}" patterns); a path that
+**     matches a pattern under another method gets 405 with Allow, no
+**     pattern at all 404;
+**   - bearer-token auth, compared in constant time, for every route not
+**     flagged HTTP_OPEN;
+**   - the Content-Type of bodies (415) and the body cap, enforced from
+**     Content-Length before reading and again while reading, so that an
+**     oversized upload is answered 413 without being buffered;
+**   - error documents: application/problem+json (RFC 9457) on /v1 and the
+**     rest, the Open Inference Protocol's {"error": ...} on /v2;
+**   - one `event=request` log line and the metrics of every request;
+**   - libmicrohttpd's limits, set explicitly (its defaults are none):
+**     connection timeout, total and per-IP connection limits.
+** Each connection has its own thread (handlers may block on SQLite or run
+** a simulation without stalling other clients).
+*/
+#ifndef HTTP_H
+#define HTTP_H
+
+#include <jansson.h>
+#include <stddef.h>
+
+#include "log.h"
+#include "metrics.h"
+#include "spec.h"
+
+#define HTTP_MAX_PARAMS 2
+#define HTTP_PARAM_MAX 160
+#define HTTP_MAX_HEADERS 4
+
+struct MHD_Connection;
+
+typedef struct http_request {
+    const char *method;
+    const char *path;                              /* without the query string */
+    char param[HTTP_MAX_PARAMS][HTTP_PARAM_MAX];   /* the {...} segments, decoded */
+    const char *body;                              /* NUL-terminated; "" when none */
+    size_t body_len;
+    void *app;                                     /* http_config.app */
+    struct MHD_Connection *conn;
+} http_request;
+
+typedef struct http_response {
+    int status;
+    const char *content_type; /* static string */
+    char *body;               /* malloc'd; the server frees it */
+    size_t len;
+    int nheaders;
+    char header_name[HTTP_MAX_HEADERS][32];
+    char header_value[HTTP_MAX_HEADERS][256];
+} http_response;
+
+typedef void (*http_handler)(http_request *req, http_response *res);
+
+enum {
+    HTTP_OPEN = 1,        /* no token needed (health, metrics) */
+    HTTP_JSON_BODY = 2,   /* requires Content-Type: application/json */
+    HTTP_BINARY_BODY = 4  /* requires Content-Type: application/octet-stream */
+};
+
+typedef struct http_route {
+    const char *method;
+    const char *pattern; /* literal segments and "{name}" placeholders */
+    http_handler fn;
+    int flags;
+} http_route;
+
+typedef struct http_config {
+    const char *listen;         /* "HOST:PORT", "[V6]:PORT" */
+    size_t max_body;            /* bytes */
+    unsigned timeout_s;         /* idle connection timeout */
+    unsigned max_conns;         /* total connections */
+    unsigned max_conns_per_ip;
+    const char *token;          /* NULL: no auth (copied) */
+    const http_route *routes;   /* must outlive the server */
+    int nroutes;
+    void *app;                  /* handed to handlers as req->app */
+    const logger *log;
+    metrics *metrics;
+} http_config;
+
+typedef struct http_server http_server;
+
+/* Bind and start serving. Returns NULL with the reason in err. */
+http_server *http_start(const http_config *cfg, char *err, size_t errsize);
+/* Stop accepting connections (in-flight requests go on). */
+void http_drain(http_server *s);
+/* Requests being processed right now. */
+int http_inflight(http_server *s);
+/* Close every connection and free the server (NULL: no-op). */
+void http_stop(http_server *s);
+
+/* Parse "HOST:PORT" (also "[V6]:PORT"); 0 on success. */
+int http_parse_listen(const char *listen, char *host, size_t hostsize, int *port);
+
+/* ---- for handlers ---- */
+
+/* A query parameter or request header, or NULL. */
+const char *http_query(const http_request *req, const char *key);
+const char *http_header(const http_request *req, const char *key);
+
+/* Add a response header (at most HTTP_MAX_HEADERS; copies both). */
+void http_set_header(http_response *res, const char *name, const char *value);
+
+/* Respond with a JSON document (takes the reference; NULL means out of
+** memory and gives 500). */
+void http_reply_json(http_response *res, int status, json_t *doc);
+
+/* Respond with body (taken: malloc'd) of the given static content type. */
+void http_reply_body(http_response *res, int status, const char *content_type, char *body,
+                     size_t len);
+
+/* RFC 9457 problem document: type, title (from the status), status,
+** detail, and when errs is not NULL an "errors" list of {field, message}. */
+void http_problem(http_response *res, int status, const char *detail, const spec_errors *errs);
+
+/* Open Inference Protocol error: application/json {"error": msg}. */
+void http_oip_error(http_response *res, int status, const char *msg);
+
+/* Status text ("Not Found"). */
+const char *http_status_title(int status);
+
+#endif

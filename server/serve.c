@@ -1,0 +1,370 @@
+/*
+** serve.c: `pendulumd serve` (see serve.h).
+**
+** Start-up order: configuration (flags over environment over defaults),
+** database and migrations, the request connection pool, the training
+** workers, then the HTTP server: by the time the port answers, everything
+** behind it works. Shutdown runs the other way round. Signals are blocked
+** in every thread and taken synchronously by the main thread with
+** sigwait, so no handler runs in signal context.
+*/
+#include "serve.h"
+
+#include <errno.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "api_meta.h"
+#include "api_simulations.h"
+#include "http.h"
+
+#define SERVE_DRAIN_S 30 /* longest wait for in-flight requests at shutdown */
+
+static const http_route serve_routes[] = {
+    {"GET", "/healthz", api_meta_healthz, HTTP_OPEN},
+    {"GET", "/readyz", api_meta_readyz, HTTP_OPEN},
+    {"GET", "/metrics", api_meta_metrics, HTTP_OPEN},
+    {"GET", "/openapi.json", api_meta_openapi, HTTP_OPEN},
+    {"POST", "/v1/simulations", api_simulations_create, HTTP_JSON_BODY},
+    {"GET", "/v1/simulations", api_simulations_list, 0},
+    {"GET", "/v1/simulations/{id}", api_simulations_get, 0},
+    {"DELETE", "/v1/simulations/{id}", api_simulations_delete, 0},
+};
+#define SERVE_NROUTES ((int)(sizeof serve_routes / sizeof serve_routes[0]))
+
+/* ---- shared replies ------------------------------------------------------- */
+
+void serve_store_error(serve_app *app, http_response *res, store_rc rc, const char *what,
+                       const store *s)
+{
+    char detail[160], q[300];
+    switch (rc) {
+    case STORE_NOT_FOUND:
+        snprintf(detail, sizeof detail, "no such %s", what);
+        http_problem(res, 404, detail, NULL);
+        return;
+    case STORE_CONFLICT:
+        snprintf(detail, sizeof detail, "the %s conflicts with the current state", what);
+        http_problem(res, 409, detail, NULL);
+        return;
+    case STORE_BUSY:
+        log_event(&app->log, LOG_WARN, "db_busy", "what=%s", what);
+        http_problem(res, 503, "the database is busy; retry shortly", NULL);
+        http_set_header(res, "Retry-After", "1");
+        return;
+    default:
+        log_event(&app->log, LOG_ERROR, "db_error", "what=%s message=%s", what,
+                  log_quote(q, sizeof q, s ? store_errmsg(s) : "?"));
+        http_problem(res, 500, "internal database error (logged)", NULL);
+    }
+}
+
+void serve_spec_error(http_response *res, spec_status st, const spec_errors *err)
+{
+    if (st == SPEC_MALFORMED) {
+        http_problem(res, 400, err->n ? err->e[0].message : "malformed JSON", err);
+        return;
+    }
+    char detail[SPEC_MESSAGE_MAX + 64];
+    snprintf(detail, sizeof detail, "%d invalid field%s%s%s", err->n, err->n == 1 ? "" : "s",
+             err->n ? ": " : "", err->n ? err->e[0].message : "");
+    http_problem(res, 422, detail, err);
+}
+
+/* ---- configuration -------------------------------------------------------- */
+
+static void serve_usage(FILE *out)
+{
+    fputs("usage: pendulumd serve [OPTIONS]\n"
+          "  Runs the HTTP/JSON API daemon (RK45 on demand, PINN training jobs, predictions).\n"
+          "  Every option can also be set by the environment variable shown; the option wins.\n"
+          "  --listen HOST:PORT       address to listen on (PENDULUMD_LISTEN, 127.0.0.1:8080)\n"
+          "  --db PATH                SQLite database, created with its folder\n"
+          "                           (PENDULUMD_DB, ./var/pendulumd.db)\n"
+          "  --workers N              training worker threads (PENDULUMD_WORKERS, 1)\n"
+          "  --blas-threads N         OpenBLAS threads per training job (PENDULUMD_BLAS_THREADS, 1)\n"
+          "  --max-body BYTES         largest request body; K/M/G suffixes (PENDULUMD_MAX_BODY, 4M)\n"
+          "  --max-points N           most output times per simulation or prediction\n"
+          "                           (PENDULUMD_MAX_POINTS, 100000)\n"
+          "  --api-token-file PATH    require 'Authorization: Bearer <token>' on /v1 and /v2/models,\n"
+          "                           the token being the file's first line (PENDULUMD_API_TOKEN_FILE)\n"
+          "  --log-level LEVEL        debug, info, warn, error (PENDULUMD_LOG_LEVEL, info)\n"
+          "  --conn-timeout S         idle connection timeout (PENDULUMD_CONN_TIMEOUT, 30)\n"
+          "  --max-conns N            open connections in total (PENDULUMD_MAX_CONNS, 256)\n"
+          "  --max-conns-per-ip N     open connections per client address\n"
+          "                           (PENDULUMD_MAX_CONNS_PER_IP, 64)\n"
+          "  --checkpoint-interval S  seconds between training checkpoints, at most 30\n"
+          "                           (PENDULUMD_CHECKPOINT_INTERVAL, 30)\n"
+          "  --db-pool N              SQLite connections for request threads (PENDULUMD_DB_POOL, 8)\n"
+          "Signals: SIGTERM/SIGINT drain requests, checkpoint jobs and exit 0.\n"
+          "Exit status: 0 clean shutdown, 1 start-up failure, 2 usage error.\n",
+          out);
+}
+
+static void serve_defaults(serve_config *c)
+{
+    c->listen = "127.0.0.1:8080";
+    c->db = "./var/pendulumd.db";
+    c->workers = 1;
+    c->blas_threads = 1;
+    c->max_body = 4u << 20;
+    c->max_points = 100000;
+    c->token_file = NULL;
+    c->level = LOG_INFO;
+    c->timeout_s = 30;
+    c->max_conns = 256;
+    c->max_conns_per_ip = 64;
+    c->checkpoint_s = 30.0;
+    c->pool = 8;
+}
+
+/* A whole number in [lo, hi], with an optional K/M/G (1024^k) suffix when
+** sized. Returns 0. */
+static int serve_parse_count(const char *s, long long lo, long long hi, int sized, long long *out)
+{
+    char *end;
+    errno = 0;
+    long long v = strtoll(s, &end, 10);
+    if (end == s || errno) return -1;
+    if (sized && *end) {
+        const char *u = "KMG";
+        const char *p = strchr(u, *end >= 'a' ? *end - 32 : *end);
+        if (!p || end[1]) return -1;
+        for (long k = 0; k <= p - u; k++) v *= 1024;
+        end++;
+    }
+    if (*end || v < lo || v > hi) return -1;
+    *out = v;
+    return 0;
+}
+
+/* Apply one setting (from a flag or the environment). Returns 0, or -1
+** after printing why. */
+static int serve_set(serve_config *c, const char *name, const char *val)
+{
+    long long n = 0;
+    int ok = 1;
+    if (!strcmp(name, "listen")) c->listen = val;
+    else if (!strcmp(name, "db")) c->db = val;
+    else if (!strcmp(name, "api-token-file")) c->token_file = *val ? val : NULL;
+    else if (!strcmp(name, "log-level")) ok = log_level_parse(val, &c->level) == 0;
+    else if (!strcmp(name, "workers")) ok = !serve_parse_count(val, 0, 64, 0, &n), c->workers = (int)n;
+    else if (!strcmp(name, "blas-threads")) ok = !serve_parse_count(val, 1, 256, 0, &n), c->blas_threads = (int)n;
+    else if (!strcmp(name, "max-body")) ok = !serve_parse_count(val, 1024, 1LL << 32, 1, &n), c->max_body = (size_t)n;
+    else if (!strcmp(name, "max-points")) ok = !serve_parse_count(val, 1, 100000000, 0, &n), c->max_points = (size_t)n;
+    else if (!strcmp(name, "conn-timeout")) ok = !serve_parse_count(val, 1, 3600, 0, &n), c->timeout_s = (unsigned)n;
+    else if (!strcmp(name, "max-conns")) ok = !serve_parse_count(val, 1, 100000, 0, &n), c->max_conns = (unsigned)n;
+    else if (!strcmp(name, "max-conns-per-ip")) ok = !serve_parse_count(val, 1, 100000, 0, &n), c->max_conns_per_ip = (unsigned)n;
+    else if (!strcmp(name, "db-pool")) ok = !serve_parse_count(val, 1, 256, 0, &n), c->pool = (int)n;
+    else if (!strcmp(name, "checkpoint-interval")) {
+        char *end;
+        double d = strtod(val, &end);
+        ok = end != val && !*end && d > 0 && d <= 30;
+        c->checkpoint_s = d;
+    } else {
+        fprintf(stderr, "pendulumd serve: unknown option '--%s'\n", name);
+        return -1;
+    }
+    if (!ok) fprintf(stderr, "pendulumd serve: invalid value '%s' for --%s (see --help)\n", val, name);
+    return ok ? 0 : -1;
+}
+
+static const char *const serve_env_names[] = {
+    "listen", "db", "workers", "blas-threads", "max-body", "max-points", "api-token-file",
+    "log-level", "conn-timeout", "max-conns", "max-conns-per-ip", "checkpoint-interval",
+    "db-pool", NULL};
+
+/* PENDULUMD_<NAME with - as _, upper case> for each setting that has one. */
+static int serve_from_env(serve_config *c)
+{
+    for (const char *const *n = serve_env_names; *n; n++) {
+        char var[64] = "PENDULUMD_";
+        size_t o = strlen(var);
+        for (const char *p = *n; *p && o + 1 < sizeof var; p++)
+            var[o++] = *p == '-' ? '_' : (char)(*p >= 'a' && *p <= 'z' ? *p - 32 : *p);
+        var[o] = '\0';
+        const char *v = getenv(var);
+        if (v && serve_set(c, *n, v)) return -1;
+    }
+    return 0;
+}
+
+static int serve_parse_args(int argc, char **argv, serve_config *c)
+{
+    serve_defaults(c);
+    if (serve_from_env(c)) return -1;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            serve_usage(stdout);
+            exit(0);
+        }
+        if (strncmp(a, "--", 2)) {
+            fprintf(stderr, "pendulumd serve: unexpected argument '%s'\n", a);
+            return -1;
+        }
+        const char *eq = strchr(a, '=');
+        char name[64];
+        const char *val;
+        if (eq) {
+            snprintf(name, sizeof name, "%.*s", (int)(eq - a - 2), a + 2);
+            val = eq + 1;
+        } else {
+            snprintf(name, sizeof name, "%s", a + 2);
+            if (i + 1 >= argc) {
+                fprintf(stderr, "pendulumd serve: --%s needs a value\n", name);
+                return -1;
+            }
+            val = argv[++i];
+        }
+        if (serve_set(c, name, val)) return -1;
+    }
+    return 0;
+}
+
+/* The first line of the token file, without surrounding blanks. */
+static char *serve_read_token(const serve_app *app, const char *path)
+{
+    char buf[1024], q[300];
+    struct stat st;
+    FILE *f = fopen(path, "r");
+    if (!f) {
+        fprintf(stderr, "pendulumd serve: cannot read --api-token-file %s: %s\n", path,
+                strerror(errno));
+        return NULL;
+    }
+    if (!fstat(fileno(f), &st) && (st.st_mode & 077))
+        log_event(&app->log, LOG_WARN, "token_file_permissions",
+                  "path=%s mode=%03o hint=\"chmod 600\"", log_quote(q, sizeof q, path),
+                  (unsigned)(st.st_mode & 0777));
+    char *line = fgets(buf, sizeof buf, f);
+    fclose(f);
+    char *s = line ? line : buf;
+    if (!line) buf[0] = '\0';
+    while (*s == ' ' || *s == '\t') s++;
+    size_t n = strlen(s);
+    while (n && (s[n - 1] == '\n' || s[n - 1] == '\r' || s[n - 1] == ' ' || s[n - 1] == '\t'))
+        s[--n] = '\0';
+    if (n < 16) {
+        fprintf(stderr, "pendulumd serve: the token in %s must have at least 16 characters\n", path);
+        return NULL;
+    }
+    return strdup(s);
+}
+
+/* ---- start and stop --------------------------------------------------------- */
+
+static int serve_open_db(serve_app *app)
+{
+    char err[512], q[600], path[600];
+    int from = 0, to = 0;
+    store *s = store_open(app->cfg.db, err, sizeof err);
+    if (!s || store_migrate(s, &from, &to, err, sizeof err)) {
+        store_close(s);
+        log_event(&app->log, LOG_ERROR, "db_open_failed", "db=%s message=%s",
+                  log_quote(path, sizeof path, app->cfg.db), log_quote(q, sizeof q, err));
+        fprintf(stderr, "pendulumd serve: %s\n", err);
+        return -1;
+    }
+    store_close(s);
+    log_event(&app->log, LOG_INFO, "db_open", "db=%s schema_from=%d schema_to=%d",
+              log_quote(path, sizeof path, app->cfg.db), from, to);
+    app->pool = store_pool_open(app->cfg.db, app->cfg.pool, err, sizeof err);
+    if (!app->pool) {
+        fprintf(stderr, "pendulumd serve: %s\n", err);
+        return -1;
+    }
+    return 0;
+}
+
+static metrics *serve_metrics_new(const char **methods, const char **patterns)
+{
+    for (int i = 0; i < SERVE_NROUTES; i++) {
+        methods[i] = serve_routes[i].method;
+        patterns[i] = serve_routes[i].pattern;
+    }
+    return metrics_new(SERVE_NROUTES, methods, patterns);
+}
+
+/* Wait for SIGTERM or SIGINT; returns the signal. */
+static int serve_wait_signal(const sigset_t *set)
+{
+    int sig = 0;
+    while (sigwait(set, &sig) != 0) {
+    }
+    return sig;
+}
+
+static void serve_drain(serve_app *app, http_server *http)
+{
+    struct timespec t0, now, tick = {0, 10 * 1000 * 1000};
+    atomic_store(&app->draining, 1);
+    http_drain(http);
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    do {
+        if (http_inflight(http) == 0) break;
+        nanosleep(&tick, NULL);
+        clock_gettime(CLOCK_MONOTONIC, &now);
+    } while (now.tv_sec - t0.tv_sec < SERVE_DRAIN_S);
+    log_event(&app->log, LOG_INFO, "drained", "inflight=%d", http_inflight(http));
+}
+
+static int serve_run(serve_app *app, const char *token)
+{
+    const char *methods[SERVE_NROUTES], *patterns[SERVE_NROUTES];
+    char err[512];
+    sigset_t set;
+    http_server *http = NULL;
+    int status = 1;
+    sigemptyset(&set);
+    sigaddset(&set, SIGTERM);
+    sigaddset(&set, SIGINT);
+    pthread_sigmask(SIG_BLOCK, &set, NULL); /* inherited by every thread started below */
+    signal(SIGPIPE, SIG_IGN);
+    if (!(app->metrics = serve_metrics_new(methods, patterns)) || serve_open_db(app)) goto out;
+    http_config hc = {.listen = app->cfg.listen, .max_body = app->cfg.max_body,
+                      .timeout_s = app->cfg.timeout_s, .max_conns = app->cfg.max_conns,
+                      .max_conns_per_ip = app->cfg.max_conns_per_ip, .token = token,
+                      .routes = serve_routes, .nroutes = SERVE_NROUTES, .app = app,
+                      .log = &app->log, .metrics = app->metrics};
+    if (!(http = http_start(&hc, err, sizeof err))) {
+        fprintf(stderr, "pendulumd serve: %s\n", err);
+        log_event(&app->log, LOG_ERROR, "listen_failed", "listen=%s", app->cfg.listen);
+        goto out;
+    }
+    log_event(&app->log, LOG_INFO, "listening",
+              "listen=%s pid=%ld workers=%d blas_threads=%d auth=%s max_body=%zu",
+              app->cfg.listen, (long)getpid(), app->cfg.workers, app->cfg.blas_threads,
+              token ? "bearer" : "none", app->cfg.max_body);
+    int sig = serve_wait_signal(&set);
+    log_event(&app->log, LOG_INFO, "shutdown", "signal=%s", sig == SIGTERM ? "TERM" : "INT");
+    serve_drain(app, http);
+    status = 0;
+out:
+    http_stop(http);
+    store_pool_close(app->pool);
+    metrics_free(app->metrics);
+    log_event(&app->log, LOG_INFO, "stopped", "status=%d", status);
+    return status;
+}
+
+int serve_main(int argc, char **argv)
+{
+    serve_app app;
+    memset(&app, 0, sizeof app);
+    if (serve_parse_args(argc, argv, &app.cfg)) return 2;
+    app.log.min = app.cfg.level;
+    app.log.fd = 2;
+    spec_limits_default(&app.limits);
+    app.limits.max_points = app.cfg.max_points;
+    char *token = NULL;
+    if (app.cfg.token_file && !(token = serve_read_token(&app, app.cfg.token_file))) return 1;
+    int status = serve_run(&app, token);
+    free(token);
+    return status;
+}

@@ -1,0 +1,65 @@
+/*
+** serve.h: `pendulumd serve`, the daemon: configuration from flags and
+** environment variables, start-up (database, migrations, workers, HTTP),
+** and the orderly shutdown on SIGTERM/SIGINT (stop accepting, finish the
+** requests in flight, checkpoint the running jobs, close the database).
+**
+** serve_app is the state every handler sees (req->app): created and owned
+** by serve_main, alive for the whole life of the HTTP server.
+*/
+#ifndef SERVE_H
+#define SERVE_H
+
+#include <stdatomic.h>
+#include <stddef.h>
+
+#include "http.h"
+#include "log.h"
+#include "metrics.h"
+#include "spec.h"
+#include "store.h"
+
+struct jobs;
+struct cache;
+
+typedef struct serve_config {
+    const char *listen;         /* --listen, PENDULUMD_LISTEN */
+    const char *db;             /* --db, PENDULUMD_DB */
+    int workers;                /* --workers: training threads */
+    int blas_threads;           /* --blas-threads: OpenBLAS threads per training job */
+    size_t max_body;            /* --max-body: bytes */
+    size_t max_points;          /* --max-points */
+    const char *token_file;     /* --api-token-file */
+    log_level level;            /* --log-level */
+    unsigned timeout_s;         /* --conn-timeout */
+    unsigned max_conns;         /* --max-conns */
+    unsigned max_conns_per_ip;  /* --max-conns-per-ip */
+    double checkpoint_s;        /* --checkpoint-interval */
+    int pool;                   /* --db-pool: SQLite connections for requests */
+} serve_config;
+
+typedef struct serve_app {
+    serve_config cfg;
+    logger log;
+    spec_limits limits;
+    store_pool *pool;
+    metrics *metrics;
+    struct jobs *jobs;
+    struct cache *cache;
+    atomic_int draining;        /* set at shutdown: /readyz answers 503 */
+} serve_app;
+
+/* Answer a failed store call: 404 (what names the resource), 409, 503
+** with Retry-After on SQLITE_BUSY, 500 (logged) otherwise. s may be NULL. */
+void serve_store_error(serve_app *app, http_response *res, store_rc rc, const char *what,
+                       const store *s);
+
+/* The problem document of a failed spec_load / spec_parse_*: 400 for
+** SPEC_MALFORMED, 422 for SPEC_INVALID. */
+void serve_spec_error(http_response *res, spec_status st, const spec_errors *err);
+
+/* `pendulumd serve` with its argv (argv[0] = "serve"). Returns the exit
+** status: 0 after a clean shutdown, 1 when start-up failed, 2 on usage. */
+int serve_main(int argc, char **argv);
+
+#endif

@@ -1,0 +1,605 @@
+/*
+** store.c: SQLite storage for the daemon (see store.h).
+**
+** Statements are prepared once per connection, on first use, and kept in a
+** table indexed by an enum, so that a request never pays for parsing SQL.
+** Writes that must see a consistent state (delete with its reference check)
+** run in BEGIN IMMEDIATE transactions: a deferred transaction that later
+** tries to write can fail with SQLITE_BUSY without the busy handler ever
+** running, which is exactly the "database is locked" error clients must
+** never see.
+*/
+#include "store.h"
+
+#include <errno.h>
+#include <pthread.h>
+#include <sqlite3.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/random.h>
+#include <sys/stat.h>
+#include <sys/time.h>
+#include <time.h>
+
+#include "embed.h"
+
+#define STORE_BUSY_MS 10000
+
+enum {
+    ST_SIM_INSERT,
+    ST_SIM_BY_REQUEST,
+    ST_SIM_GET,
+    ST_SIM_GET_SUMMARY,
+    ST_SIM_LIST,
+    ST_SIM_LIST_BEFORE,
+    ST_SIM_DELETE,
+    ST_SIM_MODELS,
+    ST_SIM_MODEL_COUNT,
+    ST_SIM_DELETE_MODELS,
+    ST_USER_VERSION,
+    ST_BEGIN,
+    ST_COMMIT,
+    ST_ROLLBACK,
+    ST_COUNT_SIMS,
+    ST_COUNT_MODELS,
+    ST__N
+};
+
+#define SIM_COLS "seq, id, created_at, coalesce(request_id, ''), spec, status, n_points, stats, " \
+                 "energy, seconds"
+
+static const char *const store_sql[ST__N] = {
+    [ST_SIM_INSERT] = "INSERT INTO simulations (id, created_at, request_id, spec, status, n_points,"
+                      " stats, energy, seconds, t, x, theta, v, omega, energy_values)"
+                      " VALUES (?1, ?2, nullif(?3, ''), ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12,"
+                      " ?13, ?14, ?15)",
+    [ST_SIM_BY_REQUEST] = "SELECT id FROM simulations WHERE request_id = ?1",
+    [ST_SIM_GET] = "SELECT " SIM_COLS ", t, x, theta, v, omega, energy_values"
+                   " FROM simulations WHERE id = ?1",
+    [ST_SIM_GET_SUMMARY] = "SELECT " SIM_COLS " FROM simulations WHERE id = ?1",
+    [ST_SIM_LIST] = "SELECT " SIM_COLS " FROM simulations ORDER BY seq DESC LIMIT ?1",
+    [ST_SIM_LIST_BEFORE] = "SELECT " SIM_COLS " FROM simulations WHERE seq < ?2"
+                           " ORDER BY seq DESC LIMIT ?1",
+    [ST_SIM_DELETE] = "DELETE FROM simulations WHERE id = ?1",
+    [ST_SIM_MODELS] = "SELECT id FROM models WHERE simulation_id = ?1 ORDER BY seq LIMIT ?2",
+    [ST_SIM_MODEL_COUNT] = "SELECT count(*) FROM models WHERE simulation_id = ?1",
+    [ST_SIM_DELETE_MODELS] = "DELETE FROM models WHERE simulation_id = ?1",
+    [ST_USER_VERSION] = "PRAGMA user_version",
+    [ST_BEGIN] = "BEGIN IMMEDIATE",
+    [ST_COMMIT] = "COMMIT",
+    [ST_ROLLBACK] = "ROLLBACK",
+    [ST_COUNT_SIMS] = "SELECT count(*) FROM simulations",
+    [ST_COUNT_MODELS] = "SELECT count(*) FROM models",
+};
+
+struct store {
+    sqlite3 *db;
+    sqlite3_stmt *st[ST__N];
+    char err[256];
+};
+
+/* ---- connection ---------------------------------------------------------- */
+
+const char *store_errmsg(const store *s)
+{
+    return s->err;
+}
+
+static store_rc store_fail(store *s, int rc)
+{
+    snprintf(s->err, sizeof s->err, "%s", sqlite3_errmsg(s->db));
+    if (rc == SQLITE_BUSY || rc == SQLITE_LOCKED) return STORE_BUSY;
+    if ((rc & 0xff) == SQLITE_CONSTRAINT) return STORE_CONFLICT;
+    return STORE_ERROR;
+}
+
+/* mkdir -p of the folder holding path. */
+static int store_make_parent(const char *path)
+{
+    char dir[4096];
+    snprintf(dir, sizeof dir, "%s", path);
+    char *slash = strrchr(dir, '/');
+    if (!slash || slash == dir) return 0;
+    *slash = '\0';
+    for (char *p = dir + 1; *p; p++) {
+        if (*p != '/') continue;
+        *p = '\0';
+        if (mkdir(dir, 0755) && errno != EEXIST) return -1;
+        *p = '/';
+    }
+    if (mkdir(dir, 0755) && errno != EEXIST) return -1;
+    return 0;
+}
+
+store *store_open(const char *path, char *err, size_t errsize)
+{
+    store *s = calloc(1, sizeof *s);
+    if (!s) {
+        snprintf(err, errsize, "out of memory");
+        return NULL;
+    }
+    if (store_make_parent(path)) {
+        snprintf(err, errsize, "cannot create the folder of %s: %s", path, strerror(errno));
+        free(s);
+        return NULL;
+    }
+    int rc = sqlite3_open_v2(path, &s->db,
+                             SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, NULL);
+    if (rc == SQLITE_OK) {
+        sqlite3_busy_timeout(s->db, STORE_BUSY_MS);
+        sqlite3_extended_result_codes(s->db, 1);
+        rc = sqlite3_exec(s->db, "PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL;"
+                          " PRAGMA foreign_keys = ON;", NULL, NULL, NULL);
+    }
+    if (rc != SQLITE_OK) {
+        snprintf(err, errsize, "cannot open %s: %s", path,
+                 s->db ? sqlite3_errmsg(s->db) : sqlite3_errstr(rc));
+        sqlite3_close(s->db);
+        free(s);
+        return NULL;
+    }
+    return s;
+}
+
+void store_close(store *s)
+{
+    if (!s) return;
+    for (int i = 0; i < ST__N; i++) sqlite3_finalize(s->st[i]);
+    sqlite3_close(s->db);
+    free(s);
+}
+
+/* The prepared statement k, reset and unbound, or NULL (s->err says why). */
+static sqlite3_stmt *store_stmt(store *s, int k)
+{
+    if (!s->st[k]) {
+        int rc = sqlite3_prepare_v3(s->db, store_sql[k], -1, SQLITE_PREPARE_PERSISTENT, &s->st[k],
+                                    NULL);
+        if (rc != SQLITE_OK) {
+            snprintf(s->err, sizeof s->err, "prepare: %s", sqlite3_errmsg(s->db));
+            return NULL;
+        }
+    }
+    sqlite3_reset(s->st[k]);
+    sqlite3_clear_bindings(s->st[k]);
+    return s->st[k];
+}
+
+/* Run a statement that returns no rows. */
+static store_rc store_exec(store *s, sqlite3_stmt *st)
+{
+    if (!st) return STORE_ERROR;
+    int rc = sqlite3_step(st);
+    store_rc r = (rc == SQLITE_DONE || rc == SQLITE_ROW) ? STORE_OK : store_fail(s, rc);
+    sqlite3_reset(st);
+    return r;
+}
+
+static store_rc store_begin(store *s)
+{
+    return store_exec(s, store_stmt(s, ST_BEGIN));
+}
+
+static store_rc store_end(store *s, store_rc r)
+{
+    if (r == STORE_OK) {
+        r = store_exec(s, store_stmt(s, ST_COMMIT));
+        if (r == STORE_OK) return r;
+    }
+    if (!sqlite3_get_autocommit(s->db)) store_exec(s, store_stmt(s, ST_ROLLBACK));
+    return r;
+}
+
+/* ---- migrations ------------------------------------------------------------ */
+
+/* The embedded migration number n ("migrations/NNNN_name.sql"), or NULL. */
+static const embed_file *store_migration(int n)
+{
+    char prefix[32];
+    snprintf(prefix, sizeof prefix, "migrations/%04d_", n);
+    for (size_t i = 0; i < embed_count; i++) {
+        const char *name = embed_files[i].name;
+        size_t len = strlen(name);
+        if (!strncmp(name, prefix, strlen(prefix)) && len > 4 && !strcmp(name + len - 4, ".sql"))
+            return &embed_files[i];
+    }
+    return NULL;
+}
+
+int store_latest_version(void)
+{
+    int n = 0;
+    while (store_migration(n + 1)) n++;
+    return n;
+}
+
+static int store_user_version(store *s, int *v)
+{
+    sqlite3_stmt *st = store_stmt(s, ST_USER_VERSION);
+    if (!st || sqlite3_step(st) != SQLITE_ROW) return -1;
+    *v = sqlite3_column_int(st, 0);
+    sqlite3_reset(st);
+    return 0;
+}
+
+int store_migrate(store *s, int *from, int *to, char *err, size_t errsize)
+{
+    int latest = store_latest_version(), v = 0;
+    char *msg = NULL, sql[64];
+    if (store_begin(s) != STORE_OK || store_user_version(s, &v)) {
+        snprintf(err, errsize, "cannot read the schema version: %s", sqlite3_errmsg(s->db));
+        store_end(s, STORE_ERROR);
+        return -1;
+    }
+    if (from) *from = v;
+    if (to) *to = v;
+    if (v > latest) {
+        snprintf(err, errsize, "the database has schema version %d but this binary knows only "
+                 "versions up to %d: it was written by a newer pendulumd; upgrade the binary "
+                 "or restore a backup", v, latest);
+        store_end(s, STORE_ERROR);
+        return -1;
+    }
+    for (int n = v + 1; n <= latest; n++) {
+        const embed_file *f = store_migration(n);
+        if (sqlite3_exec(s->db, (const char *)f->data, NULL, NULL, &msg) != SQLITE_OK) {
+            snprintf(err, errsize, "migration %s failed: %s", f->name, msg ? msg : "?");
+            sqlite3_free(msg);
+            store_end(s, STORE_ERROR);
+            return -1;
+        }
+    }
+    snprintf(sql, sizeof sql, "PRAGMA user_version = %d", latest);
+    if (sqlite3_exec(s->db, sql, NULL, NULL, NULL) != SQLITE_OK || store_end(s, STORE_OK)) {
+        snprintf(err, errsize, "cannot commit the migrations: %s", sqlite3_errmsg(s->db));
+        store_end(s, STORE_ERROR);
+        return -1;
+    }
+    if (to) *to = latest;
+    return 0;
+}
+
+int store_ping(store *s)
+{
+    int v;
+    return (store_user_version(s, &v) == 0 && v == store_latest_version()) ? 0 : -1;
+}
+
+/* ---- ids and times --------------------------------------------------------- */
+
+void store_new_id(const char *prefix, char *id)
+{
+    unsigned char r[10];
+    size_t got = 0;
+    while (got < sizeof r) {
+        ssize_t n = getrandom(r + got, sizeof r - got, 0);
+        if (n > 0) got += (size_t)n;
+        else if (errno != EINTR) break;
+    }
+    if (got < sizeof r) { /* no entropy source: time and address still make it unique enough */
+        struct timeval tv;
+        gettimeofday(&tv, NULL);
+        uint64_t x = ((uint64_t)tv.tv_sec * 1000000u + (uint64_t)tv.tv_usec) ^ (uintptr_t)id;
+        memcpy(r, &x, 8);
+    }
+    int o = snprintf(id, STORE_ID_MAX, "%s_", prefix);
+    for (size_t i = 0; i < sizeof r && o + 2 < STORE_ID_MAX; i++)
+        o += snprintf(id + o, (size_t)(STORE_ID_MAX - o), "%02x", r[i]);
+}
+
+void store_now(char *buf)
+{
+    struct timeval tv;
+    struct tm tm;
+    gettimeofday(&tv, NULL);
+    gmtime_r(&tv.tv_sec, &tm);
+    size_t n = strftime(buf, STORE_TIME_MAX, "%Y-%m-%dT%H:%M:%S", &tm);
+    snprintf(buf + n, STORE_TIME_MAX - n, ".%03dZ", (int)(tv.tv_usec / 1000) % 1000);
+}
+
+/* ---- float64 arrays as little-endian BLOBs --------------------------------- */
+
+static unsigned char *store_pack(const double *v, size_t n)
+{
+    unsigned char *b = malloc(n ? n * 8 : 1);
+    for (size_t i = 0; b && i < n; i++) {
+        uint64_t u;
+        memcpy(&u, &v[i], 8);
+        for (int k = 0; k < 8; k++) b[i * 8 + (size_t)k] = (unsigned char)(u >> (8 * k));
+    }
+    return b;
+}
+
+/* Column col as n doubles into out; -1 when its size is not n * 8. */
+static int store_unpack(sqlite3_stmt *st, int col, double *out, size_t n)
+{
+    const unsigned char *b = sqlite3_column_blob(st, col);
+    if ((size_t)sqlite3_column_bytes(st, col) != n * 8 || (n && !b)) return -1;
+    for (size_t i = 0; i < n; i++) {
+        uint64_t u = 0;
+        for (int k = 0; k < 8; k++) u |= (uint64_t)b[i * 8 + (size_t)k] << (8 * k);
+        memcpy(&out[i], &u, 8);
+    }
+    return 0;
+}
+
+static int store_bind_doubles(sqlite3_stmt *st, int idx, const double *v, size_t n)
+{
+    unsigned char *b = store_pack(v, n);
+    if (!b) return SQLITE_NOMEM;
+    return sqlite3_bind_blob64(st, idx, b, (sqlite3_uint64)n * 8, free);
+}
+
+static char *store_text_dup(sqlite3_stmt *st, int col)
+{
+    const unsigned char *t = sqlite3_column_text(st, col);
+    return strdup(t ? (const char *)t : "");
+}
+
+static void store_copy_text(sqlite3_stmt *st, int col, char *dst, size_t size)
+{
+    const unsigned char *t = sqlite3_column_text(st, col);
+    snprintf(dst, size, "%s", t ? (const char *)t : "");
+}
+
+/* ---- pool -------------------------------------------------------------------- */
+
+struct store_pool {
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+    int n, free_n;
+    store **all, **free_list;
+};
+
+store_pool *store_pool_open(const char *path, int n, char *err, size_t errsize)
+{
+    store_pool *p = calloc(1, sizeof *p);
+    if (!p || !(p->all = calloc((size_t)n, sizeof *p->all)) ||
+        !(p->free_list = calloc((size_t)n, sizeof *p->free_list))) {
+        snprintf(err, errsize, "out of memory");
+        if (p) free(p->all);
+        free(p);
+        return NULL;
+    }
+    pthread_mutex_init(&p->mu, NULL);
+    pthread_cond_init(&p->cv, NULL);
+    for (int i = 0; i < n; i++) {
+        if (!(p->all[i] = store_open(path, err, errsize))) {
+            store_pool_close(p);
+            return NULL;
+        }
+        p->free_list[p->free_n++] = p->all[i];
+        p->n++;
+    }
+    return p;
+}
+
+void store_pool_close(store_pool *p)
+{
+    if (!p) return;
+    for (int i = 0; i < p->n; i++) store_close(p->all[i]);
+    pthread_mutex_destroy(&p->mu);
+    pthread_cond_destroy(&p->cv);
+    free(p->all);
+    free(p->free_list);
+    free(p);
+}
+
+store *store_pool_get(store_pool *p)
+{
+    pthread_mutex_lock(&p->mu);
+    while (p->free_n == 0) pthread_cond_wait(&p->cv, &p->mu);
+    store *s = p->free_list[--p->free_n];
+    pthread_mutex_unlock(&p->mu);
+    return s;
+}
+
+void store_pool_put(store_pool *p, store *s)
+{
+    pthread_mutex_lock(&p->mu);
+    p->free_list[p->free_n++] = s;
+    pthread_cond_signal(&p->cv);
+    pthread_mutex_unlock(&p->mu);
+}
+
+/* ---- simulations ----------------------------------------------------------- */
+
+void store_sim_free(store_sim *r)
+{
+    free(r->spec_json);
+    free(r->stats_json);
+    free(r->t);
+    free(r->y);
+    free(r->e);
+    r->spec_json = r->stats_json = NULL;
+    r->t = r->y = r->e = NULL;
+}
+
+store_rc store_sim_insert(store *s, store_sim *r)
+{
+    sqlite3_stmt *st = store_stmt(s, ST_SIM_INSERT);
+    if (!st) return STORE_ERROR;
+    store_new_id("sim", r->id);
+    store_now(r->created_at);
+    size_t n = r->n;
+    int rc = sqlite3_bind_text(st, 1, r->id, -1, SQLITE_TRANSIENT);
+    rc |= sqlite3_bind_text(st, 2, r->created_at, -1, SQLITE_TRANSIENT);
+    rc |= sqlite3_bind_text(st, 3, r->request_id, -1, SQLITE_TRANSIENT);
+    rc |= sqlite3_bind_text(st, 4, r->spec_json, -1, SQLITE_TRANSIENT);
+    rc |= sqlite3_bind_int(st, 5, r->status);
+    rc |= sqlite3_bind_int64(st, 6, (sqlite3_int64)n);
+    rc |= sqlite3_bind_text(st, 7, r->stats_json, -1, SQLITE_TRANSIENT);
+    rc |= store_bind_doubles(st, 8, r->energy, 3);
+    rc |= sqlite3_bind_double(st, 9, r->seconds);
+    rc |= store_bind_doubles(st, 10, r->t, n);
+    for (int c = 0; c < 4; c++) rc |= store_bind_doubles(st, 11 + c, r->y + (size_t)c * n, n);
+    rc |= store_bind_doubles(st, 15, r->e, n);
+    if (rc != SQLITE_OK) {
+        snprintf(s->err, sizeof s->err, "cannot bind the simulation: out of memory");
+        return STORE_ERROR;
+    }
+    store_rc res = store_exec(s, st);
+    sqlite3_clear_bindings(st); /* release the BLOB copies now */
+    if (res == STORE_CONFLICT && r->request_id[0])
+        return store_sim_by_request(s, r->request_id, r->id) == STORE_OK ? STORE_CONFLICT
+                                                                           : STORE_ERROR;
+    if (res == STORE_OK) r->seq = sqlite3_last_insert_rowid(s->db);
+    return res;
+}
+
+store_rc store_sim_by_request(store *s, const char *request_id, char *id)
+{
+    sqlite3_stmt *st = store_stmt(s, ST_SIM_BY_REQUEST);
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_text(st, 1, request_id, -1, SQLITE_STATIC);
+    int rc = sqlite3_step(st);
+    store_rc r = rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : store_fail(s, rc);
+    if (r == STORE_OK) store_copy_text(st, 0, id, STORE_ID_MAX);
+    sqlite3_reset(st);
+    return r;
+}
+
+/* The SIM_COLS of the current row into *out (arrays untouched). */
+static int store_sim_row(sqlite3_stmt *st, store_sim *out)
+{
+    out->seq = sqlite3_column_int64(st, 0);
+    store_copy_text(st, 1, out->id, sizeof out->id);
+    store_copy_text(st, 2, out->created_at, sizeof out->created_at);
+    store_copy_text(st, 3, out->request_id, sizeof out->request_id);
+    out->spec_json = store_text_dup(st, 4);
+    out->status = sqlite3_column_int(st, 5);
+    out->n = (size_t)sqlite3_column_int64(st, 6);
+    out->stats_json = store_text_dup(st, 7);
+    out->seconds = sqlite3_column_double(st, 9);
+    if (!out->spec_json || !out->stats_json) return -1;
+    return store_unpack(st, 8, out->energy, 3);
+}
+
+static int store_sim_arrays(sqlite3_stmt *st, store_sim *out)
+{
+    size_t n = out->n;
+    out->t = malloc((n ? n : 1) * sizeof(double));
+    out->y = malloc((n ? 4 * n : 1) * sizeof(double));
+    out->e = malloc((n ? n : 1) * sizeof(double));
+    if (!out->t || !out->y || !out->e || store_unpack(st, 10, out->t, n)) return -1;
+    for (int c = 0; c < 4; c++)
+        if (store_unpack(st, 11 + c, out->y + (size_t)c * n, n)) return -1;
+    return store_unpack(st, 15, out->e, n);
+}
+
+store_rc store_sim_get(store *s, const char *id, int with_arrays, store_sim *out)
+{
+    sqlite3_stmt *st = store_stmt(s, with_arrays ? ST_SIM_GET : ST_SIM_GET_SUMMARY);
+    memset(out, 0, sizeof *out);
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+    int rc = sqlite3_step(st);
+    store_rc r = rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : store_fail(s, rc);
+    if (r == STORE_OK && (store_sim_row(st, out) || (with_arrays && store_sim_arrays(st, out)))) {
+        snprintf(s->err, sizeof s->err, "simulation %s: corrupt row or out of memory", id);
+        store_sim_free(out);
+        r = STORE_ERROR;
+    }
+    sqlite3_reset(st);
+    return r;
+}
+
+store_rc store_sim_list(store *s, int64_t before, int limit, store_sim *out, int *count,
+                        int *more)
+{
+    sqlite3_stmt *st = store_stmt(s, before > 0 ? ST_SIM_LIST_BEFORE : ST_SIM_LIST);
+    int rc, n = 0;
+    *count = 0;
+    *more = 0;
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_int(st, 1, limit + 1); /* one more tells whether there is a next page */
+    if (before > 0) sqlite3_bind_int64(st, 2, before);
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        if (n == limit) {
+            *more = 1;
+            break;
+        }
+        memset(&out[n], 0, sizeof out[n]);
+        if (store_sim_row(st, &out[n])) {
+            store_sim_free(&out[n]);
+            rc = SQLITE_NOMEM;
+            break;
+        }
+        n++;
+    }
+    store_rc r = (rc == SQLITE_ROW || rc == SQLITE_DONE) ? STORE_OK : store_fail(s, rc);
+    sqlite3_reset(st);
+    if (r != STORE_OK) {
+        for (int i = 0; i < n; i++) store_sim_free(&out[i]);
+        return r;
+    }
+    *count = n;
+    return STORE_OK;
+}
+
+static store_rc store_count_by_id(store *s, int k, const char *id, int64_t *n)
+{
+    sqlite3_stmt *st = store_stmt(s, k);
+    if (!st) return STORE_ERROR;
+    if (id) sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+    int rc = sqlite3_step(st);
+    store_rc r = rc == SQLITE_ROW ? STORE_OK : store_fail(s, rc);
+    if (r == STORE_OK) *n = sqlite3_column_int64(st, 0);
+    sqlite3_reset(st);
+    return r;
+}
+
+store_rc store_sim_delete(store *s, const char *id, int cascade)
+{
+    int64_t refs = 0;
+    sqlite3_stmt *st;
+    store_rc r = store_begin(s);
+    if (r != STORE_OK) return r;
+    r = store_count_by_id(s, ST_SIM_MODEL_COUNT, id, &refs);
+    if (r == STORE_OK && refs > 0) {
+        if (!cascade) {
+            snprintf(s->err, sizeof s->err, "%lld model(s) reference simulation %s",
+                     (long long)refs, id);
+            r = STORE_CONFLICT;
+        } else if ((st = store_stmt(s, ST_SIM_DELETE_MODELS))) {
+            sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+            r = store_exec(s, st);
+        } else {
+            r = STORE_ERROR;
+        }
+    }
+    if (r == STORE_OK && (st = store_stmt(s, ST_SIM_DELETE))) {
+        sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+        r = store_exec(s, st);
+        if (r == STORE_OK && sqlite3_changes(s->db) == 0) r = STORE_NOT_FOUND;
+    } else if (r == STORE_OK) {
+        r = STORE_ERROR;
+    }
+    if (r == STORE_NOT_FOUND || r == STORE_CONFLICT) {
+        store_end(s, STORE_ERROR); /* roll back; keep the reason */
+        return r;
+    }
+    return store_end(s, r);
+}
+
+store_rc store_sim_models(store *s, const char *sim_id, char (*ids)[STORE_ID_MAX], int max,
+                          int *count)
+{
+    sqlite3_stmt *st = store_stmt(s, ST_SIM_MODELS);
+    int rc, n = 0;
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_text(st, 1, sim_id, -1, SQLITE_STATIC);
+    sqlite3_bind_int(st, 2, max);
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW && n < max) store_copy_text(st, 0, ids[n++], STORE_ID_MAX);
+    store_rc r = (rc == SQLITE_ROW || rc == SQLITE_DONE) ? STORE_OK : store_fail(s, rc);
+    sqlite3_reset(st);
+    *count = n;
+    return r;
+}
+
+store_rc store_count(store *s, const char *table, int64_t *n)
+{
+    int k = !strcmp(table, "models") ? ST_COUNT_MODELS : ST_COUNT_SIMS;
+    return store_count_by_id(s, k, NULL, n);
+}
