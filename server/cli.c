@@ -75,7 +75,7 @@ static int cli_simulate_parse_args(int argc, char **argv, cli_simulate_args *a)
             exit(0);
         } else if (!strcmp(arg, "--format") && i + 1 < argc) {
             const char *f = argv[++i];
-            if (strcmp(f, "json") && strcmp(f, "csv")) {
+            if (strcmp(f, "json") != 0 && strcmp(f, "csv") != 0) {
                 fprintf(stderr, "pendulumd simulate: --format must be json or csv, got '%s'\n", f);
                 return -1;
             }

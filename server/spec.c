@@ -266,7 +266,7 @@ static int spec_parse_t_eval(const json_t *v, const spec_limits *lim, sim_spec *
                         lim->max_points);
         return -1;
     }
-    s->t_eval = malloc((n ? n : 1) * sizeof *s->t_eval);
+    s->t_eval = calloc(n ? n : 1, sizeof *s->t_eval);
     if (!s->t_eval) {
         spec_errors_add(err, "t_eval", "out of memory reading t_eval");
         return -1;

@@ -1,0 +1,101 @@
+#!/bin/sh
+# tests/cli/run.sh BUILD_DIR: drives the real `pendulumd simulate` binary:
+# output formats, exit codes, and the message for each class of bad spec.
+set -u
+BIN="$1/pendulumd"
+TMP=$(mktemp -d)
+trap 'rm -rf "$TMP"' EXIT
+pass=0 fail=0
+
+ok() { pass=$((pass + 1)); echo "ok   $1"; }
+bad() { fail=$((fail + 1)); echo "FAIL $1: $2"; }
+
+# expect NAME WANT_EXIT SPEC [ARGS...]: run simulate on SPEC (stdin), check the exit code.
+expect() {
+    name=$1 want=$2 spec=$3; shift 3
+    printf '%s' "$spec" | "$BIN" simulate "$@" > "$TMP/out" 2> "$TMP/err"
+    got=$?
+    if [ "$got" -ne "$want" ]; then bad "$name" "exit $got, want $want; stderr: $(cat "$TMP/err")"; return 1; fi
+    return 0
+}
+
+# refuse NAME SPEC TEXT [ARGS...]: exit 2 and stderr contains TEXT (the field name).
+refuse() {
+    rname=$1 rspec=$2 rtext=$3; shift 3
+    expect "$rname" 2 "$rspec" "$@" || return 0
+    if grep -qF -- "$rtext" "$TMP/err"; then ok "$rname"; else bad "$rname" "stderr lacks '$rtext': $(cat "$TMP/err")"; fi
+}
+
+BASE='"t_span":[0,10]'
+CASE4='{"y0":{"x":0.3,"theta":1.0,"v":0,"omega":0},"t_span":[0,10],"n_points":1001,"method":"dopri5","rtol":1e-9,"atol":1e-12}'
+
+# --- valid specs --------------------------------------------------------------
+if expect json_result 0 "$CASE4"; then
+    if /usr/bin/python3 - "$TMP/out" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["status"] == "success", d["status"]
+assert len(d["t"]) == 1001 and d["t"][0] == 0.0 and d["t"][-1] == 10.0
+assert set(d["y"]) == {"x", "theta", "v", "omega"}
+assert all(len(d["y"][k]) == 1001 for k in d["y"])
+assert d["y"]["x"][0] == 0.3 and d["y"]["theta"][0] == 1.0
+assert d["energy"]["max_rel_drift"] < 1e-8
+assert d["stats"]["nfev"] > 0 and d["stats"]["naccept"] > 0
+assert d["spec"]["method"] == "dopri5" and d["nonfinite"] == 0
+PY
+    then ok json_result; else bad json_result "document check failed"; fi
+fi
+
+if expect csv_result 0 '{"y0":[0.5,2,0,0],"t_span":[0,1],"n_points":11}' --format csv; then
+    lines=$(wc -l < "$TMP/out"); head=$(head -n 1 "$TMP/out")
+    if [ "$lines" -eq 12 ] && [ "$head" = "t,x,theta,v,omega,energy" ]; then ok csv_result
+    else bad csv_result "lines=$lines header=$head"; fi
+fi
+
+printf '%s' "$CASE4" > "$TMP/spec.json"
+if "$BIN" simulate "$TMP/spec.json" > "$TMP/a" && printf '%s' "$CASE4" | "$BIN" simulate - > "$TMP/b" &&
+    cmp -s "$TMP/a" "$TMP/b"; then ok file_and_stdin_agree; else bad file_and_stdin_agree "outputs differ"; fi
+
+for m in dopri5 rkf45 dop853; do
+    if expect "method_$m" 0 "{\"y0\":[0.1,0.2,0,0],$BASE,\"method\":\"$m\",\"n_points\":3}" &&
+        grep -q "\"method\":\"$m\"" "$TMP/out"; then ok "method_$m"; fi
+done
+
+expect integers_as_reals 0 "{\"y0\":[0,1,0,0],\"t_span\":[0.0,10.0],\"n_points\":1001.0,\"params\":{\"M\":1,\"m\":0.5}}" && ok integers_as_reals
+expect t_eval_given 0 "{\"y0\":[0,1,0,0],$BASE,\"t_eval\":[0,0.5,9.75]}" && grep -q '"t":\[0.0,0.5,9.75\]' "$TMP/out" && ok t_eval_given
+
+if expect step_limit_exit_1 1 "{\"y0\":[0.3,1,0,0],$BASE,\"max_steps\":5}" &&
+    grep -q '"status":"step_limit"' "$TMP/out" && grep -q "step_limit" "$TMP/err"; then ok step_limit_exit_1; fi
+
+"$BIN" simulate --help > "$TMP/out" 2>&1 && grep -q "usage" "$TMP/out" && ok help || bad help "no usage text"
+"$BIN" simulate --bogus < /dev/null > /dev/null 2> "$TMP/err"; [ $? -eq 2 ] && grep -q "unknown option" "$TMP/err" && ok unknown_option || bad unknown_option "exit/message"
+"$BIN" simulate /nonexistent.json > /dev/null 2> "$TMP/err"; [ $? -eq 2 ] && grep -q "cannot open" "$TMP/err" && ok missing_file || bad missing_file "exit/message"
+
+# --- bad specs: exit 2, message names the field -------------------------------
+refuse malformed_json '{"y0": [1,2' "malformed JSON"
+refuse not_an_object '[1,2,3]' "must be a JSON object"
+refuse duplicate_key "{\"y0\":[0,1,0,0],\"y0\":[0,1,0,0],$BASE}" "duplicate"
+refuse unknown_key "{\"y0\":[0,1,0,0],$BASE,\"tolerance\":1}" "unknown field tolerance"
+refuse unknown_param "{\"y0\":[0,1,0,0],$BASE,\"params\":{\"mass\":1}}" "params.mass"
+refuse unknown_method "{\"y0\":[0,1,0,0],$BASE,\"method\":\"rk4\"}" "method must be one of"
+refuse missing_y0 "{$BASE}" "y0 is required"
+refuse missing_t_span '{"y0":[0,1,0,0]}' "t_span is required"
+refuse missing_component "{\"y0\":{\"x\":0,\"theta\":1,\"v\":0},$BASE}" "y0.omega is required"
+refuse non_numeric_param "{\"y0\":[0,1,0,0],$BASE,\"params\":{\"M\":\"heavy\"}}" "params.M must be a number"
+refuse nan_token "{\"y0\":[0,NaN,0,0],$BASE}" "y0[1] must be a finite number, got NaN"
+refuse infinity_token "{\"y0\":[0,1,0,0],$BASE,\"params\":{\"k1\":-Infinity}}" "params.k1 must be a finite number"
+refuse negative_mass "{\"y0\":[0,1,0,0],$BASE,\"params\":{\"M\":-1}}" "params.M must be a finite number greater than 0"
+refuse reversed_span '{"y0":[0,1,0,0],"t_span":[10,0]}' "t_span must be increasing"
+refuse empty_span '{"y0":[0,1,0,0],"t_span":[1,1]}' "t_span must be increasing"
+refuse too_many_points "{\"y0\":[0,1,0,0],$BASE,\"n_points\":1000000}" "n_points must be between 1 and 100000"
+refuse too_many_points_flag "{\"y0\":[0,1,0,0],$BASE,\"n_points\":101}" "n_points must be between 1 and 100" --max-points 100
+refuse fractional_points "{\"y0\":[0,1,0,0],$BASE,\"n_points\":10.5}" "n_points must be a whole number"
+refuse both_grids "{\"y0\":[0,1,0,0],$BASE,\"n_points\":3,\"t_eval\":[0,1]}" "either n_points or t_eval"
+refuse t_eval_order "{\"y0\":[0,1,0,0],$BASE,\"t_eval\":[0,2,1]}" "t_eval must be strictly increasing"
+refuse t_eval_outside "{\"y0\":[0,1,0,0],$BASE,\"t_eval\":[0,11]}" "t_eval must lie within t_span"
+refuse rtol_range "{\"y0\":[0,1,0,0],$BASE,\"rtol\":0}" "rtol must be in"
+refuse atol_negative "{\"y0\":[0,1,0,0],$BASE,\"atol\":-1}" "atol must be >= 0"
+refuse bad_format '{}' "--format must be json or csv" --format xml
+
+echo "cli: $pass passed, $fail failed"
+[ "$fail" -eq 0 ]
