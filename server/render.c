@@ -44,13 +44,13 @@ json_t *render_sim_spec(const sim_spec *s)
     return spec;
 }
 
-static json_t *render_columns(const sim_result *r, size_t *nonfinite)
+json_t *render_columns(const double *y, size_t n, size_t *nonfinite)
 {
-    json_t *y = json_object();
-    for (int c = 0; y && c < PENDULUM_DIM; c++)
-        json_object_set_new(y, pendulum_state_names[c],
-                            render_array(r->y + (size_t)c * r->n, r->n, nonfinite));
-    return y;
+    json_t *cols = json_object();
+    for (int c = 0; cols && c < PENDULUM_DIM; c++)
+        json_object_set_new(cols, pendulum_state_names[c],
+                            render_array(y + (size_t)c * n, n, nonfinite));
+    return cols;
 }
 
 json_t *render_sim_result(const sim_spec *s, const sim_result *r, int with_arrays)
@@ -69,7 +69,7 @@ json_t *render_sim_result(const sim_spec *s, const sim_result *r, int with_array
     json_object_set_new(doc, "n_points", json_integer((json_int_t)r->n));
     if (with_arrays) {
         json_object_set_new(doc, "t", render_array(r->t, r->n, &nonfinite));
-        json_object_set_new(doc, "y", render_columns(r, &nonfinite));
+        json_object_set_new(doc, "y", render_columns(r->y, r->n, &nonfinite));
         json_object_set_new(energy, "values", render_array(r->energy, r->n, &nonfinite));
     }
     json_object_set_new(doc, "energy", energy);
@@ -87,14 +87,21 @@ static int render_csv_cell(FILE *out, double v, const char *sep)
     return fputs(sep, out) < 0 ? -1 : 0;
 }
 
-int render_sim_csv(const sim_result *r, FILE *out)
+int render_trajectory_csv(const double *t, const double *y, const double *energy, size_t n,
+                          FILE *out)
 {
-    if (fputs("t,x,theta,v,omega,energy\n", out) < 0) return -1;
-    for (size_t k = 0; k < r->n; k++) {
-        int bad = render_csv_cell(out, r->t[k], ",");
-        for (int c = 0; c < PENDULUM_DIM; c++) bad |= render_csv_cell(out, r->y[(size_t)c * r->n + k], ",");
-        bad |= render_csv_cell(out, r->energy[k], "\n");
+    if (fputs(energy ? "t,x,theta,v,omega,energy\n" : "t,x,theta,v,omega\n", out) < 0) return -1;
+    for (size_t k = 0; k < n; k++) {
+        int bad = render_csv_cell(out, t[k], ",");
+        for (int c = 0; c < PENDULUM_DIM; c++)
+            bad |= render_csv_cell(out, y[(size_t)c * n + k], c + 1 < PENDULUM_DIM || energy ? "," : "\n");
+        if (energy) bad |= render_csv_cell(out, energy[k], "\n");
         if (bad) return -1;
     }
     return 0;
+}
+
+int render_sim_csv(const sim_result *r, FILE *out)
+{
+    return render_trajectory_csv(r->t, r->y, r->energy, r->n, out);
 }

@@ -36,4 +36,12 @@ json_t *render_sim_result(const sim_spec *s, const sim_result *r, int with_array
 ** cells. Returns 0, or -1 on a write error. */
 int render_sim_csv(const sim_result *r, FILE *out);
 
+/* Columns {"x": [...], "theta": [...], "v": [...], "omega": [...]} of a
+** trajectory y (4 columns of n: y[c * n + k]). */
+json_t *render_columns(const double *y, size_t n, size_t *nonfinite);
+
+/* CSV "t,x,theta,v,omega" (plus ",energy" when energy is not NULL). */
+int render_trajectory_csv(const double *t, const double *y, const double *energy, size_t n,
+                          FILE *out);
+
 #endif
