@@ -1,0 +1,328 @@
+"""suite.py BUILD_DIR: end-to-end tests of `pendulumd serve` (issue 4).
+
+Every section starts its own daemon(s) on free loopback ports with a
+database in a temporary folder, so sections are independent. Results are
+one line per check and "N passed, N failed" last; the exit status is 1 when
+anything failed. No timing assertions: speed is bench/http.sh's business.
+"""
+import json
+import os
+import shutil
+import signal
+import socket
+import sqlite3
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import traceback
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from pdclient import Daemon, raw_exchange  # noqa: E402
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+BUILD = sys.argv[1] if len(sys.argv) > 1 else "build"
+BIN = os.path.abspath(os.path.join(ROOT, BUILD, "pendulumd")) if not os.path.isabs(BUILD) else os.path.join(BUILD, "pendulumd")
+TOKEN = "test-token-0123456789abcdef"
+
+passed = 0
+failed = 0
+daemons = []
+
+
+def check(name, cond, detail=""):
+    global passed, failed
+    if cond:
+        passed += 1
+        print("ok   " + name)
+    else:
+        failed += 1
+        print("FAIL %s: %s" % (name, detail))
+    return cond
+
+
+def section(fn):
+    """Run a section; an exception is one failure, daemons are stopped."""
+    try:
+        fn()
+    except Exception:
+        check(fn.__name__, False, traceback.format_exc())
+
+
+def start(name, **kw):
+    d = Daemon(BIN, WORK, name=name, **kw).start()
+    daemons.append(d)
+    return d
+
+
+def cases():
+    with open(os.path.join(ROOT, "data", "cases.json")) as f:
+        data = json.load(f)
+    specs = []
+    for c in data["cases"]:
+        specs.append((c["name"], {"params": data["params"], "y0": c["y0"], "t_span": data["t_span"],
+                                  "n_points": data["n_points"]}))
+    return specs
+
+
+def problem_field(doc):
+    return [e.get("field") for e in (doc or {}).get("errors", [])]
+
+
+def is_problem(h, doc, status):
+    return (h.get("content-type", "").startswith("application/problem+json") and doc is not None
+            and doc.get("status") == status and "title" in doc and "type" in doc and "detail" in doc)
+
+
+# ---- sections -------------------------------------------------------------------
+
+def test_simulations():
+    d = start("sims", args=["--api-token-file", TOKEN_FILE], token=TOKEN)
+    st, h, doc = d.json("GET", "/healthz", auth=False)
+    check("healthz open without token", st == 200 and doc == {"status": "ok"}, (st, doc))
+    st, _, doc = d.json("GET", "/readyz", auth=False)
+    check("readyz", st == 200 and doc.get("status") == "ready", (st, doc))
+
+    bodies = {}
+    for name, spec in cases():
+        st, h, raw = d.request("POST", "/v1/simulations", spec)
+        doc = json.loads(raw) if raw else {}
+        ok = st == 201 and h.get("location") == "/v1/simulations/" + doc.get("id", "?")
+        ok = ok and doc.get("status") == "success" and len(doc.get("t", [])) == 1001
+        ok = ok and all(len(doc["y"][k]) == 1001 for k in ("x", "theta", "v", "omega"))
+        ok = ok and doc["y"]["theta"][0] == spec["y0"][1] and "created_at" in doc and doc["nonfinite"] == 0
+        check("simulate %s: 201, Location, 1001 points" % name, ok, (st, h, raw[:300]))
+        if st == 201:
+            bodies[doc["id"]] = raw
+            cli = subprocess.run([BIN, "simulate", "-"], input=json.dumps(spec).encode(), capture_output=True)
+            ref = json.loads(cli.stdout)
+            same = ref["t"] == doc["t"] and ref["y"] == doc["y"] and ref["energy"] == doc["energy"]
+            check("simulate %s: same numbers as `pendulumd simulate`" % name, same)
+    ids = list(bodies)
+    sid = ids[-1]
+    st, _, raw = d.request("GET", "/v1/simulations/" + sid)
+    check("GET equals the POST body byte for byte", st == 200 and raw == bodies[sid], (st, raw[:200]))
+    st, h, doc = d.json("GET", "/v1/simulations/%s?fields=summary" % sid)
+    check("fields=summary has no arrays", st == 200 and "t" not in doc and "y" not in doc
+          and "values" not in doc["energy"] and doc["n_points"] == 1001, doc)
+    st, h, raw = d.request("GET", "/v1/simulations/%s?format=csv" % sid)
+    lines = raw.decode().splitlines()
+    check("format=csv", st == 200 and h["content-type"].startswith("text/csv")
+          and lines[0] == "t,x,theta,v,omega,energy" and len(lines) == 1002, (st, h, lines[:2]))
+    st, h, raw2 = d.request("GET", "/v1/simulations/" + sid, headers={"Accept": "text/csv"})
+    check("Accept: text/csv", st == 200 and raw2 == raw, st)
+
+    # integer and real numbers alike; request_id idempotency
+    spec = {"y0": [0, 1, 0, 0], "t_span": [0, 2], "n_points": 21.0, "request_id": "nb-retry-1"}
+    st1, h1, r1 = d.request("POST", "/v1/simulations", spec)
+    st2, h2, r2 = d.request("POST", "/v1/simulations", spec)
+    check("integers and reals alike (n_points 21.0)", st1 == 201 and json.loads(r1)["n_points"] == 21, (st1, r1[:200]))
+    check("request_id retry returns the same resource", st2 == 200 and r1 == r2
+          and h2.get("location") == h1.get("location"), (st2, r2[:200]))
+    ids.append(json.loads(r1)["id"])
+
+    # pagination: newest first, limit + cursor, no duplicates
+    seen, cursor, pages = [], None, 0
+    while True:
+        path = "/v1/simulations?limit=2" + ("&cursor=" + cursor if cursor else "")
+        st, _, doc = d.json("GET", path)
+        if st != 200:
+            break
+        pages += 1
+        seen += [it["id"] for it in doc["items"]]
+        check("list items are summaries", all("t" not in it for it in doc["items"]))
+        cursor = doc["next_cursor"]
+        if not cursor or pages > 10:
+            break
+    check("pagination walks every simulation newest first", seen == list(reversed(ids)) and pages == 3,
+          (seen, ids, pages))
+
+    # delete
+    victim = ids[0]
+    st, _, raw = d.request("DELETE", "/v1/simulations/" + victim)
+    check("DELETE 204", st == 204 and raw == b"", st)
+    st, _, doc = d.json("GET", "/v1/simulations/" + victim)
+    check("GET after DELETE 404", st == 404, st)
+    st, _, doc = d.json("DELETE", "/v1/simulations/" + victim)
+    check("DELETE twice 404", st == 404, st)
+
+    st, _, doc = d.json("GET", "/metrics", auth=False)
+    st, _, raw = d.request("GET", "/metrics", auth=False)
+    text = raw.decode()
+    check("metrics: requests by route and status", st == 200 and
+          'pendulumd_http_requests_total{method="POST",route="/v1/simulations",status="201"} 6' in text, text[:600])
+    check("metrics: latency histogram", 'pendulumd_http_request_duration_seconds_bucket{method="GET",route="/v1/simulations/{id}",le="+Inf"}' in text)
+    log = d.log_text()
+    check("request log line", "event=request method=POST route=\"/v1/simulations\" path=/v1/simulations status=201 duration_ms=" in log, log[-500:])
+    rc = d.stop()
+    check("SIGTERM exits 0", rc == 0, rc)
+    check("shutdown logged", "event=stopped status=0" in d.log_text())
+    return bodies
+
+
+def test_errors():
+    d = start("errors", args=["--max-body", "64K", "--max-points", "5000"])
+    base = {"y0": [0, 1, 0, 0], "t_span": [0, 1]}
+
+    def refuse(name, body, status, field, **kw):
+        st, h, doc = d.json("POST", "/v1/simulations", body, **kw)
+        ok = st == status and is_problem(h, doc, status)
+        if field is not None:
+            ok = ok and field in problem_field(doc)
+        check("%s -> %d %s" % (name, status, field or ""), ok, (st, doc))
+
+    refuse("malformed JSON", '{"y0": [0,', 400, None, ctype="application/json")
+    refuse("duplicate keys", '{"y0":[0,1,0,0],"y0":[0,1,0,0],"t_span":[0,1]}', 400, None, ctype="application/json")
+    refuse("NaN", '{"y0":[0,NaN,0,0],"t_span":[0,1]}', 422, "y0[1]", ctype="application/json")
+    refuse("negative mass", dict(base, params={"M": -1}), 422, "params.M")
+    refuse("reversed t_span", {"y0": [0, 1, 0, 0], "t_span": [1, 0]}, 422, "t_span")
+    refuse("more points than allowed", dict(base, n_points=5001), 422, "n_points")
+    refuse("unknown key", dict(base, colour="red"), 422, "colour")
+    refuse("unknown nested key", dict(base, params={"mass": 1}), 422, "params.mass")
+    refuse("wrong type", dict(base, method=5), 422, "method")
+    refuse("bad request_id", dict(base, request_id=""), 422, "request_id")
+    refuse("text/plain body", json.dumps(base), 415, None, ctype="text/plain")
+    refuse("no content type", json.dumps(base), 415, None, ctype="")
+    big = json.dumps(dict(base, t_eval=[i * 1e-6 for i in range(20000)]))
+    refuse("Content-Length over the cap", big, 413, None, ctype="application/json")
+    # Chunked upload without a length: cut off while reading.
+    chunk = b"[" + b"0," * 40000
+    req = (b"POST /v1/simulations HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n"
+           b"Transfer-Encoding: chunked\r\n\r\n" + (b"%x\r\n" % len(chunk)) + chunk + b"\r\n0\r\n\r\n")
+    out = raw_exchange(d.port, req)
+    check("chunked body over the cap -> 413", out.startswith(b"HTTP/1.1 413"), out[:200])
+
+    st, h, doc = d.json("GET", "/v1/simulations/sim_doesnotexist")
+    check("unknown id -> 404", st == 404 and is_problem(h, doc, 404), (st, doc))
+    st, h, doc = d.json("GET", "/v1/nothing")
+    check("unknown route -> 404", st == 404 and is_problem(h, doc, 404), (st, doc))
+    st, h, doc = d.json("PUT", "/v1/simulations")
+    check("405 with Allow", st == 405 and is_problem(h, doc, 405) and h.get("allow") == "POST, GET", (st, h))
+    st, h, doc = d.json("PATCH", "/v1/simulations/x")
+    check("405 with Allow on an item", st == 405 and h.get("allow") == "GET, DELETE", (st, h))
+    for q, field in (("limit=0", "limit"), ("limit=abc", "limit"), ("cursor=zzz", "cursor")):
+        st, h, doc = d.json("GET", "/v1/simulations?" + q)
+        check("list ?%s -> 422 %s" % (q, field), st == 422 and field in problem_field(doc), (st, doc))
+    st, _, raw = d.request("POST", "/v1/simulations", dict(base, n_points=3))
+    sid = json.loads(raw)["id"]
+    for q, field in (("format=xml", "format"), ("fields=some", "fields"), ("format=csv&fields=summary", "fields")):
+        st, h, doc = d.json("GET", "/v1/simulations/%s?%s" % (sid, q))
+        check("get ?%s -> 422 %s" % (q, field), st == 422 and field in problem_field(doc), (st, doc))
+    st, h, doc = d.json("DELETE", "/v1/simulations/%s?cascade=maybe" % sid)
+    check("delete ?cascade=maybe -> 422 cascade", st == 422 and "cascade" in problem_field(doc), (st, doc))
+    # A solver that stops early is a stored result, not an error.
+    st, _, doc = d.json("POST", "/v1/simulations", dict(base, max_steps=3))
+    check("solver stopping early is reported, non-finite as null",
+          st == 201 and doc["status"] == "step_limit" and doc["nonfinite"] > 0 and None in doc["y"]["x"], (st, str(doc)[:300]))
+    d.stop()
+
+
+def test_auth():
+    d = start("auth", args=["--api-token-file", TOKEN_FILE], token=TOKEN)
+    st, h, doc = d.json("GET", "/v1/simulations", auth=False)
+    check("no token -> 401", st == 401 and is_problem(h, doc, 401) and "www-authenticate" in h, (st, h))
+    st, _, _ = d.json("GET", "/v1/simulations", headers={"Authorization": "Bearer " + TOKEN[:-1] + "X"})
+    check("wrong token -> 401", st == 401, st)
+    st, _, _ = d.json("GET", "/v1/simulations", headers={"Authorization": "Bearer " + TOKEN + "extra"})
+    check("longer token -> 401", st == 401, st)
+    st, _, _ = d.json("GET", "/v1/simulations", headers={"Authorization": "Basic " + TOKEN})
+    check("other scheme -> 401", st == 401, st)
+    st, _, _ = d.json("GET", "/v1/simulations")
+    check("right token -> 200", st == 200, st)
+    st, _, _ = d.json("POST", "/v1/simulations", {"y0": [0, 1, 0, 0], "t_span": [0, 1]}, auth=False)
+    check("POST without token -> 401", st == 401, st)
+    for p in ("/healthz", "/readyz", "/metrics"):
+        st, _, _ = d.request("GET", p, auth=False)
+        check("%s open" % p, st == 200, st)
+    d.stop()
+
+
+def test_durability():
+    d = start("durable")
+    bodies = {}
+    for i, (name, spec) in enumerate(cases()):
+        st, _, raw = d.request("POST", "/v1/simulations", dict(spec, n_points=201))
+        if st == 201:
+            bodies[json.loads(raw)["id"]] = raw
+    rc = d.kill9()
+    check("kill -9", rc == -signal.SIGKILL, rc)
+    d.start()
+    same = all(d.request("GET", "/v1/simulations/" + i)[2] == b for i, b in bodies.items())
+    check("every 201 survives kill -9 byte for byte", len(bodies) == 5 and same)
+    d.stop()
+    d.start()
+    same = all(d.request("GET", "/v1/simulations/" + i)[2] == b for i, b in bodies.items())
+    check("and a clean restart", same)
+    check("migrations not re-applied", d.log_text().count("schema_from=1 schema_to=1") == 2, d.log_text()[-800:])
+    d.stop()
+    # A database from a newer binary is refused.
+    con = sqlite3.connect(d.db)
+    con.execute("PRAGMA user_version = 99")
+    con.commit()
+    con.close()
+    p = subprocess.run([BIN, "serve", "--listen", "127.0.0.1:0", "--db", d.db], capture_output=True, timeout=30)
+    check("newer database refused", p.returncode == 1 and b"newer" in p.stderr, (p.returncode, p.stderr[-300:]))
+
+
+def test_concurrency():
+    d = start("conc", args=["--max-conns-per-ip", "64"])
+    statuses, lock = [], threading.Lock()
+    spec = {"y0": [0.3, 1.0, 0, 0], "t_span": [0, 10], "n_points": 1001}
+
+    def client(k):
+        for j in range(6):
+            st, _, raw = d.request("POST", "/v1/simulations", spec)
+            got = [st]
+            if st == 201:
+                sid = json.loads(raw)["id"]
+                got.append(d.request("GET", "/v1/simulations/" + sid + "?fields=summary")[0])
+                got.append(d.request("GET", "/v1/simulations?limit=5")[0])
+                if j % 3 == 0:
+                    got.append(d.request("DELETE", "/v1/simulations/" + sid)[0])
+            with lock:
+                statuses.extend(got)
+
+    threads = [threading.Thread(target=client, args=(k,)) for k in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    bad = [s for s in statuses if s >= 500]
+    check("8 parallel clients: no 5xx", not bad and len(statuses) > 100, (len(statuses), bad[:5]))
+    log = d.log_text()
+    check("no SQLITE_BUSY in the log", "busy" not in log.lower() and "locked" not in log.lower())
+    d.stop()
+
+
+def main():
+    global WORK, TOKEN_FILE
+    if not os.path.exists(BIN):
+        print("no binary at " + BIN)
+        print("0 passed, 1 failed")
+        return 1
+    WORK = tempfile.mkdtemp(prefix="pendulumd-http-")
+    TOKEN_FILE = os.path.join(WORK, "token")
+    with open(TOKEN_FILE, "w") as f:
+        f.write(TOKEN + "\n")
+    os.chmod(TOKEN_FILE, 0o600)
+    try:
+        for fn in SECTIONS:
+            section(fn)
+    finally:
+        for d in daemons:
+            if d.proc and d.proc.poll() is None:
+                d.proc.kill()
+                d.proc.wait()
+        if failed == 0:
+            shutil.rmtree(WORK, ignore_errors=True)
+        else:
+            print("logs kept in " + WORK)
+    print("http: %d passed, %d failed" % (passed, failed))
+    return 1 if failed else 0
+
+
+SECTIONS = [test_simulations, test_errors, test_auth, test_durability, test_concurrency]
+
+if __name__ == "__main__":
+    sys.exit(main())
