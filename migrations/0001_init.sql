@@ -65,13 +65,13 @@ CREATE INDEX jobs_state ON jobs(state, seq);
 
 CREATE TABLE history (
     model_id     TEXT NOT NULL REFERENCES models(id) ON DELETE CASCADE,
-    step         INTEGER NOT NULL,             -- global epoch counter across phases
-    phase        TEXT NOT NULL,
-    epoch        INTEGER NOT NULL,             -- epoch within the phase
-    loss         REAL,
+    win          INTEGER NOT NULL,             -- time window (0-based)
+    phase        INTEGER NOT NULL,             -- 0 pretrain, 1 physics, 2 lbfgs
+    epoch        INTEGER NOT NULL,             -- epoch (iteration) within the phase
+    loss         REAL,                         -- NULL when not finite
     loss_data    REAL,
     loss_physics REAL,
     loss_ic      REAL,
     lr           REAL,
-    PRIMARY KEY (model_id, step)
+    PRIMARY KEY (model_id, win, phase, epoch)
 ) WITHOUT ROWID;

@@ -8,7 +8,9 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cache.h"
 #include "embed.h"
+#include "jobs.h"
 #include "serve.h"
 
 void api_meta_healthz(http_request *req, http_response *res)
@@ -48,11 +50,15 @@ static int api_meta_store_gauges(serve_app *app, FILE *f)
     int64_t sims = 0, models = 0;
     store *s = store_pool_get(app->pool);
     int rc = store_count(s, "simulations", &sims) != STORE_OK || store_count(s, "models", &models) != STORE_OK;
+    if (!rc) rc = jobs_write_metrics(app->jobs, s, f);
     store_pool_put(app->pool, s);
     rc |= metrics_write_sample(f, "pendulumd_simulations", "gauge", "Stored simulations.", "",
                                (double)sims);
     rc |= metrics_write_sample(f, "pendulumd_models", "gauge", "Models in the registry.", "",
                                (double)models);
+    rc |= metrics_write_sample(f, "pendulumd_models_cached", "gauge",
+                               "Models loaded in memory for predictions.", "",
+                               (double)cache_size(app->cache));
     return rc ? -1 : 0;
 }
 

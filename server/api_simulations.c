@@ -14,6 +14,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "api_models.h"
 #include "render.h"
 #include "serve.h"
 
@@ -121,7 +122,7 @@ static void api_sim_csv(const store_sim *r, http_response *res)
         http_problem(res, 500, "cannot render the CSV", NULL);
         return;
     }
-    char disp[96];
+    char disp[256];
     snprintf(disp, sizeof disp, "attachment; filename=\"%s.csv\"", r->id);
     http_reply_body(res, 200, "text/csv; charset=utf-8", buf, len);
     http_set_header(res, "Content-Disposition", disp);
@@ -145,7 +146,7 @@ static void api_sim_reply(serve_app *app, store *s, const char *id, spec_view vi
     }
     store_sim_free(&r);
     if (location && res->status == status) {
-        char loc[96];
+        char loc[256];
         snprintf(loc, sizeof loc, "/v1/simulations/%s", id);
         http_set_header(res, "Location", loc);
     }
@@ -313,6 +314,12 @@ void api_simulations_delete(http_request *req, http_response *res)
         return;
     }
     store *s = store_pool_get(app->pool);
+    if (cascade) { /* stop and unload the models that go with it */
+        char ids[64][STORE_ID_MAX];
+        int n = 0;
+        if (store_sim_models(s, req->param[0], ids, 64, &n) == STORE_OK)
+            for (int i = 0; i < n; i++) api_models_forget(app, ids[i]);
+    }
     store_rc rc = store_sim_delete(s, req->param[0], cascade);
     if (rc == STORE_CONFLICT) {
         char detail[256];

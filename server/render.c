@@ -105,3 +105,29 @@ int render_sim_csv(const sim_result *r, FILE *out)
 {
     return render_trajectory_csv(r->t, r->y, r->energy, r->n, out);
 }
+
+/* ---- daemon requests ---- */
+
+json_t *render_components(const double *v, size_t *nonfinite)
+{
+    json_t *o = json_object();
+    for (int c = 0; o && c < PENDULUM_DIM; c++)
+        json_object_set_new(o, pendulum_state_names[c], render_real(v[c], nonfinite));
+    return o;
+}
+
+json_t *render_model_normalisation(const pinn_model *m)
+{
+    json_t *list = json_array();
+    for (int w = 0; list && w < m->n_windows; w++) {
+        const pinn_window *win = &m->windows[w];
+        json_array_append_new(list, json_pack("{s:o, s:o, s:o, s:o, s:o, s:o}", "t_start",
+                                              render_real(win->t_start, NULL), "t_end",
+                                              render_real(win->t_end, NULL), "mu_t",
+                                              render_real(win->mu_t, NULL), "s_t",
+                                              render_real(win->s_t, NULL), "mu_y",
+                                              render_components(win->mu_y, NULL), "s_y",
+                                              render_components(win->s_y, NULL)));
+    }
+    return list;
+}

@@ -44,4 +44,15 @@ json_t *render_columns(const double *y, size_t n, size_t *nonfinite);
 int render_trajectory_csv(const double *t, const double *y, const double *energy, size_t n,
                           FILE *out);
 
+/* ---- daemon requests ---- */
+
+#include "pinn.h"
+
+/* {"x": v[0], "theta": v[1], "v": v[2], "omega": v[3]} (nulls counted). */
+json_t *render_components(const double *v, size_t *nonfinite);
+
+/* The normalisation of each window of a model: a list of {t_start, t_end,
+** mu_t, s_t, mu_y, s_y}. */
+json_t *render_model_normalisation(const pinn_model *m);
+
 #endif

@@ -19,11 +19,18 @@
 #include <time.h>
 #include <unistd.h>
 
-#include "api_meta.h"
-#include "api_simulations.h"
-#include "http.h"
+#include <cblas.h>
 
-#define SERVE_DRAIN_S 30 /* longest wait for in-flight requests at shutdown */
+#include "api_meta.h"
+#include "api_models.h"
+#include "api_oip.h"
+#include "api_simulations.h"
+#include "cache.h"
+#include "http.h"
+#include "jobs.h"
+
+#define SERVE_DRAIN_S 30      /* longest wait for in-flight requests at shutdown */
+#define SERVE_CACHE_MODELS 32 /* loaded models kept for predictions */
 
 static const http_route serve_routes[] = {
     {"GET", "/healthz", api_meta_healthz, HTTP_OPEN},
@@ -34,6 +41,22 @@ static const http_route serve_routes[] = {
     {"GET", "/v1/simulations", api_simulations_list, 0},
     {"GET", "/v1/simulations/{id}", api_simulations_get, 0},
     {"DELETE", "/v1/simulations/{id}", api_simulations_delete, 0},
+    {"POST", "/v1/models", api_models_create, HTTP_JSON_BODY},
+    {"GET", "/v1/models", api_models_list, 0},
+    {"POST", "/v1/models/import", api_models_import, HTTP_BINARY_BODY},
+    {"GET", "/v1/models/{id}", api_models_get, 0},
+    {"DELETE", "/v1/models/{id}", api_models_delete, 0},
+    {"GET", "/v1/models/{id}/history", api_models_history, 0},
+    {"POST", "/v1/models/{id}/cancel", api_models_cancel, 0},
+    {"POST", "/v1/models/{id}/predict", api_models_predict, HTTP_JSON_BODY},
+    {"GET", "/v1/models/{id}/compare", api_models_compare, 0},
+    {"GET", "/v1/models/{id}/export", api_models_export, 0},
+    {"GET", "/v2", api_oip_server, HTTP_OPEN},
+    {"GET", "/v2/health/live", api_oip_live, HTTP_OPEN},
+    {"GET", "/v2/health/ready", api_oip_ready, HTTP_OPEN},
+    {"GET", "/v2/models/{name}", api_oip_model, 0},
+    {"GET", "/v2/models/{name}/ready", api_oip_model_ready, 0},
+    {"POST", "/v2/models/{name}/infer", api_oip_infer, HTTP_JSON_BODY},
 };
 #define SERVE_NROUTES ((int)(sizeof serve_routes / sizeof serve_routes[0]))
 
@@ -327,6 +350,19 @@ static int serve_run(serve_app *app, const char *token)
     pthread_sigmask(SIG_BLOCK, &set, NULL); /* inherited by every thread started below */
     signal(SIGPIPE, SIG_IGN);
     if (!(app->metrics = serve_metrics_new(methods, patterns)) || serve_open_db(app)) goto out;
+    /* One process-wide OpenBLAS pool: training gets blas_threads, and with
+    ** the default of 1 every BLAS call runs in its caller's thread, so a
+    ** training job holds one core and predictions run on the others
+    ** instead of queueing behind OpenBLAS's shared workers. */
+    openblas_set_num_threads(app->cfg.blas_threads);
+    if (!(app->cache = cache_new(SERVE_CACHE_MODELS))) goto out;
+    jobs_config jc = {.db = app->cfg.db, .workers = app->cfg.workers,
+                      .blas_threads = app->cfg.blas_threads, .checkpoint_s = app->cfg.checkpoint_s,
+                      .limits = app->limits, .log = &app->log};
+    if (!(app->jobs = jobs_start(&jc, err, sizeof err))) {
+        fprintf(stderr, "pendulumd serve: %s\n", err);
+        goto out;
+    }
     http_config hc = {.listen = app->cfg.listen, .max_body = app->cfg.max_body,
                       .timeout_s = app->cfg.timeout_s, .max_conns = app->cfg.max_conns,
                       .max_conns_per_ip = app->cfg.max_conns_per_ip, .token = token,
@@ -344,9 +380,13 @@ static int serve_run(serve_app *app, const char *token)
     int sig = serve_wait_signal(&set);
     log_event(&app->log, LOG_INFO, "shutdown", "signal=%s", sig == SIGTERM ? "TERM" : "INT");
     serve_drain(app, http);
+    jobs_stop(app->jobs); /* running jobs checkpoint and go back to the queue */
+    app->jobs = NULL;
     status = 0;
 out:
     http_stop(http);
+    jobs_stop(app->jobs);
+    cache_free(app->cache);
     store_pool_close(app->pool);
     metrics_free(app->metrics);
     log_event(&app->log, LOG_INFO, "stopped", "status=%d", status);

@@ -501,3 +501,146 @@ spec_status spec_parse_flag(const char *name, const char *value, int *out, spec_
     }
     return SPEC_OK;
 }
+
+const char *const spec_model_states[] = {"queued", "running", "succeeded", "failed", "cancelled",
+                                         NULL};
+
+spec_status spec_parse_model_status(const char *value, const char **out, spec_errors *err)
+{
+    *out = NULL;
+    if (!value) return SPEC_OK;
+    for (const char *const *s = spec_model_states; *s; s++) {
+        if (!strcmp(value, *s)) {
+            *out = *s;
+            return SPEC_OK;
+        }
+    }
+    spec_errors_add(err, "status", "status must be one of queued, running, succeeded, failed, "
+                    "cancelled, got '%.40s'", value);
+    return SPEC_INVALID;
+}
+
+spec_status spec_parse_model_name(const char *value, char *name, spec_errors *err)
+{
+    size_t n = value ? strlen(value) : 0;
+    name[0] = '\0';
+    if (!value) return SPEC_OK;
+    int bad = n == 0 || n > 64 || !strncmp(value, "mdl_", 4);
+    for (size_t i = 0; i < n && !bad; i++) {
+        char c = value[i];
+        bad = !((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                c == '.' || c == '_' || c == '-');
+    }
+    if (bad) {
+        spec_errors_add(err, "name", "name must be 1 to 64 characters of A-Z a-z 0-9 . _ - and "
+                        "must not start with \"mdl_\"");
+        return SPEC_INVALID;
+    }
+    memcpy(name, value, n + 1);
+    return SPEC_OK;
+}
+
+spec_status spec_parse_compare(const char *value, const spec_limits *lim, size_t *n,
+                               spec_errors *err)
+{
+    char *end;
+    if (!value) return SPEC_OK;
+    long v = strtol(value, &end, 10);
+    if (!*value || *end || v < 2 || (size_t)v > lim->max_points) {
+        spec_errors_add(err, "n_points", "n_points must be a whole number between 2 and %zu, got "
+                        "'%.40s'", lim->max_points, value);
+        return SPEC_INVALID;
+    }
+    *n = (size_t)v;
+    return SPEC_OK;
+}
+
+/* The "t" input tensor: shape [N] or [N, 1], FP64, data flat or nested. */
+static int spec_oip_input(const json_t *in, const spec_limits *lim, double **t, size_t *n,
+                          spec_errors *err)
+{
+    static const char *const keys[] = {"name", "shape", "datatype", "data", "parameters", NULL};
+    const json_t *shape = json_object_get(in, "shape"), *data = json_object_get(in, "data");
+    const char *dt = json_string_value(json_object_get(in, "datatype"));
+    double d0 = 0, d1 = 1;
+    if (spec_known_keys(in, "inputs[0]", keys, err)) return -1;
+    if (!dt || strcmp(dt, "FP64")) {
+        spec_errors_add(err, "inputs[0].datatype", "inputs[0].datatype must be \"FP64\"");
+        return -1;
+    }
+    size_t ns = json_array_size(shape);
+    if (!json_is_array(shape) || ns < 1 || ns > 2 ||
+        spec_number(json_array_get(shape, 0), "inputs[0].shape[0]", &d0, err) ||
+        (ns == 2 && spec_number(json_array_get(shape, 1), "inputs[0].shape[1]", &d1, err)) ||
+        d0 < 1 || d0 != floor(d0) || d0 > (double)lim->max_points || d1 != 1) {
+        spec_errors_add(err, "inputs[0].shape", "inputs[0].shape must be [N] or [N, 1] with "
+                        "1 <= N <= %zu", lim->max_points);
+        return -1;
+    }
+    size_t want = (size_t)d0, nd = json_array_size(data);
+    if (!json_is_array(data) || nd != want) {
+        spec_errors_add(err, "inputs[0].data", "inputs[0].data must hold %zu numbers (the shape)",
+                        want);
+        return -1;
+    }
+    *t = malloc(want * sizeof **t);
+    if (!*t) return spec_errors_add(err, "inputs[0].data", "out of memory"), -1;
+    for (size_t i = 0; i < want; i++) {
+        char field[SPEC_FIELD_MAX];
+        const json_t *v = json_array_get(data, i);
+        if (json_is_array(v) && json_array_size(v) == 1) v = json_array_get(v, 0);
+        snprintf(field, sizeof field, "inputs[0].data[%zu]", i);
+        if (spec_number(v, field, &(*t)[i], err)) {
+            free(*t);
+            *t = NULL;
+            return -1;
+        }
+    }
+    *n = want;
+    return 0;
+}
+
+spec_status spec_parse_oip_infer(const json_t *root, const spec_limits *lim, double **t,
+                                 size_t *n, char *id, spec_errors *err)
+{
+    static const char *const keys[] = {"id", "inputs", "outputs", "parameters", NULL};
+    const json_t *inputs = json_object_get(root, "inputs"), *outputs, *v;
+    *t = NULL;
+    *n = 0;
+    id[0] = '\0';
+    if (!json_is_object(root)) {
+        spec_errors_add(err, "", "the inference request must be a JSON object");
+        return SPEC_INVALID;
+    }
+    if (spec_known_keys(root, "", keys, err)) return SPEC_INVALID;
+    if ((v = json_object_get(root, "id"))) {
+        const char *s = json_string_value(v);
+        if (!s || strlen(s) > SPEC_REQUEST_ID_MAX) {
+            spec_errors_add(err, "id", "id must be a string of at most %d characters",
+                            SPEC_REQUEST_ID_MAX);
+            return SPEC_INVALID;
+        }
+        snprintf(id, SPEC_REQUEST_ID_MAX + 1, "%s", s);
+    }
+    if ((outputs = json_object_get(root, "outputs"))) {
+        size_t k;
+        json_t *o;
+        if (!json_is_array(outputs)) {
+            spec_errors_add(err, "outputs", "outputs must be an array of {\"name\": \"state\"}");
+            return SPEC_INVALID;
+        }
+        json_array_foreach(outputs, k, o) {
+            const char *nm = json_string_value(json_object_get(o, "name"));
+            if (!nm || strcmp(nm, "state")) {
+                spec_errors_add(err, "outputs", "the only output is \"state\"");
+                return SPEC_INVALID;
+            }
+        }
+    }
+    const char *name = json_string_value(json_object_get(json_array_get(inputs, 0), "name"));
+    if (!json_is_array(inputs) || json_array_size(inputs) != 1 || !name || strcmp(name, "t")) {
+        spec_errors_add(err, "inputs", "inputs must hold exactly one tensor named \"t\"");
+        return SPEC_INVALID;
+    }
+    return spec_oip_input(json_array_get(inputs, 0), lim, t, n, err) ? SPEC_INVALID : SPEC_OK;
+}

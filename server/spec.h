@@ -94,4 +94,32 @@ spec_status spec_parse_sim_view(const char *format, const char *fields, const ch
 /* A boolean query parameter "true"/"false"/"1"/"0" (absent: *out = 0). */
 spec_status spec_parse_flag(const char *name, const char *value, int *out, spec_errors *err);
 
+/* Model states a list can be filtered by (?status=). */
+extern const char *const spec_model_states[]; /* NULL-terminated */
+
+/* ?status=S of GET /v1/models: one of spec_model_states, or absent
+** (*out = NULL). */
+spec_status spec_parse_model_status(const char *value, const char **out, spec_errors *err);
+
+/* ?name=N of POST /v1/models/import: 1..64 of [A-Za-z0-9._-], not
+** starting with "mdl_" (ids and names share the /v2/models/{name} path);
+** absent gives "". name needs 65 bytes. */
+spec_status spec_parse_model_name(const char *value, char *name, spec_errors *err);
+
+/* ?n_points=N of GET /v1/models/{id}/compare: 2..max_points; absent keeps
+** *n. */
+spec_status spec_parse_compare(const char *value, const spec_limits *lim, size_t *n,
+                               spec_errors *err);
+
+/* Open Inference Protocol v2 infer body:
+**   {"id": "...", "inputs": [{"name": "t", "shape": [N, 1] or [N],
+**    "datatype": "FP64", "data": [...]}], "outputs": [{"name": "state"}],
+**    "parameters": {...}}
+** data may be flat or nested ([[t0], [t1], ...]); its size must match the
+** shape. *t (n values, malloc'd: free it) and id (at least
+** SPEC_REQUEST_ID_MAX + 1 bytes, "" when absent) are filled. Errors name
+** the field ("inputs[0].shape"). */
+spec_status spec_parse_oip_infer(const json_t *root, const spec_limits *lim, double **t,
+                                 size_t *n, char *id, spec_errors *err);
+
 #endif

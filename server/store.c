@@ -12,6 +12,7 @@
 #include "store.h"
 
 #include <errno.h>
+#include <math.h>
 #include <pthread.h>
 #include <sqlite3.h>
 #include <stdio.h>
@@ -43,11 +44,43 @@ enum {
     ST_ROLLBACK,
     ST_COUNT_SIMS,
     ST_COUNT_MODELS,
+    ST_MODEL_INSERT,
+    ST_MODEL_IMPORT,
+    ST_JOB_INSERT,
+    ST_MODEL_BY_REQUEST,
+    ST_MODEL_GET,
+    ST_MODEL_GET_W,
+    ST_MODEL_LIST,
+    ST_MODEL_DELETE,
+    ST_JOB_CANCEL_QUEUED,
+    ST_JOB_CANCEL_FLAG,
+    ST_JOB_STATE_OF_MODEL,
+    ST_MODEL_SET_STATUS,
+    ST_JOB_REQUEUE_ALL,
+    ST_MODEL_REQUEUE_ALL,
+    ST_JOB_NEXT,
+    ST_JOB_START,
+    ST_MODEL_STATUS_BY_JOB,
+    ST_JOB_PROGRESS,
+    ST_JOB_CHECKPOINT,
+    ST_JOB_REQUEUE,
+    ST_JOB_FINISH,
+    ST_MODEL_FINISH,
+    ST_JOB_CANCEL_REQ,
+    ST_JOB_COUNTS,
+    ST_HISTORY_ADD,
+    ST_HISTORY_GET,
     ST__N
 };
 
 #define SIM_COLS "seq, id, created_at, coalesce(request_id, ''), spec, status, n_points, stats, " \
                  "energy, seconds"
+
+#define MODEL_COLS "m.seq, m.id, coalesce(m.name, ''), m.created_at, m.updated_at," \
+    " coalesce(m.request_id, ''), coalesce(m.simulation_id, ''), m.status, m.spec," \
+    " m.normalisation, m.metrics, m.timings, m.error, coalesce(j.id, ''), coalesce(j.state, '')," \
+    " j.progress, j.losses, coalesce(j.cancel, 0), coalesce(j.attempts, 0)," \
+    " coalesce(j.started_at, ''), coalesce(j.finished_at, ''), coalesce(j.checkpoint_epoch, -1)"
 
 static const char *const store_sql[ST__N] = {
     [ST_SIM_INSERT] = "INSERT INTO simulations (id, created_at, request_id, spec, status, n_points,"
@@ -71,6 +104,52 @@ static const char *const store_sql[ST__N] = {
     [ST_ROLLBACK] = "ROLLBACK",
     [ST_COUNT_SIMS] = "SELECT count(*) FROM simulations",
     [ST_COUNT_MODELS] = "SELECT count(*) FROM models",
+    [ST_MODEL_INSERT] = "INSERT INTO models (id, name, created_at, updated_at, request_id,"
+                        " simulation_id, spec, status) VALUES (?1, nullif(?2, ''), ?3, ?3,"
+                        " nullif(?4, ''), nullif(?5, ''), ?6, 'queued')",
+    [ST_MODEL_IMPORT] = "INSERT INTO models (id, name, created_at, updated_at, request_id, spec,"
+                        " status, normalisation, weights) VALUES (?1, nullif(?2, ''), ?3, ?3,"
+                        " nullif(?4, ''), ?5, 'succeeded', ?6, ?7)",
+    [ST_JOB_INSERT] = "INSERT INTO jobs (id, model_id, state, created_at) VALUES (?1, ?2, 'queued', ?3)",
+    [ST_MODEL_BY_REQUEST] = "SELECT id FROM models WHERE request_id = ?1",
+    [ST_MODEL_GET] = "SELECT " MODEL_COLS " FROM models m LEFT JOIN jobs j ON j.model_id = m.id"
+                     " WHERE m.id = ?1 OR m.name = ?1 ORDER BY m.id = ?1 DESC LIMIT 1",
+    [ST_MODEL_GET_W] = "SELECT " MODEL_COLS ", m.weights FROM models m LEFT JOIN jobs j ON"
+                       " j.model_id = m.id WHERE m.id = ?1 OR m.name = ?1 ORDER BY m.id = ?1 DESC"
+                       " LIMIT 1",
+    [ST_MODEL_LIST] = "SELECT " MODEL_COLS " FROM models m LEFT JOIN jobs j ON j.model_id = m.id"
+                      " WHERE (?2 IS NULL OR m.status = ?2) AND (?3 = 0 OR m.seq < ?3)"
+                      " ORDER BY m.seq DESC LIMIT ?1",
+    [ST_MODEL_DELETE] = "DELETE FROM models WHERE id = ?1",
+    [ST_JOB_CANCEL_QUEUED] = "UPDATE jobs SET state = 'cancelled', cancel = 1, finished_at = ?2"
+                             " WHERE model_id = ?1 AND state = 'queued'",
+    [ST_JOB_CANCEL_FLAG] = "UPDATE jobs SET cancel = 1 WHERE model_id = ?1 AND state = 'running'",
+    [ST_JOB_STATE_OF_MODEL] = "SELECT state FROM jobs WHERE model_id = ?1",
+    [ST_MODEL_SET_STATUS] = "UPDATE models SET status = ?2, updated_at = ?3 WHERE id = ?1",
+    [ST_JOB_REQUEUE_ALL] = "UPDATE jobs SET state = 'queued' WHERE state = 'running'",
+    [ST_MODEL_REQUEUE_ALL] = "UPDATE models SET status = 'queued' WHERE status = 'running'",
+    [ST_JOB_NEXT] = "SELECT j.id, j.model_id, m.spec, j.checkpoint, coalesce(j.checkpoint_epoch, -1),"
+                    " j.attempts FROM jobs j JOIN models m ON m.id = j.model_id"
+                    " WHERE j.state = 'queued' ORDER BY j.seq LIMIT 1",
+    [ST_JOB_START] = "UPDATE jobs SET state = 'running', attempts = attempts + 1,"
+                     " started_at = coalesce(started_at, ?2) WHERE id = ?1",
+    [ST_MODEL_STATUS_BY_JOB] = "UPDATE models SET status = ?2, updated_at = ?3"
+                               " WHERE id = (SELECT model_id FROM jobs WHERE id = ?1)",
+    [ST_JOB_PROGRESS] = "UPDATE jobs SET progress = ?2, losses = ?3 WHERE id = ?1",
+    [ST_JOB_CHECKPOINT] = "UPDATE jobs SET checkpoint = ?2, checkpoint_epoch = ?3,"
+                          " checkpoint_at = ?4 WHERE id = ?1",
+    [ST_JOB_REQUEUE] = "UPDATE jobs SET state = 'queued' WHERE id = ?1 AND state = 'running'",
+    [ST_JOB_FINISH] = "UPDATE jobs SET state = ?2, error = ?3, finished_at = ?4, checkpoint = NULL"
+                      " WHERE id = ?1",
+    [ST_MODEL_FINISH] = "UPDATE models SET status = ?2, error = ?3, updated_at = ?4, weights = ?5,"
+                        " normalisation = ?6, metrics = ?7, timings = ?8"
+                        " WHERE id = (SELECT model_id FROM jobs WHERE id = ?1)",
+    [ST_JOB_CANCEL_REQ] = "SELECT cancel FROM jobs WHERE id = ?1",
+    [ST_JOB_COUNTS] = "SELECT state, count(*) FROM jobs GROUP BY state",
+    [ST_HISTORY_ADD] = "INSERT OR REPLACE INTO history (model_id, win, phase, epoch, loss, loss_data,"
+                       " loss_physics, loss_ic, lr) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
+    [ST_HISTORY_GET] = "SELECT win, phase, epoch, loss, loss_data, loss_physics, loss_ic, lr"
+                       " FROM history WHERE model_id = ?1 ORDER BY win, phase, epoch",
 };
 
 struct store {
@@ -602,4 +681,472 @@ store_rc store_count(store *s, const char *table, int64_t *n)
 {
     int k = !strcmp(table, "models") ? ST_COUNT_MODELS : ST_COUNT_SIMS;
     return store_count_by_id(s, k, NULL, n);
+}
+
+/* ---- models and jobs ------------------------------------------------------- */
+
+static char *store_text_or_null(sqlite3_stmt *st, int col)
+{
+    return sqlite3_column_type(st, col) == SQLITE_NULL ? NULL : store_text_dup(st, col);
+}
+
+void store_model_free(store_model *m)
+{
+    free(m->spec_json);
+    free(m->normalisation);
+    free(m->metrics);
+    free(m->timings);
+    free(m->error);
+    free(m->weights);
+    free(m->progress);
+    free(m->losses);
+    m->spec_json = m->normalisation = m->metrics = m->timings = m->error = NULL;
+    m->progress = m->losses = NULL;
+    m->weights = NULL;
+}
+
+static int store_model_row(sqlite3_stmt *st, store_model *m, int with_weights)
+{
+    memset(m, 0, sizeof *m);
+    m->seq = sqlite3_column_int64(st, 0);
+    store_copy_text(st, 1, m->id, sizeof m->id);
+    store_copy_text(st, 2, m->name, sizeof m->name);
+    store_copy_text(st, 3, m->created_at, sizeof m->created_at);
+    store_copy_text(st, 4, m->updated_at, sizeof m->updated_at);
+    store_copy_text(st, 5, m->request_id, sizeof m->request_id);
+    store_copy_text(st, 6, m->simulation_id, sizeof m->simulation_id);
+    store_copy_text(st, 7, m->status, sizeof m->status);
+    m->spec_json = store_text_dup(st, 8);
+    m->normalisation = store_text_or_null(st, 9);
+    m->metrics = store_text_or_null(st, 10);
+    m->timings = store_text_or_null(st, 11);
+    m->error = store_text_or_null(st, 12);
+    store_copy_text(st, 13, m->job_id, sizeof m->job_id);
+    store_copy_text(st, 14, m->job_state, sizeof m->job_state);
+    m->progress = store_text_or_null(st, 15);
+    m->losses = store_text_or_null(st, 16);
+    m->cancel = sqlite3_column_int(st, 17);
+    m->attempts = sqlite3_column_int(st, 18);
+    store_copy_text(st, 19, m->started_at, sizeof m->started_at);
+    store_copy_text(st, 20, m->finished_at, sizeof m->finished_at);
+    m->checkpoint_epoch = sqlite3_column_int64(st, 21);
+    if (with_weights && sqlite3_column_type(st, 22) != SQLITE_NULL) {
+        size_t n = (size_t)sqlite3_column_bytes(st, 22);
+        const void *b = sqlite3_column_blob(st, 22);
+        if (!(m->weights = malloc(n ? n : 1))) return -1;
+        if (n) memcpy(m->weights, b, n);
+        m->weights_len = n;
+    }
+    return m->spec_json ? 0 : -1;
+}
+
+/* One-row lookup of an id by request id (models). */
+static store_rc store_model_by_request(store *s, const char *request_id, char *id)
+{
+    sqlite3_stmt *st = store_stmt(s, ST_MODEL_BY_REQUEST);
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_text(st, 1, request_id, -1, SQLITE_STATIC);
+    int rc = sqlite3_step(st);
+    store_rc r = rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : store_fail(s, rc);
+    if (r == STORE_OK) store_copy_text(st, 0, id, STORE_ID_MAX);
+    sqlite3_reset(st);
+    return r;
+}
+
+/* Replay check shared by create and import: inside the transaction. */
+static store_rc store_model_replay(store *s, store_model *m, int *replay)
+{
+    *replay = 0;
+    if (!m->request_id[0]) return STORE_OK;
+    store_rc r = store_model_by_request(s, m->request_id, m->id);
+    if (r == STORE_OK) {
+        *replay = 1;
+        return STORE_CONFLICT;
+    }
+    return r == STORE_NOT_FOUND ? STORE_OK : r;
+}
+
+store_rc store_model_create(store *s, store_model *m, int *replay)
+{
+    store_rc r = store_begin(s);
+    if (r != STORE_OK) return r;
+    r = store_model_replay(s, m, replay);
+    sqlite3_stmt *st = r == STORE_OK ? store_stmt(s, ST_MODEL_INSERT) : NULL;
+    if (st) {
+        store_new_id("mdl", m->id);
+        store_now(m->created_at);
+        snprintf(m->updated_at, sizeof m->updated_at, "%s", m->created_at);
+        snprintf(m->status, sizeof m->status, "queued");
+        sqlite3_bind_text(st, 1, m->id, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 2, m->name, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 3, m->created_at, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 4, m->request_id, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 5, m->simulation_id, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 6, m->spec_json, -1, SQLITE_STATIC);
+        r = store_exec(s, st);
+    } else if (r == STORE_OK) {
+        r = STORE_ERROR;
+    }
+    if (r == STORE_OK && (st = store_stmt(s, ST_JOB_INSERT))) {
+        store_new_id("job", m->job_id);
+        snprintf(m->job_state, sizeof m->job_state, "queued");
+        sqlite3_bind_text(st, 1, m->job_id, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 2, m->id, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 3, m->created_at, -1, SQLITE_STATIC);
+        r = store_exec(s, st);
+    }
+    return store_end(s, r);
+}
+
+store_rc store_model_import(store *s, store_model *m, int *replay)
+{
+    store_rc r = store_begin(s);
+    if (r != STORE_OK) return r;
+    r = store_model_replay(s, m, replay);
+    sqlite3_stmt *st = r == STORE_OK ? store_stmt(s, ST_MODEL_IMPORT) : NULL;
+    if (st) {
+        store_new_id("mdl", m->id);
+        store_now(m->created_at);
+        snprintf(m->updated_at, sizeof m->updated_at, "%s", m->created_at);
+        snprintf(m->status, sizeof m->status, "succeeded");
+        sqlite3_bind_text(st, 1, m->id, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 2, m->name, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 3, m->created_at, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 4, m->request_id, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 5, m->spec_json, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 6, m->normalisation, -1, SQLITE_STATIC);
+        sqlite3_bind_blob64(st, 7, m->weights, (sqlite3_uint64)m->weights_len, SQLITE_STATIC);
+        r = store_exec(s, st);
+    } else if (r == STORE_OK) {
+        r = STORE_ERROR;
+    }
+    return store_end(s, r);
+}
+
+store_rc store_model_get(store *s, const char *id_or_name, int with_weights, store_model *out)
+{
+    sqlite3_stmt *st = store_stmt(s, with_weights ? ST_MODEL_GET_W : ST_MODEL_GET);
+    memset(out, 0, sizeof *out);
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_text(st, 1, id_or_name, -1, SQLITE_STATIC);
+    int rc = sqlite3_step(st);
+    store_rc r = rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : store_fail(s, rc);
+    if (r == STORE_OK && store_model_row(st, out, with_weights)) {
+        store_model_free(out);
+        snprintf(s->err, sizeof s->err, "out of memory reading model %s", id_or_name);
+        r = STORE_ERROR;
+    }
+    sqlite3_reset(st);
+    return r;
+}
+
+store_rc store_model_list(store *s, const char *status, int64_t before, int limit,
+                          store_model *out, int *count, int *more)
+{
+    sqlite3_stmt *st = store_stmt(s, ST_MODEL_LIST);
+    int rc, n = 0;
+    *count = *more = 0;
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_int(st, 1, limit + 1);
+    if (status) sqlite3_bind_text(st, 2, status, -1, SQLITE_STATIC);
+    sqlite3_bind_int64(st, 3, before);
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        if (n == limit) {
+            *more = 1;
+            break;
+        }
+        if (store_model_row(st, &out[n], 0)) {
+            store_model_free(&out[n]);
+            rc = SQLITE_NOMEM;
+            break;
+        }
+        n++;
+    }
+    store_rc r = (rc == SQLITE_ROW || rc == SQLITE_DONE) ? STORE_OK : store_fail(s, rc);
+    sqlite3_reset(st);
+    if (r != STORE_OK) {
+        for (int i = 0; i < n; i++) store_model_free(&out[i]);
+        return r;
+    }
+    *count = n;
+    return STORE_OK;
+}
+
+static store_rc store_exec_id(store *s, int k, const char *id)
+{
+    sqlite3_stmt *st = store_stmt(s, k);
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+    return store_exec(s, st);
+}
+
+store_rc store_model_delete(store *s, const char *id)
+{
+    store_rc r = store_exec_id(s, ST_MODEL_DELETE, id);
+    if (r == STORE_OK && sqlite3_changes(s->db) == 0) r = STORE_NOT_FOUND;
+    return r;
+}
+
+/* UPDATE models SET status = ? for a model id (or, by_job, a job id). */
+static store_rc store_set_model_status(store *s, const char *id, int by_job, const char *status)
+{
+    char now[STORE_TIME_MAX];
+    sqlite3_stmt *st = store_stmt(s, by_job ? ST_MODEL_STATUS_BY_JOB : ST_MODEL_SET_STATUS);
+    if (!st) return STORE_ERROR;
+    store_now(now);
+    sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 2, status, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 3, now, -1, SQLITE_TRANSIENT);
+    return store_exec(s, st);
+}
+
+store_rc store_job_cancel(store *s, const char *model_id, int *now)
+{
+    char ts[STORE_TIME_MAX];
+    store_rc r = store_begin(s);
+    sqlite3_stmt *st;
+    *now = 0;
+    if (r != STORE_OK) return r;
+    if (!(st = store_stmt(s, ST_JOB_CANCEL_QUEUED))) return store_end(s, STORE_ERROR);
+    store_now(ts);
+    sqlite3_bind_text(st, 1, model_id, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 2, ts, -1, SQLITE_TRANSIENT);
+    r = store_exec(s, st);
+    if (r == STORE_OK && sqlite3_changes(s->db) == 1) {
+        *now = 1;
+        r = store_set_model_status(s, model_id, 0, "cancelled");
+    } else if (r == STORE_OK) {
+        r = store_exec_id(s, ST_JOB_CANCEL_FLAG, model_id);
+        if (r == STORE_OK && sqlite3_changes(s->db) == 0) {
+            snprintf(s->err, sizeof s->err, "the job has already ended");
+            r = STORE_CONFLICT;
+        }
+    }
+    return store_end(s, r);
+}
+
+store_rc store_job_requeue_running(store *s, int *n)
+{
+    store_rc r = store_begin(s);
+    if (r != STORE_OK) return r;
+    r = store_exec(s, store_stmt(s, ST_JOB_REQUEUE_ALL));
+    *n = r == STORE_OK ? sqlite3_changes(s->db) : 0;
+    if (r == STORE_OK) r = store_exec(s, store_stmt(s, ST_MODEL_REQUEUE_ALL));
+    return store_end(s, r);
+}
+
+void store_job_free(store_job *j)
+{
+    free(j->spec_json);
+    free(j->checkpoint);
+    j->spec_json = NULL;
+    j->checkpoint = NULL;
+}
+
+store_rc store_job_claim(store *s, store_job *out)
+{
+    char now[STORE_TIME_MAX];
+    memset(out, 0, sizeof *out);
+    store_rc r = store_begin(s);
+    if (r != STORE_OK) return r;
+    sqlite3_stmt *st = store_stmt(s, ST_JOB_NEXT);
+    int rc = st ? sqlite3_step(st) : SQLITE_ERROR;
+    r = rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : store_fail(s, rc);
+    if (r == STORE_OK) {
+        store_copy_text(st, 0, out->id, sizeof out->id);
+        store_copy_text(st, 1, out->model_id, sizeof out->model_id);
+        out->spec_json = store_text_dup(st, 2);
+        size_t n = (size_t)sqlite3_column_bytes(st, 3);
+        if (sqlite3_column_type(st, 3) != SQLITE_NULL && n) {
+            out->checkpoint = malloc(n);
+            if (out->checkpoint) memcpy(out->checkpoint, sqlite3_column_blob(st, 3), n);
+            out->checkpoint_len = n;
+        }
+        out->checkpoint_epoch = sqlite3_column_int64(st, 4);
+        out->attempts = sqlite3_column_int(st, 5) + 1;
+        if (!out->spec_json || (n && !out->checkpoint)) r = STORE_ERROR;
+    }
+    if (st) sqlite3_reset(st);
+    if (r == STORE_OK && (st = store_stmt(s, ST_JOB_START))) {
+        store_now(now);
+        sqlite3_bind_text(st, 1, out->id, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 2, now, -1, SQLITE_STATIC);
+        r = store_exec(s, st);
+    }
+    if (r == STORE_OK) r = store_set_model_status(s, out->id, 1, "running");
+    r = store_end(s, r);
+    if (r != STORE_OK) store_job_free(out);
+    return r;
+}
+
+store_rc store_job_progress(store *s, const char *job_id, const char *progress,
+                            const char *losses)
+{
+    sqlite3_stmt *st = store_stmt(s, ST_JOB_PROGRESS);
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_text(st, 1, job_id, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 2, progress, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 3, losses, -1, SQLITE_STATIC);
+    return store_exec(s, st);
+}
+
+store_rc store_job_checkpoint(store *s, const char *job_id, const unsigned char *buf,
+                              size_t len, long long epoch)
+{
+    char now[STORE_TIME_MAX];
+    sqlite3_stmt *st = store_stmt(s, ST_JOB_CHECKPOINT);
+    if (!st) return STORE_ERROR;
+    store_now(now);
+    sqlite3_bind_text(st, 1, job_id, -1, SQLITE_STATIC);
+    sqlite3_bind_blob64(st, 2, buf, (sqlite3_uint64)len, SQLITE_STATIC);
+    sqlite3_bind_int64(st, 3, epoch);
+    sqlite3_bind_text(st, 4, now, -1, SQLITE_STATIC);
+    return store_exec(s, st);
+}
+
+store_rc store_job_requeue(store *s, const char *job_id)
+{
+    store_rc r = store_begin(s);
+    if (r != STORE_OK) return r;
+    r = store_exec_id(s, ST_JOB_REQUEUE, job_id);
+    if (r == STORE_OK) r = store_set_model_status(s, job_id, 1, "queued");
+    return store_end(s, r);
+}
+
+store_rc store_job_finish(store *s, const char *job_id, const char *state, const char *error,
+                          const unsigned char *weights, size_t weights_len,
+                          const char *normalisation, const char *figures, const char *timings)
+{
+    char now[STORE_TIME_MAX];
+    store_rc r = store_begin(s);
+    if (r != STORE_OK) return r;
+    store_now(now);
+    sqlite3_stmt *st = store_stmt(s, ST_JOB_FINISH);
+    if (!st) return store_end(s, STORE_ERROR);
+    sqlite3_bind_text(st, 1, job_id, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 2, state, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 3, error, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 4, now, -1, SQLITE_STATIC);
+    r = store_exec(s, st);
+    if (r == STORE_OK && (st = store_stmt(s, ST_MODEL_FINISH))) {
+        sqlite3_bind_text(st, 1, job_id, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 2, state, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 3, error, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 4, now, -1, SQLITE_STATIC);
+        if (weights) sqlite3_bind_blob64(st, 5, weights, (sqlite3_uint64)weights_len, SQLITE_STATIC);
+        sqlite3_bind_text(st, 6, normalisation, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 7, figures, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 8, timings, -1, SQLITE_STATIC);
+        r = store_exec(s, st);
+    } else if (r == STORE_OK) {
+        r = STORE_ERROR;
+    }
+    return store_end(s, r);
+}
+
+store_rc store_job_cancel_requested(store *s, const char *job_id, int *cancel)
+{
+    sqlite3_stmt *st = store_stmt(s, ST_JOB_CANCEL_REQ);
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_text(st, 1, job_id, -1, SQLITE_STATIC);
+    int rc = sqlite3_step(st);
+    store_rc r = rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : store_fail(s, rc);
+    *cancel = r == STORE_OK ? sqlite3_column_int(st, 0) : 0;
+    sqlite3_reset(st);
+    return r;
+}
+
+store_rc store_job_counts(store *s, const char *const *names, long long *counts, int n)
+{
+    sqlite3_stmt *st = store_stmt(s, ST_JOB_COUNTS);
+    int rc;
+    for (int i = 0; i < n; i++) counts[i] = 0;
+    if (!st) return STORE_ERROR;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        const char *state = (const char *)sqlite3_column_text(st, 0);
+        for (int i = 0; i < n && state; i++)
+            if (!strcmp(state, names[i])) counts[i] = sqlite3_column_int64(st, 1);
+    }
+    store_rc r = rc == SQLITE_DONE ? STORE_OK : store_fail(s, rc);
+    sqlite3_reset(st);
+    return r;
+}
+
+/* ---- history --------------------------------------------------------------------- */
+
+static void store_bind_real_or_null(sqlite3_stmt *st, int idx, double v)
+{
+    if (v == v && v - v == 0.0) sqlite3_bind_double(st, idx, v); /* finite */
+    else sqlite3_bind_null(st, idx);
+}
+
+static double store_real_or_nan(sqlite3_stmt *st, int col)
+{
+    return sqlite3_column_type(st, col) == SQLITE_NULL ? (double)NAN : sqlite3_column_double(st, col);
+}
+
+store_rc store_history_add(store *s, const char *model_id, const store_history_row *rows, int n)
+{
+    store_rc r = store_begin(s);
+    if (r != STORE_OK) return r;
+    for (int i = 0; i < n && r == STORE_OK; i++) {
+        sqlite3_stmt *st = store_stmt(s, ST_HISTORY_ADD);
+        if (!st) {
+            r = STORE_ERROR;
+            break;
+        }
+        sqlite3_bind_text(st, 1, model_id, -1, SQLITE_STATIC);
+        sqlite3_bind_int(st, 2, rows[i].window);
+        sqlite3_bind_int(st, 3, rows[i].phase);
+        sqlite3_bind_int64(st, 4, rows[i].epoch);
+        store_bind_real_or_null(st, 5, rows[i].loss);
+        store_bind_real_or_null(st, 6, rows[i].loss_data);
+        store_bind_real_or_null(st, 7, rows[i].loss_physics);
+        store_bind_real_or_null(st, 8, rows[i].loss_ic);
+        store_bind_real_or_null(st, 9, rows[i].lr);
+        r = store_exec(s, st);
+    }
+    return store_end(s, r);
+}
+
+store_rc store_history_get(store *s, const char *model_id, store_history_row **rows, size_t *n)
+{
+    sqlite3_stmt *st = store_stmt(s, ST_HISTORY_GET);
+    size_t cap = 256, k = 0;
+    int rc;
+    *rows = NULL;
+    *n = 0;
+    if (!st) return STORE_ERROR;
+    store_history_row *v = malloc(cap * sizeof *v);
+    if (!v) return STORE_ERROR;
+    sqlite3_bind_text(st, 1, model_id, -1, SQLITE_STATIC);
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        if (k == cap) {
+            store_history_row *nv = realloc(v, 2 * cap * sizeof *v);
+            if (!nv) {
+                rc = SQLITE_NOMEM;
+                break;
+            }
+            v = nv;
+            cap *= 2;
+        }
+        v[k].window = sqlite3_column_int(st, 0);
+        v[k].phase = sqlite3_column_int(st, 1);
+        v[k].epoch = sqlite3_column_int64(st, 2);
+        v[k].loss = store_real_or_nan(st, 3);
+        v[k].loss_data = store_real_or_nan(st, 4);
+        v[k].loss_physics = store_real_or_nan(st, 5);
+        v[k].loss_ic = store_real_or_nan(st, 6);
+        v[k].lr = store_real_or_nan(st, 7);
+        k++;
+    }
+    store_rc r = rc == SQLITE_DONE ? STORE_OK : store_fail(s, rc);
+    sqlite3_reset(st);
+    if (r != STORE_OK) {
+        free(v);
+        return r;
+    }
+    *rows = v;
+    *n = k;
+    return STORE_OK;
 }

@@ -26,7 +26,7 @@
 
 #include "spec.h"
 
-#define STORE_ID_MAX 32   /* "sim_" + 20 hex digits + NUL fits */
+#define STORE_ID_MAX 160  /* ids are "sim_" + 20 hex digits; room for any path segment */
 #define STORE_TIME_MAX 32 /* "2024-01-31T12:34:56.789Z" */
 
 typedef enum {
@@ -120,5 +120,114 @@ store_rc store_sim_models(store *s, const char *sim_id, char (*ids)[STORE_ID_MAX
 
 /* Number of rows in a table (for /metrics): "simulations", "models". */
 store_rc store_count(store *s, const char *table, int64_t *n);
+
+/* ---- models and their training jobs ---- */
+
+#define STORE_NAME_MAX 129 /* model names: up to 128 characters */
+#define STORE_STATE_MAX 16
+
+/* A model row with its job (when it has one: imported models have none). */
+typedef struct store_model {
+    int64_t seq;
+    char id[STORE_ID_MAX];
+    char name[STORE_NAME_MAX];              /* "" when none */
+    char created_at[STORE_TIME_MAX], updated_at[STORE_TIME_MAX];
+    char request_id[SPEC_REQUEST_ID_MAX + 1];
+    char simulation_id[STORE_ID_MAX];       /* "" when trained on an inline simulation */
+    char status[STORE_STATE_MAX];           /* queued running succeeded failed cancelled */
+    char *spec_json;                        /* owned: the training spec */
+    char *normalisation, *metrics, *timings, *error; /* owned JSON / text, NULL when unset */
+    unsigned char *weights;                 /* owned model file, only when asked for */
+    size_t weights_len;
+    /* the job */
+    char job_id[STORE_ID_MAX];              /* "" when none */
+    char job_state[STORE_STATE_MAX];
+    char *progress, *losses;                /* owned JSON, NULL when unset */
+    int cancel, attempts;
+    char started_at[STORE_TIME_MAX], finished_at[STORE_TIME_MAX];
+    long long checkpoint_epoch;             /* -1 when no checkpoint */
+} store_model;
+
+void store_model_free(store_model *m);
+
+/* Insert a queued model (id, name, request_id, simulation_id, spec_json
+** from *m; id and created_at filled in here) and its queued job (job_id
+** filled in). STORE_CONFLICT: *replay = 1 when the request_id was used
+** before (m->id receives that model's id), 0 when the name is taken. */
+store_rc store_model_create(store *s, store_model *m, int *replay);
+
+/* Insert a succeeded model without a job (an imported file). */
+store_rc store_model_import(store *s, store_model *m, int *replay);
+
+/* By id or by name; with_weights loads the model file too. */
+store_rc store_model_get(store *s, const char *id_or_name, int with_weights, store_model *out);
+
+/* Newest first, optionally only one status (NULL: all); see store_sim_list. */
+store_rc store_model_list(store *s, const char *status, int64_t before, int limit,
+                          store_model *out, int *count, int *more);
+
+/* Delete a model (its job and history go with it). */
+store_rc store_model_delete(store *s, const char *id);
+
+/* Cancel: a queued job becomes cancelled at once (*now = 1); a running one
+** gets its cancel flag (*now = 0) for the worker to act on. STORE_CONFLICT
+** when the job already ended. */
+store_rc store_job_cancel(store *s, const char *model_id, int *now);
+
+/* At start-up: jobs left running by a crash go back to the queue. */
+store_rc store_job_requeue_running(store *s, int *n);
+
+/* A job taken by a worker. */
+typedef struct store_job {
+    char id[STORE_ID_MAX], model_id[STORE_ID_MAX];
+    char *spec_json;            /* owned */
+    unsigned char *checkpoint;  /* owned, NULL when starting fresh */
+    size_t checkpoint_len;
+    long long checkpoint_epoch;
+    int attempts;
+} store_job;
+
+void store_job_free(store_job *j);
+
+/* Take the oldest queued job and mark it (and its model) running.
+** STORE_NOT_FOUND when the queue is empty. */
+store_rc store_job_claim(store *s, store_job *out);
+
+/* Latest progress and loss terms (JSON) of a running job. */
+store_rc store_job_progress(store *s, const char *job_id, const char *progress,
+                            const char *losses);
+
+/* Save a checkpoint (the whole training state) and the epoch it is at. */
+store_rc store_job_checkpoint(store *s, const char *job_id, const unsigned char *buf,
+                              size_t len, long long epoch);
+
+/* Put a running job back in the queue (shutdown; its checkpoint stays). */
+store_rc store_job_requeue(store *s, const char *job_id);
+
+/* End a job in state (succeeded, failed, cancelled) with its model. The
+** strings and weights may be NULL. The checkpoint is dropped. */
+store_rc store_job_finish(store *s, const char *job_id, const char *state, const char *error,
+                          const unsigned char *weights, size_t weights_len,
+                          const char *normalisation, const char *metrics, const char *timings);
+
+/* Whether cancellation was requested for this job (polled by workers). */
+store_rc store_job_cancel_requested(store *s, const char *job_id, int *cancel);
+
+/* Jobs per state: counts[i] for names[i] (the 5 states). */
+store_rc store_job_counts(store *s, const char *const *names, long long *counts, int n);
+
+/* ---- training history ---- */
+
+typedef struct store_history_row {
+    int window, phase;
+    long long epoch;
+    double loss, loss_data, loss_physics, loss_ic, lr; /* NaN when not finite */
+} store_history_row;
+
+/* Append rows (a retried epoch replaces its row). */
+store_rc store_history_add(store *s, const char *model_id, const store_history_row *rows, int n);
+
+/* All rows of a model in training order into a new array (*rows, free()). */
+store_rc store_history_get(store *s, const char *model_id, store_history_row **rows, size_t *n);
 
 #endif

@@ -1,0 +1,646 @@
+/*
+** api_models.c: the /v1/models handlers (see api_models.h).
+**
+** Request threads never train: POST queues a job (jobs.c runs it), and
+** predictions run on a model pinned in the cache, so a prediction never
+** waits for a training epoch. The only lock a prediction takes is the
+** cache's, for a pointer lookup.
+*/
+#include "api_models.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "jobs.h"
+#include "model_io.h"
+#include "pinn.h"
+#include "render.h"
+#include "serve.h"
+#include "spec_placeholder.h"
+
+#define API_MODELS_PAGE SPEC_PAGE_MAX
+
+/* ---- documents ------------------------------------------------------------- */
+
+static json_t *api_json_or_null(const char *text)
+{
+    json_t *v = text ? json_loads(text, JSON_DECODE_ANY, NULL) : NULL;
+    return v ? v : json_null();
+}
+
+static json_t *api_str_or_null(const char *s)
+{
+    return s && *s ? json_string(s) : json_null();
+}
+
+/* Total epochs planned by a stored training spec (for a queued job). */
+static json_int_t api_planned_epochs(const json_t *spec)
+{
+    const json_t *tr = json_object_get(spec, "training");
+    json_int_t per = json_integer_value(json_object_get(tr, "pretrain_epochs")) +
+                     json_integer_value(json_object_get(tr, "physics_epochs")) +
+                     json_integer_value(json_object_get(tr, "lbfgs_iterations"));
+    json_int_t w = json_integer_value(json_object_get(tr, "windows"));
+    return per * (w > 0 ? w : 1);
+}
+
+static json_t *api_model_progress(serve_app *app, const store_model *m, const json_t *spec)
+{
+    json_t *p = m->progress ? json_loads(m->progress, 0, NULL) : NULL;
+    if (p && json_object_size(p) == 0) { /* nothing reported yet */
+        json_decref(p);
+        p = NULL;
+    }
+    if (!p) {
+        json_int_t total = api_planned_epochs(spec);
+        int done = !strcmp(m->status, "succeeded");
+        p = json_pack("{s:n, s:I, s:I, s:f, s:n, s:n}", "phase", "epoch", done ? total : 0,
+                      "epochs_total", total, "fraction", done ? 1.0 : 0.0, "epochs_per_s", "eta_s");
+    }
+    jobs_live live;
+    if (p && !strcmp(m->status, "running") && jobs_live_info(app->jobs, m->id, &live) &&
+        live.epochs_per_s > 0)
+        json_object_set_new(p, "epochs_per_s", json_real(live.epochs_per_s));
+    if (p && strcmp(m->status, "running")) {
+        json_object_set_new(p, "epochs_per_s", json_null());
+        json_object_set_new(p, "eta_s", json_null());
+    }
+    return p;
+}
+
+static json_t *api_model_job(const store_model *m)
+{
+    if (!m->job_id[0]) return json_null();
+    return json_pack("{s:s, s:s, s:i, s:o, s:o, s:o, s:b}", "id", m->job_id, "state", m->job_state,
+                     "attempts", m->attempts, "started_at", api_str_or_null(m->started_at),
+                     "finished_at", api_str_or_null(m->finished_at), "checkpoint_epoch",
+                     m->checkpoint_epoch >= 0 ? json_integer(m->checkpoint_epoch) : json_null(),
+                     "cancel_requested", m->cancel);
+}
+
+static json_t *api_model_document(serve_app *app, const store_model *m)
+{
+    json_t *spec = api_json_or_null(m->spec_json);
+    json_t *doc = json_pack("{s:s, s:o, s:s, s:s, s:s, s:o}", "id", m->id, "name",
+                            api_str_or_null(m->name), "created_at", m->created_at, "updated_at",
+                            m->updated_at, "status", m->status, "simulation_id",
+                            api_str_or_null(m->simulation_id));
+    if (!doc) {
+        json_decref(spec);
+        return NULL;
+    }
+    json_object_set_new(doc, "progress", api_model_progress(app, m, spec));
+    json_object_set_new(doc, "losses", api_json_or_null(m->losses));
+    json_object_set_new(doc, "metrics", api_json_or_null(m->metrics));
+    json_object_set_new(doc, "timings", api_json_or_null(m->timings));
+    json_object_set_new(doc, "error", api_str_or_null(m->error));
+    json_object_set_new(doc, "job", api_model_job(m));
+    json_object_set_new(doc, "spec", spec);
+    return doc;
+}
+
+static void api_model_location(http_response *res, const char *id)
+{
+    char loc[256];
+    snprintf(loc, sizeof loc, "/v1/models/%s", id);
+    http_set_header(res, "Location", loc);
+}
+
+/* Load model id_or_name (metadata only) into *m, or answer the error. */
+static int api_model_load(serve_app *app, store *s, const char *id_or_name, store_model *m,
+                          http_response *res)
+{
+    store_rc rc = store_model_get(s, id_or_name, 0, m);
+    if (rc == STORE_OK) return 0;
+    serve_store_error(app, res, rc, "model", s);
+    return -1;
+}
+
+static void api_reply_model(serve_app *app, store *s, const char *id, int status,
+                            http_response *res)
+{
+    store_model m;
+    if (api_model_load(app, s, id, &m, res)) return;
+    http_reply_json(res, status, api_model_document(app, &m));
+    store_model_free(&m);
+}
+
+/* ---- create -------------------------------------------------------------------- */
+
+/* The training spec to store: the parsed spec with its simulation inline
+** (from the body or from the stored simulation), so that the job can run
+** it without looking anything else up. */
+static json_t *api_training_doc(serve_app *app, spec_training *t, http_response *res)
+{
+    json_t *doc = spec_training_to_json(t), *sim = NULL;
+    if (!doc) return NULL;
+    json_object_del(doc, "simulation_id");
+    if (t->simulation_id[0]) {
+        store_sim r;
+        store *s = store_pool_get(app->pool);
+        store_rc rc = store_sim_get(s, t->simulation_id, 0, &r);
+        store_pool_put(app->pool, s);
+        if (rc == STORE_NOT_FOUND) {
+            spec_errors err = {0};
+            spec_errors_add(&err, "simulation_id", "simulation_id: no stored simulation %s",
+                            t->simulation_id);
+            serve_spec_error(res, SPEC_INVALID, &err);
+            json_decref(doc);
+            return NULL;
+        }
+        if (rc != STORE_OK) {
+            serve_store_error(app, res, rc, "simulation", NULL);
+            json_decref(doc);
+            return NULL;
+        }
+        sim = json_loads(r.spec_json, 0, NULL);
+        store_sim_free(&r);
+    } else {
+        sim = render_sim_spec(&t->simulation);
+    }
+    if (!sim) {
+        json_decref(doc);
+        return NULL;
+    }
+    json_object_set_new(doc, "simulation", sim);
+    return doc;
+}
+
+void api_models_create(http_request *req, http_response *res)
+{
+    serve_app *app = req->app;
+    spec_errors err = {0};
+    spec_training t;
+    json_t *root = spec_load(req->body, req->body_len, &err);
+    if (!root) {
+        serve_spec_error(res, SPEC_MALFORMED, &err);
+        return;
+    }
+    spec_status st = spec_parse_training(root, &app->limits, 1, &t, &err);
+    json_decref(root);
+    if (st != SPEC_OK) {
+        spec_training_free(&t);
+        serve_spec_error(res, st, &err);
+        return;
+    }
+    json_t *doc = api_training_doc(app, &t, res);
+    if (!doc) {
+        if (!res->body) http_problem(res, 500, "out of memory", NULL);
+        spec_training_free(&t);
+        return;
+    }
+    store_model m;
+    memset(&m, 0, sizeof m);
+    snprintf(m.name, sizeof m.name, "%s", t.name);
+    snprintf(m.request_id, sizeof m.request_id, "%s", t.request_id);
+    snprintf(m.simulation_id, sizeof m.simulation_id, "%s", t.simulation_id);
+    m.spec_json = json_dumps(doc, RENDER_JSON_FLAGS);
+    json_decref(doc);
+    spec_training_free(&t);
+    if (!m.spec_json) {
+        http_problem(res, 500, "out of memory", NULL);
+        return;
+    }
+    int replay = 0;
+    store *s = store_pool_get(app->pool);
+    store_rc rc = store_model_create(s, &m, &replay);
+    if (rc == STORE_OK) {
+        log_event(&app->log, LOG_INFO, "job_state", "job=%s model=%s state=queued", m.job_id, m.id);
+        jobs_notify(app->jobs);
+        api_reply_model(app, s, m.id, 202, res);
+        api_model_location(res, m.id);
+    } else if (rc == STORE_CONFLICT && replay) {
+        api_reply_model(app, s, m.id, 200, res);
+        api_model_location(res, m.id);
+    } else if (rc == STORE_CONFLICT) {
+        spec_errors e2 = {0};
+        spec_errors_add(&e2, "name", "name: a model named %s exists already", m.name);
+        http_problem(res, 409, "a model with this name exists already", &e2);
+    } else {
+        serve_store_error(app, res, rc, "model", s);
+    }
+    store_pool_put(app->pool, s);
+    free(m.spec_json);
+}
+
+/* ---- read, list, history ---------------------------------------------------------- */
+
+void api_models_get(http_request *req, http_response *res)
+{
+    serve_app *app = req->app;
+    store *s = store_pool_get(app->pool);
+    api_reply_model(app, s, req->param[0], 200, res);
+    store_pool_put(app->pool, s);
+}
+
+void api_models_list(http_request *req, http_response *res)
+{
+    serve_app *app = req->app;
+    spec_errors err = {0};
+    const char *status = NULL;
+    int limit, count = 0, more = 0;
+    long long before;
+    store_model rows[API_MODELS_PAGE];
+    spec_status st = spec_parse_page(http_query(req, "limit"), http_query(req, "cursor"), &limit,
+                                     &before, &err);
+    if (spec_parse_model_status(http_query(req, "status"), &status, &err) != SPEC_OK)
+        st = SPEC_INVALID;
+    if (st != SPEC_OK) {
+        serve_spec_error(res, st, &err);
+        return;
+    }
+    store *s = store_pool_get(app->pool);
+    store_rc rc = store_model_list(s, status, before, limit, rows, &count, &more);
+    if (rc != STORE_OK) serve_store_error(app, res, rc, "model", s);
+    store_pool_put(app->pool, s);
+    if (rc != STORE_OK) return;
+    json_t *items = json_array();
+    for (int i = 0; i < count; i++) {
+        json_t *d = api_model_document(app, &rows[i]);
+        json_object_del(d, "spec"); /* lists stay small: GET the model for its spec */
+        json_array_append_new(items, d);
+    }
+    char cur[32];
+    if (more && count) spec_format_cursor(rows[count - 1].seq, cur, sizeof cur);
+    for (int i = 0; i < count; i++) store_model_free(&rows[i]);
+    http_reply_json(res, 200, json_pack("{s:o, s:o}", "items", items, "next_cursor",
+                                        more && count ? json_string(cur) : json_null()));
+}
+
+void api_models_history(http_request *req, http_response *res)
+{
+    serve_app *app = req->app;
+    store_model m;
+    store_history_row *rows = NULL;
+    size_t n = 0;
+    store *s = store_pool_get(app->pool);
+    if (api_model_load(app, s, req->param[0], &m, res)) {
+        store_pool_put(app->pool, s);
+        return;
+    }
+    store_rc rc = store_history_get(s, m.id, &rows, &n);
+    if (rc != STORE_OK) serve_store_error(app, res, rc, "history", s);
+    store_pool_put(app->pool, s);
+    if (rc != STORE_OK) {
+        store_model_free(&m);
+        return;
+    }
+    static const char *const cols[] = {"window", "phase", "epoch", "loss", "loss_data",
+                                       "loss_physics", "loss_ic", "lr"};
+    json_t *c[8];
+    size_t nonfinite = 0;
+    for (int k = 0; k < 8; k++) c[k] = json_array();
+    for (size_t i = 0; i < n; i++) {
+        json_array_append_new(c[0], json_integer(rows[i].window));
+        json_array_append_new(c[1], json_string(pinn_phase_name((pinn_phase)rows[i].phase)));
+        json_array_append_new(c[2], json_integer(rows[i].epoch));
+        json_array_append_new(c[3], render_real(rows[i].loss, &nonfinite));
+        json_array_append_new(c[4], render_real(rows[i].loss_data, &nonfinite));
+        json_array_append_new(c[5], render_real(rows[i].loss_physics, &nonfinite));
+        json_array_append_new(c[6], render_real(rows[i].loss_ic, &nonfinite));
+        json_array_append_new(c[7], render_real(rows[i].lr, &nonfinite));
+    }
+    json_t *columns = json_object();
+    for (int k = 0; k < 8; k++) json_object_set_new(columns, cols[k], c[k]);
+    free(rows);
+    http_reply_json(res, 200, json_pack("{s:s, s:s, s:I, s:o, s:I}", "model_id", m.id, "status",
+                                        m.status, "n", (json_int_t)n, "columns", columns,
+                                        "nonfinite", (json_int_t)nonfinite));
+    store_model_free(&m);
+}
+
+/* ---- cancel, delete ------------------------------------------------------------------ */
+
+void api_models_forget(void *ctx, const char *model_id)
+{
+    serve_app *app = ctx;
+    jobs_cancel(app->jobs, model_id);
+    cache_evict(app->cache, model_id);
+}
+
+void api_models_cancel(http_request *req, http_response *res)
+{
+    serve_app *app = req->app;
+    store_model m;
+    int now = 0;
+    store *s = store_pool_get(app->pool);
+    if (api_model_load(app, s, req->param[0], &m, res)) {
+        store_pool_put(app->pool, s);
+        return;
+    }
+    store_rc rc = m.job_id[0] ? store_job_cancel(s, m.id, &now) : STORE_CONFLICT;
+    if (rc == STORE_CONFLICT) {
+        char detail[160];
+        snprintf(detail, sizeof detail, "the model is %s: only queued or running jobs can be "
+                 "cancelled", m.status);
+        http_problem(res, 409, detail, NULL);
+    } else if (rc != STORE_OK) {
+        serve_store_error(app, res, rc, "model", s);
+    } else {
+        if (!now) jobs_cancel(app->jobs, m.id);
+        log_event(&app->log, LOG_INFO, now ? "job_state" : "job_cancel_requested",
+                  "job=%s model=%s%s", m.job_id, m.id, now ? " state=cancelled" : "");
+        api_reply_model(app, s, m.id, 202, res);
+    }
+    store_pool_put(app->pool, s);
+    store_model_free(&m);
+}
+
+void api_models_delete(http_request *req, http_response *res)
+{
+    serve_app *app = req->app;
+    store_model m;
+    store *s = store_pool_get(app->pool);
+    if (api_model_load(app, s, req->param[0], &m, res)) {
+        store_pool_put(app->pool, s);
+        return;
+    }
+    api_models_forget(app, m.id);
+    store_rc rc = store_model_delete(s, m.id);
+    if (rc == STORE_OK) http_reply_body(res, 204, NULL, strdup(""), 0);
+    else serve_store_error(app, res, rc, "model", s);
+    store_pool_put(app->pool, s);
+    if (rc == STORE_OK) cache_evict(app->cache, m.id); /* a predict may have loaded it meanwhile */
+    store_model_free(&m);
+}
+
+/* ---- predict, compare --------------------------------------------------------------- */
+
+static void api_error(http_response *res, int oip, int status, const char *msg)
+{
+    if (oip) http_oip_error(res, status, msg);
+    else http_problem(res, status, msg, NULL);
+}
+
+cache_entry *api_models_acquire(void *ctx, const char *id_or_name, int oip, char *id,
+                                http_response *res)
+{
+    serve_app *app = ctx;
+    char msg[256];
+    cache_entry *e = cache_acquire(app->cache, id_or_name); /* by id: no database at all */
+    if (e) {
+        snprintf(id, STORE_ID_MAX, "%s", id_or_name);
+        return e;
+    }
+    store_model m;
+    store *s = store_pool_get(app->pool);
+    store_rc rc = store_model_get(s, id_or_name, 0, &m);
+    if (rc == STORE_OK && !strcmp(m.status, "succeeded") && !(e = cache_acquire(app->cache, m.id))) {
+        store_model_free(&m);
+        rc = store_model_get(s, id_or_name, 1, &m);
+    }
+    store_pool_put(app->pool, s);
+    if (rc != STORE_OK) {
+        snprintf(msg, sizeof msg, "no model with id or name '%.100s'", id_or_name);
+        if (rc == STORE_NOT_FOUND) api_error(res, oip, 404, msg);
+        else if (oip) api_error(res, oip, 503, "the database is busy or failing");
+        else serve_store_error(app, res, rc, "model", NULL);
+        return NULL;
+    }
+    snprintf(id, STORE_ID_MAX, "%s", m.id);
+    if (!e && strcmp(m.status, "succeeded")) {
+        snprintf(msg, sizeof msg, "the model is %s: predictions need a succeeded model", m.status);
+        api_error(res, oip, 409, msg);
+    } else if (!e) {
+        pinn_model *pm = NULL;
+        char err[256];
+        if (model_load(m.weights, m.weights_len, &pm, err, sizeof err) != MODEL_OK) {
+            log_event(&app->log, LOG_ERROR, "model_load_failed", "model=%s message=\"%s\"", m.id, err);
+            api_error(res, oip, 500, "the stored model file does not load (logged)");
+        } else if (!(e = cache_insert(app->cache, m.id, pm))) {
+            api_error(res, oip, 500, "out of memory loading the model");
+        }
+    }
+    store_model_free(&m);
+    return e;
+}
+
+/* y (4 columns of n) of the model at t, or NULL with res filled. */
+static double *api_predict_times(const pinn_model *pm, const double *t, size_t n, int oip,
+                                 http_response *res)
+{
+    double *y = malloc((n ? n : 1) * 4 * sizeof *y);
+    if (!y || pinn_predict(pm, t, n, y, NULL)) {
+        free(y);
+        api_error(res, oip, 500, "out of memory predicting");
+        return NULL;
+    }
+    return y;
+}
+
+void api_models_predict(http_request *req, http_response *res)
+{
+    serve_app *app = req->app;
+    spec_errors err = {0};
+    spec_predict p;
+    char id[STORE_ID_MAX];
+    cache_entry *e = api_models_acquire(app, req->param[0], 0, id, res);
+    if (!e) return;
+    json_t *root = spec_load(req->body, req->body_len, &err);
+    spec_status st = root ? spec_parse_predict(root, &app->limits, &p, &err) : SPEC_MALFORMED;
+    json_decref(root);
+    if (st != SPEC_OK) {
+        if (root) spec_predict_free(&p);
+        cache_release(app->cache, e);
+        serve_spec_error(res, st, &err);
+        return;
+    }
+    double *y = api_predict_times(cache_model(e), p.t, p.n, 0, res);
+    cache_release(app->cache, e);
+    if (y) {
+        size_t nonfinite = 0;
+        json_t *doc = json_pack("{s:s, s:I, s:o, s:o}", "model_id", id, "n_points",
+                                (json_int_t)p.n, "t", render_array(p.t, p.n, &nonfinite), "y",
+                                render_columns(y, p.n, &nonfinite));
+        if (doc) json_object_set_new(doc, "nonfinite", json_integer((json_int_t)nonfinite));
+        metrics_add_nonfinite(app->metrics, (long)nonfinite);
+        http_reply_json(res, 200, doc);
+    }
+    free(y);
+    spec_predict_free(&p);
+}
+
+/* The reference simulation for a model: the one it was trained on, else
+** (imported models) one built from the file: its physics, the first
+** window's anchor and the span of its windows, at tight tolerance. */
+static int api_reference_spec(serve_app *app, const store_model *m, const pinn_model *pm,
+                              sim_spec *out)
+{
+    spec_errors err = {0};
+    spec_training t;
+    spec_limits lim = app->limits;
+    lim.max_points = SIZE_MAX / 64;
+    json_t *root = spec_load(m->spec_json, strlen(m->spec_json), &err);
+    if (root && json_object_get(root, "simulation") &&
+        spec_parse_training(root, &lim, 0, &t, &err) == SPEC_OK) {
+        json_decref(root);
+        *out = t.simulation;
+        t.simulation.t_eval = NULL; /* moved to *out */
+        spec_training_free(&t);
+        return 0;
+    }
+    if (root && json_object_get(root, "simulation")) spec_training_free(&t);
+    json_decref(root);
+    sim_spec_default(out);
+    out->params = pm->params;
+    out->t0 = pm->windows[0].t_start;
+    out->t1 = pm->windows[pm->n_windows - 1].t_end;
+    memcpy(out->y0, pm->windows[0].y0, sizeof out->y0);
+    out->rtol = 1e-10;
+    return out->t1 > out->t0 ? 0 : -1;
+}
+
+static json_t *api_compare_doc(const char *id, const sim_result *ref, const double *y,
+                               size_t *nonfinite)
+{
+    size_t n = ref->n;
+    double *err = malloc(4 * n * sizeof *err);
+    pinn_metrics mt;
+    if (!err) return NULL;
+    for (size_t i = 0; i < 4 * n; i++) err[i] = fabs(y[i] - ref->y[i]);
+    pinn_metrics_compute(y, ref->y, n, &mt);
+    json_t *figures = json_pack("{s:o, s:o, s:o, s:o}", "mae", render_components(mt.mae, nonfinite),
+                                "rmse", render_components(mt.rmse, nonfinite), "max_abs",
+                                render_components(mt.max_abs, nonfinite), "rel_l2",
+                                render_components(mt.rel_l2, nonfinite));
+    json_t *doc = json_pack("{s:s, s:I, s:o, s:o, s:o, s:o, s:o}", "model_id", id, "n_points",
+                            (json_int_t)n, "t", render_array(ref->t, n, nonfinite), "reference",
+                            render_columns(ref->y, n, nonfinite), "pinn",
+                            render_columns(y, n, nonfinite), "abs_error",
+                            render_columns(err, n, nonfinite), "metrics", figures);
+    free(err);
+    return doc;
+}
+
+void api_models_compare(http_request *req, http_response *res)
+{
+    serve_app *app = req->app;
+    spec_errors err = {0};
+    char id[STORE_ID_MAX];
+    store_model m;
+    sim_spec spec;
+    sim_result ref;
+    cache_entry *e = api_models_acquire(app, req->param[0], 0, id, res);
+    if (!e) return;
+    store *s = store_pool_get(app->pool);
+    int bad = api_model_load(app, s, id, &m, res);
+    store_pool_put(app->pool, s);
+    if (bad) {
+        cache_release(app->cache, e);
+        return;
+    }
+    if (api_reference_spec(app, &m, cache_model(e), &spec)) {
+        http_problem(res, 500, "the model has no usable reference span", NULL);
+        goto out_model;
+    }
+    size_t n = spec.t_eval ? spec.n_points : 2 * spec.n_points - 1; /* twice as fine */
+    if (n < 2) n = 2;
+    free(spec.t_eval);
+    spec.t_eval = NULL;
+    if (spec_parse_compare(http_query(req, "n_points"), &app->limits, &n, &err) != SPEC_OK) {
+        serve_spec_error(res, SPEC_INVALID, &err);
+        goto out_spec;
+    }
+    spec.n_points = n;
+    if (sim_run(&spec, &ref)) {
+        http_problem(res, 500, "out of memory running the reference", NULL);
+        goto out_spec;
+    }
+    double *y = api_predict_times(cache_model(e), ref.t, ref.n, 0, res);
+    if (y) {
+        size_t nonfinite = 0;
+        json_t *doc = api_compare_doc(id, &ref, y, &nonfinite);
+        if (doc) {
+            json_object_set_new(doc, "reference_status", json_string(ode_status_name(ref.status)));
+            json_object_set_new(doc, "nonfinite", json_integer((json_int_t)nonfinite));
+        }
+        metrics_add_nonfinite(app->metrics, (long)nonfinite);
+        http_reply_json(res, 200, doc);
+        free(y);
+    }
+    sim_result_free(&ref);
+out_spec:
+    sim_spec_free(&spec);
+out_model:
+    store_model_free(&m);
+    cache_release(app->cache, e);
+}
+
+/* ---- export, import -------------------------------------------------------------------- */
+
+void api_models_export(http_request *req, http_response *res)
+{
+    serve_app *app = req->app;
+    store_model m;
+    store *s = store_pool_get(app->pool);
+    store_rc rc = store_model_get(s, req->param[0], 1, &m);
+    if (rc != STORE_OK) serve_store_error(app, res, rc, "model", s);
+    store_pool_put(app->pool, s);
+    if (rc != STORE_OK) return;
+    if (strcmp(m.status, "succeeded") || !m.weights) {
+        char detail[128];
+        snprintf(detail, sizeof detail, "the model is %s: only succeeded models have a file",
+                 m.status);
+        http_problem(res, 409, detail, NULL);
+    } else {
+        char disp[256];
+        snprintf(disp, sizeof disp, "attachment; filename=\"%s.pndmodel\"", m.name[0] ? m.name : m.id);
+        http_reply_body(res, 200, "application/octet-stream", (char *)m.weights, m.weights_len);
+        m.weights = NULL;
+        http_set_header(res, "Content-Disposition", disp);
+    }
+    store_model_free(&m);
+}
+
+void api_models_import(http_request *req, http_response *res)
+{
+    serve_app *app = req->app;
+    spec_errors err = {0};
+    store_model m;
+    pinn_model *pm = NULL;
+    char why[256];
+    memset(&m, 0, sizeof m);
+    if (spec_parse_model_name(http_query(req, "name"), m.name, &err) != SPEC_OK) {
+        serve_spec_error(res, SPEC_INVALID, &err);
+        return;
+    }
+    model_status ms = model_load((const unsigned char *)req->body, req->body_len, &pm, why, sizeof why);
+    if (ms != MODEL_OK) {
+        spec_errors_add(&err, "body", "body: not a usable model file (%s): %s",
+                        model_status_name(ms), why);
+        serve_spec_error(res, SPEC_INVALID, &err);
+        return;
+    }
+    json_t *spec = json_pack("{s:s, s:I, s:i, s:i, s:i, s:i, s:i}", "source", "import", "bytes",
+                             (json_int_t)req->body_len, "windows", pm->n_windows,
+                             "hidden_layers", pm->hidden_layers, "width", pm->width, "hard_ic",
+                             pm->hard_ic, "time_frequencies", pm->n_freq);
+    json_t *norm = render_model_normalisation(pm);
+    m.spec_json = spec ? json_dumps(spec, RENDER_JSON_FLAGS) : NULL;
+    m.normalisation = norm ? json_dumps(norm, RENDER_JSON_FLAGS) : NULL;
+    json_decref(spec);
+    json_decref(norm);
+    m.weights = (unsigned char *)req->body; /* borrowed for the insert */
+    m.weights_len = req->body_len;
+    int replay = 0;
+    store *s = store_pool_get(app->pool);
+    store_rc rc = m.spec_json && m.normalisation ? store_model_import(s, &m, &replay) : STORE_ERROR;
+    m.weights = NULL;
+    if (rc == STORE_OK) {
+        cache_entry *e = cache_insert(app->cache, m.id, pm); /* ready to predict */
+        pm = NULL;
+        if (e) cache_release(app->cache, e);
+        api_reply_model(app, s, m.id, 201, res);
+        api_model_location(res, m.id);
+    } else if (rc == STORE_CONFLICT) {
+        spec_errors_add(&err, "name", "name: a model named %s exists already", m.name);
+        http_problem(res, 409, "a model with this name exists already", &err);
+    } else {
+        serve_store_error(app, res, rc, "model", s);
+    }
+    store_pool_put(app->pool, s);
+    pinn_model_free(pm);
+    store_model_free(&m);
+}

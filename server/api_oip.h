@@ -1,0 +1,21 @@
+/*
+** api_oip.h: the Open Inference Protocol v2 (KServe / Triton) over HTTP
+** with JSON tensors, so that existing inference clients work unchanged:
+** server metadata and health, model metadata and readiness, and infer.
+** {name} is a model's id or name; the one input is "t" (FP64, [-1, 1]),
+** the one output "state" (FP64, [-1, 4]: x, theta, v, omega per row).
+** Errors are application/json {"error": "..."} as the protocol says.
+*/
+#ifndef API_OIP_H
+#define API_OIP_H
+
+#include "http.h"
+
+void api_oip_server(http_request *req, http_response *res);
+void api_oip_live(http_request *req, http_response *res);
+void api_oip_ready(http_request *req, http_response *res);
+void api_oip_model(http_request *req, http_response *res);
+void api_oip_model_ready(http_request *req, http_response *res);
+void api_oip_infer(http_request *req, http_response *res);
+
+#endif

@@ -1,0 +1,561 @@
+/*
+** jobs.c: the training worker pool (see jobs.h).
+**
+** Each worker owns a slot that the request threads can see under the pool
+** mutex: which model it trains, its cancel flag (the atomic_int pinn_train
+** polls every epoch) and its live epochs/s. Everything else a worker
+** learns goes to the database from the pinn hooks: progress and history
+** rows at most once a second, checkpoints every checkpoint_s seconds and
+** one last time when training stops early.
+*/
+#include "jobs.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdatomic.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "metrics.h"
+#include "model_io.h"
+#include "pinn.h"
+#include "render.h"
+#include "sim.h"
+#include "spec_placeholder.h"
+
+#define JOBS_FLUSH_S 1.0   /* progress and history writes, at most this often */
+#define JOBS_HISTORY_MAX 64
+#define JOBS_EVERY 10      /* progress and checkpoint hooks every K epochs */
+
+typedef struct jobs_slot {
+    jobs *owner;
+    pthread_t thread;
+    int started;
+    atomic_int cancel;              /* pinn_train's flag: user cancel or shutdown */
+    /* guarded by owner->mu */
+    int busy, user_cancel;
+    char model_id[STORE_ID_MAX];
+    double epochs_per_s;
+} jobs_slot;
+
+struct jobs {
+    jobs_config cfg;
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+    int stop;
+    unsigned long pending;          /* notifications not yet seen */
+    int n;
+    jobs_slot *slots;
+};
+
+/* State of one training run, seen by the hooks. */
+typedef struct jobs_run {
+    jobs_slot *slot;
+    store *s;
+    const store_job *job;
+    long per_phase[PINN_N_PHASES];  /* planned epochs per phase and window */
+    long per_window, total;
+    long global;                    /* epochs done over all phases and windows */
+    pinn_progress last;
+    struct timespec t_flush, t_ckpt, t_rate;
+    long rate_epoch;
+    double epochs_per_s;
+    store_history_row hist[JOBS_HISTORY_MAX];
+    int nhist;
+} jobs_run;
+
+static double jobs_since(const struct timespec *a)
+{
+    struct timespec b;
+    clock_gettime(CLOCK_MONOTONIC, &b);
+    return (double)(b.tv_sec - a->tv_sec) + 1e-9 * (double)(b.tv_nsec - a->tv_nsec);
+}
+
+/* ---- progress documents ------------------------------------------------------ */
+
+static json_t *jobs_num_or_null(double v)
+{
+    return isfinite(v) ? json_real(v) : json_null();
+}
+
+static char *jobs_progress_json(const jobs_run *r)
+{
+    const pinn_progress *p = &r->last;
+    double fraction = r->total > 0 ? (double)r->global / (double)r->total : 1.0;
+    double eta = r->epochs_per_s > 0 ? (double)(r->total - r->global) / r->epochs_per_s : NAN;
+    json_t *doc = json_pack("{s:s, s:i, s:i, s:I, s:I, s:I, s:I, s:f, s:o, s:o}", "phase",
+                            pinn_phase_name(p->phase), "window", p->window, "n_windows",
+                            p->n_windows, "epoch", (json_int_t)r->global, "epochs_total",
+                            (json_int_t)r->total, "phase_epoch", (json_int_t)p->epoch,
+                            "phase_epochs_total", (json_int_t)p->epochs_total, "fraction",
+                            fraction > 1 ? 1.0 : fraction, "epochs_per_s",
+                            jobs_num_or_null(r->epochs_per_s > 0 ? r->epochs_per_s : NAN),
+                            "eta_s", jobs_num_or_null(eta));
+    char *s = doc ? json_dumps(doc, RENDER_JSON_FLAGS) : NULL;
+    json_decref(doc);
+    return s;
+}
+
+static char *jobs_losses_json(const pinn_progress *p)
+{
+    json_t *doc = json_pack("{s:o, s:o, s:o, s:o, s:o, s:o}", "loss", jobs_num_or_null(p->loss),
+                            "data", jobs_num_or_null(p->loss_data), "physics",
+                            jobs_num_or_null(p->loss_physics), "ic", jobs_num_or_null(p->loss_ic),
+                            "lambda_physics", jobs_num_or_null(p->lambda_physics), "lr",
+                            jobs_num_or_null(p->lr));
+    char *s = doc ? json_dumps(doc, RENDER_JSON_FLAGS) : NULL;
+    json_decref(doc);
+    return s;
+}
+
+/* Write progress, losses and the buffered history rows. */
+static void jobs_flush(jobs_run *r)
+{
+    char *prog = jobs_progress_json(r), *loss = jobs_losses_json(&r->last);
+    store_rc rc = store_job_progress(r->s, r->job->id, prog, loss);
+    if (rc == STORE_OK && r->nhist) rc = store_history_add(r->s, r->job->model_id, r->hist, r->nhist);
+    if (rc == STORE_OK) r->nhist = 0; /* else keep the rows for the next try */
+    else if (r->nhist == JOBS_HISTORY_MAX) r->nhist = 0;
+    if (rc != STORE_OK)
+        log_event(r->slot->owner->cfg.log, LOG_WARN, "job_progress_write_failed", "job=%s rc=%d",
+                  r->job->id, (int)rc);
+    free(prog);
+    free(loss);
+    clock_gettime(CLOCK_MONOTONIC, &r->t_flush);
+}
+
+/* Cancellation requested through the database (a request thread that ran
+** before this worker registered the job in its slot). */
+static void jobs_poll_cancel(jobs_run *r)
+{
+    int cancel = 0;
+    if (store_job_cancel_requested(r->s, r->job->id, &cancel) == STORE_OK && cancel) {
+        jobs *j = r->slot->owner;
+        pthread_mutex_lock(&j->mu);
+        r->slot->user_cancel = 1;
+        pthread_mutex_unlock(&j->mu);
+        atomic_store(&r->slot->cancel, 1);
+    }
+}
+
+static void jobs_track(jobs_run *r, const pinn_progress *p)
+{
+    r->last = *p;
+    r->global = (long)p->window * r->per_window + p->epoch;
+    for (int ph = 0; ph < (int)p->phase && ph < PINN_N_PHASES; ph++) r->global += r->per_phase[ph];
+    double dt = jobs_since(&r->t_rate);
+    if (dt >= 0.5 && r->global > r->rate_epoch) {
+        r->epochs_per_s = (double)(r->global - r->rate_epoch) / dt;
+        r->rate_epoch = r->global;
+        clock_gettime(CLOCK_MONOTONIC, &r->t_rate);
+        jobs *j = r->slot->owner;
+        pthread_mutex_lock(&j->mu);
+        r->slot->epochs_per_s = r->epochs_per_s;
+        pthread_mutex_unlock(&j->mu);
+    }
+}
+
+static int jobs_on_progress(const pinn_progress *p, void *ctx)
+{
+    jobs_run *r = ctx;
+    jobs_track(r, p);
+    if (r->nhist < JOBS_HISTORY_MAX) {
+        store_history_row *h = &r->hist[r->nhist++];
+        h->window = p->window;
+        h->phase = (int)p->phase;
+        h->epoch = p->epoch;
+        h->loss = p->loss;
+        h->loss_data = p->loss_data;
+        h->loss_physics = p->loss_physics;
+        h->loss_ic = p->loss_ic;
+        h->lr = p->lr;
+    }
+    if (jobs_since(&r->t_flush) >= JOBS_FLUSH_S || r->nhist == JOBS_HISTORY_MAX) {
+        jobs_flush(r);
+        jobs_poll_cancel(r);
+    }
+    return 0;
+}
+
+static int jobs_on_checkpoint(const unsigned char *state, size_t len, const pinn_progress *p,
+                              void *ctx)
+{
+    jobs_run *r = ctx;
+    int final = atomic_load(&r->slot->cancel) != 0;
+    jobs_track(r, p);
+    if (!final && jobs_since(&r->t_ckpt) < r->slot->owner->cfg.checkpoint_s) return 0;
+    if (final && r->slot->user_cancel) return 0; /* cancelled for good: nothing to resume */
+    store_rc rc = store_job_checkpoint(r->s, r->job->id, state, len, r->global);
+    log_event(r->slot->owner->cfg.log, rc == STORE_OK ? LOG_INFO : LOG_WARN, "job_checkpoint",
+              "job=%s model=%s epoch=%ld phase=%s bytes=%zu ok=%d", r->job->id, r->job->model_id,
+              r->global, pinn_phase_name(p->phase), len, rc == STORE_OK);
+    clock_gettime(CLOCK_MONOTONIC, &r->t_ckpt);
+    jobs_flush(r);
+    return 0;
+}
+
+/* ---- outcome documents ---------------------------------------------------------- */
+
+static json_t *jobs_components(const double *v)
+{
+    return render_components(v, NULL);
+}
+
+static char *jobs_dump(json_t *doc)
+{
+    char *s = doc ? json_dumps(doc, RENDER_JSON_FLAGS) : NULL;
+    json_decref(doc);
+    return s;
+}
+
+static char *jobs_metrics_json(const pinn_metrics *m, size_t n)
+{
+    return jobs_dump(json_pack("{s:I, s:o, s:o, s:o, s:o}", "reference_points", (json_int_t)n,
+                               "mae", jobs_components(m->mae), "rmse", jobs_components(m->rmse),
+                               "max_abs", jobs_components(m->max_abs), "rel_l2",
+                               jobs_components(m->rel_l2)));
+}
+
+static char *jobs_timings_json(const pinn_report *rep, double wall)
+{
+    json_t *doc = json_object();
+    for (int ph = 0; doc && ph < PINN_N_PHASES; ph++) {
+        double s = rep->seconds[ph];
+        json_object_set_new(doc, pinn_phase_name((pinn_phase)ph),
+                            json_pack("{s:I, s:f, s:o}", "epochs", (json_int_t)rep->epochs[ph],
+                                      "seconds", s, "epochs_per_s",
+                                      jobs_num_or_null(s > 0 ? (double)rep->epochs[ph] / s : NAN)));
+    }
+    if (doc) json_object_set_new(doc, "wall_seconds", json_real(wall));
+    return jobs_dump(doc);
+}
+
+/* ---- one job ----------------------------------------------------------------------- */
+
+static void jobs_finish(jobs_run *r, const char *state, const char *error,
+                        const unsigned char *weights, size_t wlen, const char *norm,
+                        const char *figures, const char *timings)
+{
+    char q[600];
+    const logger *lg = r->slot->owner->cfg.log;
+    store_rc rc = store_job_finish(r->s, r->job->id, state, error, weights, wlen, norm, figures,
+                                   timings);
+    for (int tries = 0; rc == STORE_BUSY && tries < 10; tries++)
+        rc = store_job_finish(r->s, r->job->id, state, error, weights, wlen, norm, figures, timings);
+    log_event(lg, rc == STORE_OK ? LOG_INFO : LOG_ERROR, "job_state",
+              "job=%s model=%s state=%s epoch=%ld%s%s stored=%d", r->job->id, r->job->model_id,
+              state, r->global, error ? " error=" : "", error ? log_quote(q, sizeof q, error) : "",
+              rc == STORE_OK);
+}
+
+static void jobs_succeed(jobs_run *r, const pinn_model *model, const sim_result *ref,
+                         const pinn_report *rep, double wall)
+{
+    unsigned char *buf = NULL;
+    size_t len = 0;
+    pinn_metrics m;
+    if (model_save(model, &buf, &len) != MODEL_OK ||
+        pinn_evaluate(model, ref->t, ref->y, ref->n, &m)) {
+        jobs_finish(r, "failed", "out of memory saving the trained model", NULL, 0, NULL, NULL, NULL);
+        free(buf);
+        return;
+    }
+    char *norm = jobs_dump(render_model_normalisation(model)), *met = jobs_metrics_json(&m, ref->n);
+    char *tim = jobs_timings_json(rep, wall);
+    r->global = r->total;
+    r->last.phase = rep->last.phase;
+    r->epochs_per_s = 0;
+    jobs_flush(r);
+    jobs_finish(r, "succeeded", NULL, buf, len, norm, met, tim);
+    free(buf);
+    free(norm);
+    free(met);
+    free(tim);
+}
+
+/* Parse the stored training spec and run its reference. Returns 0, or -1
+** with the reason in why. */
+static int jobs_prepare(const jobs *j, const store_job *job, spec_training *t, sim_result *ref,
+                        char *why, size_t size)
+{
+    spec_errors err = {0};
+    char msg[1024];
+    json_t *root = spec_load(job->spec_json, strlen(job->spec_json), &err);
+    spec_limits lim = j->cfg.limits;
+    lim.max_points = SIZE_MAX / 64; /* stored specs were checked when accepted */
+    memset(ref, 0, sizeof *ref);
+    if (!root || spec_parse_training(root, &lim, 0, t, &err) != SPEC_OK) {
+        json_decref(root);
+        spec_errors_format(&err, msg, sizeof msg);
+        snprintf(why, size, "the stored training spec is invalid: %.900s", msg);
+        return -1;
+    }
+    json_decref(root);
+    if (sim_run(&t->simulation, ref)) {
+        snprintf(why, size, "out of memory computing the RK45 reference");
+        return -1;
+    }
+    if (ref->status != ODE_SUCCESS) {
+        snprintf(why, size, "bad reference: the RK45 run of the simulation stopped early (%s)",
+                 ode_status_name(ref->status));
+        return -1;
+    }
+    return 0;
+}
+
+static void jobs_plan(jobs_run *r, const pinn_config *cfg)
+{
+    r->per_phase[PINN_PRETRAIN] = cfg->pretrain_epochs;
+    r->per_phase[PINN_PHYSICS] = cfg->physics_epochs;
+    r->per_phase[PINN_LBFGS] = cfg->lbfgs_iterations;
+    r->per_window = cfg->pretrain_epochs + cfg->physics_epochs + cfg->lbfgs_iterations;
+    r->total = r->per_window * (cfg->windows > 0 ? cfg->windows : 1);
+    r->global = r->job->checkpoint_epoch > 0 ? (long)r->job->checkpoint_epoch : 0;
+    r->rate_epoch = r->global;
+}
+
+static void jobs_run_one(jobs_slot *slot, store *s, const store_job *job)
+{
+    jobs *j = slot->owner;
+    jobs_run r;
+    spec_training t;
+    sim_result ref;
+    pinn_model *model = NULL;
+    pinn_report rep;
+    char why[1024] = "";
+    struct timespec t0;
+    memset(&r, 0, sizeof r);
+    memset(&rep, 0, sizeof rep);
+    r.slot = slot;
+    r.s = s;
+    r.job = job;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    r.t_flush = r.t_ckpt = r.t_rate = t0;
+    log_event(j->cfg.log, LOG_INFO, "job_state", "job=%s model=%s state=running attempt=%d "
+              "resume_epoch=%lld", job->id, job->model_id, job->attempts,
+              job->checkpoint ? job->checkpoint_epoch : 0LL);
+    if (jobs_prepare(j, job, &t, &ref, why, sizeof why)) {
+        jobs_finish(&r, "failed", why, NULL, 0, NULL, NULL, NULL);
+        spec_training_free(&t);
+        sim_result_free(&ref);
+        return;
+    }
+    pinn_config cfg = t.config;
+    cfg.threads = j->cfg.blas_threads;
+    cfg.progress_every = JOBS_EVERY;
+    cfg.checkpoint_every = JOBS_EVERY;
+    jobs_plan(&r, &cfg);
+    pinn_data data = {.params = t.simulation.params, .t0 = t.simulation.t0, .t1 = t.simulation.t1,
+                      .n = ref.n, .t = ref.t, .y = ref.y};
+    memcpy(data.y0, t.simulation.y0, sizeof data.y0);
+    pinn_hooks hooks = {.progress = jobs_on_progress, .progress_ctx = &r,
+                        .checkpoint = jobs_on_checkpoint, .checkpoint_ctx = &r,
+                        .cancel = &slot->cancel};
+    jobs_poll_cancel(&r);
+    pinn_status st = pinn_train(&data, &cfg, &hooks, job->checkpoint, job->checkpoint_len, &model,
+                                &rep, why, sizeof why);
+    if (st == PINN_EBADRESUME && job->checkpoint) {
+        log_event(j->cfg.log, LOG_WARN, "job_checkpoint_unusable", "job=%s action=restart", job->id);
+        r.global = r.rate_epoch = 0;
+        st = pinn_train(&data, &cfg, &hooks, NULL, 0, &model, &rep, why, sizeof why);
+    }
+    pthread_mutex_lock(&j->mu);
+    int user_cancel = slot->user_cancel, stopping = j->stop;
+    pthread_mutex_unlock(&j->mu);
+    if (r.nhist) jobs_flush(&r);
+    if (st == PINN_OK) {
+        jobs_succeed(&r, model, &ref, &rep, jobs_since(&t0));
+    } else if (st == PINN_CANCELLED && stopping && !user_cancel) {
+        store_rc rc = store_job_requeue(s, job->id);
+        log_event(j->cfg.log, LOG_INFO, "job_state", "job=%s model=%s state=queued reason=shutdown "
+                  "epoch=%ld stored=%d", job->id, job->model_id, r.global, rc == STORE_OK);
+    } else if (st == PINN_CANCELLED) {
+        jobs_finish(&r, "cancelled", NULL, NULL, 0, NULL, NULL, NULL);
+    } else {
+        char msg[1200];
+        snprintf(msg, sizeof msg, "training %s%s%.1100s", pinn_status_name(st), why[0] ? ": " : "", why);
+        jobs_finish(&r, "failed", msg, NULL, 0, NULL, NULL, NULL);
+    }
+    pinn_model_free(model);
+    spec_training_free(&t);
+    sim_result_free(&ref);
+}
+
+/* ---- workers ------------------------------------------------------------------------ */
+
+static void jobs_slot_set(jobs_slot *slot, const char *model_id)
+{
+    jobs *j = slot->owner;
+    pthread_mutex_lock(&j->mu);
+    slot->busy = model_id != NULL;
+    slot->user_cancel = 0;
+    slot->epochs_per_s = 0;
+    snprintf(slot->model_id, sizeof slot->model_id, "%s", model_id ? model_id : "");
+    atomic_store(&slot->cancel, j->stop);
+    pthread_mutex_unlock(&j->mu);
+}
+
+static void *jobs_worker(void *arg)
+{
+    jobs_slot *slot = arg;
+    jobs *j = slot->owner;
+    char err[512];
+    store *s = store_open(j->cfg.db, err, sizeof err);
+    if (!s) {
+        log_event(j->cfg.log, LOG_ERROR, "worker_db_failed", "message=\"%s\"", err);
+        return NULL;
+    }
+    for (;;) {
+        pthread_mutex_lock(&j->mu);
+        int stop = j->stop;
+        unsigned long seen = j->pending;
+        pthread_mutex_unlock(&j->mu);
+        if (stop) break;
+        store_job job;
+        store_rc rc = store_job_claim(s, &job);
+        if (rc == STORE_OK) {
+            jobs_slot_set(slot, job.model_id);
+            jobs_run_one(slot, s, &job);
+            jobs_slot_set(slot, NULL);
+            store_job_free(&job);
+            continue;
+        }
+        if (rc != STORE_NOT_FOUND)
+            log_event(j->cfg.log, LOG_WARN, "job_claim_failed", "rc=%d", (int)rc);
+        /* Idle: wait for a notification (or poll again within a second). */
+        struct timespec until;
+        clock_gettime(CLOCK_REALTIME, &until);
+        until.tv_sec += 1;
+        pthread_mutex_lock(&j->mu);
+        while (!j->stop && j->pending == seen &&
+               pthread_cond_timedwait(&j->cv, &j->mu, &until) == 0) {
+        }
+        pthread_mutex_unlock(&j->mu);
+    }
+    store_close(s);
+    return NULL;
+}
+
+jobs *jobs_start(const jobs_config *cfg, char *err, size_t errsize)
+{
+    char e[512];
+    int requeued = 0;
+    jobs *j = calloc(1, sizeof *j);
+    if (!j || !(j->slots = calloc((size_t)(cfg->workers > 0 ? cfg->workers : 1), sizeof *j->slots))) {
+        free(j);
+        snprintf(err, errsize, "out of memory");
+        return NULL;
+    }
+    j->cfg = *cfg;
+    pthread_mutex_init(&j->mu, NULL);
+    pthread_cond_init(&j->cv, NULL);
+    store *s = store_open(cfg->db, e, sizeof e);
+    if (!s || store_job_requeue_running(s, &requeued) != STORE_OK) {
+        snprintf(err, errsize, "cannot requeue interrupted jobs: %s", s ? store_errmsg(s) : e);
+        store_close(s);
+        jobs_stop(j);
+        return NULL;
+    }
+    store_close(s);
+    if (requeued)
+        log_event(cfg->log, LOG_INFO, "jobs_requeued", "count=%d reason=interrupted", requeued);
+    for (int i = 0; i < cfg->workers; i++) {
+        j->slots[i].owner = j;
+        atomic_init(&j->slots[i].cancel, 0);
+        if (pthread_create(&j->slots[i].thread, NULL, jobs_worker, &j->slots[i])) {
+            snprintf(err, errsize, "cannot start worker thread %d", i);
+            jobs_stop(j);
+            return NULL;
+        }
+        j->slots[i].started = 1;
+        j->n++;
+    }
+    return j;
+}
+
+void jobs_notify(jobs *j)
+{
+    pthread_mutex_lock(&j->mu);
+    j->pending++;
+    pthread_cond_broadcast(&j->cv);
+    pthread_mutex_unlock(&j->mu);
+}
+
+int jobs_cancel(jobs *j, const char *model_id)
+{
+    int found = 0;
+    pthread_mutex_lock(&j->mu);
+    for (int i = 0; i < j->n; i++) {
+        jobs_slot *slot = &j->slots[i];
+        if (slot->busy && !strcmp(slot->model_id, model_id)) {
+            slot->user_cancel = 1;
+            atomic_store(&slot->cancel, 1);
+            found = 1;
+        }
+    }
+    pthread_mutex_unlock(&j->mu);
+    return found;
+}
+
+int jobs_live_info(jobs *j, const char *model_id, jobs_live *out)
+{
+    int found = 0;
+    pthread_mutex_lock(&j->mu);
+    for (int i = 0; i < j->n && !found; i++) {
+        if (j->slots[i].busy && !strcmp(j->slots[i].model_id, model_id)) {
+            out->epochs_per_s = j->slots[i].epochs_per_s;
+            found = 1;
+        }
+    }
+    pthread_mutex_unlock(&j->mu);
+    return found;
+}
+
+void jobs_stop(jobs *j)
+{
+    if (!j) return;
+    pthread_mutex_lock(&j->mu);
+    j->stop = 1;
+    for (int i = 0; i < j->n; i++) atomic_store(&j->slots[i].cancel, 1);
+    pthread_cond_broadcast(&j->cv);
+    pthread_mutex_unlock(&j->mu);
+    for (int i = 0; i < j->n; i++)
+        if (j->slots[i].started) pthread_join(j->slots[i].thread, NULL);
+    pthread_mutex_destroy(&j->mu);
+    pthread_cond_destroy(&j->cv);
+    free(j->slots);
+    free(j);
+}
+
+int jobs_write_metrics(jobs *j, store *s, FILE *out)
+{
+    long long counts[5];
+    char labels[64];
+    int rc = 0;
+    double eps = 0;
+    if (store_job_counts(s, spec_model_states, counts, 5) != STORE_OK) return -1;
+    rc |= fprintf(out, "# HELP pendulumd_jobs Training jobs by state.\n# TYPE pendulumd_jobs gauge\n") < 0;
+    for (int i = 0; i < 5; i++) {
+        snprintf(labels, sizeof labels, "state=\"%s\"", spec_model_states[i]);
+        rc |= metrics_write_sample(out, "pendulumd_jobs", "gauge", NULL, labels, (double)counts[i]);
+    }
+    rc |= metrics_write_sample(out, "pendulumd_queue_depth", "gauge",
+                               "Training jobs waiting for a worker.", "", (double)counts[0]);
+    pthread_mutex_lock(&j->mu);
+    int busy = 0;
+    for (int i = 0; i < j->n; i++) {
+        if (!j->slots[i].busy) continue;
+        busy++;
+        eps += j->slots[i].epochs_per_s;
+    }
+    int workers = j->n;
+    pthread_mutex_unlock(&j->mu);
+    rc |= metrics_write_sample(out, "pendulumd_training_epochs_per_second", "gauge",
+                               "Training speed summed over the running jobs.", "", eps);
+    rc |= metrics_write_sample(out, "pendulumd_workers", "gauge", "Training worker threads.", "",
+                               (double)workers);
+    rc |= metrics_write_sample(out, "pendulumd_workers_busy", "gauge",
+                               "Workers running a job right now.", "", (double)busy);
+    return rc ? -1 : 0;
+}
