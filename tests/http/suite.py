@@ -66,6 +66,12 @@ def cases():
     return specs
 
 
+def no_busy_problems(log):
+    """Lines reporting a locked database (none may appear)."""
+    return [l for l in log.splitlines() if "event=db_busy" in l or "database is locked" in l
+            or "event=db_error" in l]
+
+
 def problem_field(doc):
     return [e.get("field") for e in (doc or {}).get("errors", [])]
 
@@ -291,7 +297,236 @@ def test_concurrency():
     bad = [s for s in statuses if s >= 500]
     check("8 parallel clients: no 5xx", not bad and len(statuses) > 100, (len(statuses), bad[:5]))
     log = d.log_text()
-    check("no SQLITE_BUSY in the log", "busy" not in log.lower() and "locked" not in log.lower())
+    check("no SQLITE_BUSY in the log", not no_busy_problems(log))
+    d.stop()
+
+
+# ---- models -----------------------------------------------------------------------
+
+TINY = {"preset": "accurate", "network": {"hidden_layers": 2, "width": 16},
+        "training": {"pretrain_epochs": 300, "physics_epochs": 300, "lbfgs_iterations": 50,
+                     "n_collocation": 100, "windows": 1}}
+SIM_SHORT = {"y0": [0.05, 0.05, 0, 0], "t_span": [0, 2], "n_points": 101}
+
+
+def wait_model(d, mid, states=("succeeded", "failed", "cancelled"), timeout=120, pred=None):
+    deadline = time.time() + timeout
+    doc = None
+    while time.time() < deadline:
+        st, _, doc = d.json("GET", "/v1/models/" + mid)
+        if st == 200 and (doc["status"] in states if pred is None else pred(doc)):
+            return doc
+        time.sleep(0.2)
+    return doc
+
+
+def test_models():
+    d = start("models", args=["--api-token-file", TOKEN_FILE], token=TOKEN)
+    st, h, sim = d.json("POST", "/v1/simulations", SIM_SHORT)
+    sid = sim["id"]
+    body = dict(TINY, simulation_id=sid, name="tiny-1", request_id="train-1")
+    st, h, doc = d.json("POST", "/v1/models", body)
+    check("POST /v1/models -> 202 with Location, status and job", st == 202 and doc["status"] in ("queued", "running")
+          and h.get("location") == "/v1/models/" + doc["id"] and doc["job"]["id"].startswith("job_")
+          and set(doc["progress"]) >= {"phase", "epoch", "epochs_total", "fraction", "epochs_per_s", "eta_s"}, (st, doc))
+    mid = doc["id"]
+    st2, _, doc2 = d.json("POST", "/v1/models", body)
+    check("request_id retry returns the same model", st2 == 200 and doc2["id"] == mid, (st2, doc2))
+    doc = wait_model(d, mid)
+    check("training succeeds", doc["status"] == "succeeded" and doc["metrics"] and doc["timings"]
+          and doc["progress"]["fraction"] == 1.0 and doc["error"] is None, doc)
+    check("metrics per component", set(doc["metrics"]["max_abs"]) == {"x", "theta", "v", "omega"}, doc.get("metrics"))
+    st, _, byname = d.json("GET", "/v1/models/tiny-1")
+    check("a model by its name", st == 200 and byname["id"] == mid, st)
+
+    st, _, p = d.json("POST", "/v1/models/%s/predict" % mid, {"t": [0, 0.5, 1.0]})
+    check("predict t list", st == 200 and p["t"] == [0, 0.5, 1.0] and len(p["y"]["theta"]) == 3
+          and abs(p["y"]["x"][0] - 0.05) < 1e-9, (st, p))
+    st, _, p = d.json("POST", "/v1/models/tiny-1/predict", {"t_span": [0, 2], "n_points": 1000})
+    check("predict t_span + n_points", st == 200 and p["n_points"] == 1000 and len(p["y"]["omega"]) == 1000, st)
+    st, _, c = d.json("GET", "/v1/models/%s/compare?n_points=51" % mid)
+    ok = st == 200 and c["n_points"] == 51 and set(c) >= {"t", "reference", "pinn", "abs_error", "metrics"}
+    ok = ok and set(c["metrics"]) == {"mae", "rmse", "max_abs", "rel_l2"} and c["metrics"]["max_abs"]["x"] < 0.05
+    check("compare with RK45", ok, (st, str(c)[:300]))
+    st, _, hist = d.json("GET", "/v1/models/%s/history" % mid)
+    cols = hist["columns"] if st == 200 else {}
+    check("history as columns", st == 200 and hist["n"] > 5 and set(cols) >= {"epoch", "phase", "loss", "loss_data", "loss_physics"}
+          and all(len(v) == hist["n"] for v in cols.values()), (st, str(hist)[:300]))
+
+    st, h, blob = d.request("GET", "/v1/models/%s/export" % mid)
+    check("export the model file", st == 200 and h["content-type"] == "application/octet-stream" and blob[:8] == b"PNDMODEL", (st, h))
+    st, h, imp = d.json("POST", "/v1/models/import?name=imported-1", blob, ctype="application/octet-stream")
+    check("import it", st == 201 and imp["status"] == "succeeded" and imp["name"] == "imported-1"
+          and h.get("location") == "/v1/models/" + imp["id"], (st, imp))
+    st, _, p2 = d.json("POST", "/v1/models/imported-1/predict", {"t": [0, 0.5, 1.0]})
+    st1, _, p1 = d.json("POST", "/v1/models/%s/predict" % mid, {"t": [0, 0.5, 1.0]})
+    check("imported model predicts the same", st == 200 and p2["y"] == p1["y"], (st, p2))
+    st, _, c2 = d.json("GET", "/v1/models/imported-1/compare?n_points=11")
+    check("compare an imported model (reference from the file)", st == 200 and c2["metrics"]["max_abs"]["x"] < 0.05, (st, str(c2)[:200]))
+    st, h, doc = d.json("POST", "/v1/models/import", blob[:100], ctype="application/octet-stream")
+    check("truncated model file -> 422 body", st == 422 and "body" in problem_field(doc), (st, doc))
+    st, h, doc = d.json("POST", "/v1/models/import", b"x" * 200, ctype="application/octet-stream")
+    check("foreign file -> 422 body", st == 422 and "body" in problem_field(doc), (st, doc))
+    st, h, doc = d.json("POST", "/v1/models/import", blob, ctype="application/json")
+    check("import with a JSON content type -> 415", st == 415, st)
+    st, h, doc = d.json("POST", "/v1/models/import?name=imported-1", blob, ctype="application/octet-stream")
+    check("import under a taken name -> 409 name", st == 409 and "name" in problem_field(doc), (st, doc))
+
+    # Open Inference Protocol v2
+    st, _, doc = d.json("GET", "/v2", auth=False)
+    check("OIP server metadata", st == 200 and doc["name"] == "pendulumd", (st, doc))
+    st, _, doc = d.json("GET", "/v2/health/live", auth=False)
+    check("OIP live", st == 200 and doc == {"live": True}, doc)
+    st, _, doc = d.json("GET", "/v2/health/ready", auth=False)
+    check("OIP ready", st == 200 and doc == {"ready": True}, doc)
+    st, _, doc = d.json("GET", "/v2/models/tiny-1")
+    check("OIP model metadata", st == 200 and doc["inputs"] == [{"name": "t", "datatype": "FP64", "shape": [-1, 1]}]
+          and doc["outputs"] == [{"name": "state", "datatype": "FP64", "shape": [-1, 4]}], doc)
+    st, _, doc = d.json("GET", "/v2/models/%s/ready" % mid)
+    check("OIP model ready", st == 200 and doc["ready"] is True, doc)
+    inf = {"id": "req-7", "inputs": [{"name": "t", "shape": [3, 1], "datatype": "FP64", "data": [0, 0.5, 1.0]}]}
+    st, _, doc = d.json("POST", "/v2/models/tiny-1/infer", inf)
+    out = doc["outputs"][0] if st == 200 else {}
+    check("OIP infer", st == 200 and doc["id"] == "req-7" and out.get("shape") == [3, 4] and out.get("datatype") == "FP64"
+          and out["data"][0::4] == p1["y"]["x"] and out["data"][1::4] == p1["y"]["theta"], (st, doc))
+    st, h, doc = d.json("POST", "/v2/models/tiny-1/infer", dict(inf, inputs=[dict(inf["inputs"][0], datatype="FP32")]))
+    check("OIP error format", st == 400 and h["content-type"] == "application/json" and "error" in doc, (st, doc))
+    st, _, doc = d.json("POST", "/v2/models/none/infer", inf)
+    check("OIP unknown model -> 404 error", st == 404 and "error" in doc, (st, doc))
+    st, _, doc = d.json("POST", "/v2/models/tiny-1/infer", inf, auth=False)
+    check("OIP infer needs the token", st == 401 and "error" in doc, (st, doc))
+
+    # list, filters, errors
+    st, _, doc = d.json("GET", "/v1/models?status=succeeded&limit=1")
+    check("list models with a status filter and pagination", st == 200 and len(doc["items"]) == 1 and doc["next_cursor"], doc)
+    st, _, doc = d.json("GET", "/v1/models?status=bogus")
+    check("list ?status=bogus -> 422 status", st == 422 and "status" in problem_field(doc), doc)
+    st, _, doc = d.json("POST", "/v1/models", dict(TINY, simulation_id="sim_nope"))
+    check("unknown simulation_id -> 422 simulation_id", st == 422 and "simulation_id" in problem_field(doc), doc)
+    st, _, doc = d.json("POST", "/v1/models", dict(TINY, simulation=SIM_SHORT, network={"width": -3}))
+    check("bad network value -> 422 naming it", st == 422 and any("width" in f for f in problem_field(doc)), doc)
+    st, _, doc = d.json("POST", "/v1/models", dict(TINY, simulation=SIM_SHORT, colour=1))
+    check("unknown key -> 422", st == 422 and "colour" in problem_field(doc), doc)
+    st, _, doc = d.json("POST", "/v1/models", dict(TINY, simulation=SIM_SHORT, name="tiny-1"))
+    check("taken name -> 409", st == 409, (st, doc))
+    st, _, doc = d.json("POST", "/v1/models/%s/predict" % mid, {"t": ["a"]})
+    check("predict bad t -> 422", st == 422 and any(f.startswith("t") for f in problem_field(doc)), doc)
+    st, _, doc = d.json("POST", "/v1/models/%s/predict" % mid, {"t": [0], "x": 1})
+    check("predict unknown key -> 422", st == 422, doc)
+    st, _, doc = d.json("GET", "/v1/models/%s/compare?n_points=1" % mid)
+    check("compare ?n_points=1 -> 422 n_points", st == 422 and "n_points" in problem_field(doc), doc)
+    st, _, doc = d.json("POST", "/v1/models/%s/cancel" % mid)
+    check("cancel a finished job -> 409", st == 409, st)
+
+    # A bad reference fails the job with a message; the daemon carries on.
+    st, _, doc = d.json("POST", "/v1/models", dict(TINY, simulation=dict(SIM_SHORT, max_steps=5)))
+    bad = wait_model(d, doc["id"]) if st == 202 else {}
+    check("bad reference -> failed with a message", bad.get("status") == "failed" and "reference" in (bad.get("error") or ""), bad)
+    st, _, doc = d.json("POST", "/v1/models/%s/predict" % bad.get("id", "x"), {"t": [0]})
+    check("predict on a failed model -> 409", st == 409, (st, doc))
+
+    # Cancel a running job (takes effect within an epoch) and a queued one.
+    long_spec = dict(TINY, simulation=SIM_SHORT, training=dict(TINY["training"], pretrain_epochs=10 ** 6))
+    st, _, run = d.json("POST", "/v1/models", long_spec)
+    st, _, queued = d.json("POST", "/v1/models", long_spec)
+    wait_model(d, run["id"], pred=lambda doc: doc["status"] == "running")
+    st, _, doc = d.json("POST", "/v1/models/%s/cancel" % queued["id"])
+    check("cancel a queued job: at once", st == 202 and doc["status"] == "cancelled", (st, doc))
+    st, _, doc = d.json("POST", "/v1/models/%s/cancel" % run["id"])
+    check("cancel a running job: 202", st == 202 and doc["job"]["cancel_requested"] is True, (st, doc))
+    doc = wait_model(d, run["id"], timeout=20)
+    check("running job ends cancelled", doc["status"] == "cancelled", doc)
+    st, _, doc = d.json("POST", "/v1/models/%s/predict" % run["id"], {"t": [0]})
+    check("predict on a cancelled model -> 409", st == 409, st)
+
+    # Deleting: models referencing a simulation block its delete.
+    st, _, doc = d.json("DELETE", "/v1/simulations/" + sid)
+    check("DELETE a referenced simulation -> 409", st == 409 and is_problem({"content-type": "application/problem+json"}, doc, 409), (st, doc))
+    st, _, _ = d.json("DELETE", "/v1/simulations/%s?cascade=true" % sid)
+    st2, _, _ = d.json("GET", "/v1/models/" + mid)
+    check("?cascade=true deletes the simulation and its models", st == 204 and st2 == 404, (st, st2))
+    st, _, _ = d.json("POST", "/v1/models/%s/predict" % mid, {"t": [0]})
+    check("a deleted model is evicted from the cache", st == 404, st)
+    st, _, _ = d.json("DELETE", "/v1/models/imported-1")
+    st2, _, _ = d.json("POST", "/v1/models/imported-1/predict", {"t": [0]})
+    check("DELETE a model", st == 204 and st2 == 404, (st, st2))
+    text = d.request("GET", "/metrics", auth=False)[2].decode()
+    check("metrics: jobs by state, queue depth, epochs/s",
+          'pendulumd_jobs{state="cancelled"} 2' in text and "pendulumd_queue_depth 0" in text
+          and "pendulumd_training_epochs_per_second" in text, text[-1500:])
+    log = d.log_text()
+    check("job state changes logged", "event=job_state" in log and "state=succeeded" in log and "state=cancelled" in log)
+    d.stop()
+
+
+def test_resume_after_kill():
+    """kill -9 mid-training; the job resumes from its checkpoint (epoch > 0) and succeeds."""
+    d = start("resume", args=["--checkpoint-interval", "1"])
+    spec = dict(TINY, simulation={"y0": [0.1, -0.2, 0, 0], "t_span": [0, 2], "n_points": 201},
+                training=dict(TINY["training"], pretrain_epochs=150000))
+    st, _, doc = d.json("POST", "/v1/models", spec)
+    mid = doc["id"]
+    sims = {}
+    for i in range(3):
+        st, _, raw = d.request("POST", "/v1/simulations", dict(SIM_SHORT, y0=[0.01 * i, 0.1, 0, 0]))
+        sims[json.loads(raw)["id"]] = raw
+    doc = wait_model(d, mid, pred=lambda m: (m["job"]["checkpoint_epoch"] or 0) > 0 or m["status"] != "running" and m["status"] != "queued", timeout=60)
+    ck = doc["job"]["checkpoint_epoch"] or 0
+    check("a checkpoint exists mid-training", doc["status"] == "running" and ck > 0, doc)
+    d.kill9()
+    d.start()
+    doc = wait_model(d, mid, timeout=120)
+    log = d.log_text()
+    resumed = [l for l in log.splitlines() if "state=running attempt=2" in l]
+    ep = int(resumed[0].split("resume_epoch=")[1].split()[0]) if resumed else 0
+    check("after kill -9 the job resumes from its checkpoint (epoch > 0)", ep >= ck > 0, (ep, ck, resumed))
+    check("and succeeds", doc["status"] == "succeeded" and doc["job"]["attempts"] == 2, doc)
+    same = all(d.request("GET", "/v1/simulations/" + i)[2] == b for i, b in sims.items())
+    check("simulations created before the kill are intact", same)
+    # SIGTERM while training: checkpoint, requeue, exit 0, resume on start.
+    st, _, doc = d.json("POST", "/v1/models", spec)
+    mid2 = doc["id"]
+    wait_model(d, mid2, pred=lambda m: m["progress"]["epoch"] > 100, timeout=60)
+    rc = d.stop()
+    log = d.log_text()
+    check("SIGTERM during training: checkpoint, requeue, exit 0",
+          rc == 0 and "reason=shutdown" in log and "event=stopped status=0" in log, (rc, log[-600:]))
+    con = sqlite3.connect(d.db)
+    state, ck2 = con.execute("SELECT state, checkpoint_epoch FROM jobs WHERE model_id = ?", (mid2,)).fetchone()
+    con.close()
+    check("the job is queued with a checkpoint", state == "queued" and ck2 and ck2 > 0, (state, ck2))
+
+
+def test_predict_while_training():
+    d = start("busy")
+    st, _, doc = d.json("POST", "/v1/models", dict(TINY, simulation=SIM_SHORT))
+    small = wait_model(d, doc["id"])
+    st, _, doc = d.json("POST", "/v1/models", dict(TINY, simulation=SIM_SHORT,
+                                                   training=dict(TINY["training"], pretrain_epochs=10 ** 6)))
+    trainer = doc["id"]
+    wait_model(d, trainer, pred=lambda m: m["status"] == "running")
+    statuses, lock = [], threading.Lock()
+
+    def client(k):
+        got = []
+        for j in range(15):
+            got.append(d.request("POST", "/v1/models/%s/predict" % small["id"], {"t_span": [0, 2], "n_points": 1000})[0])
+            if j % 5 == 0:
+                got.append(d.request("POST", "/v1/simulations", SIM_SHORT)[0])
+            got.append(d.request("GET", "/v1/models/" + trainer)[0])
+        with lock:
+            statuses.extend(got)
+
+    threads = [threading.Thread(target=client, args=(k,)) for k in range(6)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    st, _, doc = d.json("GET", "/v1/models/" + trainer)
+    check("parallel predictions and simulations while a job trains: no 5xx",
+          statuses and all(s < 500 for s in statuses) and doc["status"] == "running", (len(statuses), sorted(set(statuses))))
+    check("no SQLITE_BUSY while training", not no_busy_problems(d.log_text()))
+    d.json("POST", "/v1/models/%s/cancel" % trainer)
     d.stop()
 
 
@@ -322,7 +557,8 @@ def main():
     return 1 if failed else 0
 
 
-SECTIONS = [test_simulations, test_errors, test_auth, test_durability, test_concurrency]
+SECTIONS = [test_simulations, test_errors, test_auth, test_durability, test_concurrency, test_models,
+            test_resume_after_kill, test_predict_while_training]
 
 if __name__ == "__main__":
     sys.exit(main())
