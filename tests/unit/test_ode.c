@@ -506,3 +506,283 @@ TEST(ode_dense_output)
     free(ref);
     free(is_end);
 }
+
+/* ---- 7. statistics and statuses --------------------------------------- */
+
+/* Evaluations per step attempt: the stages after the first, plus
+** f(t + h, y_new), which becomes the next step's first stage (FSAL). */
+static long evals_per_attempt(ode_method m)
+{
+    return m == ODE_DOP853 ? 12 : 6;
+}
+
+TEST(ode_stats_nfev_relation)
+{
+    double tol = 1e-6, y[4], t_end = arenstorf_T;
+    for (int mi = 0; mi < N_METHODS; mi++) {
+        ode_method m = all_methods[mi];
+        ode_options o = opts(m, tol, &tol);
+        ode_stats st;
+        /* Automatic first step: f(t0) plus one trial evaluation (Hairer's
+        ** starting-step estimate). Only t_eval = {t1}: no dense output. */
+        CHECK(ode_solve(arenstorf_rhs, NULL, 4, 0.0, arenstorf_y0, arenstorf_T, &t_end, 1, y, &o,
+                        &st) == ODE_SUCCESS);
+        printf("    stats %s: nfev %ld, naccept %ld, nreject %ld\n", ode_method_name(m), st.nfev,
+               st.naccept, st.nreject);
+        CHECK(st.nreject > 0); /* the relation is exercised with rejections too */
+        CHECK(st.nfev == evals_per_attempt(m) * (st.naccept + st.nreject) + 2);
+        /* Given first step: f(t0) only. */
+        o.first_step = 1e-3;
+        CHECK(ode_solve(arenstorf_rhs, NULL, 4, 0.0, arenstorf_y0, arenstorf_T, &t_end, 1, y, &o,
+                        &st) == ODE_SUCCESS);
+        CHECK(st.nfev == evals_per_attempt(m) * (st.naccept + st.nreject) + 1);
+    }
+    /* dop853's dense output costs 3 evaluations once per step it is used in. */
+    double atol = 1e-9, w = 1.0, y0[2] = {1.0, 0.0}, yd[2];
+    ode_options o = opts(ODE_DOP853, 1e-9, &atol);
+    ode_status st;
+    ode_stepper *s = ode_stepper_new(harmonic_rhs, &w, 2, 0.0, y0, 10.0, &o, &st);
+    CHECK(s);
+    long dense_steps = 0;
+    while (!ode_stepper_done(s)) {
+        CHECK(ode_stepper_step(s) == ODE_SUCCESS);
+        double ta = ode_stepper_t_old(s), tb = ode_stepper_t(s);
+        if (ode_stepper_stats(s)->naccept % 2 == 0) continue; /* dense on every other step */
+        dense_steps++;
+        CHECK(ode_stepper_dense(s, 0.5 * (ta + tb), yd) == ODE_SUCCESS);
+        CHECK(ode_stepper_dense(s, 0.25 * ta + 0.75 * tb, yd) == ODE_SUCCESS); /* no extra cost */
+    }
+    const ode_stats *ss = ode_stepper_stats(s);
+    CHECK(dense_steps > 2);
+    CHECK(ss->nfev == 12 * (ss->naccept + ss->nreject) + 2 + 3 * dense_steps);
+    ode_stepper_free(s);
+}
+
+TEST(ode_status_step_limit)
+{
+    double tol = 1e-8, y[4], t_end = arenstorf_T;
+    ode_options o = opts(ODE_DOPRI5, tol, &tol);
+    ode_stats st;
+    o.max_steps = 50;
+    CHECK(ode_solve(arenstorf_rhs, NULL, 4, 0.0, arenstorf_y0, arenstorf_T, &t_end, 1, y, &o,
+                    &st) == ODE_STEP_LIMIT);
+    CHECK(st.naccept + st.nreject == 50);
+    for (int i = 0; i < 4; i++) CHECK(isnan(y[i]));
+    CHECK(strcmp(ode_status_name(ODE_STEP_LIMIT), "step_limit") == 0);
+}
+
+static int blowup_rhs(double t, const double *y, double *dydt, void *ctx)
+{
+    (void)t;
+    (void)ctx;
+    dydt[0] = y[0] * y[0];
+    return 0;
+}
+
+TEST(ode_status_blow_up)
+{
+    /* y' = y^2, y(0) = 1: y = 1 / (1 - t), singular at t = 1. */
+    double t_eval[5] = {0.0, 0.5, 0.9, 1.5, 2.0}, y[5], y0 = 1.0, atol = 1e-10;
+    for (int mi = 0; mi < N_METHODS; mi++) {
+        ode_options o = opts(all_methods[mi], 1e-8, &atol);
+        ode_stats st;
+        ode_status s = ode_solve(blowup_rhs, NULL, 1, 0.0, &y0, 2.0, t_eval, 5, y, &o, &st);
+        printf("    blow-up %s: %s after %ld steps\n", ode_method_name(all_methods[mi]),
+               ode_status_name(s), st.naccept);
+        CHECK(s == ODE_STEP_UNDERFLOW || s == ODE_NONFINITE);
+        /* Reached samples are right (relative 1e-5: rkf45's cubic Hermite
+        ** measured 8e-7 at t = 0.5, the others 7e-10 to 1.2e-8). */
+        CHECK(y[0] == 1.0);
+        CHECK_NEAR(y[1], 2.0, 2.0 * 1e-5);
+        CHECK_NEAR(y[2], 10.0, 10.0 * 1e-5);
+        CHECK(isnan(y[3]) && isnan(y[4]));
+        CHECK(st.naccept > 10 && st.naccept < 100000);
+    }
+}
+
+typedef struct {
+    int calls, fail_at;
+} failing_ctx;
+
+static int failing_rhs(double t, const double *y, double *dydt, void *ctx)
+{
+    failing_ctx *c = ctx;
+    if (++c->calls >= c->fail_at) return -1;
+    return harmonic_rhs(t, y, dydt, &(double){1.0});
+}
+
+TEST(ode_status_rhs_failed)
+{
+    double y0[2] = {1.0, 0.0}, t_eval[3] = {0.0, 5.0, 10.0}, y[6], atol = 1e-9;
+    ode_options o = opts(ODE_DOPRI5, 1e-9, &atol);
+    /* Fails mid-way: the first sample is there, the others are NaN. */
+    failing_ctx c = {0, 200};
+    CHECK(ode_solve(failing_rhs, &c, 2, 0.0, y0, 10.0, t_eval, 3, y, &o, NULL) == ODE_RHS_FAILED);
+    CHECK(c.calls == 200);
+    CHECK(y[0] == 1.0 && y[3] == 0.0);
+    CHECK(isnan(y[1]) && isnan(y[2]) && isnan(y[4]) && isnan(y[5]));
+    /* Fails on the very first evaluation. */
+    c = (failing_ctx){0, 1};
+    CHECK(ode_solve(failing_rhs, &c, 2, 0.0, y0, 10.0, t_eval, 3, y, &o, NULL) == ODE_RHS_FAILED);
+    for (int i = 0; i < 6; i++) CHECK(isnan(y[i]));
+    ode_status st = ODE_SUCCESS;
+    c = (failing_ctx){0, 1};
+    CHECK(ode_stepper_new(failing_rhs, &c, 2, 0.0, y0, 10.0, &o, &st) == NULL);
+    CHECK(st == ODE_RHS_FAILED);
+    /* Through the stepper. */
+    c = (failing_ctx){0, 40};
+    ode_stepper *s = ode_stepper_new(failing_rhs, &c, 2, 0.0, y0, 10.0, &o, &st);
+    CHECK(s && st == ODE_SUCCESS);
+    ode_status last = ODE_SUCCESS;
+    for (int i = 0; i < 100 && last == ODE_SUCCESS; i++) last = ode_stepper_step(s);
+    ode_stepper_free(s);
+    CHECK(last == ODE_RHS_FAILED);
+}
+
+TEST(ode_status_bad_input)
+{
+    double y0[2] = {1.0, 0.0}, y[6], atol = 1e-9, w = 1.0;
+    ode_options o = opts(ODE_DOPRI5, 1e-6, &atol);
+    const double good[3] = {0.0, 0.5, 1.0}, decreasing[3] = {0.0, 0.7, 0.5};
+    const double repeated[3] = {0.0, 0.5, 0.5}, below[3] = {-0.1, 0.5, 1.0};
+    const double above[3] = {0.0, 0.5, 1.1};
+    CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, good, 3, y, &o, NULL) == ODE_SUCCESS);
+    CHECK(ode_solve(harmonic_rhs, &w, 2, 1.0, y0, 1.0, NULL, 0, NULL, &o, NULL) == ODE_BAD_INPUT);
+    CHECK(ode_solve(harmonic_rhs, &w, 2, 1.0, y0, 0.0, NULL, 0, NULL, &o, NULL) == ODE_BAD_INPUT);
+    CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, decreasing, 3, y, &o, NULL) == ODE_BAD_INPUT);
+    CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, repeated, 3, y, &o, NULL) == ODE_BAD_INPUT);
+    CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, below, 3, y, &o, NULL) == ODE_BAD_INPUT);
+    CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, above, 3, y, &o, NULL) == ODE_BAD_INPUT);
+    ode_options bad = o;
+    bad.rtol = -1e-6;
+    CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, good, 3, y, &bad, NULL) == ODE_BAD_INPUT);
+    bad.rtol = NAN;
+    CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, good, 3, y, &bad, NULL) == ODE_BAD_INPUT);
+    double neg = -1e-9;
+    bad = o;
+    bad.atol = &neg;
+    CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, good, 3, y, &bad, NULL) == ODE_BAD_INPUT);
+    double atol3[3] = {1e-9, 1e-9, 1e-9};
+    bad = o;
+    bad.atol = atol3;
+    bad.n_atol = 3; /* neither 1 nor n */
+    CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, good, 3, y, &bad, NULL) == ODE_BAD_INPUT);
+    bad = o;
+    bad.max_step = -1.0;
+    CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, good, 3, y, &bad, NULL) == ODE_BAD_INPUT);
+    bad = o;
+    bad.method = (ode_method)7;
+    CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, good, 3, y, &bad, NULL) == ODE_BAD_INPUT);
+    double y_nan[2] = {NAN, 0.0};
+    CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y_nan, 1.0, good, 3, y, &o, NULL) == ODE_BAD_INPUT);
+    ode_status st = ODE_SUCCESS;
+    CHECK(ode_stepper_new(harmonic_rhs, &w, 2, 1.0, y0, 1.0, &o, &st) == NULL);
+    CHECK(st == ODE_BAD_INPUT);
+    double yend[2];
+    CHECK(ode_solve_fixed(ODE_DOPRI5, harmonic_rhs, &w, 2, 0.0, y0, -0.1, 10, yend, NULL) ==
+          ODE_BAD_INPUT);
+}
+
+TEST(ode_max_step_respected)
+{
+    double atol = 1e-6, w = 1.0, y0[2] = {1.0, 0.0};
+    for (int mi = 0; mi < N_METHODS; mi++) {
+        ode_options o = opts(all_methods[mi], 1e-6, &atol);
+        for (int pass = 0; pass < 2; pass++) {
+            ode_status st;
+            o.max_step = pass ? 0.05 : 0.0;
+            ode_stepper *s = ode_stepper_new(harmonic_rhs, &w, 2, 0.0, y0, 10.0, &o, &st);
+            CHECK(s);
+            double hmax = 0.0;
+            while (!ode_stepper_done(s) && st == ODE_SUCCESS) {
+                st = ode_stepper_step(s);
+                hmax = fmax(hmax, ode_stepper_t(s) - ode_stepper_t_old(s));
+            }
+            ode_stepper_free(s);
+            CHECK(st == ODE_SUCCESS);
+            if (pass) CHECK_MSG(hmax <= 0.05 * (1.0 + 1e-12), "largest step %.17g", hmax);
+            else CHECK(hmax > 0.2); /* without the cap the steps are much longer */
+        }
+    }
+}
+
+/* Two decoupled oscillators (a, a', b, b') with a'' = -a, b'' = -100 b. */
+static int two_osc_rhs(double t, const double *y, double *dydt, void *ctx)
+{
+    (void)t;
+    (void)ctx;
+    dydt[0] = y[1];
+    dydt[1] = -y[0];
+    dydt[2] = y[3];
+    dydt[3] = -100.0 * y[2];
+    return 0;
+}
+
+TEST(ode_per_component_atol)
+{
+    const double t1 = 10.0, y0[4] = {1.0, 0.0, 1.0, 0.0};
+    double y[4], ex[4] = {cos(t1), -sin(t1), cos(10.0 * t1), -10.0 * sin(10.0 * t1)};
+    double tight_a[4] = {1e-11, 1e-11, 1e-4, 1e-4}, tight_b[4] = {1e-4, 1e-4, 1e-11, 1e-11};
+    double t_end = t1;
+    /* rtol at its floor (100 eps): atol alone controls the step. */
+    ode_options o = opts(ODE_DOPRI5, 0.0, tight_a);
+    o.n_atol = 4;
+    CHECK(ode_solve(two_osc_rhs, NULL, 4, 0.0, y0, t1, &t_end, 1, y, &o, NULL) == ODE_SUCCESS);
+    double ea = fmax(fabs(y[0] - ex[0]), fabs(y[1] - ex[1]));
+    double eb = fmax(fabs(y[2] - ex[2]), fabs(y[3] - ex[3]) / 10.0);
+    o.atol = tight_b;
+    CHECK(ode_solve(two_osc_rhs, NULL, 4, 0.0, y0, t1, &t_end, 1, y, &o, NULL) == ODE_SUCCESS);
+    double ea2 = fmax(fabs(y[0] - ex[0]), fabs(y[1] - ex[1]));
+    double eb2 = fmax(fabs(y[2] - ex[2]), fabs(y[3] - ex[3]) / 10.0);
+    printf("    per-component atol: tight a: err a %.1e, b %.1e; tight b: err a %.1e, b %.1e\n", ea,
+           eb, ea2, eb2);
+    /* Measured: tight a: a 3.5e-11, b 3.5e-5; tight b: a 7.8e-16, b 8.2e-11
+    ** (the fast oscillator's steps make the slow one accurate anyway). The
+    ** tightly held oscillator is within 1e3 x its atol in both runs, which a
+    ** solver applying atol[0] (or atol[3]) everywhere would break in one
+    ** of them; and the loosely held fast one really is held loosely. */
+    CHECK(ea < 1e-8 && eb2 < 1e-8);
+    CHECK(eb > 1e3 * ea);
+    /* A vector of equal values is the scalar, bit for bit. */
+    double vec[4] = {1e-7, 1e-7, 1e-7, 1e-7}, sc = 1e-7, yv[4], ys[4];
+    ode_stats sv, ss;
+    ode_options ov = opts(ODE_RKF45, 1e-6, vec), os = opts(ODE_RKF45, 1e-6, &sc);
+    ov.n_atol = 4;
+    CHECK(ode_solve(two_osc_rhs, NULL, 4, 0.0, y0, t1, &t_end, 1, yv, &ov, &sv) == ODE_SUCCESS);
+    CHECK(ode_solve(two_osc_rhs, NULL, 4, 0.0, y0, t1, &t_end, 1, ys, &os, &ss) == ODE_SUCCESS);
+    CHECK(memcmp(yv, ys, sizeof yv) == 0);
+    CHECK(sv.nfev == ss.nfev && sv.naccept == ss.naccept && sv.nreject == ss.nreject);
+}
+
+/* ---- 8. output grid does not steer the steps -------------------------- */
+
+TEST(ode_output_grid_independent)
+{
+    enum { NS = 11, ND = 1001 };
+    pendulum_params p;
+    pendulum_params_default(&p);
+    const double *y0 = standard_cases[3], t1 = 10.0;
+    double ts[NS], td[ND], ys[4 * NS], *yd = malloc(4 * ND * sizeof *yd), atol = 1e-10;
+    CHECK(yd);
+    for (int k = 0; k < NS; k++) ts[k] = t1 * ((double)k / (NS - 1));
+    for (int k = 0; k < ND; k++) td[k] = t1 * ((double)k / (ND - 1));
+    for (int k = 0; k < NS; k++) CHECK(ts[k] == td[100 * k]); /* the same times exactly */
+    for (int mi = 0; mi < N_METHODS; mi++) {
+        ode_method m = all_methods[mi];
+        ode_options o = opts(m, 1e-8, &atol);
+        ode_stats ss, sd;
+        CHECK(ode_solve(pendulum_cb, &p, 4, 0.0, y0, t1, ts, NS, ys, &o, &ss) == ODE_SUCCESS);
+        CHECK(ode_solve(pendulum_cb, &p, 4, 0.0, y0, t1, td, ND, yd, &o, &sd) == ODE_SUCCESS);
+        CHECK(ss.naccept == sd.naccept && ss.nreject == sd.nreject);
+        if (m == ODE_DOP853) /* dense output: 3 evaluations per step that uses it */
+            CHECK(sd.nfev >= ss.nfev && (sd.nfev - ss.nfev) % 3 == 0);
+        else
+            CHECK(ss.nfev == sd.nfev);
+        CHECK(ss.naccept > 5 * NS); /* many steps lie between the sparse samples */
+        for (int i = 0; i < 4; i++)
+            for (int k = 0; k < NS; k++)
+                CHECK_MSG(ys[i * NS + k] == yd[i * ND + 100 * k], "%s: y%d(%g) %.17g vs %.17g",
+                          ode_method_name(m), i, ts[k], ys[i * NS + k], yd[i * ND + 100 * k]);
+    }
+    free(yd);
+}
