@@ -600,6 +600,30 @@ TEST(ode_status_blow_up)
     }
 }
 
+/* Finite until t = 0.5, NaN after: no step can cross, so shrinking fails. */
+static int nan_after_rhs(double t, const double *y, double *dydt, void *ctx)
+{
+    (void)y;
+    (void)ctx;
+    dydt[0] = t > 0.5 ? NAN : 1.0;
+    return 0;
+}
+
+TEST(ode_status_nonfinite)
+{
+    double t_eval[3] = {0.25, 0.5, 1.0}, y[3], y0 = 0.0, atol = 1e-9;
+    for (int mi = 0; mi < N_METHODS; mi++) {
+        ode_options o = opts(all_methods[mi], 1e-9, &atol);
+        ode_stats st;
+        ode_status s = ode_solve(nan_after_rhs, NULL, 1, 0.0, &y0, 1.0, t_eval, 3, y, &o, &st);
+        CHECK_MSG(s == ODE_NONFINITE, "%s: %s", ode_method_name(all_methods[mi]),
+                  ode_status_name(s));
+        CHECK_NEAR(y[0], 0.25, 1e-12);
+        CHECK(isnan(y[2]));
+        CHECK(st.nreject > 10);
+    }
+}
+
 typedef struct {
     int calls, fail_at;
 } failing_ctx;
