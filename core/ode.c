@@ -29,9 +29,12 @@ struct ode_stepper {
     ode_options opt;
     double t, t_old, t_bound, h_abs, h_prev;
     double error_exponent;
-    double *y, *y_old, *y_tmp, *k;  /* k: (stages + 1 + extra) rows of n */
+    double *y, *y_old, *y_tmp, *y_err; /* y_err: scratch for the 3rd-order error estimate */
+    double *atol;                  /* n absolute tolerances (a scalar expanded) */
+    double *k;                     /* (stages + 1 + extra) rows of n */
     double *dense;                  /* dop853: 7 rows of n, built lazily */
     int stepped, dense_ready, done;
+    ode_status failed; /* sticky: a failed stepper stays failed */
     ode_stats stats;
 };
 
@@ -113,7 +116,7 @@ static double ode_scaled_norm(const ode_stepper *s, const double *v, const doubl
 {
     double sum = 0.0;
     for (size_t i = 0; i < s->n; i++) {
-        double sc = ode_atol(&s->opt, i) + s->opt.rtol * fabs(ref[i]);
+        double sc = s->atol[i] + s->opt.rtol * fabs(ref[i]);
         double q = v[i] / sc;
         sum += q * q;
     }
@@ -126,15 +129,29 @@ static double *ode_k(const ode_stepper *s, int i)
     return s->k + (size_t)i * s->n;
 }
 
-/* out = y + h * sum_{j < nrow} w[j] k_j */
+/* out = sum_{j < nrow} w[j] k_j, each component summed in stage order.
+** The solver's inner loop. Its cost is latency (each stage waits for the
+** previous one's right-hand side); neither blocking the components with
+** the stages inside nor splitting the chain into two accumulators ran
+** faster here, so it stays in its plainest form. */
+static void ode_weighted_sum(const ode_stepper *s, const double *w, int nrow, double *out)
+{
+    const size_t n = s->n;
+    const double *restrict k = s->k;
+    for (size_t i = 0; i < n; i++) {
+        double acc = 0.0;
+        for (int j = 0; j < nrow; j++) acc += w[j] * k[(size_t)j * n + i];
+        out[i] = acc;
+    }
+}
+
+/* out = y + h * sum_{j < nrow} w[j] k_j (the increment summed first, for
+** rounding at tight tolerances). */
 static void ode_combine(const ode_stepper *s, const double *y, double h, const double *w, int nrow,
                         double *out)
 {
-    for (size_t i = 0; i < s->n; i++) {
-        double acc = 0.0;
-        for (int j = 0; j < nrow; j++) acc += w[j] * s->k[(size_t)j * s->n + i];
-        out[i] = y[i] + h * acc;
-    }
+    ode_weighted_sum(s, w, nrow, out);
+    for (size_t i = 0; i < s->n; i++) out[i] = y[i] + h * out[i];
 }
 
 /* The stages of one step of size h from (t, y); k_0 must hold f(t, y).
@@ -150,22 +167,21 @@ static int ode_rk_stages(ode_stepper *s, double t, const double *y, double h, do
     return ode_eval(s, t + h, out, ode_k(s, tb->stages)) ? -1 : 0;
 }
 
-/* Scaled error norm of the step just computed (y -> y_new, size h). */
+/* Scaled error norm of the step just computed (y -> y_new, size h): the
+** embedded estimate h sum_j e[j] k_j (and for dop853 the 3rd-order one) in
+** the RMS norm scaled by atol + rtol max(|y|, |y_new|). y_tmp (free once
+** the stages are done) and y_err hold the estimates. */
 static double ode_error_norm(ode_stepper *s, const double *y_new, double h)
 {
     const rk_tableau *tb = s->tab;
-    size_t n = s->n;
-    double e5 = 0.0, e3 = 0.0;
+    const size_t n = s->n;
+    double *e5v = s->y_tmp, *e3v = s->y_err, e5 = 0.0, e3 = 0.0;
+    ode_weighted_sum(s, tb->e, tb->stages + 1, e5v);
+    if (tb->e3) ode_weighted_sum(s, tb->e3, tb->stages + 1, e3v);
     for (size_t i = 0; i < n; i++) {
-        double sc = ode_atol(&s->opt, i) + s->opt.rtol * fmax(fabs(s->y[i]), fabs(y_new[i]));
-        double a5 = 0.0, a3 = 0.0;
-        for (int j = 0; j <= tb->stages; j++) {
-            double kj = s->k[(size_t)j * n + i];
-            a5 += tb->e[j] * kj;
-            if (tb->e3) a3 += tb->e3[j] * kj;
-        }
-        e5 += (a5 / sc) * (a5 / sc);
-        e3 += (a3 / sc) * (a3 / sc);
+        double sc = s->atol[i] + s->opt.rtol * fmax(fabs(s->y[i]), fabs(y_new[i]));
+        e5 += (e5v[i] / sc) * (e5v[i] / sc);
+        if (tb->e3) e3 += (e3v[i] / sc) * (e3v[i] / sc);
     }
     if (!tb->e3) return fabs(h) * sqrt(e5 / (double)n);
     /* DOP853: err = |h| e5^2 / sqrt((e5^2 + 0.01 e3^2) n) */
@@ -210,7 +226,7 @@ static int ode_options_valid(const ode_options *o, size_t n)
 static ode_stepper *ode_stepper_alloc(const rk_tableau *tab, size_t n)
 {
     size_t rows = (size_t)tab->stages + 1 + (size_t)tab->extra;
-    size_t total = 3 * n + rows * n + 7 * n;
+    size_t total = 5 * n + rows * n + 7 * n;
     ode_stepper *s = calloc(1, sizeof *s);
     double *mem = calloc(total, sizeof *mem);
     if (!s || !mem) {
@@ -221,7 +237,9 @@ static ode_stepper *ode_stepper_alloc(const rk_tableau *tab, size_t n)
     s->y = mem;
     s->y_old = mem + n;
     s->y_tmp = mem + 2 * n;
-    s->k = mem + 3 * n;
+    s->y_err = mem + 3 * n;
+    s->atol = mem + 4 * n;
+    s->k = mem + 5 * n;
     s->dense = s->k + rows * n;
     return s;
 }
@@ -251,6 +269,7 @@ ode_stepper *ode_stepper_new(ode_rhs_fn f, void *ctx, size_t n, double t0, const
     s->t_bound = t_bound;
     s->error_exponent = -1.0 / (tab->error_order + 1);
     memcpy(s->y, y0, n * sizeof *y0);
+    for (size_t i = 0; i < n; i++) s->atol[i] = ode_atol(opt, i);
     *status = ODE_RHS_FAILED;
     if (ode_eval(s, t0, s->y, ode_k(s, 0))) goto fail;
     if (opt->first_step > 0.0)
@@ -292,13 +311,13 @@ static void ode_accept(ode_stepper *s, double t_new, double h, double *y_new)
     if (t_new >= s->t_bound) s->done = 1;
 }
 
-ode_status ode_stepper_step(ode_stepper *s)
+static ode_status ode_stepper_try(ode_stepper *s)
 {
-    if (s->done) return ODE_SUCCESS;
     size_t n = s->n;
     int rejected = 0, nonfinite = 0;
     double *y_new = s->dense; /* scratch: dense data is rebuilt after every step */
-    double min_step = 10.0 * fabs(nextafter(s->t, INFINITY) - s->t);
+    /* 10 ulp of t, as solve_ivp (without a libm call per step) */
+    double min_step = fmax(10.0 * DBL_EPSILON * fabs(s->t), DBL_MIN);
     double h_abs = fmin(s->h_abs, s->opt.max_step);
     /* k_0 = f(t, y): from the constructor, or the last step's FSAL stage. */
     if (s->stepped) memcpy(ode_k(s, 0), ode_k(s, s->tab->stages), n * sizeof *s->k);
@@ -325,6 +344,14 @@ ode_status ode_stepper_step(ode_stepper *s)
         rejected = 1;
         s->stats.nreject++;
     }
+}
+
+ode_status ode_stepper_step(ode_stepper *s)
+{
+    if (s->failed || s->done) return s->failed;
+    ode_status st = ode_stepper_try(s);
+    if (st != ODE_SUCCESS) s->failed = st;
+    return st;
 }
 
 /* ---- dense output ------------------------------------------------------ */

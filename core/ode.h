@@ -68,7 +68,7 @@ const char *ode_status_name(ode_status s);
 typedef struct ode_stepper ode_stepper;
 
 /* Start an integration from (t0, y0) towards t_bound > t0. Evaluates f once
-** (twice more when the first step is automatic). Returns NULL with *status
+** (once more when the first step is automatic). Returns NULL with *status
 ** set on bad input, allocation failure or a failing first evaluation. The
 ** stepper copies y0 and *opt (but not the atol array, which must outlive it). */
 ode_stepper *ode_stepper_new(ode_rhs_fn f, void *ctx, size_t n, double t0, const double *y0,
@@ -76,7 +76,8 @@ ode_stepper *ode_stepper_new(ode_rhs_fn f, void *ctx, size_t n, double t0, const
 void ode_stepper_free(ode_stepper *s);
 
 /* Take one accepted step (rejections happen inside). ODE_SUCCESS means a
-** step was accepted or the end was already reached (see ode_stepper_done). */
+** step was accepted or the end was already reached (see ode_stepper_done).
+** A failure is final: later calls return the same status. */
 ode_status ode_stepper_step(ode_stepper *s);
 int ode_stepper_done(const ode_stepper *s);
 double ode_stepper_t(const ode_stepper *s);      /* end of the last step */
