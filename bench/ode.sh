@@ -1,0 +1,33 @@
+#!/bin/sh
+# bench/ode.sh BUILD_DIR: the ODE section of `make bench` (issue: our
+# solver against GSL odeiv2 and SciPy solve_ivp on the pendulum).
+#
+# Runs BUILD_DIR/bench/ode_bench (built by bench/run.sh) and
+# bench/ode_scipy.py over the same tolerance sweep, one after the other so
+# that they never share the CPU, then bench/ode_report.py joins the two
+# JSON files into the table, the ratios and PASS/MISSED per target.
+# Outputs and progress logs stay in BUILD_DIR/bench/. About 40 s.
+# Exit status: non-zero when a program fails (not when a target is missed).
+set -u
+[ $# -eq 1 ] || { echo "usage: sh bench/ode.sh BUILD_DIR" >&2; exit 2; }
+BUILD=$1
+OUT=$BUILD/bench
+PY=/usr/bin/python3
+# The sweep feeds the work-precision interpolation; the table shows 1e-6,
+# 1e-9 and 1e-12 of it.
+TOLS="1e-5 1e-6 1e-7 1e-8 1e-9 1e-10 1e-11 1e-12 1e-13"
+
+fail() {
+    echo "ode bench: $1 FAILED; its log:" >&2
+    tail -n 20 "$2" >&2
+    exit 1
+}
+
+echo "running ode_bench (pendulumd, GSL) ..."
+# shellcheck disable=SC2086
+"$OUT/ode_bench" $TOLS > "$OUT/ode_c.json" 2> "$OUT/ode_c.log" || fail ode_bench "$OUT/ode_c.log"
+echo "running ode_scipy.py (SciPy) ..."
+# shellcheck disable=SC2086
+$PY bench/ode_scipy.py $TOLS > "$OUT/ode_scipy.json" 2> "$OUT/ode_scipy.log" ||
+    fail ode_scipy.py "$OUT/ode_scipy.log"
+$PY bench/ode_report.py "$OUT/ode_c.json" "$OUT/ode_scipy.json"
