@@ -130,15 +130,32 @@ static double *ode_k(const ode_stepper *s, int i)
 }
 
 /* out = sum_{j < nrow} w[j] k_j, each component summed in stage order.
-** The solver's inner loop. Its cost is latency (each stage waits for the
-** previous one's right-hand side); neither blocking the components with
-** the stages inside nor splitting the chain into two accumulators ran
-** faster here, so it stays in its plainest form. */
+** The solver's inner loop: components go in blocks of four with the stage
+** rows inside, so a block's accumulators stay in registers (out may alias
+** nothing the compiler could prove). Measured against the plain
+** component-outer loop and a stage-outer loop: fewest instructions, and
+** as fast or faster (the stage-outer form, accumulating through memory,
+** was twice as slow). */
 static void ode_weighted_sum(const ode_stepper *s, const double *w, int nrow, double *out)
 {
     const size_t n = s->n;
     const double *restrict k = s->k;
-    for (size_t i = 0; i < n; i++) {
+    size_t i = 0;
+    for (; i + 4 <= n; i += 4) {
+        double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0;
+        for (int j = 0; j < nrow; j++) {
+            const double c = w[j], *restrict kj = k + (size_t)j * n + i;
+            a0 += c * kj[0];
+            a1 += c * kj[1];
+            a2 += c * kj[2];
+            a3 += c * kj[3];
+        }
+        out[i] = a0;
+        out[i + 1] = a1;
+        out[i + 2] = a2;
+        out[i + 3] = a3;
+    }
+    for (; i < n; i++) {
         double acc = 0.0;
         for (int j = 0; j < nrow; j++) acc += w[j] * k[(size_t)j * n + i];
         out[i] = acc;
