@@ -76,7 +76,8 @@ void mlp_work_free(mlp_work *w);
 ** n_in x (n_d + 2 n_c) with the column layout above (the last n_c columns
 ** are d input / d tau at the collocation points). Returns a pointer into
 ** the workspace: the output matrix n_out x (n_d + 2 n_c), same layout,
-** valid until the next call on w. n_d <= max_d, n_c <= max_c. */
+** valid until the next call on w. n_d <= max_d, n_c <= max_c,
+** n_d + n_c >= 1. x is borrowed: it must stay unchanged until mlp_backward. */
 const double *mlp_forward(const mlp *net, mlp_work *w, const double *x, size_t n_d, size_t n_c);
 
 /* Backpropagation after mlp_forward on the same w, n_d, n_c: g_out is the
