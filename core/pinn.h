@@ -222,4 +222,34 @@ pinn_status pinn_train(const pinn_data *data, const pinn_config *cfg, const pinn
                        const unsigned char *resume, size_t resume_len, pinn_model **out,
                        pinn_report *report, char *err, size_t err_size);
 
+/* ---- Loss and gradient of one batch (for tests and reference drivers;
+** training uses the same code with persistent scratch). */
+
+/* Everything the loss needs besides the network. Pointers are borrowed. */
+typedef struct pinn_batch {
+    const pendulum_params *params;
+    double mu_t, s_t;
+    double mu_y[PENDULUM_DIM], s_y[PENDULUM_DIM];
+    double r_scale[PENDULUM_DIM];  /* physics residual divisors; 0 entries mean s_y */
+    double t0, y0[PENDULUM_DIM];   /* IC (and hard-IC anchor) */
+    int hard_ic;
+    int n_freq;                    /* time features: net inputs are 1 + 2 n_freq */
+    const double *freq;            /* n_freq angular frequencies (rad/s) */
+    size_t n_data;
+    const double *t_data;          /* n_data times */
+    const double *y_data;          /* 4 columns of n_data, physical units */
+    size_t n_colloc;
+    const double *t_colloc;        /* n_colloc times */
+    double lambda_data, lambda_physics, lambda_ic; /* lambda_ic ignored with hard_ic */
+} pinn_batch;
+
+typedef struct pinn_losses {
+    double total, data, physics, ic; /* unweighted terms; total is the weighted sum */
+} pinn_losses;
+
+/* Loss terms of net on batch *b and, if grad is not NULL, the gradient of
+** the total with respect to net->params (n_params values). Returns 0, or -1
+** on no memory / mismatched input count. */
+int pinn_loss_eval(const mlp *net, const pinn_batch *b, pinn_losses *out, double *grad);
+
 #endif

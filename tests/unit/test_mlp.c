@@ -127,9 +127,9 @@ TEST(mlp_tangent_matches_finite_difference)
     mlp net;
     CHECK(small_net(&net, 3) == 0);
     enum { NC = 7 };
-    double tc[NC], x[3 * 3 * NC], xp[3 * 3 * NC], xm[3 * 3 * NC], out[4 * 3 * NC];
+    double tc[NC], x[3 * 2 * NC], xp[3 * NC], xm[3 * NC], out[4 * 2 * NC];
     for (int k = 0; k < NC; k++) tc[k] = -1.5 + 0.45 * k;
-    mlp_work *w = mlp_work_new(&net, 2, NC);
+    mlp_work *w = mlp_work_new(&net, NC, NC);
     CHECK(w != NULL);
     fill_inputs(x, NULL, 0, tc, NC);
     memcpy(out, mlp_forward(&net, w, x, 0, NC), sizeof out);

@@ -1,0 +1,1229 @@
+/*
+** pinn.c: PINN losses, training phases, checkpoints, prediction and
+** metrics (see pinn.h).
+**
+** Layout of the code:
+**   1. config: presets and validation
+**   2. the evaluator: inputs and features, forward, the three loss terms,
+**      their gradients with respect to the network output, backward
+**   3. windows: normalisation and anchors from the reference data
+**   4. training state, checkpoint encoding, the phase loops
+**   5. models: prediction, metrics
+**
+** Column layout of a batch (mlp.h): [data | IC | colloc | colloc tangent];
+** the IC column is one more "data" column at t0 when the soft IC term is on.
+*/
+#include "pinn.h"
+
+#include <float.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "adamw.h"
+#include "bytebuf.h"
+#include "lbfgs.h"
+#include "model_io.h"
+
+#define D PENDULUM_DIM
+
+/* ================================================================ 1. config */
+
+const char *pinn_phase_name(pinn_phase p)
+{
+    switch (p) {
+    case PINN_PRETRAIN: return "pretrain";
+    case PINN_PHYSICS: return "physics";
+    case PINN_LBFGS: return "lbfgs";
+    default: return "?";
+    }
+}
+
+const char *pinn_status_name(pinn_status s)
+{
+    static const char *const names[] = {"ok",        "cancelled", "invalid",
+                                        "no_memory", "diverged",  "bad_resume"};
+    return (unsigned)s < sizeof names / sizeof *names ? names[s] : "?";
+}
+
+const char *const pinn_preset_names[] = {"paper", "accurate", NULL};
+
+void pinn_config_default(pinn_config *c)
+{
+    memset(c, 0, sizeof *c);
+    c->hidden_layers = 4;
+    c->width = 256;
+    c->time_features = 0;
+    c->pretrain_epochs = 5000;
+    c->physics_epochs = 5000;
+    c->lbfgs_iterations = 0;
+    c->lr = 1e-3;
+    c->physics_lr = 1e-4;
+    c->lr_decay = 1.0;
+    c->weight_decay = 0.01;
+    c->beta1 = 0.9;
+    c->beta2 = 0.999;
+    c->adam_eps = 1e-8;
+    c->lambda_data = 1.0;
+    c->lambda_physics = 1.0;
+    c->lambda_ic = 1.0;
+    c->n_collocation = 2000;
+    c->hard_ic = 0;
+    c->windows = 1;
+    c->residual_scaling = 0;
+    c->grad_balance = 0;
+    c->lbfgs_history = 100;
+    c->seed = 0;
+    c->threads = 2;
+    c->progress_every = 100;
+    c->checkpoint_every = 0;
+}
+
+/* "accurate": time windows of two seconds (for the standard 10 s span),
+** each a small network with normal-mode time features and a hard IC at the
+** window's RK state; short AdamW phases, then a long L-BFGS phase on data +
+** physics in double precision. See README for the ablation. */
+static void pinn_config_accurate(pinn_config *c)
+{
+    pinn_config_default(c);
+    c->hidden_layers = 4;
+    c->width = 64;
+    c->time_features = 2;
+    c->pretrain_epochs = 1000;
+    c->physics_epochs = 1000;
+    c->lbfgs_iterations = 3000;
+    c->lr = 1e-3;
+    c->physics_lr = 1e-3;
+    c->lr_decay = 0.1;
+    c->weight_decay = 0.0;
+    c->n_collocation = 600;
+    c->hard_ic = 1;
+    c->windows = 5;
+    c->residual_scaling = 1;
+    c->lbfgs_history = 100;
+}
+
+int pinn_config_preset(const char *name, pinn_config *cfg)
+{
+    if (!name) return -1;
+    if (strcmp(name, "paper") == 0) {
+        pinn_config_default(cfg);
+        return 0;
+    }
+    if (strcmp(name, "accurate") == 0) {
+        pinn_config_accurate(cfg);
+        return 0;
+    }
+    return -1;
+}
+
+const char *pinn_config_validate(const pinn_config *c, const char **why)
+{
+#define BAD(field, text)                                                                      \
+    do {                                                                                      \
+        if (why) *why = text;                                                                 \
+        return field;                                                                         \
+    } while (0)
+    static const char *const pos = "must be a finite number greater than 0";
+    static const char *const nonneg = "must be a finite number greater than or equal to 0";
+    if (c->hidden_layers < 1 || c->hidden_layers + 1 > MLP_MAX_LAYERS)
+        BAD("hidden_layers", "must be an integer from 1 to 15");
+    if (c->width < 1 || c->width > 4096) BAD("width", "must be an integer from 1 to 4096");
+    if (c->time_features < 0 || 2 * c->time_features > PINN_MAX_FREQ)
+        BAD("time_features", "must be an integer from 0 to 8");
+    if (c->pretrain_epochs < 0 || c->pretrain_epochs > 100000000L)
+        BAD("pretrain_epochs", "must be an integer from 0 to 1e8");
+    if (c->physics_epochs < 0 || c->physics_epochs > 100000000L)
+        BAD("physics_epochs", "must be an integer from 0 to 1e8");
+    if (c->lbfgs_iterations < 0 || c->lbfgs_iterations > 100000000L)
+        BAD("lbfgs_iterations", "must be an integer from 0 to 1e8");
+    if (!(isfinite(c->lr) && c->lr > 0)) BAD("lr", pos);
+    if (!(isfinite(c->physics_lr) && c->physics_lr > 0)) BAD("physics_lr", pos);
+    if (!(c->lr_decay > 0 && c->lr_decay <= 1)) BAD("lr_decay", "must be in (0, 1]");
+    if (!(isfinite(c->weight_decay) && c->weight_decay >= 0)) BAD("weight_decay", nonneg);
+    if (!(c->beta1 >= 0 && c->beta1 < 1)) BAD("beta1", "must be in [0, 1)");
+    if (!(c->beta2 >= 0 && c->beta2 < 1)) BAD("beta2", "must be in [0, 1)");
+    if (!(isfinite(c->adam_eps) && c->adam_eps > 0)) BAD("adam_eps", pos);
+    if (!(isfinite(c->lambda_data) && c->lambda_data >= 0)) BAD("lambda_data", nonneg);
+    if (!(isfinite(c->lambda_physics) && c->lambda_physics >= 0)) BAD("lambda_physics", nonneg);
+    if (!(isfinite(c->lambda_ic) && c->lambda_ic >= 0)) BAD("lambda_ic", nonneg);
+    if (c->lambda_data == 0 && c->lambda_physics == 0 && (c->hard_ic || c->lambda_ic == 0))
+        BAD("lambda_data", "and the other loss weights must not all be 0");
+    if (c->n_collocation < 1 || c->n_collocation > 1000000)
+        BAD("n_collocation", "must be an integer from 1 to 1000000");
+    if (c->hard_ic != 0 && c->hard_ic != 1) BAD("hard_ic", "must be 0 or 1");
+    if (c->windows < 1 || c->windows > PINN_MAX_WINDOWS)
+        BAD("windows", "must be an integer from 1 to 64");
+    if (c->residual_scaling != 0 && c->residual_scaling != 1)
+        BAD("residual_scaling", "must be 0 or 1");
+    if (c->grad_balance != 0 && c->grad_balance != 1) BAD("grad_balance", "must be 0 or 1");
+    if (c->lbfgs_history < 1 || c->lbfgs_history > 1000)
+        BAD("lbfgs_history", "must be an integer from 1 to 1000");
+    if (c->threads < 0 || c->threads > 1024) BAD("threads", "must be an integer from 0 to 1024");
+    if (c->progress_every < 0) BAD("progress_every", "must be an integer >= 0");
+    if (c->checkpoint_every < 0) BAD("checkpoint_every", "must be an integer >= 0");
+    return NULL;
+#undef BAD
+}
+
+/* The time-feature frequencies: k w_m for k = 1..h and both normal modes
+** (a zero mode frequency, from a zero stiffness, is skipped). */
+static int pinn_features(const pendulum_params *p, int h, double *freq)
+{
+    double w[2];
+    int n = 0;
+    pendulum_normal_modes(p, w);
+    for (int k = 1; k <= h; k++)
+        for (int m = 0; m < 2; m++)
+            if (w[m] > 0) freq[n++] = k * w[m];
+    return n;
+}
+
+/* ================================================================ 2. evaluator */
+
+typedef struct pinn_eval {
+    pinn_batch b;          /* shallow copy; pointers borrowed */
+    double sc[D];          /* residual divisors */
+    double yhat0[D];       /* z-scored anchor */
+    double tau0;
+    int n_in;
+    size_t max_d, max_c;   /* data columns (incl. IC), colloc columns */
+    mlp_work *work;
+    double *xd;            /* cached inputs of the data columns + IC column: n_in x (n_data + 1) */
+    double *x;             /* batch input: n_in x cols */
+    double *yh;            /* transformed output [yhat | dyhat]: 4 x cols */
+    double *gy;            /* dL/d yh (unweighted per term, see below) */
+    double *gd, *gp, *gi;  /* per-term output gradients: data, physics, IC (4 x cols each) */
+    double *gout;          /* weighted, chained through the hard-IC transform: 4 x cols */
+    /* shape of the last forward */
+    size_t nd, nc;         /* data columns used (incl. IC), colloc */
+    int use_data, use_ic;
+    pinn_losses L;
+} pinn_eval;
+
+static void pinn_eval_free(pinn_eval *e)
+{
+    if (!e) return;
+    mlp_work_free(e->work);
+    free(e->xd);
+    free(e->x);
+    free(e->yh);
+    free(e->gd);
+    free(e->gp);
+    free(e->gi);
+    free(e->gout);
+    free(e);
+}
+
+/* Inputs of one time: tau and the features, and their tau-derivatives
+** (du may be NULL). */
+static void pinn_inputs(const pinn_batch *b, double t, double *u, double *du)
+{
+    u[0] = (t - b->mu_t) / b->s_t;
+    if (du) du[0] = 1.0;
+    for (int j = 0; j < b->n_freq; j++) {
+        double w = b->freq[j], ph = w * (t - b->t0), s = sin(ph), c = cos(ph);
+        u[1 + 2 * j] = s;
+        u[2 + 2 * j] = c;
+        if (du) {
+            du[1 + 2 * j] = w * b->s_t * c;
+            du[2 + 2 * j] = -w * b->s_t * s;
+        }
+    }
+}
+
+static pinn_eval *pinn_eval_new(const mlp *net, const pinn_batch *b, size_t max_c)
+{
+    int n_in = 1 + 2 * b->n_freq;
+    if (net->sizes[0] != n_in || net->sizes[net->n_layers] != D) return NULL;
+    pinn_eval *e = calloc(1, sizeof *e);
+    if (!e) return NULL;
+    e->b = *b;
+    e->n_in = n_in;
+    e->max_d = b->n_data + 1;
+    e->max_c = max_c;
+    size_t cols = e->max_d + 2 * max_c;
+    for (int c = 0; c < D; c++) {
+        e->sc[c] = b->r_scale[c] > 0 ? b->r_scale[c] : b->s_y[c];
+        e->yhat0[c] = (b->y0[c] - b->mu_y[c]) / b->s_y[c];
+    }
+    e->tau0 = (b->t0 - b->mu_t) / b->s_t;
+    e->work = mlp_work_new(net, e->max_d, max_c);
+    e->xd = malloc((size_t)n_in * e->max_d * sizeof(double));
+    e->x = malloc((size_t)n_in * cols * sizeof(double));
+    e->yh = malloc(D * cols * sizeof(double));
+    e->gd = malloc(D * cols * sizeof(double));
+    e->gp = malloc(D * cols * sizeof(double));
+    e->gi = malloc(D * cols * sizeof(double));
+    e->gout = malloc(D * cols * sizeof(double));
+    if (!e->work || !e->xd || !e->x || !e->yh || !e->gd || !e->gp || !e->gi || !e->gout) {
+        pinn_eval_free(e);
+        return NULL;
+    }
+    double u[1 + 2 * PINN_MAX_FREQ];
+    for (size_t k = 0; k <= b->n_data; k++) {
+        pinn_inputs(b, k < b->n_data ? b->t_data[k] : b->t0, u, NULL);
+        for (int i = 0; i < n_in; i++) e->xd[(size_t)i * e->max_d + k] = u[i];
+    }
+    return e;
+}
+
+/* Forward on [data? | IC? | colloc] and the three unweighted loss terms with
+** their gradients with respect to the transformed output (e->gd, gp, gi,
+** in the yhat/dyhat layout). Returns the network output pointer. */
+static void pinn_forward(pinn_eval *e, const mlp *net, const double *t_c, size_t nc, int use_data,
+                         int use_ic)
+{
+    const pinn_batch *b = &e->b;
+    size_t n_data = use_data ? b->n_data : 0;
+    size_t nd = n_data + (use_ic ? 1 : 0), cols = nd + 2 * nc;
+    int n_in = e->n_in;
+    e->nd = nd;
+    e->nc = nc;
+    e->use_data = use_data;
+    e->use_ic = use_ic;
+    /* inputs */
+    for (int i = 0; i < n_in; i++) {
+        double *row = e->x + (size_t)i * cols;
+        memcpy(row, e->xd + (size_t)i * e->max_d, n_data * sizeof(double));
+        if (use_ic) row[n_data] = e->xd[(size_t)i * e->max_d + b->n_data];
+    }
+    double u[1 + 2 * PINN_MAX_FREQ], du[1 + 2 * PINN_MAX_FREQ];
+    for (size_t k = 0; k < nc; k++) {
+        pinn_inputs(b, t_c[k], u, du);
+        for (int i = 0; i < n_in; i++) {
+            e->x[(size_t)i * cols + nd + k] = u[i];
+            e->x[(size_t)i * cols + nd + nc + k] = du[i];
+        }
+    }
+    const double *out = mlp_forward(net, e->work, e->x, nd, nc);
+    /* output transform: yhat = yhat0 + (tau - tau0) N, dyhat = N + (tau - tau0) dN */
+    if (b->hard_ic) {
+        for (int c = 0; c < D; c++) {
+            const double *o = out + (size_t)c * cols;
+            double *y = e->yh + (size_t)c * cols;
+            for (size_t k = 0; k < nd + nc; k++) {
+                double g = e->x[k] - e->tau0;
+                y[k] = e->yhat0[c] + g * o[k];
+            }
+            for (size_t k = 0; k < nc; k++) {
+                double g = e->x[nd + k] - e->tau0;
+                y[nd + nc + k] = o[nd + k] + g * o[nd + nc + k];
+            }
+        }
+    } else {
+        memcpy(e->yh, out, D * cols * sizeof(double));
+    }
+    memset(e->gd, 0, D * cols * sizeof(double));
+    memset(e->gp, 0, D * cols * sizeof(double));
+    memset(e->gi, 0, D * cols * sizeof(double));
+    e->L.data = e->L.physics = e->L.ic = 0.0;
+    /* data */
+    if (n_data) {
+        double s = 0.0, w = 2.0 / (double)(D * n_data);
+        for (int c = 0; c < D; c++) {
+            const double *y = e->yh + (size_t)c * cols, *yr = b->y_data + (size_t)c * b->n_data;
+            double *g = e->gd + (size_t)c * cols;
+            for (size_t k = 0; k < n_data; k++) {
+                double r = y[k] - (yr[k] - b->mu_y[c]) / b->s_y[c];
+                s += r * r;
+                g[k] = w * r;
+            }
+        }
+        e->L.data = s / (double)(D * n_data);
+    }
+    /* IC */
+    if (use_ic) {
+        double s = 0.0;
+        for (int c = 0; c < D; c++) {
+            double y = b->mu_y[c] + b->s_y[c] * e->yh[(size_t)c * cols + n_data];
+            double r = (y - b->y0[c]) / b->s_y[c];
+            s += r * r;
+            e->gi[(size_t)c * cols + n_data] = 2.0 / D * r;
+        }
+        e->L.ic = s / D;
+    }
+    /* physics */
+    if (nc) {
+        double s = 0.0, w = 2.0 / (double)(D * nc);
+        for (size_t k = 0; k < nc; k++) {
+            double y[D], f[D], J[D * D], r[D];
+            for (int c = 0; c < D; c++) y[c] = b->mu_y[c] + b->s_y[c] * e->yh[(size_t)c * cols + nd + k];
+            pendulum_rhs(b->params, t_c[k], y, f);
+            pendulum_jacobian(b->params, t_c[k], y, J);
+            for (int c = 0; c < D; c++) {
+                double dydt = b->s_y[c] * e->yh[(size_t)c * cols + nd + nc + k] / b->s_t;
+                r[c] = (dydt - f[c]) / e->sc[c];
+                s += r[c] * r[c];
+                e->gp[(size_t)c * cols + nd + nc + k] = w * r[c] / e->sc[c] * b->s_y[c] / b->s_t;
+            }
+            for (int j = 0; j < D; j++) {
+                double acc = 0.0;
+                for (int c = 0; c < D; c++) acc += r[c] / e->sc[c] * J[c * D + j];
+                e->gp[(size_t)j * cols + nd + k] = -w * acc * b->s_y[j];
+            }
+        }
+        e->L.physics = s / (double)(D * nc);
+    }
+}
+
+/* Gradient of lam_d L_data + lam_p L_physics + lam_i L_ic after
+** pinn_forward, into grad. */
+static void pinn_backward(pinn_eval *e, const mlp *net, double lam_d, double lam_p, double lam_i,
+                          double *grad)
+{
+    size_t nd = e->nd, nc = e->nc, cols = nd + 2 * nc;
+    double *go = e->gout;
+    for (size_t i = 0; i < D * cols; i++) go[i] = lam_d * e->gd[i] + lam_p * e->gp[i] + lam_i * e->gi[i];
+    if (e->b.hard_ic) {
+        /* g_N = g gy (+ g_dyhat on colloc), g_dN = g g_dyhat, with g = tau - tau0 */
+        for (int c = 0; c < D; c++) {
+            double *o = go + (size_t)c * cols;
+            for (size_t k = 0; k < nd; k++) o[k] *= e->x[k] - e->tau0;
+            for (size_t k = 0; k < nc; k++) {
+                double g = e->x[nd + k] - e->tau0, gdy = o[nd + nc + k];
+                o[nd + k] = g * o[nd + k] + gdy;
+                o[nd + nc + k] = g * gdy;
+            }
+        }
+    }
+    mlp_backward(net, e->work, go, grad);
+}
+
+int pinn_loss_eval(const mlp *net, const pinn_batch *b, pinn_losses *out, double *grad)
+{
+    pinn_eval *e = pinn_eval_new(net, b, b->n_colloc);
+    if (!e) return -1;
+    int use_ic = !b->hard_ic;
+    if (b->n_data == 0 && b->n_colloc == 0 && !use_ic) {
+        memset(out, 0, sizeof *out);
+        if (grad) memset(grad, 0, net->n_params * sizeof *grad);
+        pinn_eval_free(e);
+        return 0;
+    }
+    pinn_forward(e, net, b->t_colloc, b->n_colloc, b->n_data > 0, use_ic);
+    *out = e->L;
+    double li = b->hard_ic ? 0.0 : b->lambda_ic;
+    out->total = b->lambda_data * e->L.data + b->lambda_physics * e->L.physics + li * e->L.ic;
+    if (grad) pinn_backward(e, net, b->lambda_data, b->lambda_physics, li, grad);
+    pinn_eval_free(e);
+    return 0;
+}
+
+/* ================================================================ 3. windows */
+
+/* One window's share of the reference data, its anchor and normalisation. */
+typedef struct pinn_win {
+    size_t k0, nd;                  /* first data index, samples (shares edges) */
+    double t_start, t_end, t0, y0[D];
+    double mu_t, s_t, mu_y[D], s_y[D], sc[D];
+    double *t, *y;                  /* owned copies: nd times, 4 x nd states */
+} pinn_win;
+
+static void pinn_win_free(pinn_win *w)
+{
+    free(w->t);
+    free(w->y);
+    memset(w, 0, sizeof *w);
+}
+
+/* Window w of W: data indices [e_w, e_{w+1}] with e_w = round(w (n - 1) / W);
+** window 0 is anchored at (t0, y0), the others at the reference state at
+** their left edge. */
+static int pinn_win_setup(const pinn_data *d, const pinn_config *c, int w, pinn_win *out)
+{
+    memset(out, 0, sizeof *out);
+    size_t n = d->n, W = (size_t)c->windows;
+    size_t e0 = ((size_t)w * (n - 1) + W / 2) / W, e1 = ((size_t)(w + 1) * (n - 1) + W / 2) / W;
+    out->k0 = e0;
+    out->nd = e1 - e0 + 1;
+    out->t_start = w == 0 ? d->t0 : d->t[e0];
+    out->t_end = (size_t)w + 1 == W ? d->t1 : d->t[e1];
+    out->t0 = w == 0 ? d->t0 : d->t[e0];
+    for (int i = 0; i < D; i++) out->y0[i] = w == 0 ? d->y0[i] : d->y[(size_t)i * n + e0];
+    out->t = malloc(out->nd * sizeof(double));
+    out->y = malloc(D * out->nd * sizeof(double));
+    if (!out->t || !out->y) {
+        pinn_win_free(out);
+        return -1;
+    }
+    memcpy(out->t, d->t + e0, out->nd * sizeof(double));
+    for (int i = 0; i < D; i++)
+        memcpy(out->y + (size_t)i * out->nd, d->y + (size_t)i * n + e0, out->nd * sizeof(double));
+    /* z-score statistics (population standard deviation, as numpy's std) */
+    double m = 0.0, v = 0.0;
+    for (size_t k = 0; k < out->nd; k++) m += out->t[k];
+    m /= (double)out->nd;
+    for (size_t k = 0; k < out->nd; k++) v += (out->t[k] - m) * (out->t[k] - m);
+    out->mu_t = m;
+    out->s_t = sqrt(v / (double)out->nd);
+    if (!(out->s_t > 0)) out->s_t = 1.0;
+    for (int i = 0; i < D; i++) {
+        const double *y = out->y + (size_t)i * out->nd;
+        m = v = 0.0;
+        for (size_t k = 0; k < out->nd; k++) m += y[k];
+        m /= (double)out->nd;
+        for (size_t k = 0; k < out->nd; k++) v += (y[k] - m) * (y[k] - m);
+        out->mu_y[i] = m;
+        out->s_y[i] = sqrt(v / (double)out->nd);
+        if (!(out->s_y[i] > 1e-12 * (fabs(m) + 1e-300))) out->s_y[i] = fabs(m) > 0 ? fabs(m) : 1.0;
+    }
+    /* residual scaling: RMS of f over the reference states */
+    for (int i = 0; i < D; i++) out->sc[i] = 0.0;
+    if (c->residual_scaling) {
+        double acc[D] = {0, 0, 0, 0};
+        for (size_t k = 0; k < out->nd; k++) {
+            double y[D], f[D];
+            for (int i = 0; i < D; i++) y[i] = out->y[(size_t)i * out->nd + k];
+            pendulum_rhs(&d->params, out->t[k], y, f);
+            for (int i = 0; i < D; i++) acc[i] += f[i] * f[i];
+        }
+        for (int i = 0; i < D; i++) {
+            double r = sqrt(acc[i] / (double)out->nd);
+            out->sc[i] = r > 1e-12 ? r : 0.0;
+        }
+    }
+    return 0;
+}
+
+/* ================================================================ 4. training */
+
+typedef struct pinn_trainer {
+    const pinn_data *data;
+    pinn_config cfg;
+    const pinn_hooks *hooks;
+    int n_freq;
+    double freq[PINN_MAX_FREQ];
+    int n_layers;
+    int sizes[MLP_MAX_LAYERS + 1];
+    size_t n_params;
+    /* state (everything here is in the checkpoint) */
+    int window, phase;
+    long epoch;
+    mlp_rng rng;
+    double lam_p;                   /* effective lambda_physics */
+    mlp net;
+    adamw opt;
+    lbfgs *lb;                      /* lbfgs phase only */
+    double *lb_x;                   /* its iterate */
+    double *lb_tc;                  /* its fixed collocation */
+    int lb_active;
+    double *done;                   /* finished windows' parameters, W x n_params */
+    pinn_losses last;
+    double last_lr;
+    /* per-window scratch */
+    pinn_win win;
+    pinn_batch batch;
+    pinn_eval *ev;
+    double *tc;
+    double *grad;
+    /* this call */
+    pinn_report *rep;
+    char *err;
+    size_t err_size;
+} pinn_trainer;
+
+static void pinn_err(pinn_trainer *t, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void pinn_err(pinn_trainer *t, const char *fmt, ...)
+{
+    if (!t->err || t->err_size == 0) return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(t->err, t->err_size, fmt, ap);
+    va_end(ap);
+}
+
+static double pinn_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static long pinn_phase_epochs(const pinn_config *c, int phase)
+{
+    return phase == PINN_PRETRAIN ? c->pretrain_epochs
+         : phase == PINN_PHYSICS  ? c->physics_epochs
+                                  : c->lbfgs_iterations;
+}
+
+static void pinn_progress_fill(const pinn_trainer *t, pinn_progress *p)
+{
+    memset(p, 0, sizeof *p);
+    p->phase = (pinn_phase)(t->phase < PINN_N_PHASES ? t->phase : PINN_LBFGS);
+    p->window = t->window;
+    p->n_windows = t->cfg.windows;
+    p->epoch = t->epoch;
+    p->epochs_total = pinn_phase_epochs(&t->cfg, p->phase);
+    p->loss = t->last.total;
+    p->loss_data = t->last.data;
+    p->loss_physics = t->last.physics;
+    p->loss_ic = t->last.ic;
+    p->lambda_physics = t->lam_p;
+    p->lr = t->last_lr;
+}
+
+/* ---- hashes that tie a checkpoint to its data and config */
+
+static uint64_t pinn_fnv(uint64_t h, const void *p, size_t n)
+{
+    const unsigned char *b = p;
+    for (size_t i = 0; i < n; i++) {
+        h ^= b[i];
+        h *= 0x100000001b3ull;
+    }
+    return h;
+}
+
+static uint64_t pinn_data_hash(const pinn_data *d)
+{
+    bytebuf b;
+    bytebuf_init(&b);
+    pendulum_params p = d->params;
+    for (int i = 0; i < 10; i++) bytebuf_f64(&b, *pendulum_param_ref(&p, i));
+    bytebuf_f64(&b, d->t0);
+    bytebuf_f64(&b, d->t1);
+    bytebuf_f64s(&b, d->y0, D);
+    bytebuf_u64(&b, d->n);
+    uint64_t h = pinn_fnv(0xcbf29ce484222325ull, b.p, b.len);
+    bytebuf_free(&b);
+    h = pinn_fnv(h, d->t, d->n * sizeof(double));
+    return pinn_fnv(h, d->y, D * d->n * sizeof(double));
+}
+
+/* Every field that changes the computation (not the hook intervals or
+** the informational thread count). */
+static uint64_t pinn_config_hash(const pinn_config *c)
+{
+    bytebuf b;
+    bytebuf_init(&b);
+    int64_t ints[] = {c->hidden_layers, c->width, c->time_features, c->pretrain_epochs,
+                      c->physics_epochs, c->lbfgs_iterations, c->n_collocation, c->hard_ic,
+                      c->windows, c->residual_scaling, c->grad_balance, c->lbfgs_history};
+    double reals[] = {c->lr, c->physics_lr, c->lr_decay, c->weight_decay, c->beta1, c->beta2,
+                      c->adam_eps, c->lambda_data, c->lambda_physics, c->lambda_ic};
+    for (size_t i = 0; i < sizeof ints / sizeof *ints; i++) bytebuf_i64(&b, ints[i]);
+    bytebuf_f64s(&b, reals, sizeof reals / sizeof *reals);
+    bytebuf_u64(&b, c->seed);
+    uint64_t h = pinn_fnv(0xcbf29ce484222325ull, b.p, b.len);
+    bytebuf_free(&b);
+    return h;
+}
+
+/* ---- checkpoint: "PNDCKPT1" | u32 version | hashes | state | u32 CRC-32 */
+
+#define PINN_CKPT_MAGIC "PNDCKPT1"
+#define PINN_CKPT_VERSION 1u
+
+static unsigned char *pinn_ckpt_encode(const pinn_trainer *t, size_t *len)
+{
+    bytebuf b;
+    bytebuf_init(&b);
+    bytebuf_put(&b, PINN_CKPT_MAGIC, 8);
+    bytebuf_u32(&b, PINN_CKPT_VERSION);
+    bytebuf_u64(&b, pinn_config_hash(&t->cfg));
+    bytebuf_u64(&b, pinn_data_hash(t->data));
+    bytebuf_u32(&b, (uint32_t)t->window);
+    bytebuf_u32(&b, (uint32_t)t->phase);
+    bytebuf_i64(&b, t->epoch);
+    for (int i = 0; i < 4; i++) bytebuf_u64(&b, t->rng.s[i]);
+    bytebuf_f64(&b, t->lam_p);
+    double last[5] = {t->last.total, t->last.data, t->last.physics, t->last.ic, t->last_lr};
+    bytebuf_f64s(&b, last, 5);
+    bytebuf_u64(&b, t->n_params);
+    bytebuf_f64s(&b, t->done, (size_t)t->window * t->n_params);
+    bytebuf_f64s(&b, t->lb_active ? t->lb_x : t->net.params, t->n_params);
+    bytebuf_i64(&b, t->opt.step);
+    bytebuf_f64s(&b, t->opt.m, t->n_params);
+    bytebuf_f64s(&b, t->opt.v, t->n_params);
+    bytebuf_u32(&b, (uint32_t)t->lb_active);
+    if (t->lb_active) {
+        bytebuf_u64(&b, (uint64_t)t->cfg.n_collocation);
+        bytebuf_f64s(&b, t->lb_tc, (size_t)t->cfg.n_collocation);
+        lbfgs_save(t->lb, &b);
+    }
+    uint32_t crc = b.oom ? 0 : model_crc32(0, b.p, b.len);
+    bytebuf_u32(&b, crc);
+    return bytebuf_take(&b, len);
+}
+
+static int pinn_lbfgs_make(pinn_trainer *t)
+{
+    lbfgs_options o;
+    lbfgs_options_default(&o);
+    o.m = t->cfg.lbfgs_history;
+    t->lb = lbfgs_new(t->n_params, &o);
+    t->lb_x = malloc(t->n_params * sizeof(double));
+    t->lb_tc = malloc((size_t)t->cfg.n_collocation * sizeof(double));
+    return t->lb && t->lb_x && t->lb_tc ? 0 : -1;
+}
+
+static void pinn_lbfgs_drop(pinn_trainer *t)
+{
+    lbfgs_free(t->lb);
+    free(t->lb_x);
+    free(t->lb_tc);
+    t->lb = NULL;
+    t->lb_x = t->lb_tc = NULL;
+    t->lb_active = 0;
+}
+
+/* Restore the state from a checkpoint; the trainer already holds the net
+** shape, an optimiser and the done array. */
+static pinn_status pinn_ckpt_decode(pinn_trainer *t, const unsigned char *p, size_t len)
+{
+    if (len < 8 + 4 + 16 + 4 || memcmp(p, PINN_CKPT_MAGIC, 8) != 0) {
+        pinn_err(t, "resume buffer is not a pendulumd training checkpoint");
+        return PINN_EBADRESUME;
+    }
+    uint32_t want = model_crc32(0, p, len - 4);
+    uint32_t got = (uint32_t)p[len - 4] | (uint32_t)p[len - 3] << 8 | (uint32_t)p[len - 2] << 16 |
+                   (uint32_t)p[len - 1] << 24;
+    if (want != got) {
+        pinn_err(t, "checkpoint is corrupted (checksum mismatch)");
+        return PINN_EBADRESUME;
+    }
+    bytebuf_reader r;
+    bytebuf_reader_init(&r, p + 8, len - 8 - 4);
+    if (bytebuf_get_u32(&r) != PINN_CKPT_VERSION) {
+        pinn_err(t, "checkpoint version is not supported by this build");
+        return PINN_EBADRESUME;
+    }
+    if (bytebuf_get_u64(&r) != pinn_config_hash(&t->cfg)) {
+        pinn_err(t, "checkpoint was made with a different training configuration");
+        return PINN_EBADRESUME;
+    }
+    if (bytebuf_get_u64(&r) != pinn_data_hash(t->data)) {
+        pinn_err(t, "checkpoint was made with different reference data");
+        return PINN_EBADRESUME;
+    }
+    uint32_t window = bytebuf_get_u32(&r), phase = bytebuf_get_u32(&r);
+    int64_t epoch = bytebuf_get_i64(&r);
+    if (window >= (uint32_t)t->cfg.windows || phase > PINN_N_PHASES || epoch < 0 ||
+        (phase < PINN_N_PHASES && epoch > pinn_phase_epochs(&t->cfg, (int)phase))) {
+        pinn_err(t, "checkpoint position (window %u, phase %u, epoch %lld) is out of range",
+                 window, phase, (long long)epoch);
+        return PINN_EBADRESUME;
+    }
+    t->window = (int)window;
+    t->phase = (int)phase;
+    t->epoch = (long)epoch;
+    for (int i = 0; i < 4; i++) t->rng.s[i] = bytebuf_get_u64(&r);
+    t->lam_p = bytebuf_get_f64(&r);
+    double last[5];
+    bytebuf_get_f64s(&r, last, 5);
+    t->last = (pinn_losses){last[0], last[1], last[2], last[3]};
+    t->last_lr = last[4];
+    if (bytebuf_get_u64(&r) != t->n_params) {
+        pinn_err(t, "checkpoint network size does not match the configuration");
+        return PINN_EBADRESUME;
+    }
+    bytebuf_get_f64s(&r, t->done, (size_t)t->window * t->n_params);
+    bytebuf_get_f64s(&r, t->net.params, t->n_params);
+    t->opt.step = (long)bytebuf_get_i64(&r);
+    bytebuf_get_f64s(&r, t->opt.m, t->n_params);
+    bytebuf_get_f64s(&r, t->opt.v, t->n_params);
+    uint32_t active = bytebuf_get_u32(&r);
+    if (active > 1 || (active && phase != PINN_LBFGS)) {
+        pinn_err(t, "checkpoint optimiser state is inconsistent");
+        return PINN_EBADRESUME;
+    }
+    if (active) {
+        if (pinn_lbfgs_make(t) != 0) return PINN_ENOMEM;
+        if (bytebuf_get_u64(&r) != (uint64_t)t->cfg.n_collocation ||
+            bytebuf_get_f64s(&r, t->lb_tc, (size_t)t->cfg.n_collocation) != 0 ||
+            lbfgs_load(t->lb, &r) != 0) {
+            pinn_err(t, "checkpoint L-BFGS state is truncated or inconsistent");
+            return PINN_EBADRESUME;
+        }
+        memcpy(t->lb_x, t->net.params, t->n_params * sizeof(double));
+        t->lb_active = 1;
+    }
+    if (r.overrun || bytebuf_remaining(&r) != 0) {
+        pinn_err(t, "checkpoint is truncated or has trailing bytes");
+        return PINN_EBADRESUME;
+    }
+    return PINN_OK;
+}
+
+/* ---- hooks */
+
+static pinn_status pinn_checkpoint(pinn_trainer *t)
+{
+    if (!t->hooks || !t->hooks->checkpoint) return PINN_OK;
+    size_t len;
+    unsigned char *buf = pinn_ckpt_encode(t, &len);
+    if (!buf) {
+        pinn_err(t, "out of memory while writing a checkpoint");
+        return PINN_ENOMEM;
+    }
+    pinn_progress p;
+    pinn_progress_fill(t, &p);
+    int rc = t->hooks->checkpoint(buf, len, &p, t->hooks->checkpoint_ctx);
+    free(buf);
+    if (rc != 0) {
+        pinn_err(t, "stopped by the checkpoint hook");
+        return PINN_CANCELLED;
+    }
+    return PINN_OK;
+}
+
+static pinn_status pinn_progress_call(pinn_trainer *t)
+{
+    if (!t->hooks || !t->hooks->progress) return PINN_OK;
+    pinn_progress p;
+    pinn_progress_fill(t, &p);
+    if (t->hooks->progress(&p, t->hooks->progress_ctx) != 0) {
+        pinn_err(t, "stopped by the progress hook");
+        return PINN_CANCELLED;
+    }
+    return PINN_OK;
+}
+
+/* Start of every epoch: the cancel flag (with a last checkpoint). */
+static pinn_status pinn_check_cancel(pinn_trainer *t)
+{
+    if (!t->hooks || !t->hooks->cancel || atomic_load(t->hooks->cancel) == 0) return PINN_OK;
+    pinn_status s = pinn_checkpoint(t);
+    if (s != PINN_OK) return s;
+    pinn_err(t, "cancelled");
+    return PINN_CANCELLED;
+}
+
+/* After every epoch: the periodic hooks. */
+static pinn_status pinn_after_epoch(pinn_trainer *t, long total)
+{
+    pinn_status s = PINN_OK;
+    long e = t->epoch;
+    if ((t->cfg.progress_every > 0 && e % t->cfg.progress_every == 0) || e == total)
+        s = pinn_progress_call(t);
+    if (s == PINN_OK && t->cfg.checkpoint_every > 0 && e % t->cfg.checkpoint_every == 0)
+        s = pinn_checkpoint(t);
+    return s;
+}
+
+/* ---- one window's problem */
+
+static pinn_status pinn_window_begin(pinn_trainer *t)
+{
+    pinn_win_free(&t->win);
+    pinn_eval_free(t->ev);
+    t->ev = NULL;
+    if (pinn_win_setup(t->data, &t->cfg, t->window, &t->win) != 0) return PINN_ENOMEM;
+    pinn_batch *b = &t->batch;
+    memset(b, 0, sizeof *b);
+    b->params = &t->data->params;
+    b->mu_t = t->win.mu_t;
+    b->s_t = t->win.s_t;
+    memcpy(b->mu_y, t->win.mu_y, sizeof b->mu_y);
+    memcpy(b->s_y, t->win.s_y, sizeof b->s_y);
+    memcpy(b->r_scale, t->win.sc, sizeof b->r_scale);
+    b->t0 = t->win.t0;
+    memcpy(b->y0, t->win.y0, sizeof b->y0);
+    b->hard_ic = t->cfg.hard_ic;
+    b->n_freq = t->n_freq;
+    b->freq = t->freq;
+    b->n_data = t->win.nd;
+    b->t_data = t->win.t;
+    b->y_data = t->win.y;
+    b->lambda_data = t->cfg.lambda_data;
+    b->lambda_physics = t->cfg.lambda_physics;
+    b->lambda_ic = t->cfg.lambda_ic;
+    t->ev = pinn_eval_new(&t->net, b, (size_t)t->cfg.n_collocation);
+    return t->ev ? PINN_OK : PINN_ENOMEM;
+}
+
+/* Stratified-random collocation: one uniform time per equal bin. */
+static void pinn_sample_colloc(pinn_trainer *t, double *tc)
+{
+    size_t n = (size_t)t->cfg.n_collocation;
+    double a = t->win.t_start, h = (t->win.t_end - t->win.t_start) / (double)n;
+    for (size_t k = 0; k < n; k++) tc[k] = a + ((double)k + mlp_rng_uniform(&t->rng)) * h;
+}
+
+static int pinn_use_ic(const pinn_trainer *t)
+{
+    return !t->cfg.hard_ic && t->cfg.lambda_ic > 0;
+}
+
+static double pinn_norm2(const double *v, size_t n)
+{
+    double s = 0.0;
+    for (size_t i = 0; i < n; i++) s += v[i] * v[i];
+    return sqrt(s);
+}
+
+/* One AdamW epoch of the pretrain or physics phase. */
+static pinn_status pinn_adam_epoch(pinn_trainer *t, long total)
+{
+    const pinn_config *c = &t->cfg;
+    int physics = t->phase == PINN_PHYSICS;
+    double base = physics ? c->physics_lr : c->lr;
+    double lr = c->lr_decay == 1.0 ? base : base * pow(c->lr_decay, (double)t->epoch / (double)total);
+    double ld = physics ? c->lambda_data : 1.0, li = physics && pinn_use_ic(t) ? c->lambda_ic : 0.0;
+    size_t nc = physics && c->lambda_physics > 0 ? (size_t)c->n_collocation : 0;
+    if (nc) pinn_sample_colloc(t, t->tc);
+    pinn_forward(t->ev, &t->net, t->tc, nc, ld > 0, li > 0);
+    if (physics && c->grad_balance && nc && ld > 0 && t->epoch % 10 == 0) {
+        /* lambda_physics such that its gradient matches the data term's norm */
+        pinn_backward(t->ev, &t->net, ld, 0.0, 0.0, t->grad);
+        double gd = pinn_norm2(t->grad, t->n_params);
+        pinn_backward(t->ev, &t->net, 0.0, 1.0, 0.0, t->grad);
+        double gp = pinn_norm2(t->grad, t->n_params);
+        if (gp > 0 && isfinite(gd / gp)) t->lam_p = 0.9 * t->lam_p + 0.1 * (gd / gp);
+    }
+    double lp = nc ? t->lam_p : 0.0;
+    pinn_backward(t->ev, &t->net, ld, lp, li, t->grad);
+    pinn_losses L = t->ev->L;
+    L.total = ld * L.data + lp * L.physics + li * L.ic;
+    t->last = L;
+    t->last_lr = lr;
+    if (!isfinite(L.total)) {
+        pinn_err(t, "loss became non-finite in the %s phase at epoch %ld (window %d)",
+                 pinn_phase_name((pinn_phase)t->phase), t->epoch, t->window);
+        return PINN_EDIVERGED;
+    }
+    adamw_params ap = {lr, c->beta1, c->beta2, c->adam_eps, c->weight_decay};
+    adamw_step(&t->opt, &ap, t->net.params, t->grad);
+    return PINN_OK;
+}
+
+/* L-BFGS objective: the total with the phase's fixed collocation. */
+static int pinn_lbfgs_fn(const double *x, double *f, double *g, void *ctx)
+{
+    pinn_trainer *t = ctx;
+    const pinn_config *c = &t->cfg;
+    memcpy(t->net.params, x, t->n_params * sizeof(double));
+    double ld = c->lambda_data, li = pinn_use_ic(t) ? c->lambda_ic : 0.0;
+    size_t nc = c->lambda_physics > 0 ? (size_t)c->n_collocation : 0;
+    double lp = nc ? t->lam_p : 0.0;
+    pinn_forward(t->ev, &t->net, t->lb_tc, nc, ld > 0, li > 0);
+    pinn_backward(t->ev, &t->net, ld, lp, li, g);
+    pinn_losses L = t->ev->L;
+    L.total = ld * L.data + lp * L.physics + li * L.ic;
+    t->last = L;
+    *f = L.total;
+    if (t->rep) t->rep->evaluations[PINN_LBFGS]++;
+    return 0;
+}
+
+static pinn_status pinn_run_phase(pinn_trainer *t)
+{
+    long total = pinn_phase_epochs(&t->cfg, t->phase);
+    double t_start = pinn_now();
+    pinn_status s = PINN_OK;
+    if (t->phase != PINN_LBFGS) {
+        while (s == PINN_OK && t->epoch < total) {
+            if ((s = pinn_check_cancel(t)) != PINN_OK) break;
+            if ((s = pinn_adam_epoch(t, total)) != PINN_OK) break;
+            t->epoch++;
+            if (t->rep) {
+                t->rep->epochs[t->phase]++;
+                t->rep->evaluations[t->phase]++;
+            }
+            s = pinn_after_epoch(t, total);
+        }
+    } else if (total > 0) {
+        int stop = 0;
+        while (s == PINN_OK && t->epoch < total && !stop) {
+            if ((s = pinn_check_cancel(t)) != PINN_OK) break;
+            if (!t->lb_active) {
+                if (!t->lb && pinn_lbfgs_make(t) != 0) return PINN_ENOMEM;
+                pinn_sample_colloc(t, t->lb_tc);
+                memcpy(t->lb_x, t->net.params, t->n_params * sizeof(double));
+                lbfgs_status ls = lbfgs_begin(t->lb, t->lb_x, pinn_lbfgs_fn, t);
+                if (ls != LBFGS_OK) {
+                    pinn_err(t, "loss is non-finite at the start of the lbfgs phase (window %d)",
+                             t->window);
+                    return PINN_EDIVERGED;
+                }
+                t->lb_active = 1;
+            }
+            lbfgs_status ls = lbfgs_iterate(t->lb, t->lb_x, pinn_lbfgs_fn, t);
+            memcpy(t->net.params, t->lb_x, t->n_params * sizeof(double));
+            t->last.total = lbfgs_f(t->lb);
+            t->last_lr = lbfgs_last_step(t->lb);
+            if (ls == LBFGS_ABORTED) return PINN_CANCELLED;
+            if (ls == LBFGS_OK) {
+                t->epoch++;
+                if (t->rep) t->rep->epochs[PINN_LBFGS]++;
+            } else {
+                stop = 1; /* converged or stalled: the phase is over */
+            }
+            s = pinn_after_epoch(t, stop ? t->epoch : total);
+        }
+        if (s == PINN_OK) memcpy(t->net.params, t->lb_x, t->n_params * sizeof(double));
+    }
+    if (t->rep) t->rep->seconds[t->phase] += pinn_now() - t_start;
+    return s;
+}
+
+static void pinn_trainer_free(pinn_trainer *t)
+{
+    mlp_free(&t->net);
+    adamw_free(&t->opt);
+    pinn_lbfgs_drop(t);
+    free(t->done);
+    pinn_win_free(&t->win);
+    pinn_eval_free(t->ev);
+    free(t->tc);
+    free(t->grad);
+}
+
+static const char *pinn_data_validate(const pinn_data *d, const pinn_config *c)
+{
+    const char *why = NULL;
+    if (pendulum_params_validate(&d->params, &why)) return "params are invalid";
+    if (!(isfinite(d->t0) && isfinite(d->t1) && d->t1 > d->t0)) return "t1 must be greater than t0";
+    for (int i = 0; i < D; i++)
+        if (!isfinite(d->y0[i])) return "y0 must be finite";
+    if (d->n < 2 || !d->t || !d->y) return "at least 2 reference samples are needed";
+    if ((d->n - 1) / (size_t)c->windows < 2) return "too few reference samples for the windows";
+    for (size_t k = 0; k < d->n; k++) {
+        if (!(d->t[k] >= d->t0 && d->t[k] <= d->t1)) return "reference times must lie in [t0, t1]";
+        if (k && !(d->t[k] > d->t[k - 1])) return "reference times must increase";
+        for (int i = 0; i < D; i++)
+            if (!isfinite(d->y[(size_t)i * d->n + k])) return "reference states must be finite";
+    }
+    return NULL;
+}
+
+static pinn_model *pinn_model_build(const pinn_trainer *t);
+
+pinn_status pinn_train(const pinn_data *data, const pinn_config *cfg, const pinn_hooks *hooks,
+                       const unsigned char *resume, size_t resume_len, pinn_model **out,
+                       pinn_report *report, char *err, size_t err_size)
+{
+    pinn_trainer tr;
+    memset(&tr, 0, sizeof tr);
+    *out = NULL;
+    tr.err = err;
+    tr.err_size = err_size;
+    if (err && err_size) err[0] = '\0';
+    if (report) memset(report, 0, sizeof *report);
+    tr.rep = report;
+    const char *why = NULL, *field = pinn_config_validate(cfg, &why);
+    if (field) {
+        pinn_err(&tr, "config field %s %s", field, why);
+        return PINN_EINVAL;
+    }
+    const char *bad = pinn_data_validate(data, cfg);
+    if (bad) {
+        pinn_err(&tr, "reference data: %s", bad);
+        return PINN_EINVAL;
+    }
+    tr.data = data;
+    tr.cfg = *cfg;
+    tr.hooks = hooks;
+    tr.n_freq = pinn_features(&data->params, cfg->time_features, tr.freq);
+    tr.n_layers = cfg->hidden_layers + 1;
+    tr.sizes[0] = 1 + 2 * tr.n_freq;
+    for (int l = 1; l <= cfg->hidden_layers; l++) tr.sizes[l] = cfg->width;
+    tr.sizes[tr.n_layers] = D;
+    pinn_status s = PINN_ENOMEM;
+    if (mlp_init(&tr.net, tr.n_layers, tr.sizes) != 0) goto done;
+    tr.n_params = tr.net.n_params;
+    if (adamw_init(&tr.opt, tr.n_params) != 0) goto done;
+    tr.done = malloc((size_t)cfg->windows * tr.n_params * sizeof(double));
+    tr.tc = malloc((size_t)cfg->n_collocation * sizeof(double));
+    tr.grad = malloc(tr.n_params * sizeof(double));
+    if (!tr.done || !tr.tc || !tr.grad) goto done;
+    mlp_rng_seed(&tr.rng, cfg->seed);
+    tr.lam_p = cfg->lambda_physics;
+    int fresh = 1;
+    if (resume) {
+        if ((s = pinn_ckpt_decode(&tr, resume, resume_len)) != PINN_OK) goto done;
+        fresh = 0;
+    }
+    s = PINN_OK;
+    for (; tr.window < cfg->windows; tr.window++) {
+        if ((s = pinn_window_begin(&tr)) != PINN_OK) goto done;
+        if (fresh) {
+            mlp_init_glorot(&tr.net, &tr.rng);
+            adamw_reset(&tr.opt);
+            tr.lam_p = cfg->lambda_physics;
+        }
+        fresh = 1;
+        for (; tr.phase < PINN_N_PHASES; tr.phase++, tr.epoch = 0) {
+            if ((s = pinn_run_phase(&tr)) != PINN_OK) goto done;
+            adamw_reset(&tr.opt);
+            pinn_lbfgs_drop(&tr);
+        }
+        memcpy(tr.done + (size_t)tr.window * tr.n_params, tr.net.params,
+               tr.n_params * sizeof(double));
+        tr.phase = PINN_PRETRAIN;
+    }
+    tr.window = cfg->windows - 1;
+    tr.phase = PINN_LBFGS;
+    *out = pinn_model_build(&tr);
+    s = *out ? PINN_OK : PINN_ENOMEM;
+done:
+    if (s == PINN_ENOMEM && err && err_size && !err[0]) pinn_err(&tr, "out of memory");
+    if (report) pinn_progress_fill(&tr, &report->last);
+    pinn_trainer_free(&tr);
+    return s;
+}
+
+/* ================================================================ 5. models */
+
+void pinn_model_free(pinn_model *m)
+{
+    if (!m) return;
+    for (int w = 0; w < m->n_windows; w++) mlp_free(&m->windows[w].net);
+    free(m->windows);
+    free(m);
+}
+
+int pinn_model_n_inputs(const pinn_model *m)
+{
+    return 1 + 2 * m->n_freq;
+}
+
+static pinn_model *pinn_model_build(const pinn_trainer *t)
+{
+    pinn_model *m = calloc(1, sizeof *m);
+    if (!m) return NULL;
+    m->params = t->data->params;
+    m->hidden_layers = t->cfg.hidden_layers;
+    m->width = t->cfg.width;
+    m->hard_ic = t->cfg.hard_ic;
+    m->n_freq = t->n_freq;
+    memcpy(m->freq, t->freq, sizeof m->freq);
+    m->windows = calloc((size_t)t->cfg.windows, sizeof *m->windows);
+    if (!m->windows) {
+        free(m);
+        return NULL;
+    }
+    m->n_windows = t->cfg.windows;
+    for (int w = 0; w < t->cfg.windows; w++) {
+        pinn_win info;
+        pinn_window *pw = &m->windows[w];
+        if (pinn_win_setup(t->data, &t->cfg, w, &info) != 0 ||
+            mlp_init(&pw->net, t->n_layers, t->sizes) != 0) {
+            pinn_win_free(&info);
+            pinn_model_free(m);
+            return NULL;
+        }
+        pw->t_start = info.t_start;
+        pw->t_end = info.t_end;
+        pw->t0 = info.t0;
+        memcpy(pw->y0, info.y0, sizeof pw->y0);
+        pw->mu_t = info.mu_t;
+        pw->s_t = info.s_t;
+        memcpy(pw->mu_y, info.mu_y, sizeof pw->mu_y);
+        memcpy(pw->s_y, info.s_y, sizeof pw->s_y);
+        memcpy(pw->net.params, t->done + (size_t)w * t->n_params, t->n_params * sizeof(double));
+        pinn_win_free(&info);
+    }
+    return m;
+}
+
+/* The window that serves time t: the last one starting at or before t. */
+static int pinn_pick_window(const pinn_model *m, double t)
+{
+    int w = 0;
+    while (w + 1 < m->n_windows && t >= m->windows[w + 1].t_start) w++;
+    return w;
+}
+
+#define PINN_PREDICT_CHUNK 512
+
+int pinn_predict(const pinn_model *m, const double *t, size_t n, double *y, double *dydt)
+{
+    if (n == 0) return 0;
+    int n_in = pinn_model_n_inputs(m);
+    size_t cap = PINN_PREDICT_CHUNK, cols = 2 * cap;
+    double *x = malloc((size_t)n_in * cols * sizeof(double));
+    double *tt = malloc(cap * sizeof(double));
+    size_t *idx = malloc(cap * sizeof(size_t));
+    mlp_work *work = NULL;
+    int rc = -1;
+    if (!x || !tt || !idx) goto done;
+    for (int w = 0; w < m->n_windows; w++) {
+        const pinn_window *pw = &m->windows[w];
+        if (!work && !(work = mlp_work_new(&pw->net, cap, cap))) goto done;
+        pinn_batch b;
+        memset(&b, 0, sizeof b);
+        b.mu_t = pw->mu_t;
+        b.s_t = pw->s_t;
+        b.t0 = pw->t0;
+        b.n_freq = m->n_freq;
+        b.freq = m->freq;
+        double tau0 = (pw->t0 - pw->mu_t) / pw->s_t;
+        size_t k = 0;
+        while (k < n) {
+            size_t cnt = 0;
+            for (; k < n && cnt < cap; k++)
+                if (pinn_pick_window(m, t[k]) == w) {
+                    tt[cnt] = t[k];
+                    idx[cnt++] = k;
+                }
+            if (cnt == 0) break;
+            /* dydt wanted: collocation columns (primal + tangent); else data columns */
+            size_t nd = dydt ? 0 : cnt, nc = dydt ? cnt : 0, c2 = nd + 2 * nc;
+            double u[1 + 2 * PINN_MAX_FREQ], du[1 + 2 * PINN_MAX_FREQ];
+            for (size_t j = 0; j < cnt; j++) {
+                pinn_inputs(&b, tt[j], u, du);
+                for (int i = 0; i < n_in; i++) {
+                    x[(size_t)i * c2 + j] = u[i];
+                    if (nc) x[(size_t)i * c2 + cnt + j] = du[i];
+                }
+            }
+            const double *o = mlp_forward(&pw->net, work, x, nd, nc);
+            for (int c = 0; c < D; c++) {
+                double yhat0 = (pw->y0[c] - pw->mu_y[c]) / pw->s_y[c];
+                for (size_t j = 0; j < cnt; j++) {
+                    double g = x[j] - tau0, N = o[(size_t)c * c2 + j], yh = N, dyh = 0.0;
+                    if (nc) dyh = o[(size_t)c * c2 + cnt + j];
+                    if (m->hard_ic) {
+                        yh = yhat0 + g * N;
+                        dyh = N + g * dyh;
+                    }
+                    y[(size_t)c * n + idx[j]] = pw->mu_y[c] + pw->s_y[c] * yh;
+                    if (dydt) dydt[(size_t)c * n + idx[j]] = pw->s_y[c] * dyh / pw->s_t;
+                }
+            }
+        }
+    }
+    rc = 0;
+done:
+    mlp_work_free(work);
+    free(x);
+    free(tt);
+    free(idx);
+    return rc;
+}
+
+void pinn_metrics_compute(const double *y, const double *y_ref, size_t n, pinn_metrics *out)
+{
+    memset(out, 0, sizeof *out);
+    for (int c = 0; c < D; c++) {
+        double sa = 0.0, s2 = 0.0, mx = 0.0, r2 = 0.0;
+        for (size_t k = 0; k < n; k++) {
+            double e = y[(size_t)c * n + k] - y_ref[(size_t)c * n + k];
+            double a = fabs(e);
+            sa += a;
+            s2 += e * e;
+            if (a > mx || a != a) mx = a;
+            r2 += y_ref[(size_t)c * n + k] * y_ref[(size_t)c * n + k];
+        }
+        out->mae[c] = n ? sa / (double)n : 0.0;
+        out->rmse[c] = n ? sqrt(s2 / (double)n) : 0.0;
+        out->max_abs[c] = mx;
+        out->rel_l2[c] = r2 > 0 ? sqrt(s2 / r2) : (s2 > 0 ? INFINITY : 0.0);
+    }
+}
+
+int pinn_evaluate(const pinn_model *m, const double *t, const double *y_ref, size_t n,
+                  pinn_metrics *out)
+{
+    double *y = malloc((D * n + 1) * sizeof(double));
+    if (!y) return -1;
+    int rc = pinn_predict(m, t, n, y, NULL);
+    if (rc == 0) pinn_metrics_compute(y, y_ref, n, out);
+    free(y);
+    return rc;
+}
