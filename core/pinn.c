@@ -991,7 +991,41 @@ static const char *pinn_data_validate(const pinn_data *d, const pinn_config *c)
     return NULL;
 }
 
-static pinn_model *pinn_model_build(const pinn_trainer *t);
+static pinn_model *pinn_model_build(const pinn_trainer *t, int n_windows);
+
+/* Validate and allocate everything a run needs; the state is fresh. */
+static pinn_status pinn_trainer_setup(pinn_trainer *tr, const pinn_data *data,
+                                      const pinn_config *cfg, const pinn_hooks *hooks)
+{
+    const char *why = NULL, *field = pinn_config_validate(cfg, &why);
+    if (field) {
+        pinn_err(tr, "config field %s %s", field, why);
+        return PINN_EINVAL;
+    }
+    const char *bad = pinn_data_validate(data, cfg);
+    if (bad) {
+        pinn_err(tr, "reference data: %s", bad);
+        return PINN_EINVAL;
+    }
+    tr->data = data;
+    tr->cfg = *cfg;
+    tr->hooks = hooks;
+    tr->n_freq = pinn_features(&data->params, cfg->time_features, tr->freq);
+    tr->n_layers = cfg->hidden_layers + 1;
+    tr->sizes[0] = 1 + 2 * tr->n_freq;
+    for (int l = 1; l <= cfg->hidden_layers; l++) tr->sizes[l] = cfg->width;
+    tr->sizes[tr->n_layers] = D;
+    if (mlp_init(&tr->net, tr->n_layers, tr->sizes) != 0) return PINN_ENOMEM;
+    tr->n_params = tr->net.n_params;
+    if (adamw_init(&tr->opt, tr->n_params) != 0) return PINN_ENOMEM;
+    tr->done = malloc((size_t)cfg->windows * tr->n_params * sizeof(double));
+    tr->tc = malloc((size_t)cfg->n_collocation * sizeof(double));
+    tr->grad = malloc(tr->n_params * sizeof(double));
+    if (!tr->done || !tr->tc || !tr->grad) return PINN_ENOMEM;
+    mlp_rng_seed(&tr->rng, cfg->seed);
+    tr->lam_p = cfg->lambda_physics;
+    return PINN_OK;
+}
 
 pinn_status pinn_train(const pinn_data *data, const pinn_config *cfg, const pinn_hooks *hooks,
                        const unsigned char *resume, size_t resume_len, pinn_model **out,
@@ -1005,40 +1039,13 @@ pinn_status pinn_train(const pinn_data *data, const pinn_config *cfg, const pinn
     if (err && err_size) err[0] = '\0';
     if (report) memset(report, 0, sizeof *report);
     tr.rep = report;
-    const char *why = NULL, *field = pinn_config_validate(cfg, &why);
-    if (field) {
-        pinn_err(&tr, "config field %s %s", field, why);
-        return PINN_EINVAL;
-    }
-    const char *bad = pinn_data_validate(data, cfg);
-    if (bad) {
-        pinn_err(&tr, "reference data: %s", bad);
-        return PINN_EINVAL;
-    }
-    tr.data = data;
-    tr.cfg = *cfg;
-    tr.hooks = hooks;
-    tr.n_freq = pinn_features(&data->params, cfg->time_features, tr.freq);
-    tr.n_layers = cfg->hidden_layers + 1;
-    tr.sizes[0] = 1 + 2 * tr.n_freq;
-    for (int l = 1; l <= cfg->hidden_layers; l++) tr.sizes[l] = cfg->width;
-    tr.sizes[tr.n_layers] = D;
-    pinn_status s = PINN_ENOMEM;
-    if (mlp_init(&tr.net, tr.n_layers, tr.sizes) != 0) goto done;
-    tr.n_params = tr.net.n_params;
-    if (adamw_init(&tr.opt, tr.n_params) != 0) goto done;
-    tr.done = malloc((size_t)cfg->windows * tr.n_params * sizeof(double));
-    tr.tc = malloc((size_t)cfg->n_collocation * sizeof(double));
-    tr.grad = malloc(tr.n_params * sizeof(double));
-    if (!tr.done || !tr.tc || !tr.grad) goto done;
-    mlp_rng_seed(&tr.rng, cfg->seed);
-    tr.lam_p = cfg->lambda_physics;
+    pinn_status s = pinn_trainer_setup(&tr, data, cfg, hooks);
+    if (s != PINN_OK) goto done;
     int fresh = 1;
     if (resume) {
         if ((s = pinn_ckpt_decode(&tr, resume, resume_len)) != PINN_OK) goto done;
         fresh = 0;
     }
-    s = PINN_OK;
     for (; tr.window < cfg->windows; tr.window++) {
         if ((s = pinn_window_begin(&tr)) != PINN_OK) goto done;
         if (fresh) {
@@ -1058,11 +1065,34 @@ pinn_status pinn_train(const pinn_data *data, const pinn_config *cfg, const pinn
     }
     tr.window = cfg->windows - 1;
     tr.phase = PINN_LBFGS;
-    *out = pinn_model_build(&tr);
+    *out = pinn_model_build(&tr, cfg->windows);
     s = *out ? PINN_OK : PINN_ENOMEM;
 done:
     if (s == PINN_ENOMEM && err && err_size && !err[0]) pinn_err(&tr, "out of memory");
     if (report) pinn_progress_fill(&tr, &report->last);
+    pinn_trainer_free(&tr);
+    return s;
+}
+
+pinn_status pinn_checkpoint_model(const pinn_data *data, const pinn_config *cfg,
+                                  const unsigned char *state, size_t len, pinn_model **out,
+                                  char *err, size_t err_size)
+{
+    pinn_trainer tr;
+    memset(&tr, 0, sizeof tr);
+    *out = NULL;
+    tr.err = err;
+    tr.err_size = err_size;
+    if (err && err_size) err[0] = '\0';
+    pinn_status s = pinn_trainer_setup(&tr, data, cfg, NULL);
+    if (s == PINN_OK) s = pinn_ckpt_decode(&tr, state, len);
+    if (s == PINN_OK) {
+        memcpy(tr.done + (size_t)tr.window * tr.n_params, tr.net.params,
+               tr.n_params * sizeof(double));
+        *out = pinn_model_build(&tr, tr.window + 1);
+        s = *out ? PINN_OK : PINN_ENOMEM;
+    }
+    if (s == PINN_ENOMEM && err && err_size && !err[0]) pinn_err(&tr, "out of memory");
     pinn_trainer_free(&tr);
     return s;
 }
@@ -1082,7 +1112,7 @@ int pinn_model_n_inputs(const pinn_model *m)
     return 1 + 2 * m->n_freq;
 }
 
-static pinn_model *pinn_model_build(const pinn_trainer *t)
+static pinn_model *pinn_model_build(const pinn_trainer *t, int n_windows)
 {
     pinn_model *m = calloc(1, sizeof *m);
     if (!m) return NULL;
@@ -1092,13 +1122,13 @@ static pinn_model *pinn_model_build(const pinn_trainer *t)
     m->hard_ic = t->cfg.hard_ic;
     m->n_freq = t->n_freq;
     memcpy(m->freq, t->freq, sizeof m->freq);
-    m->windows = calloc((size_t)t->cfg.windows, sizeof *m->windows);
+    m->windows = calloc((size_t)n_windows, sizeof *m->windows);
     if (!m->windows) {
         free(m);
         return NULL;
     }
-    m->n_windows = t->cfg.windows;
-    for (int w = 0; w < t->cfg.windows; w++) {
+    m->n_windows = n_windows;
+    for (int w = 0; w < n_windows; w++) {
         pinn_win info;
         pinn_window *pw = &m->windows[w];
         if (pinn_win_setup(t->data, &t->cfg, w, &info) != 0 ||

@@ -222,6 +222,14 @@ pinn_status pinn_train(const pinn_data *data, const pinn_config *cfg, const pinn
                        const unsigned char *resume, size_t resume_len, pinn_model **out,
                        pinn_report *report, char *err, size_t err_size);
 
+/* The model as it stands in a checkpoint of a run on *data with *cfg:
+** windows 0..k, the current window k as trained so far (a preview; also
+** how the accuracy script measures the "paper" preset after each phase, by
+** checkpointing at the phase ends). On PINN_OK *out is a new model. */
+pinn_status pinn_checkpoint_model(const pinn_data *data, const pinn_config *cfg,
+                                  const unsigned char *state, size_t len, pinn_model **out,
+                                  char *err, size_t err_size);
+
 /* ---- Loss and gradient of one batch (for tests and reference drivers;
 ** training uses the same code with persistent scratch). */
 

@@ -335,6 +335,13 @@ TEST(pinn_resume_is_bit_identical)
     pinn_status s4;
     unsigned char *b4 = train_bytes(&rd.d, &c2, NULL, h.buf[1], h.len[1], &l3, &s4);
     free(b4);
+    /* the model inside a checkpoint: windows so far */
+    pinn_model *pm = NULL;
+    char perr[200];
+    pinn_status s6 = pinn_checkpoint_model(&rd.d, &c, h.buf[h.n - 1], h.len[h.n - 1], &pm, perr,
+                                           sizeof perr);
+    int pm_ok = s6 == PINN_OK && pm && pm->n_windows == h.at[h.n - 1].window + 1;
+    pinn_model_free(pm);
     /* a corrupted checkpoint is refused */
     h.buf[2][h.len[2] / 2] ^= 0x10;
     pinn_status s5;
@@ -350,6 +357,7 @@ TEST(pinn_resume_is_bit_identical)
     CHECK(ok3);
     CHECK(s4 == PINN_EBADRESUME);
     CHECK(s5 == PINN_EBADRESUME);
+    CHECK(pm_ok);
 }
 
 TEST(pinn_cancel_then_resume)
