@@ -530,6 +530,57 @@ def test_predict_while_training():
     d.stop()
 
 
+# ---- OpenAPI -----------------------------------------------------------------------
+
+REDOCLY_VERSION = "2.77.0"
+
+
+def redocly():
+    """@redocly/cli from the npm registry, cached under BUILD_DIR/npm."""
+    prefix = os.path.join(os.path.dirname(BIN), "npm")
+    exe = os.path.join(prefix, "node_modules", ".bin", "redocly")
+    if not os.path.exists(exe):
+        os.makedirs(prefix, exist_ok=True)
+        subprocess.run(["npm", "install", "--prefix", prefix, "--no-audit", "--no-fund", "--silent",
+                        "@redocly/cli@" + REDOCLY_VERSION], capture_output=True, timeout=600)
+    return exe
+
+
+def server_routes():
+    """(method, pattern) of every route in serve.c's table."""
+    import re
+    with open(os.path.join(ROOT, "server", "serve.c")) as f:
+        text = f.read()
+    return set(re.findall(r'\{"(GET|POST|PUT|DELETE|PATCH)", "([^"]+)", api_', text))
+
+
+def test_openapi():
+    path = os.path.join(ROOT, "server", "openapi.json")
+    with open(path) as f:
+        spec = json.load(f)
+    documented = {(m.upper(), p.replace("{name}", "{id}")) for p, ops in spec["paths"].items() for m in ops if m != "parameters"}
+    routes = {(m, p.replace("{name}", "{id}")) for m, p in server_routes()}
+    check("openapi.json documents exactly the server's routes", documented == routes,
+          ("undocumented", sorted(routes - documented), "not served", sorted(documented - routes)))
+    d = start("openapi")
+    st, h, raw = d.request("GET", "/openapi.json")
+    with open(path, "rb") as f:
+        check("GET /openapi.json serves the document", st == 200 and raw == f.read(), st)
+    for m, p in sorted(documented):
+        st, h, raw = d.request(m, p.replace("{id}", "x"), body=b"{}" if m == "POST" else None,
+                               headers={"Content-Type": "application/octet-stream" if p.endswith("/import") else "application/json"})
+        check("route answers: %s %s" % (m, p), st not in (405,) and b"no such route" not in raw, (st, raw[:200]))
+    d.stop()
+    exe = redocly()
+    if not check("@redocly/cli installed", os.path.exists(exe), exe):
+        return
+    env = dict(os.environ, REDOCLY_TELEMETRY="off", REDOCLY_SUPPRESS_UPDATE_NOTICE="true", NO_UPDATE_NOTIFIER="1")
+    r = subprocess.run([exe, "lint", path], capture_output=True, stdin=subprocess.DEVNULL, timeout=300, env=env)
+    out = (r.stdout + r.stderr).decode("utf-8", "replace")
+    check("redocly lint server/openapi.json: valid, no warnings", r.returncode == 0 and "is valid" in out
+          and "You have" not in out, out[-1500:])
+
+
 def main():
     global WORK, TOKEN_FILE
     if not os.path.exists(BIN):
@@ -558,7 +609,7 @@ def main():
 
 
 SECTIONS = [test_simulations, test_errors, test_auth, test_durability, test_concurrency, test_models,
-            test_resume_after_kill, test_predict_while_training]
+            test_resume_after_kill, test_predict_while_training, test_openapi]
 
 if __name__ == "__main__":
     sys.exit(main())
