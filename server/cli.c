@@ -1,12 +1,19 @@
 /*
-** cli.c: `pendulumd simulate` (see cli.h).
+** cli.c: the offline subcommands `simulate`, `train` and `predict` (see
+** cli.h). They share the daemon's spec parser and renderers, so a spec or a
+** model behaves the same offline and served.
 */
 #include "cli.h"
 
+#include <cblas.h>
 #include <errno.h>
+#include <fcntl.h>
+#include <time.h>
+#include <unistd.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "model_io.h"
 #include "render.h"
 #include "spec.h"
 
@@ -42,6 +49,17 @@ int cli_read_all(FILE *f, size_t max, char **buf, size_t *len)
     b[n] = '\0';
     *buf = b;
     *len = n;
+    return 0;
+}
+
+/* A whole number in [lo, hi] from a flag's text; 0 on success. */
+static int cli_parse_count(const char *text, long lo, long hi, long *out)
+{
+    char *end;
+    errno = 0;
+    long n = strtol(text, &end, 10);
+    if (errno || end == text || *end || n < lo || n > hi) return -1;
+    *out = n;
     return 0;
 }
 
@@ -81,9 +99,8 @@ static int cli_simulate_parse_args(int argc, char **argv, cli_simulate_args *a)
             }
             a->csv = !strcmp(f, "csv");
         } else if (!strcmp(arg, "--max-points") && i + 1 < argc) {
-            char *end;
-            long n = strtol(argv[++i], &end, 10);
-            if (*end || n < 1) {
+            long n;
+            if (cli_parse_count(argv[++i], 1, 100000000L, &n)) {
                 fprintf(stderr, "pendulumd simulate: --max-points must be a positive integer\n");
                 return -1;
             }
@@ -99,43 +116,68 @@ static int cli_simulate_parse_args(int argc, char **argv, cli_simulate_args *a)
     return 0;
 }
 
-/* Load and validate the spec; prints the errors and returns -1 when bad. */
-static int cli_load_spec(const cli_simulate_args *a, sim_spec *spec)
+/* Read a whole file ("-" is stdin) into *buf; prints why on failure. */
+static int cli_slurp(const char *cmd, const char *path, char **buf, size_t *len)
+{
+    FILE *f = strcmp(path, "-") ? fopen(path, "rb") : stdin;
+    if (!f) {
+        fprintf(stderr, "pendulumd %s: cannot open %s: %s\n", cmd, path, strerror(errno));
+        return -1;
+    }
+    int rc = cli_read_all(f, CLI_MAX_INPUT, buf, len);
+    if (f != stdin) fclose(f);
+    if (rc) fprintf(stderr, "pendulumd %s: cannot read %s\n", cmd, path);
+    return rc ? -1 : 0;
+}
+
+/* Read and parse a JSON document; prints why on failure. */
+static json_t *cli_load_json(const char *cmd, const char *path)
 {
     char *buf = NULL, msg[4096];
     size_t len = 0;
     spec_errors err = {0};
-    FILE *f = strcmp(a->path, "-") ? fopen(a->path, "rb") : stdin;
-    if (!f) {
-        fprintf(stderr, "pendulumd simulate: cannot open %s: %s\n", a->path, strerror(errno));
-        return -1;
-    }
-    int rc = cli_read_all(f, CLI_MAX_INPUT, &buf, &len);
-    if (f != stdin) fclose(f);
-    if (rc) {
-        fprintf(stderr, "pendulumd simulate: cannot read %s\n", a->path);
-        return -1;
-    }
+    if (cli_slurp(cmd, path, &buf, &len)) return NULL;
     json_t *root = spec_load(buf, len, &err);
     free(buf);
-    if (root && spec_parse_simulation(root, &a->lim, spec, NULL, &err) == SPEC_OK) {
-        json_decref(root);
-        return 0;
+    if (!root) {
+        spec_errors_format(&err, msg, sizeof msg);
+        fprintf(stderr, "pendulumd %s: invalid spec: %s\n", cmd, msg);
     }
+    return root;
+}
+
+static void cli_report_errors(const char *cmd, const spec_errors *err)
+{
+    char msg[4096];
+    spec_errors_format(err, msg, sizeof msg);
+    fprintf(stderr, "pendulumd %s: invalid spec: %s\n", cmd, msg);
+}
+
+/* Load and validate the spec; prints the errors and returns -1 when bad. */
+static int cli_load_spec(const cli_simulate_args *a, sim_spec *spec)
+{
+    spec_errors err = {0};
+    json_t *root = cli_load_json("simulate", a->path);
+    if (!root) return -1;
+    spec_status st = spec_parse_simulation(root, &a->lim, spec, NULL, &err);
     json_decref(root);
-    spec_errors_format(&err, msg, sizeof msg);
-    fprintf(stderr, "pendulumd simulate: invalid spec: %s\n", msg);
-    return -1;
+    if (st != SPEC_OK) cli_report_errors("simulate", &err);
+    return st == SPEC_OK ? 0 : -1;
+}
+
+/* Print a JSON document on stdout with a newline. */
+static int cli_print_json(json_t *doc)
+{
+    int rc = doc ? json_dumpf(doc, stdout, RENDER_JSON_FLAGS) : -1;
+    if (rc == 0 && fputc('\n', stdout) == EOF) rc = -1;
+    json_decref(doc);
+    return rc;
 }
 
 static int cli_write_result(const sim_spec *spec, const sim_result *res, int csv)
 {
     if (csv) return render_sim_csv(res, stdout);
-    json_t *doc = render_sim_result(spec, res, 1);
-    int rc = doc ? json_dumpf(doc, stdout, RENDER_JSON_FLAGS) : -1;
-    json_decref(doc);
-    if (rc == 0 && fputc('\n', stdout) == EOF) rc = -1;
-    return rc;
+    return cli_print_json(render_sim_result(spec, res, 1));
 }
 
 int cli_simulate(int argc, char **argv)
@@ -160,5 +202,355 @@ int cli_simulate(int argc, char **argv)
     int status = (rc || res.status != ODE_SUCCESS) ? 1 : 0;
     sim_result_free(&res);
     sim_spec_free(&spec);
+    return status;
+}
+
+/* ---- files ------------------------------------------------------------- */
+
+int cli_write_file(const char *path, const void *data, size_t len)
+{
+    char tmp[4096];
+    const char *p = data;
+    if (snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid()) >= (int)sizeof tmp) {
+        errno = ENAMETOOLONG;
+        return -1;
+    }
+    int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd < 0) return -1;
+    while (len > 0) {
+        ssize_t w = write(fd, p, len);
+        if (w < 0 && errno == EINTR) continue;
+        if (w <= 0) goto fail;
+        p += w;
+        len -= (size_t)w;
+    }
+    if (fsync(fd) || close(fd)) {
+        fd = -1;
+        goto fail;
+    }
+    if (rename(tmp, path) == 0) return 0;
+    fd = -1;
+fail:;
+    int saved = errno;
+    if (fd >= 0) close(fd);
+    unlink(tmp);
+    errno = saved;
+    return -1;
+}
+
+/* ---- train ------------------------------------------------------------- */
+
+typedef struct {
+    const char *spec_path, *out_path, *checkpoint_path, *resume_path;
+    int threads;
+    spec_limits lim;
+} cli_train_args;
+
+static void cli_train_usage(FILE *out)
+{
+    fputs("usage: pendulumd train SPEC.json|- --out MODEL.bin [--threads N]\n"
+          "                       [--checkpoint FILE] [--resume FILE]\n"
+          "  Trains a PINN on the RK reference of the spec's simulation. The spec:\n"
+          "  {\"simulation\": {...}, \"preset\": \"accurate\"|\"paper\", \"network\": {...},\n"
+          "   \"training\": {...}} (fields override the preset; see README).\n"
+          "  Progress goes to stderr, the JSON report (metrics, timing) to stdout.\n"
+          "  --threads N        BLAS threads (default: training.threads, else OpenBLAS's)\n"
+          "  --checkpoint FILE  save the training state every training.checkpoint_every\n"
+          "                     epochs and on SIGINT/SIGTERM\n"
+          "  --resume FILE      continue from a checkpoint of the same spec\n"
+          "Exit status: 0 trained, 1 training failed or was interrupted, 2 invalid input.\n",
+          out);
+}
+
+static int cli_train_parse_args(int argc, char **argv, cli_train_args *a)
+{
+    memset(a, 0, sizeof *a);
+    spec_limits_default(&a->lim);
+    for (int i = 1; i < argc && argv[i]; i++) {
+        const char *arg = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(arg, "--help") || !strcmp(arg, "-h")) {
+            cli_train_usage(stdout);
+            exit(0);
+        } else if (!strcmp(arg, "--out") && val) {
+            a->out_path = argv[++i];
+        } else if (!strcmp(arg, "--checkpoint") && val) {
+            a->checkpoint_path = argv[++i];
+        } else if (!strcmp(arg, "--resume") && val) {
+            a->resume_path = argv[++i];
+        } else if (!strcmp(arg, "--threads") && val) {
+            long n;
+            if (cli_parse_count(argv[++i], 1, 256, &n)) {
+                fprintf(stderr, "pendulumd train: --threads must be an integer from 1 to 256\n");
+                return -1;
+            }
+            a->threads = (int)n;
+        } else if ((arg[0] == '-' && arg[1] != '\0') || a->spec_path) {
+            fprintf(stderr, "pendulumd train: unexpected argument '%s'\n", arg);
+            cli_train_usage(stderr);
+            return -1;
+        } else {
+            a->spec_path = arg;
+        }
+    }
+    if (!a->spec_path || !a->out_path) {
+        fprintf(stderr, "pendulumd train: %s is required\n", a->spec_path ? "--out" : "SPEC");
+        cli_train_usage(stderr);
+        return -1;
+    }
+    return 0;
+}
+
+static double cli_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+/* Progress and checkpoint state of one `train` run. */
+typedef struct {
+    double phase_start, last_print, last_event, last_checkpoint;
+    long phase_epoch0;
+    int phase, window, resumed;
+    const char *checkpoint_path;
+    const atomic_int *stop;
+} cli_train_watch;
+
+/* Checkpoint files are written at most this often (and always on a stop). */
+#define CLI_CHECKPOINT_SECONDS 30.0
+
+static int cli_train_progress(const pinn_progress *p, void *ctx)
+{
+    cli_train_watch *w = ctx;
+    double now = cli_now();
+    if ((int)p->phase != w->phase || p->window != w->window) {
+        /* A new phase began right after the previous event; after a resume
+        ** the first phase began at an epoch we cannot see, so count from here. */
+        w->phase = (int)p->phase;
+        w->window = p->window;
+        w->phase_start = w->resumed ? now : w->last_event;
+        w->phase_epoch0 = w->resumed ? p->epoch : 0;
+        w->resumed = 0;
+    }
+    w->last_event = now;
+    int last = p->epoch >= p->epochs_total;
+    if (!last && now - w->last_print < 1.0) return 0;
+    w->last_print = now;
+    double dt = now - w->phase_start;
+    double rate = dt > 0 ? (double)(p->epoch - w->phase_epoch0) / dt : 0.0;
+    double eta = rate > 0 ? (double)(p->epochs_total - p->epoch) / rate : 0.0;
+    fprintf(stderr,
+            "event=progress phase=%s window=%d/%d epoch=%ld/%ld loss=%.4e data=%.4e "
+            "physics=%.4e ic=%.4e lr=%.3g epochs_per_s=%.1f phase_eta_s=%.0f\n",
+            pinn_phase_name(p->phase), p->window + 1, p->n_windows, p->epoch, p->epochs_total,
+            p->loss, p->loss_data, p->loss_physics, p->loss_ic, p->lr, rate, eta);
+    return 0;
+}
+
+static int cli_train_checkpoint(const unsigned char *state, size_t len, const pinn_progress *p,
+                                void *ctx)
+{
+    cli_train_watch *w = ctx;
+    double now = cli_now();
+    int stopping = w->stop && atomic_load(w->stop);
+    if (!w->checkpoint_path || (!stopping && now - w->last_checkpoint < CLI_CHECKPOINT_SECONDS))
+        return 0;
+    w->last_checkpoint = now;
+    if (cli_write_file(w->checkpoint_path, state, len)) {
+        fprintf(stderr, "event=checkpoint_failed path=%s error=\"%s\"\n", w->checkpoint_path,
+                strerror(errno));
+        return 0; /* a failed checkpoint must not end the training */
+    }
+    fprintf(stderr, "event=checkpoint path=%s bytes=%zu phase=%s epoch=%ld\n", w->checkpoint_path,
+            len, pinn_phase_name(p->phase), p->epoch);
+    return 0;
+}
+
+/* The RK reference of the spec, and a grid twice as fine for evaluation. */
+static int cli_train_reference(const sim_spec *spec, sim_result *ref, sim_result *fine)
+{
+    sim_spec f = *spec;
+    f.t_eval = NULL;
+    f.n_points = 2 * spec->n_points - 1;
+    if (sim_run(spec, ref)) return -1;
+    if (ref->status != ODE_SUCCESS) {
+        fprintf(stderr, "pendulumd train: the reference simulation failed: %s\n",
+                ode_status_name(ref->status));
+        sim_result_free(ref);
+        return -1;
+    }
+    if (sim_run(&f, fine) || fine->status != ODE_SUCCESS) {
+        sim_result_free(ref);
+        return -1;
+    }
+    return 0;
+}
+
+static json_t *cli_train_report(const spec_training *spec, const cli_train_args *a,
+                                const pinn_report *rep, const pinn_metrics *m, size_t n_eval,
+                                size_t bytes)
+{
+    json_t *doc = json_object();
+    json_object_set_new(doc, "status", json_string("succeeded"));
+    json_object_set_new(doc, "model", json_string(a->out_path));
+    json_object_set_new(doc, "model_bytes", json_integer((json_int_t)bytes));
+    json_object_set_new(doc, "metrics", render_pinn_metrics(m));
+    json_object_set_new(doc, "metrics_grid",
+                        json_pack("{s:I, s:s}", "n_points", (json_int_t)n_eval, "note",
+                                  "RK reference on a grid twice as fine as the training data"));
+    json_object_set_new(doc, "timing", render_pinn_timing(rep));
+    json_object_set_new(doc, "final_loss",
+                        json_pack("{s:f, s:f, s:f, s:f}", "total", rep->last.loss, "data",
+                                  rep->last.loss_data, "physics", rep->last.loss_physics, "ic",
+                                  rep->last.loss_ic));
+    json_object_set_new(doc, "spec", spec_training_to_json(spec));
+    return doc;
+}
+
+/* Train, evaluate and save; returns the exit status. */
+static int cli_train_run(const cli_train_args *a, const spec_training *spec,
+                         const atomic_int *stop)
+{
+    sim_result ref, fine;
+    unsigned char *resume = NULL, *blob = NULL;
+    size_t resume_len = 0, blob_len = 0;
+    char why[512] = "";
+    pinn_model *model = NULL;
+    pinn_report rep;
+    pinn_metrics met;
+    int status = 1;
+    if (a->resume_path && cli_slurp("train", a->resume_path, (char **)&resume, &resume_len)) return 2;
+    if (cli_train_reference(&spec->simulation, &ref, &fine)) {
+        free(resume);
+        return 1;
+    }
+    const sim_spec *s = &spec->simulation;
+    pinn_data data = {s->params, s->t0, s->t1, {s->y0[0], s->y0[1], s->y0[2], s->y0[3]},
+                      ref.n, ref.t, ref.y};
+    cli_train_watch watch = {0.0, 0.0, cli_now(), cli_now(), 0, -1, -1, resume != NULL,
+                             a->checkpoint_path, stop};
+    pinn_config cfg = spec->config;
+    /* The hook decides by time; the trainer offers a state every 100 epochs. */
+    if (a->checkpoint_path && cfg.checkpoint_every == 0) cfg.checkpoint_every = 100;
+    pinn_hooks hooks = {cli_train_progress, &watch, cli_train_checkpoint, &watch, stop};
+    pinn_status st = pinn_train(&data, &cfg, &hooks, resume, resume_len, &model, &rep,
+                                why, sizeof why);
+    if (st != PINN_OK) {
+        fprintf(stderr, "pendulumd train: training %s: %s\n",
+                st == PINN_CANCELLED ? "interrupted" : "failed", why[0] ? why : pinn_status_name(st));
+    } else if (pinn_evaluate(model, fine.t, fine.y, fine.n, &met) ||
+               model_save(model, &blob, &blob_len) != MODEL_OK) {
+        fprintf(stderr, "pendulumd train: out of memory\n");
+    } else if (cli_write_file(a->out_path, blob, blob_len)) {
+        fprintf(stderr, "pendulumd train: cannot write %s: %s\n", a->out_path, strerror(errno));
+    } else {
+        status = cli_print_json(cli_train_report(spec, a, &rep, &met, fine.n, blob_len)) ? 1 : 0;
+    }
+    free(blob);
+    free(resume);
+    pinn_model_free(model);
+    sim_result_free(&ref);
+    sim_result_free(&fine);
+    return status;
+}
+
+int cli_train(int argc, char **argv, const atomic_int *stop)
+{
+    cli_train_args a;
+    spec_training spec;
+    spec_errors err = {0};
+    if (cli_train_parse_args(argc, argv, &a)) return 2;
+    json_t *root = cli_load_json("train", a.spec_path);
+    if (!root) return 2;
+    spec_status st = spec_parse_training(root, &a.lim, 0, &spec, &err);
+    json_decref(root);
+    if (st != SPEC_OK) {
+        cli_report_errors("train", &err);
+        spec_training_free(&spec);
+        return 2;
+    }
+    int threads = a.threads ? a.threads : spec.config.threads;
+    if (threads > 0) openblas_set_num_threads(threads);
+    int status = cli_train_run(&a, &spec, stop);
+    spec_training_free(&spec);
+    return status;
+}
+
+/* ---- predict ----------------------------------------------------------- */
+
+static void cli_predict_usage(FILE *out)
+{
+    fputs("usage: pendulumd predict --model MODEL.bin [--format json|csv] [--max-points N]\n"
+          "  Reads {\"t\": [...]} or {\"t_span\": [a, b], \"n_points\": N} on stdin and\n"
+          "  writes the model's state columns t, x, theta, v, omega (as simulate does).\n",
+          out);
+}
+
+static pinn_model *cli_load_model(const char *path)
+{
+    char *buf = NULL, why[512] = "";
+    size_t len = 0;
+    pinn_model *m = NULL;
+    if (cli_slurp("predict", path, &buf, &len)) return NULL;
+    model_status st = model_load((const unsigned char *)buf, len, &m, why, sizeof why);
+    free(buf);
+    if (st != MODEL_OK)
+        fprintf(stderr, "pendulumd predict: %s is not a usable model: %s\n", path,
+                why[0] ? why : model_status_name(st));
+    return m;
+}
+
+static int cli_predict_output(const pinn_model *m, const spec_predict *req, int csv)
+{
+    double *y = malloc((req->n ? req->n : 1) * PENDULUM_DIM * sizeof *y);
+    int rc = -1;
+    if (y && pinn_predict(m, req->t, req->n, y, NULL) == 0)
+        rc = csv ? render_trajectory_csv(req->t, y, NULL, req->n, stdout)
+                 : cli_print_json(render_trajectory(req->t, y, req->n));
+    free(y);
+    return rc;
+}
+
+int cli_predict(int argc, char **argv)
+{
+    const char *model_path = NULL;
+    int csv = 0;
+    long n;
+    spec_limits lim;
+    spec_errors err = {0};
+    spec_predict req;
+    spec_limits_default(&lim);
+    for (int i = 1; i < argc && argv[i]; i++) {
+        const char *arg = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(arg, "--help") || !strcmp(arg, "-h")) {
+            cli_predict_usage(stdout);
+            return 0;
+        } else if (!strcmp(arg, "--model") && val) {
+            model_path = argv[++i];
+        } else if (!strcmp(arg, "--format") && val && (!strcmp(val, "json") || !strcmp(val, "csv"))) {
+            csv = !strcmp(argv[++i], "csv");
+        } else if (!strcmp(arg, "--max-points") && val && !cli_parse_count(val, 1, 100000000L, &n)) {
+            lim.max_points = (size_t)n;
+            i++;
+        } else {
+            fprintf(stderr, "pendulumd predict: unexpected argument '%s'\n", arg);
+            cli_predict_usage(stderr);
+            return 2;
+        }
+    }
+    if (!model_path) {
+        fprintf(stderr, "pendulumd predict: --model is required\n");
+        return 2;
+    }
+    pinn_model *m = cli_load_model(model_path);
+    if (!m) return 2;
+    json_t *root = cli_load_json("predict", "-");
+    spec_status st = root ? spec_parse_predict(root, &lim, &req, &err) : SPEC_MALFORMED;
+    json_decref(root);
+    int status = 2;
+    if (st == SPEC_OK) status = cli_predict_output(m, &req, csv) ? 1 : 0;
+    else if (root) cli_report_errors("predict", &err);
+    if (st == SPEC_OK || root) spec_predict_free(&req);
+    pinn_model_free(m);
     return status;
 }

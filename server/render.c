@@ -105,3 +105,47 @@ int render_sim_csv(const sim_result *r, FILE *out)
 {
     return render_trajectory_csv(r->t, r->y, r->energy, r->n, out);
 }
+
+json_t *render_pinn_metrics(const pinn_metrics *m)
+{
+    json_t *doc = json_object();
+    for (int c = 0; doc && c < PENDULUM_DIM; c++) {
+        json_t *comp = json_object();
+        json_object_set_new(comp, "mae", render_real(m->mae[c], NULL));
+        json_object_set_new(comp, "rmse", render_real(m->rmse[c], NULL));
+        json_object_set_new(comp, "max_abs", render_real(m->max_abs[c], NULL));
+        json_object_set_new(comp, "rel_l2", render_real(m->rel_l2[c], NULL));
+        json_object_set_new(doc, pendulum_state_names[c], comp);
+    }
+    return doc;
+}
+
+json_t *render_pinn_timing(const pinn_report *r)
+{
+    json_t *doc = json_object();
+    double total = 0.0;
+    for (int p = 0; doc && p < PINN_N_PHASES; p++) {
+        double sec = r->seconds[p];
+        json_t *ph = json_object();
+        json_object_set_new(ph, p == PINN_LBFGS ? "iterations" : "epochs", json_integer(r->epochs[p]));
+        json_object_set_new(ph, "seconds", json_real(sec));
+        json_object_set_new(ph, p == PINN_LBFGS ? "iterations_per_s" : "epochs_per_s",
+                            render_real(sec > 0 ? (double)r->epochs[p] / sec : 0.0, NULL));
+        json_object_set_new(ph, "evaluations", json_integer(r->evaluations[p]));
+        json_object_set_new(doc, pinn_phase_name((pinn_phase)p), ph);
+        total += sec;
+    }
+    json_object_set_new(doc, "total_seconds", json_real(total));
+    return doc;
+}
+
+json_t *render_trajectory(const double *t, const double *y, size_t n)
+{
+    size_t nonfinite = 0;
+    json_t *doc = json_object();
+    if (!doc) return NULL;
+    json_object_set_new(doc, "t", render_array(t, n, &nonfinite));
+    json_object_set_new(doc, "y", render_columns(y, n, &nonfinite));
+    json_object_set_new(doc, "nonfinite", json_integer((json_int_t)nonfinite));
+    return doc;
+}

@@ -13,6 +13,7 @@
 #include <jansson.h>
 #include <stdio.h>
 
+#include "pinn.h"
 #include "sim.h"
 
 /* Flags for json_dumps and friends used for every document we emit. */
@@ -43,5 +44,15 @@ json_t *render_columns(const double *y, size_t n, size_t *nonfinite);
 /* CSV "t,x,theta,v,omega" (plus ",energy" when energy is not NULL). */
 int render_trajectory_csv(const double *t, const double *y, const double *energy, size_t n,
                           FILE *out);
+
+/* {"x": {"mae", "rmse", "max_abs", "rel_l2"}, "theta": {...}, ...} */
+json_t *render_pinn_metrics(const pinn_metrics *m);
+
+/* {"pretrain": {"epochs", "seconds", "epochs_per_s"}, "physics": ..., "lbfgs":
+** {"iterations", ...}, "total_seconds"} */
+json_t *render_pinn_timing(const pinn_report *r);
+
+/* {"t": [...], "y": {columns}, "nonfinite": N} for n times. */
+json_t *render_trajectory(const double *t, const double *y, size_t n);
 
 #endif

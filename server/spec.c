@@ -10,6 +10,8 @@
 #include "spec.h"
 
 #include <float.h>
+#include <stddef.h>
+#include <stdint.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -400,6 +402,11 @@ static int spec_check_consistency(sim_spec *s, spec_errors *err)
 spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, sim_spec *out,
                                   char *request_id, spec_errors *err)
 {
+    spec_limits defaults;
+    if (!lim) {
+        spec_limits_default(&defaults);
+        lim = &defaults;
+    }
     static const char *const keys[] = {"params", "y0", "t_span", "n_points", "t_eval", "method",
                                        "rtol", "atol", "first_step", "max_step", "max_steps",
                                        "request_id", NULL};
@@ -421,4 +428,334 @@ spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, si
     bad |= spec_parse_request_id(root, request_id, err);
     if (!bad) bad |= spec_check_consistency(out, err);
     return bad ? SPEC_INVALID : SPEC_OK;
+}
+
+/* ---- training specs ---------------------------------------------------- */
+
+typedef enum { SPEC_INT, SPEC_LONG, SPEC_REAL, SPEC_BOOL, SPEC_U64 } spec_kind;
+
+/* One overridable pinn_config field: its JSON section and name, its C type
+** and where it lives. pinn_config_validate checks the values; the table only
+** maps names and types, and caps sizes a client could use to exhaust us. */
+typedef struct {
+    const char *section, *name;
+    spec_kind kind;
+    size_t offset;
+    double max; /* 0: no cap beyond pinn_config_validate */
+} spec_field;
+
+#define SPEC_F(sec, field, kind, max) {sec, #field, kind, offsetof(pinn_config, field), max}
+static const spec_field spec_training_fields[] = {
+    SPEC_F("network", hidden_layers, SPEC_INT, MLP_MAX_LAYERS - 1),
+    SPEC_F("network", width, SPEC_INT, SPEC_MAX_WIDTH),
+    SPEC_F("network", time_features, SPEC_INT, PINN_MAX_FREQ / 2.0),
+    SPEC_F("training", pretrain_epochs, SPEC_LONG, SPEC_MAX_EPOCHS),
+    SPEC_F("training", physics_epochs, SPEC_LONG, SPEC_MAX_EPOCHS),
+    SPEC_F("training", lbfgs_iterations, SPEC_LONG, SPEC_MAX_EPOCHS),
+    SPEC_F("training", lr, SPEC_REAL, 0),
+    SPEC_F("training", physics_lr, SPEC_REAL, 0),
+    SPEC_F("training", lr_decay, SPEC_REAL, 0),
+    SPEC_F("training", weight_decay, SPEC_REAL, 0),
+    SPEC_F("training", beta1, SPEC_REAL, 0),
+    SPEC_F("training", beta2, SPEC_REAL, 0),
+    SPEC_F("training", adam_eps, SPEC_REAL, 0),
+    SPEC_F("training", lambda_data, SPEC_REAL, 0),
+    SPEC_F("training", lambda_physics, SPEC_REAL, 0),
+    SPEC_F("training", lambda_ic, SPEC_REAL, 0),
+    SPEC_F("training", n_collocation, SPEC_INT, SPEC_MAX_COLLOCATION),
+    SPEC_F("training", hard_ic, SPEC_BOOL, 0),
+    SPEC_F("training", windows, SPEC_INT, PINN_MAX_WINDOWS),
+    SPEC_F("training", residual_scaling, SPEC_BOOL, 0),
+    SPEC_F("training", grad_balance, SPEC_BOOL, 0),
+    SPEC_F("training", lbfgs_history, SPEC_INT, 1000),
+    SPEC_F("training", seed, SPEC_U64, 0),
+    SPEC_F("training", threads, SPEC_INT, 256),
+    SPEC_F("training", progress_every, SPEC_LONG, SPEC_MAX_EPOCHS),
+    SPEC_F("training", checkpoint_every, SPEC_LONG, SPEC_MAX_EPOCHS),
+};
+#undef SPEC_F
+#define SPEC_N_TRAINING_FIELDS (sizeof spec_training_fields / sizeof spec_training_fields[0])
+
+static const spec_field *spec_training_field(const char *section, const char *name)
+{
+    for (size_t i = 0; i < SPEC_N_TRAINING_FIELDS; i++) {
+        const spec_field *f = &spec_training_fields[i];
+        if ((!section || !strcmp(f->section, section)) && !strcmp(f->name, name)) return f;
+    }
+    return NULL;
+}
+
+static int spec_set_field(const spec_field *f, const json_t *v, pinn_config *cfg, spec_errors *err)
+{
+    char field[SPEC_FIELD_MAX];
+    char *p = (char *)cfg + f->offset;
+    long n;
+    double d;
+    snprintf(field, sizeof field, "%s.%s", f->section, f->name);
+    switch (f->kind) {
+    case SPEC_BOOL:
+        if (!json_is_boolean(v)) {
+            spec_errors_add(err, field, "%s must be true or false", field);
+            return -1;
+        }
+        *(int *)(void *)p = json_is_true(v);
+        return 0;
+    case SPEC_REAL:
+        if (spec_number(v, field, &d, err)) return -1;
+        *(double *)(void *)p = d;
+        return 0;
+    case SPEC_U64:
+        if (spec_count(v, field, 0, 9007199254740991L, &n, err)) return -1; /* 2^53 - 1 */
+        *(uint64_t *)(void *)p = (uint64_t)n;
+        return 0;
+    case SPEC_INT:
+    case SPEC_LONG:
+        if (spec_count(v, field, f->kind == SPEC_INT ? -2147483647L : -SPEC_MAX_EPOCHS,
+                       f->max > 0 ? (long)f->max : 2147483647L, &n, err))
+            return -1;
+        if (f->kind == SPEC_INT) *(int *)(void *)p = (int)n;
+        else *(long *)(void *)p = n;
+        return 0;
+    }
+    return -1;
+}
+
+/* network.* or training.*: every key must be a field of that section. */
+static int spec_parse_section(const json_t *root, const char *section, pinn_config *cfg,
+                              spec_errors *err)
+{
+    const json_t *obj = json_object_get(root, section);
+    const char *key;
+    json_t *v;
+    int bad = 0;
+    if (!obj) return 0;
+    if (!json_is_object(obj)) {
+        spec_errors_add(err, section, "%s must be an object", section);
+        return -1;
+    }
+    json_object_foreach((json_t *)obj, key, v) {
+        const spec_field *f = spec_training_field(section, key);
+        if (!f) {
+            char field[SPEC_FIELD_MAX];
+            snprintf(field, sizeof field, "%s.%s", section, key);
+            spec_errors_add(err, field, "unknown field %s", field);
+            bad = 1;
+        } else if (spec_set_field(f, v, cfg, err)) {
+            bad = 1;
+        }
+    }
+    return bad ? -1 : 0;
+}
+
+/* Prefix the fields and messages of errors [from, n) with "simulation.". */
+static void spec_errors_prefix(spec_errors *err, int from, const char *prefix)
+{
+    for (int i = from; i < err->n; i++) {
+        spec_error *e = &err->e[i];
+        char field[SPEC_FIELD_MAX], msg[SPEC_MESSAGE_MAX];
+        size_t fl = strlen(e->field);
+        snprintf(field, sizeof field, "%s%s%s", prefix, fl ? "." : "", e->field);
+        if (fl && !strncmp(e->message, e->field, fl))
+            snprintf(msg, sizeof msg, "%s.%s", prefix, e->message);
+        else
+            snprintf(msg, sizeof msg, "%s: %s", prefix, e->message);
+        memcpy(e->field, field, sizeof field);
+        memcpy(e->message, msg, sizeof msg);
+    }
+}
+
+static int spec_parse_string(const json_t *root, const char *key, size_t max, char *out,
+                             spec_errors *err)
+{
+    const json_t *v = json_object_get(root, key);
+    const char *s = json_string_value(v);
+    out[0] = '\0';
+    if (!v) return 0;
+    if (!s || !*s || strlen(s) > max) {
+        spec_errors_add(err, key, "%s must be a string of 1 to %zu characters", key, max);
+        return -1;
+    }
+    memcpy(out, s, strlen(s) + 1);
+    return 0;
+}
+
+static int spec_parse_source(const json_t *root, const spec_limits *lim, int allow_id,
+                             spec_training *out, spec_errors *err)
+{
+    const json_t *sim = json_object_get(root, "simulation");
+    int has_id = json_object_get(root, "simulation_id") != NULL;
+    if (has_id && !allow_id) {
+        spec_errors_add(err, "simulation_id", "simulation_id is only accepted by the daemon; "
+                        "give the simulation spec inline as \"simulation\"");
+        return -1;
+    }
+    if (!sim && !has_id) {
+        spec_errors_add(err, "simulation", allow_id ? "simulation (a spec) or simulation_id is "
+                        "required" : "simulation is required");
+        return -1;
+    }
+    if (sim && has_id) {
+        spec_errors_add(err, "simulation_id", "give either simulation or simulation_id, not both");
+        return -1;
+    }
+    if (has_id) return spec_parse_string(root, "simulation_id", SPEC_ID_MAX, out->simulation_id, err);
+    int from = err->n;
+    out->has_simulation = 1;
+    if (spec_parse_simulation(sim, lim, &out->simulation, NULL, err) == SPEC_OK) {
+        if (out->simulation.n_points >= 2) return 0;
+        spec_errors_add(err, "n_points", "n_points must be at least 2 to train on");
+    }
+    spec_errors_prefix(err, from, "simulation");
+    return -1;
+}
+
+static int spec_parse_preset(const json_t *root, spec_training *out, spec_errors *err)
+{
+    const json_t *v = json_object_get(root, "preset");
+    const char *name = v ? json_string_value(v) : "accurate";
+    if (!name || pinn_config_preset(name, &out->config)) {
+        char list[128] = "";
+        for (const char *const *p = pinn_preset_names; *p; p++) {
+            size_t used = strlen(list);
+            snprintf(list + used, sizeof list - used, "%s\"%s\"", used ? ", " : "", *p);
+        }
+        spec_errors_add(err, "preset", "preset must be one of %s", list);
+        return -1;
+    }
+    snprintf(out->preset, sizeof out->preset, "%s", name);
+    return 0;
+}
+
+spec_status spec_parse_training(const json_t *root, const spec_limits *lim,
+                                int allow_simulation_id, spec_training *out, spec_errors *err)
+{
+    spec_limits defaults;
+    if (!lim) {
+        spec_limits_default(&defaults);
+        lim = &defaults;
+    }
+    static const char *const keys[] = {"simulation", "simulation_id", "preset", "network",
+                                       "training", "name", "request_id", NULL};
+    const char *why = NULL;
+    int bad = 0;
+    memset(out, 0, sizeof *out);
+    sim_spec_default(&out->simulation);
+    if (!json_is_object(root)) {
+        spec_errors_add(err, "", "the training spec must be a JSON object");
+        return SPEC_INVALID;
+    }
+    bad |= spec_known_keys(root, "", keys, err);
+    bad |= spec_parse_source(root, lim, allow_simulation_id, out, err);
+    if (spec_parse_preset(root, out, err) == 0) {
+        bad |= spec_parse_section(root, "network", &out->config, err);
+        bad |= spec_parse_section(root, "training", &out->config, err);
+    } else {
+        bad = -1;
+    }
+    bad |= spec_parse_string(root, "name", SPEC_NAME_MAX, out->name, err);
+    bad |= spec_parse_request_id(root, out->request_id, err);
+    if (bad) return SPEC_INVALID;
+    const char *name = pinn_config_validate(&out->config, &why);
+    if (name) {
+        const spec_field *f = spec_training_field(NULL, name);
+        char field[SPEC_FIELD_MAX];
+        snprintf(field, sizeof field, "%s.%s", f ? f->section : "training", name);
+        spec_errors_add(err, field, "%s %s", field, why ? why : "is out of range");
+        return SPEC_INVALID;
+    }
+    return SPEC_OK;
+}
+
+void spec_training_free(spec_training *t)
+{
+    sim_spec_free(&t->simulation);
+}
+
+json_t *spec_training_to_json(const spec_training *t)
+{
+    json_t *doc = json_object(), *net = json_object(), *tr = json_object();
+    if (!doc || !net || !tr) {
+        json_decref(doc);
+        json_decref(net);
+        json_decref(tr);
+        return NULL;
+    }
+    for (size_t i = 0; i < SPEC_N_TRAINING_FIELDS; i++) {
+        const spec_field *f = &spec_training_fields[i];
+        const char *p = (const char *)&t->config + f->offset;
+        json_t *v = NULL;
+        switch (f->kind) {
+        case SPEC_INT: v = json_integer(*(const int *)(const void *)p); break;
+        case SPEC_LONG: v = json_integer(*(const long *)(const void *)p); break;
+        case SPEC_REAL: v = json_real(*(const double *)(const void *)p); break;
+        case SPEC_BOOL: v = json_boolean(*(const int *)(const void *)p); break;
+        case SPEC_U64: v = json_integer((json_int_t) * (const uint64_t *)(const void *)p); break;
+        }
+        json_object_set_new(!strcmp(f->section, "network") ? net : tr, f->name, v);
+    }
+    json_object_set_new(doc, "preset", json_string(t->preset));
+    json_object_set_new(doc, "network", net);
+    json_object_set_new(doc, "training", tr);
+    if (t->simulation_id[0]) json_object_set_new(doc, "simulation_id", json_string(t->simulation_id));
+    if (t->name[0]) json_object_set_new(doc, "name", json_string(t->name));
+    return doc;
+}
+
+/* ---- prediction requests ---------------------------------------------- */
+
+spec_status spec_parse_predict(const json_t *root, const spec_limits *lim, spec_predict *out,
+                               spec_errors *err)
+{
+    spec_limits defaults;
+    if (!lim) {
+        spec_limits_default(&defaults);
+        lim = &defaults;
+    }
+    static const char *const keys[] = {"t", "t_span", "n_points", NULL};
+    const json_t *t, *span, *np;
+    memset(out, 0, sizeof *out);
+    if (!json_is_object(root)) {
+        spec_errors_add(err, "", "the prediction request must be a JSON object");
+        return SPEC_INVALID;
+    }
+    if (spec_known_keys(root, "", keys, err)) return SPEC_INVALID;
+    t = json_object_get(root, "t");
+    span = json_object_get(root, "t_span");
+    np = json_object_get(root, "n_points");
+    if (t && (span || np)) {
+        spec_errors_add(err, "t", "give either t or t_span with n_points, not both");
+        return SPEC_INVALID;
+    }
+    if (t) {
+        size_t n = json_array_size(t);
+        out->t = calloc(n ? n : 1, sizeof *out->t);
+        if (!out->t) return spec_errors_add(err, "t", "out of memory reading t"), SPEC_INVALID;
+        if (spec_number_array(t, "t", 0, lim->max_points, out->t, err)) return SPEC_INVALID;
+        out->n = n;
+        return SPEC_OK;
+    }
+    if (!span || !np) {
+        spec_errors_add(err, span ? "n_points" : "t", span ? "n_points is required with t_span"
+                        : "t (an array of times) or t_span with n_points is required");
+        return SPEC_INVALID;
+    }
+    sim_spec grid;
+    long n;
+    sim_spec_default(&grid);
+    if (spec_parse_span(span, &grid, err) ||
+        spec_count(np, "n_points", 1, (long)lim->max_points, &n, err))
+        return SPEC_INVALID;
+    grid.n_points = (size_t)n;
+    out->t = malloc((size_t)n * sizeof *out->t);
+    if (!out->t) return spec_errors_add(err, "t", "out of memory"), SPEC_INVALID;
+    sim_spec_times(&grid, out->t);
+    out->n = (size_t)n;
+    return SPEC_OK;
+}
+
+void spec_predict_free(spec_predict *p)
+{
+    free(p->t);
+    p->t = NULL;
+    p->n = 0;
 }

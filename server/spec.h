@@ -13,6 +13,7 @@
 #include <jansson.h>
 #include <stddef.h>
 
+#include "pinn.h"
 #include "sim.h"
 
 #define SPEC_MAX_ERRORS 16
@@ -42,7 +43,8 @@ typedef struct spec_limits {
     long max_steps;    /* largest max_steps a client may ask for */
 } spec_limits;
 
-/* Defaults: 100000 points, 10^7 steps. */
+/* Defaults: 100000 points, 10^7 steps. Every parser takes lim == NULL as
+** these defaults. */
 void spec_limits_default(spec_limits *lim);
 
 /* Parse a request body. Strict JSON (duplicate keys are an error) with one
@@ -58,6 +60,55 @@ json_t *spec_load(const char *buf, size_t len, spec_errors *err);
 ** "" when absent. Returns SPEC_OK or SPEC_INVALID with *err filled. */
 spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, sim_spec *out,
                                   char *request_id, spec_errors *err);
+
+/* ---- training specs ---- */
+
+#define SPEC_NAME_MAX 128
+#define SPEC_ID_MAX 64
+
+/* The body of `pendulumd train` and POST /v1/models:
+**   {"simulation": {...} | "simulation_id": "...", "preset": "accurate",
+**    "network": {...}, "training": {...}, "name": "...", "request_id": "..."}
+** network.* and training.* override the preset's pinn_config fields by name. */
+typedef struct spec_training {
+    int has_simulation;               /* an inline "simulation" spec was given */
+    sim_spec simulation;              /* valid when has_simulation (sim_spec_free it) */
+    char simulation_id[SPEC_ID_MAX + 1]; /* "" unless given */
+    char preset[32];                  /* the preset the config started from */
+    pinn_config config;               /* preset + overrides, validated */
+    char name[SPEC_NAME_MAX + 1];     /* "" unless given */
+    char request_id[SPEC_REQUEST_ID_MAX + 1];
+} spec_training;
+
+/* Largest training a client may ask for: epochs and iterations per phase,
+** network width, collocation points. */
+#define SPEC_MAX_EPOCHS 10000000L
+#define SPEC_MAX_WIDTH 4096
+#define SPEC_MAX_COLLOCATION 1000000
+
+/* Validate `root` as a training spec. allow_simulation_id: the daemon
+** accepts a stored simulation's id in place of the inline spec; the command
+** line does not. Exactly one of the two must be present. Free with
+** spec_training_free, also on error. */
+spec_status spec_parse_training(const json_t *root, const spec_limits *lim,
+                                int allow_simulation_id, spec_training *out, spec_errors *err);
+void spec_training_free(spec_training *t);
+
+/* The training spec as understood (preset expanded), for storage and echo. */
+json_t *spec_training_to_json(const spec_training *t);
+
+/* ---- prediction requests ---- */
+
+/* {"t": [...]} (any finite times, any order) or {"t_span": [a, b],
+** "n_points": N} (N evenly spaced times, a < b, N >= 1; N = 1 gives b). */
+typedef struct spec_predict {
+    size_t n;
+    double *t; /* owned: n times */
+} spec_predict;
+
+spec_status spec_parse_predict(const json_t *root, const spec_limits *lim, spec_predict *out,
+                               spec_errors *err);
+void spec_predict_free(spec_predict *p);
 
 /* Record an error (printf-style message). Used by the parsers and by
 ** callers that add checks of their own on top. */
