@@ -18,7 +18,6 @@
 #include "pinn.h"
 #include "render.h"
 #include "serve.h"
-#include "spec_placeholder.h"
 
 #define API_MODELS_PAGE SPEC_PAGE_MAX
 
@@ -501,10 +500,7 @@ static json_t *api_compare_doc(const char *id, const sim_result *ref, const doub
     if (!err) return NULL;
     for (size_t i = 0; i < 4 * n; i++) err[i] = fabs(y[i] - ref->y[i]);
     pinn_metrics_compute(y, ref->y, n, &mt);
-    json_t *figures = json_pack("{s:o, s:o, s:o, s:o}", "mae", render_components(mt.mae, nonfinite),
-                                "rmse", render_components(mt.rmse, nonfinite), "max_abs",
-                                render_components(mt.max_abs, nonfinite), "rel_l2",
-                                render_components(mt.rel_l2, nonfinite));
+    json_t *figures = render_pinn_metrics(&mt); /* as in `pendulumd train` */
     json_t *doc = json_pack("{s:s, s:I, s:o, s:o, s:o, s:o, s:o}", "model_id", id, "n_points",
                             (json_int_t)n, "t", render_array(ref->t, n, nonfinite), "reference",
                             render_columns(ref->y, n, nonfinite), "pinn",

@@ -22,7 +22,6 @@
 #include "pinn.h"
 #include "render.h"
 #include "sim.h"
-#include "spec_placeholder.h"
 
 #define JOBS_FLUSH_S 1.0   /* progress and history writes, at most this often */
 #define JOBS_HISTORY_MAX 64
@@ -197,11 +196,6 @@ static int jobs_on_checkpoint(const unsigned char *state, size_t len, const pinn
 
 /* ---- outcome documents ---------------------------------------------------------- */
 
-static json_t *jobs_components(const double *v)
-{
-    return render_components(v, NULL);
-}
-
 static char *jobs_dump(json_t *doc)
 {
     char *s = doc ? json_dumps(doc, RENDER_JSON_FLAGS) : NULL;
@@ -209,24 +203,17 @@ static char *jobs_dump(json_t *doc)
     return s;
 }
 
+/* The same documents as the report of `pendulumd train` (render.c). */
 static char *jobs_metrics_json(const pinn_metrics *m, size_t n)
 {
-    return jobs_dump(json_pack("{s:I, s:o, s:o, s:o, s:o}", "reference_points", (json_int_t)n,
-                               "mae", jobs_components(m->mae), "rmse", jobs_components(m->rmse),
-                               "max_abs", jobs_components(m->max_abs), "rel_l2",
-                               jobs_components(m->rel_l2)));
+    json_t *doc = render_pinn_metrics(m);
+    if (doc) json_object_set_new(doc, "reference_points", json_integer((json_int_t)n));
+    return jobs_dump(doc);
 }
 
 static char *jobs_timings_json(const pinn_report *rep, double wall)
 {
-    json_t *doc = json_object();
-    for (int ph = 0; doc && ph < PINN_N_PHASES; ph++) {
-        double s = rep->seconds[ph];
-        json_object_set_new(doc, pinn_phase_name((pinn_phase)ph),
-                            json_pack("{s:I, s:f, s:o}", "epochs", (json_int_t)rep->epochs[ph],
-                                      "seconds", s, "epochs_per_s",
-                                      jobs_num_or_null(s > 0 ? (double)rep->epochs[ph] / s : NAN)));
-    }
+    json_t *doc = render_pinn_timing(rep);
     if (doc) json_object_set_new(doc, "wall_seconds", json_real(wall));
     return jobs_dump(doc);
 }
