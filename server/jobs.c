@@ -15,7 +15,10 @@
 #include <stdatomic.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "metrics.h"
 #include "model_io.h"
@@ -26,6 +29,7 @@
 #define JOBS_FLUSH_S 1.0   /* progress and history writes, at most this often */
 #define JOBS_HISTORY_MAX 64
 #define JOBS_EVERY 10      /* progress and checkpoint hooks every K epochs */
+#define JOBS_NICE 10       /* scheduling priority of training threads */
 
 typedef struct jobs_slot {
     jobs *owner;
@@ -383,11 +387,22 @@ static void jobs_slot_set(jobs_slot *slot, const char *model_id)
     pthread_mutex_unlock(&j->mu);
 }
 
+/* Training yields the CPU to request threads: on Linux a thread has its own
+** nice value, and a worker at nice 10 gets the cores only when requests do
+** not need them, so predictions keep their latency while a job trains. */
+static void jobs_lower_priority(const jobs *j)
+{
+    pid_t tid = (pid_t)syscall(SYS_gettid);
+    if (setpriority(PRIO_PROCESS, (id_t)tid, JOBS_NICE))
+        log_event(j->cfg.log, LOG_WARN, "worker_nice_failed", "nice=%d", JOBS_NICE);
+}
+
 static void *jobs_worker(void *arg)
 {
     jobs_slot *slot = arg;
     jobs *j = slot->owner;
     char err[512];
+    jobs_lower_priority(j);
     store *s = store_open(j->cfg.db, err, sizeof err);
     if (!s) {
         log_event(j->cfg.log, LOG_ERROR, "worker_db_failed", "message=\"%s\"", err);
