@@ -40,8 +40,9 @@ void api_meta_readyz(http_request *req, http_response *res)
         http_problem(res, 503, "the database is not reachable or its schema is not current", NULL);
         return;
     }
-    http_reply_json(res, 200, json_pack("{s:s, s:i}", "status", "ready", "schema_version",
-                                        store_latest_version()));
+    http_reply_json(
+        res, 200,
+        json_pack("{s:s, s:i}", "status", "ready", "schema_version", store_latest_version()));
 }
 
 /* Gauges read from the database at scrape time. */
@@ -49,7 +50,8 @@ static int api_meta_store_gauges(serve_app *app, FILE *f)
 {
     int64_t sims = 0, models = 0;
     store *s = store_pool_get(app->pool);
-    int rc = store_count(s, "simulations", &sims) != STORE_OK || store_count(s, "models", &models) != STORE_OK;
+    int rc = store_count(s, "simulations", &sims) != STORE_OK ||
+             store_count(s, "models", &models) != STORE_OK;
     if (!rc) rc = jobs_write_metrics(app->jobs, s, f);
     store_pool_put(app->pool, s);
     rc |= metrics_write_sample(f, "pendulumd_simulations", "gauge", "Stored simulations.", "",

@@ -62,7 +62,7 @@ static json_t *api_model_progress(serve_app *app, const store_model *m, const js
     if (p && !strcmp(m->status, "running") && jobs_live_info(app->jobs, m->id, &live) &&
         live.epochs_per_s > 0)
         json_object_set_new(p, "epochs_per_s", json_real(live.epochs_per_s));
-    if (p && strcmp(m->status, "running")) {
+    if (p && strcmp(m->status, "running") != 0) {
         json_object_set_new(p, "epochs_per_s", json_null());
         json_object_set_new(p, "eta_s", json_null());
     }
@@ -82,10 +82,10 @@ static json_t *api_model_job(const store_model *m)
 static json_t *api_model_document(serve_app *app, const store_model *m)
 {
     json_t *spec = api_json_or_null(m->spec_json);
-    json_t *doc = json_pack("{s:s, s:o, s:s, s:s, s:s, s:o}", "id", m->id, "name",
-                            api_str_or_null(m->name), "created_at", m->created_at, "updated_at",
-                            m->updated_at, "status", m->status, "simulation_id",
-                            api_str_or_null(m->simulation_id));
+    json_t *doc =
+        json_pack("{s:s, s:o, s:s, s:s, s:s, s:o}", "id", m->id, "name", api_str_or_null(m->name),
+                  "created_at", m->created_at, "updated_at", m->updated_at, "status", m->status,
+                  "simulation_id", api_str_or_null(m->simulation_id));
     if (!doc) {
         json_decref(spec);
         return NULL;
@@ -242,8 +242,8 @@ void api_models_list(http_request *req, http_response *res)
     int limit, count = 0, more = 0;
     long long before;
     store_model rows[API_MODELS_PAGE];
-    spec_status st = spec_parse_page(http_query(req, "limit"), http_query(req, "cursor"), &limit,
-                                     &before, &err);
+    spec_status st =
+        spec_parse_page(http_query(req, "limit"), http_query(req, "cursor"), &limit, &before, &err);
     if (spec_parse_model_status(http_query(req, "status"), &status, &err) != SPEC_OK)
         st = SPEC_INVALID;
     if (st != SPEC_OK) {
@@ -264,8 +264,9 @@ void api_models_list(http_request *req, http_response *res)
     char cur[32];
     if (more && count) spec_format_cursor(rows[count - 1].seq, cur, sizeof cur);
     for (int i = 0; i < count; i++) store_model_free(&rows[i]);
-    http_reply_json(res, 200, json_pack("{s:o, s:o}", "items", items, "next_cursor",
-                                        more && count ? json_string(cur) : json_null()));
+    http_reply_json(res, 200,
+                    json_pack("{s:o, s:o}", "items", items, "next_cursor",
+                              more && count ? json_string(cur) : json_null()));
 }
 
 void api_models_history(http_request *req, http_response *res)
@@ -286,8 +287,8 @@ void api_models_history(http_request *req, http_response *res)
         store_model_free(&m);
         return;
     }
-    static const char *const cols[] = {"window", "phase", "epoch", "loss", "loss_data",
-                                       "loss_physics", "loss_ic", "lr"};
+    static const char *const cols[] = {"window",    "phase",        "epoch",   "loss",
+                                       "loss_data", "loss_physics", "loss_ic", "lr"};
     json_t *c[8];
     size_t nonfinite = 0;
     for (int k = 0; k < 8; k++) c[k] = json_array();
@@ -304,9 +305,10 @@ void api_models_history(http_request *req, http_response *res)
     json_t *columns = json_object();
     for (int k = 0; k < 8; k++) json_object_set_new(columns, cols[k], c[k]);
     free(rows);
-    http_reply_json(res, 200, json_pack("{s:s, s:s, s:I, s:o, s:I}", "model_id", m.id, "status",
-                                        m.status, "n", (json_int_t)n, "columns", columns,
-                                        "nonfinite", (json_int_t)nonfinite));
+    http_reply_json(res, 200,
+                    json_pack("{s:s, s:s, s:I, s:o, s:I}", "model_id", m.id, "status", m.status,
+                              "n", (json_int_t)n, "columns", columns, "nonfinite",
+                              (json_int_t)nonfinite));
     store_model_free(&m);
 }
 
@@ -332,8 +334,10 @@ void api_models_cancel(http_request *req, http_response *res)
     store_rc rc = m.job_id[0] ? store_job_cancel(s, m.id, &now) : STORE_CONFLICT;
     if (rc == STORE_CONFLICT) {
         char detail[160];
-        snprintf(detail, sizeof detail, "the model is %s: only queued or running jobs can be "
-                 "cancelled", m.status);
+        snprintf(detail, sizeof detail,
+                 "the model is %s: only queued or running jobs can be "
+                 "cancelled",
+                 m.status);
         http_problem(res, 409, detail, NULL);
     } else if (rc != STORE_OK) {
         serve_store_error(app, res, rc, "model", s);
@@ -358,8 +362,10 @@ void api_models_delete(http_request *req, http_response *res)
     }
     api_models_forget(app, m.id);
     store_rc rc = store_model_delete(s, m.id);
-    if (rc == STORE_OK) http_reply_body(res, 204, NULL, strdup(""), 0);
-    else serve_store_error(app, res, rc, "model", s);
+    if (rc == STORE_OK)
+        http_reply_body(res, 204, NULL, strdup(""), 0);
+    else
+        serve_store_error(app, res, rc, "model", s);
     store_pool_put(app->pool, s);
     if (rc == STORE_OK) cache_evict(app->cache, m.id); /* a predict may have loaded it meanwhile */
     store_model_free(&m);
@@ -369,8 +375,10 @@ void api_models_delete(http_request *req, http_response *res)
 
 static void api_error(http_response *res, int oip, int status, const char *msg)
 {
-    if (oip) http_oip_error(res, status, msg);
-    else http_problem(res, status, msg, NULL);
+    if (oip)
+        http_oip_error(res, status, msg);
+    else
+        http_problem(res, status, msg, NULL);
 }
 
 cache_entry *api_models_acquire(void *ctx, const char *id_or_name, int oip, char *id,
@@ -386,27 +394,32 @@ cache_entry *api_models_acquire(void *ctx, const char *id_or_name, int oip, char
     store_model m;
     store *s = store_pool_get(app->pool);
     store_rc rc = store_model_get(s, id_or_name, 0, &m);
-    if (rc == STORE_OK && !strcmp(m.status, "succeeded") && !(e = cache_acquire(app->cache, m.id))) {
+    if (rc == STORE_OK && !strcmp(m.status, "succeeded") &&
+        !(e = cache_acquire(app->cache, m.id))) {
         store_model_free(&m);
         rc = store_model_get(s, id_or_name, 1, &m);
     }
     store_pool_put(app->pool, s);
     if (rc != STORE_OK) {
         snprintf(msg, sizeof msg, "no model with id or name '%.100s'", id_or_name);
-        if (rc == STORE_NOT_FOUND) api_error(res, oip, 404, msg);
-        else if (oip) api_error(res, oip, 503, "the database is busy or failing");
-        else serve_store_error(app, res, rc, "model", NULL);
+        if (rc == STORE_NOT_FOUND)
+            api_error(res, oip, 404, msg);
+        else if (oip)
+            api_error(res, oip, 503, "the database is busy or failing");
+        else
+            serve_store_error(app, res, rc, "model", NULL);
         return NULL;
     }
     snprintf(id, STORE_ID_MAX, "%s", m.id);
-    if (!e && strcmp(m.status, "succeeded")) {
+    if (!e && strcmp(m.status, "succeeded") != 0) {
         snprintf(msg, sizeof msg, "the model is %s: predictions need a succeeded model", m.status);
         api_error(res, oip, 409, msg);
     } else if (!e) {
         pinn_model *pm = NULL;
         char err[256];
         if (model_load(m.weights, m.weights_len, &pm, err, sizeof err) != MODEL_OK) {
-            log_event(&app->log, LOG_ERROR, "model_load_failed", "model=%s message=\"%s\"", m.id, err);
+            log_event(&app->log, LOG_ERROR, "model_load_failed", "model=%s message=\"%s\"", m.id,
+                      err);
             api_error(res, oip, 500, "the stored model file does not load (logged)");
         } else if (!(e = cache_insert(app->cache, m.id, pm))) {
             api_error(res, oip, 500, "out of memory loading the model");
@@ -450,9 +463,9 @@ void api_models_predict(http_request *req, http_response *res)
     cache_release(app->cache, e);
     if (y) {
         size_t nonfinite = 0;
-        json_t *doc = json_pack("{s:s, s:I, s:o, s:o}", "model_id", id, "n_points",
-                                (json_int_t)p.n, "t", render_array(p.t, p.n, &nonfinite), "y",
-                                render_columns(y, p.n, &nonfinite));
+        json_t *doc =
+            json_pack("{s:s, s:I, s:o, s:o}", "model_id", id, "n_points", (json_int_t)p.n, "t",
+                      render_array(p.t, p.n, &nonfinite), "y", render_columns(y, p.n, &nonfinite));
         if (doc) json_object_set_new(doc, "nonfinite", json_integer((json_int_t)nonfinite));
         metrics_add_nonfinite(app->metrics, (long)nonfinite);
         http_reply_json(res, 200, doc);
@@ -501,11 +514,11 @@ static json_t *api_compare_doc(const char *id, const sim_result *ref, const doub
     for (size_t i = 0; i < 4 * n; i++) err[i] = fabs(y[i] - ref->y[i]);
     pinn_metrics_compute(y, ref->y, n, &mt);
     json_t *figures = render_pinn_metrics(&mt); /* as in `pendulumd train` */
-    json_t *doc = json_pack("{s:s, s:I, s:o, s:o, s:o, s:o, s:o}", "model_id", id, "n_points",
-                            (json_int_t)n, "t", render_array(ref->t, n, nonfinite), "reference",
-                            render_columns(ref->y, n, nonfinite), "pinn",
-                            render_columns(y, n, nonfinite), "abs_error",
-                            render_columns(err, n, nonfinite), "metrics", figures);
+    json_t *doc =
+        json_pack("{s:s, s:I, s:o, s:o, s:o, s:o, s:o}", "model_id", id, "n_points", (json_int_t)n,
+                  "t", render_array(ref->t, n, nonfinite), "reference",
+                  render_columns(ref->y, n, nonfinite), "pinn", render_columns(y, n, nonfinite),
+                  "abs_error", render_columns(err, n, nonfinite), "metrics", figures);
     free(err);
     return doc;
 }
@@ -575,14 +588,15 @@ void api_models_export(http_request *req, http_response *res)
     if (rc != STORE_OK) serve_store_error(app, res, rc, "model", s);
     store_pool_put(app->pool, s);
     if (rc != STORE_OK) return;
-    if (strcmp(m.status, "succeeded") || !m.weights) {
+    if (strcmp(m.status, "succeeded") != 0 || !m.weights) {
         char detail[128];
         snprintf(detail, sizeof detail, "the model is %s: only succeeded models have a file",
                  m.status);
         http_problem(res, 409, detail, NULL);
     } else {
         char disp[256];
-        snprintf(disp, sizeof disp, "attachment; filename=\"%s.pndmodel\"", m.name[0] ? m.name : m.id);
+        snprintf(disp, sizeof disp, "attachment; filename=\"%s.pndmodel\"",
+                 m.name[0] ? m.name : m.id);
         http_reply_body(res, 200, "application/octet-stream", (char *)m.weights, m.weights_len);
         m.weights = NULL;
         http_set_header(res, "Content-Disposition", disp);
@@ -602,7 +616,8 @@ void api_models_import(http_request *req, http_response *res)
         serve_spec_error(res, SPEC_INVALID, &err);
         return;
     }
-    model_status ms = model_load((const unsigned char *)req->body, req->body_len, &pm, why, sizeof why);
+    model_status ms =
+        model_load((const unsigned char *)req->body, req->body_len, &pm, why, sizeof why);
     if (ms != MODEL_OK) {
         spec_errors_add(&err, "body", "body: not a usable model file (%s): %s",
                         model_status_name(ms), why);
@@ -610,9 +625,9 @@ void api_models_import(http_request *req, http_response *res)
         return;
     }
     json_t *spec = json_pack("{s:s, s:I, s:i, s:i, s:i, s:i, s:i}", "source", "import", "bytes",
-                             (json_int_t)req->body_len, "windows", pm->n_windows,
-                             "hidden_layers", pm->hidden_layers, "width", pm->width, "hard_ic",
-                             pm->hard_ic, "time_frequencies", pm->n_freq);
+                             (json_int_t)req->body_len, "windows", pm->n_windows, "hidden_layers",
+                             pm->hidden_layers, "width", pm->width, "hard_ic", pm->hard_ic,
+                             "time_frequencies", pm->n_freq);
     json_t *norm = render_model_normalisation(pm);
     m.spec_json = spec ? json_dumps(spec, RENDER_JSON_FLAGS) : NULL;
     m.normalisation = norm ? json_dumps(norm, RENDER_JSON_FLAGS) : NULL;

@@ -17,8 +17,9 @@
 void api_oip_server(http_request *req, http_response *res)
 {
     (void)req;
-    http_reply_json(res, 200, json_pack("{s:s, s:s, s:[]}", "name", "pendulumd", "version",
-                                        "0.1.0", "extensions"));
+    http_reply_json(
+        res, 200,
+        json_pack("{s:s, s:s, s:[]}", "name", "pendulumd", "version", "0.1.0", "extensions"));
 }
 
 void api_oip_live(http_request *req, http_response *res)
@@ -48,7 +49,8 @@ void api_oip_model(http_request *req, http_response *res)
     store_pool_put(app->pool, s);
     if (rc != STORE_OK) {
         snprintf(msg, sizeof msg, "no model with id or name '%.100s'", req->param[0]);
-        http_oip_error(res, rc == STORE_NOT_FOUND ? 404 : 503, rc == STORE_NOT_FOUND ? msg : "database busy");
+        http_oip_error(res, rc == STORE_NOT_FOUND ? 404 : 503,
+                       rc == STORE_NOT_FOUND ? msg : "database busy");
         return;
     }
     json_t *doc = json_pack("{s:s, s:[s], s:s, s:[o], s:[o], s:{s:s, s:s}}", "name", req->param[0],
@@ -69,12 +71,14 @@ void api_oip_model_ready(http_request *req, http_response *res)
     store_pool_put(app->pool, s);
     if (rc != STORE_OK) {
         snprintf(msg, sizeof msg, "no model with id or name '%.100s'", req->param[0]);
-        http_oip_error(res, rc == STORE_NOT_FOUND ? 404 : 503, rc == STORE_NOT_FOUND ? msg : "database busy");
+        http_oip_error(res, rc == STORE_NOT_FOUND ? 404 : 503,
+                       rc == STORE_NOT_FOUND ? msg : "database busy");
         return;
     }
     int ready = !strcmp(m.status, "succeeded");
     store_model_free(&m);
-    http_reply_json(res, ready ? 200 : 503, json_pack("{s:s, s:b}", "name", req->param[0], "ready", ready));
+    http_reply_json(res, ready ? 200 : 503,
+                    json_pack("{s:s, s:b}", "name", req->param[0], "ready", ready));
 }
 
 /* outputs[0]: "state", [n, 4], row-major. */
@@ -82,7 +86,8 @@ static json_t *api_oip_state(const double *y, size_t n, size_t *nonfinite)
 {
     json_t *data = json_array();
     for (size_t k = 0; data && k < n; k++)
-        for (int c = 0; c < 4; c++) json_array_append_new(data, render_real(y[(size_t)c * n + k], nonfinite));
+        for (int c = 0; c < 4; c++)
+            json_array_append_new(data, render_real(y[(size_t)c * n + k], nonfinite));
     return json_pack("{s:s, s:s, s:[I, i], s:o}", "name", "state", "datatype", "FP64", "shape",
                      (json_int_t)n, 4, "data", data);
 }
@@ -97,7 +102,8 @@ void api_oip_infer(http_request *req, http_response *res)
     cache_entry *e = api_models_acquire(app, req->param[0], 1, id, res);
     if (!e) return;
     json_t *root = spec_load(req->body, req->body_len, &err);
-    spec_status st = root ? spec_parse_oip_infer(root, &app->limits, &t, &n, rid, &err) : SPEC_MALFORMED;
+    spec_status st =
+        root ? spec_parse_oip_infer(root, &app->limits, &t, &n, rid, &err) : SPEC_MALFORMED;
     json_decref(root);
     if (st != SPEC_OK) {
         cache_release(app->cache, e);

@@ -29,13 +29,14 @@ static int api_sim_view(const store_sim *r, sim_spec *spec, sim_result *res)
     json_error_t jerr;
     memset(res, 0, sizeof *res);
     json_t *root = spec_load(r->spec_json, strlen(r->spec_json), &err);
-    int bad = !root || spec_parse_simulation(root, &api_restore_limits, spec, NULL, &err) != SPEC_OK;
+    int bad =
+        !root || spec_parse_simulation(root, &api_restore_limits, spec, NULL, &err) != SPEC_OK;
     json_decref(root);
     json_t *stats = json_loads(r->stats_json, 0, &jerr);
     if (!stats) bad = 1;
     json_int_t nfev = 0, nacc = 0, nrej = 0;
-    if (stats && json_unpack(stats, "{s:I, s:I, s:I}", "nfev", &nfev, "naccept", &nacc, "nreject",
-                             &nrej))
+    if (stats &&
+        json_unpack(stats, "{s:I, s:I, s:I}", "nfev", &nfev, "naccept", &nacc, "nreject", &nrej))
         bad = 1;
     json_decref(stats);
     res->n = r->n;
@@ -98,7 +99,8 @@ static json_t *api_sim_document(serve_app *app, const store_sim *r, int with_arr
     json_object_update(doc, body);
     json_decref(body);
     json_object_set_new(doc, "seconds", json_real(r->seconds));
-    metrics_add_nonfinite(app->metrics, (long)json_integer_value(json_object_get(doc, "nonfinite")));
+    metrics_add_nonfinite(app->metrics,
+                          (long)json_integer_value(json_object_get(doc, "nonfinite")));
     return doc;
 }
 
@@ -180,8 +182,9 @@ static int api_sim_run_and_store(serve_app *app, const sim_spec *spec, const cha
     }
     store_sim rec = {0};
     json_t *js = render_sim_spec(spec);
-    json_t *jst = json_pack("{s:I, s:I, s:I}", "nfev", (json_int_t)out.stats.nfev, "naccept",
-                            (json_int_t)out.stats.naccept, "nreject", (json_int_t)out.stats.nreject);
+    json_t *jst =
+        json_pack("{s:I, s:I, s:I}", "nfev", (json_int_t)out.stats.nfev, "naccept",
+                  (json_int_t)out.stats.naccept, "nreject", (json_int_t)out.stats.nreject);
     rec.spec_json = js ? json_dumps(js, RENDER_JSON_FLAGS) : NULL;
     rec.stats_json = jst ? json_dumps(jst, RENDER_JSON_FLAGS) : NULL;
     json_decref(js);
@@ -239,7 +242,8 @@ void api_simulations_create(http_request *req, http_response *res)
         store *s = store_pool_get(app->pool);
         store_rc rc = store_sim_by_request(s, rid, id);
         store_pool_put(app->pool, s);
-        if (rc == STORE_OK) status = 200;
+        if (rc == STORE_OK)
+            status = 200;
         else if (rc != STORE_NOT_FOUND) {
             sim_spec_free(&spec);
             serve_store_error(app, res, rc, "simulation", NULL);
@@ -276,8 +280,8 @@ void api_simulations_list(http_request *req, http_response *res)
     int limit, count = 0, more = 0;
     long long before;
     store_sim rows[SPEC_PAGE_MAX];
-    spec_status st = spec_parse_page(http_query(req, "limit"), http_query(req, "cursor"), &limit,
-                                     &before, &err);
+    spec_status st =
+        spec_parse_page(http_query(req, "limit"), http_query(req, "cursor"), &limit, &before, &err);
     if (st != SPEC_OK) {
         serve_spec_error(res, st, &err);
         return;

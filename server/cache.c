@@ -16,8 +16,8 @@ struct cache_entry {
     char id[STORE_ID_MAX];
     pinn_model *m;
     int refs;
-    int listed;                  /* still in the table (not evicted) */
-    unsigned long long used;     /* LRU clock */
+    int listed;              /* still in the table (not evicted) */
+    unsigned long long used; /* LRU clock */
 };
 
 struct cache {
@@ -30,7 +30,7 @@ struct cache {
 cache *cache_new(size_t max_entries)
 {
     cache *c = calloc(1, sizeof *c);
-    if (!c || !(c->e = calloc(max_entries ? max_entries : 1, sizeof *c->e))) {
+    if (!c || !(c->e = calloc(max_entries ? max_entries : 1, sizeof(cache_entry *)))) {
         free(c);
         return NULL;
     }

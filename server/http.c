@@ -36,11 +36,11 @@ struct http_server {
 /* Per-request state, from the first call to the completion callback. */
 typedef struct http_ctx {
     struct timespec start;
-    int route;              /* matched route, -1 when none */
-    int status;             /* status queued */
-    int responded;          /* a response is queued: ignore further body */
-    int too_large;          /* the body passed the cap: dropping the rest */
-    size_t dropped;         /* bytes dropped since */
+    int route;      /* matched route, -1 when none */
+    int status;     /* status queued */
+    int responded;  /* a response is queued: ignore further body */
+    int too_large;  /* the body passed the cap: dropping the rest */
+    size_t dropped; /* bytes dropped since */
     http_request req;
     char *buf;
     size_t len, cap;
@@ -130,9 +130,9 @@ const char *http_status_title(int status)
 
 void http_problem(http_response *res, int status, const char *detail, const spec_errors *errs)
 {
-    json_t *doc = json_pack("{s:s, s:s, s:i, s:s}", "type", "about:blank", "title",
-                            http_status_title(status), "status", status, "detail",
-                            detail ? detail : http_status_title(status));
+    json_t *doc =
+        json_pack("{s:s, s:s, s:i, s:s}", "type", "about:blank", "title", http_status_title(status),
+                  "status", status, "detail", detail ? detail : http_status_title(status));
     if (doc && errs && errs->n) {
         json_t *list = json_array();
         for (int i = 0; i < errs->n; i++)
@@ -172,7 +172,7 @@ static int http_match(const char *pattern, const char *path, char (*params)[HTTP
             if (ul == 0 || ul >= HTTP_PARAM_MAX || np >= HTTP_MAX_PARAMS) return 0;
             if (params) memcpy(params[np], u, ul), params[np][ul] = '\0';
             np++;
-        } else if (pl != ul || memcmp(p, u, pl)) {
+        } else if (pl != ul || memcmp(p, u, pl) != 0) {
             return 0;
         }
         p += pl, u += ul;
@@ -187,8 +187,10 @@ static int http_is_oip(const char *path)
 
 static void http_error(const http_ctx *c, http_response *res, int status, const char *detail)
 {
-    if (http_is_oip(c->path)) http_oip_error(res, status, detail);
-    else http_problem(res, status, detail, NULL);
+    if (http_is_oip(c->path))
+        http_oip_error(res, status, detail);
+    else
+        http_problem(res, status, detail, NULL);
 }
 
 /* Constant time in the length of the expected token. */
@@ -206,7 +208,7 @@ static int http_token_equal(const char *got, const char *want)
 static int http_authorized(const http_server *s, struct MHD_Connection *conn)
 {
     const char *h = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, "Authorization");
-    if (!h || strncasecmp(h, "Bearer ", 7)) return 0;
+    if (!h || strncasecmp(h, "Bearer ", 7) != 0) return 0;
     h += 7;
     while (*h == ' ') h++;
     return http_token_equal(h, s->token);
@@ -218,7 +220,7 @@ static int http_media_type_is(const char *ct, const char *want)
     size_t n = strlen(want);
     if (!ct) return 0;
     while (*ct == ' ') ct++;
-    if (strncasecmp(ct, want, n)) return 0;
+    if (strncasecmp(ct, want, n) != 0) return 0;
     ct += n;
     while (*ct == ' ') ct++;
     return *ct == '\0' || *ct == ';';
@@ -226,8 +228,7 @@ static int http_media_type_is(const char *ct, const char *want)
 
 /* Decide what can be decided from the headers; returns 0 to go on reading
 ** the body, or the error status with res filled. */
-static int http_admit(http_server *s, http_ctx *c, struct MHD_Connection *conn,
-                      http_response *res)
+static int http_admit(http_server *s, http_ctx *c, struct MHD_Connection *conn, http_response *res)
 {
     const http_config *cfg = &s->cfg;
     char allow[128] = "";
@@ -239,13 +240,13 @@ static int http_admit(http_server *s, http_ctx *c, struct MHD_Connection *conn,
             break;
         }
         if (!strstr(allow, cfg->routes[i].method))
-            snprintf(allow + strlen(allow), sizeof allow - strlen(allow), "%s%s", *allow ? ", " : "",
-                     cfg->routes[i].method);
+            snprintf(allow + strlen(allow), sizeof allow - strlen(allow), "%s%s",
+                     *allow ? ", " : "", cfg->routes[i].method);
     }
     if (c->route < 0 && *allow) {
         char detail[512];
-        snprintf(detail, sizeof detail, "%s is not allowed on %s; allowed: %s", c->method,
-                 c->path, allow);
+        snprintf(detail, sizeof detail, "%s is not allowed on %s; allowed: %s", c->method, c->path,
+                 allow);
         http_error(c, res, 405, detail);
         http_set_header(res, "Allow", allow);
         return 405;
@@ -308,8 +309,8 @@ static enum MHD_Result http_queue(http_ctx *c, struct MHD_Connection *conn, http
 }
 
 static enum MHD_Result http_on_request(void *cls, struct MHD_Connection *conn, const char *url,
-                                       const char *method, const char *version,
-                                       const char *upload, size_t *upload_size, void **con_cls)
+                                       const char *method, const char *version, const char *upload,
+                                       size_t *upload_size, void **con_cls)
 {
     http_server *s = cls;
     http_ctx *c = *con_cls;
@@ -385,13 +386,14 @@ static void http_on_completed(void *cls, struct MHD_Connection *conn, void **con
     (void)conn;
     if (!c) return;
     clock_gettime(CLOCK_MONOTONIC, &end);
-    double sec = (double)(end.tv_sec - c->start.tv_sec) + 1e-9 * (double)(end.tv_nsec - c->start.tv_nsec);
+    double sec =
+        (double)(end.tv_sec - c->start.tv_sec) + 1e-9 * (double)(end.tv_nsec - c->start.tv_nsec);
     int status = c->responded ? c->status : 0; /* 0: the client went away first */
     const char *pattern = c->route >= 0 ? s->cfg.routes[c->route].pattern : "unmatched";
     log_event(s->cfg.log, LOG_INFO, "request",
               "method=%s route=%s path=%s status=%d duration_ms=%.3f bytes_in=%zu bytes_out=%zu%s",
-              c->method, log_quote(route, sizeof route, pattern), c->path, status, sec * 1e3, c->len,
-              c->bytes_out, toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "" : " aborted=1");
+              c->method, log_quote(route, sizeof route, pattern), c->path, status, sec * 1e3,
+              c->len, c->bytes_out, toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "" : " aborted=1");
     if (s->cfg.metrics) metrics_observe(s->cfg.metrics, c->route, status, sec);
     free(c->buf);
     free(c);
@@ -469,16 +471,13 @@ http_server *http_start(const http_config *cfg, char *err, size_t errsize)
     } else {
         ((struct sockaddr_in *)ai->ai_addr)->sin_port = htons((uint16_t)port);
     }
-    s->d = MHD_start_daemon(flags, (uint16_t)port, NULL, NULL, http_on_request, s,
-                            MHD_OPTION_EXTERNAL_LOGGER, http_on_mhd_log, s,
-                            MHD_OPTION_SOCK_ADDR, ai->ai_addr,
-                            MHD_OPTION_CONNECTION_TIMEOUT, (unsigned int)cfg->timeout_s,
-                            MHD_OPTION_CONNECTION_LIMIT, (unsigned int)cfg->max_conns,
-                            MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned int)cfg->max_conns_per_ip,
-                            MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)(64 * 1024),
-                            MHD_OPTION_LISTEN_BACKLOG_SIZE, 128u,
-                            MHD_OPTION_NOTIFY_COMPLETED, http_on_completed, s,
-                            MHD_OPTION_END);
+    s->d = MHD_start_daemon(
+        flags, (uint16_t)port, NULL, NULL, http_on_request, s, MHD_OPTION_EXTERNAL_LOGGER,
+        http_on_mhd_log, s, MHD_OPTION_SOCK_ADDR, ai->ai_addr, MHD_OPTION_CONNECTION_TIMEOUT,
+        (unsigned int)cfg->timeout_s, MHD_OPTION_CONNECTION_LIMIT, (unsigned int)cfg->max_conns,
+        MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned int)cfg->max_conns_per_ip,
+        MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)(64 * 1024), MHD_OPTION_LISTEN_BACKLOG_SIZE,
+        128u, MHD_OPTION_NOTIFY_COMPLETED, http_on_completed, s, MHD_OPTION_END);
     freeaddrinfo(ai);
     if (!s->d) {
         snprintf(err, errsize, "cannot listen on %s (in use, or not an address of this host)",

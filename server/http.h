@@ -29,19 +29,19 @@
 #include "metrics.h"
 #include "spec.h"
 
-#define HTTP_MAX_PARAMS 2
-#define HTTP_PARAM_MAX 160
+#define HTTP_MAX_PARAMS  2
+#define HTTP_PARAM_MAX   160
 #define HTTP_MAX_HEADERS 4
 
 struct MHD_Connection;
 
 typedef struct http_request {
     const char *method;
-    const char *path;                              /* without the query string */
-    char param[HTTP_MAX_PARAMS][HTTP_PARAM_MAX];   /* the {...} segments, decoded */
-    const char *body;                              /* NUL-terminated; "" when none */
+    const char *path;                            /* without the query string */
+    char param[HTTP_MAX_PARAMS][HTTP_PARAM_MAX]; /* the {...} segments, decoded */
+    const char *body;                            /* NUL-terminated; "" when none */
     size_t body_len;
-    void *app;                                     /* http_config.app */
+    void *app; /* http_config.app */
     struct MHD_Connection *conn;
 } http_request;
 
@@ -58,9 +58,9 @@ typedef struct http_response {
 typedef void (*http_handler)(http_request *req, http_response *res);
 
 enum {
-    HTTP_OPEN = 1,        /* no token needed (health, metrics) */
-    HTTP_JSON_BODY = 2,   /* requires Content-Type: application/json */
-    HTTP_BINARY_BODY = 4  /* requires Content-Type: application/octet-stream */
+    HTTP_OPEN = 1,       /* no token needed (health, metrics) */
+    HTTP_JSON_BODY = 2,  /* requires Content-Type: application/json */
+    HTTP_BINARY_BODY = 4 /* requires Content-Type: application/octet-stream */
 };
 
 typedef struct http_route {
@@ -71,15 +71,15 @@ typedef struct http_route {
 } http_route;
 
 typedef struct http_config {
-    const char *listen;         /* "HOST:PORT", "[V6]:PORT" */
-    size_t max_body;            /* bytes */
-    unsigned timeout_s;         /* idle connection timeout */
-    unsigned max_conns;         /* total connections */
+    const char *listen; /* "HOST:PORT", "[V6]:PORT" */
+    size_t max_body;    /* bytes */
+    unsigned timeout_s; /* idle connection timeout */
+    unsigned max_conns; /* total connections */
     unsigned max_conns_per_ip;
-    const char *token;          /* NULL: no auth (copied) */
-    const http_route *routes;   /* must outlive the server */
+    const char *token;        /* NULL: no auth (copied) */
+    const http_route *routes; /* must outlive the server */
     int nroutes;
-    void *app;                  /* handed to handlers as req->app */
+    void *app; /* handed to handlers as req->app */
     const logger *log;
     metrics *metrics;
 } http_config;

@@ -26,16 +26,16 @@
 #include "render.h"
 #include "sim.h"
 
-#define JOBS_FLUSH_S 1.0   /* progress and history writes, at most this often */
+#define JOBS_FLUSH_S     1.0 /* progress and history writes, at most this often */
 #define JOBS_HISTORY_MAX 64
-#define JOBS_EVERY 10      /* progress and checkpoint hooks every K epochs */
-#define JOBS_NICE 10       /* scheduling priority of training threads */
+#define JOBS_EVERY       10 /* progress and checkpoint hooks every K epochs */
+#define JOBS_NICE        10 /* scheduling priority of training threads */
 
 typedef struct jobs_slot {
     jobs *owner;
     pthread_t thread;
     int started;
-    atomic_int cancel;              /* pinn_train's flag: user cancel or shutdown */
+    atomic_int cancel; /* pinn_train's flag: user cancel or shutdown */
     /* guarded by owner->mu */
     int busy, user_cancel;
     char model_id[STORE_ID_MAX];
@@ -47,7 +47,7 @@ struct jobs {
     pthread_mutex_t mu;
     pthread_cond_t cv;
     int stop;
-    unsigned long pending;          /* notifications not yet seen */
+    unsigned long pending; /* notifications not yet seen */
     int n;
     jobs_slot *slots;
 };
@@ -57,9 +57,9 @@ typedef struct jobs_run {
     jobs_slot *slot;
     store *s;
     const store_job *job;
-    long per_phase[PINN_N_PHASES];  /* planned epochs per phase and window */
+    long per_phase[PINN_N_PHASES]; /* planned epochs per phase and window */
     long per_window, total;
-    long global;                    /* epochs done over all phases and windows */
+    long global; /* epochs done over all phases and windows */
     pinn_progress last;
     struct timespec t_flush, t_ckpt, t_rate;
     long rate_epoch;
@@ -87,14 +87,14 @@ static char *jobs_progress_json(const jobs_run *r)
     const pinn_progress *p = &r->last;
     double fraction = r->total > 0 ? (double)r->global / (double)r->total : 1.0;
     double eta = r->epochs_per_s > 0 ? (double)(r->total - r->global) / r->epochs_per_s : NAN;
-    json_t *doc = json_pack("{s:s, s:i, s:i, s:I, s:I, s:I, s:I, s:f, s:o, s:o}", "phase",
-                            pinn_phase_name(p->phase), "window", p->window, "n_windows",
-                            p->n_windows, "epoch", (json_int_t)r->global, "epochs_total",
-                            (json_int_t)r->total, "phase_epoch", (json_int_t)p->epoch,
-                            "phase_epochs_total", (json_int_t)p->epochs_total, "fraction",
-                            fraction > 1 ? 1.0 : fraction, "epochs_per_s",
-                            jobs_num_or_null(r->epochs_per_s > 0 ? r->epochs_per_s : NAN),
-                            "eta_s", jobs_num_or_null(eta));
+    json_t *doc =
+        json_pack("{s:s, s:i, s:i, s:I, s:I, s:I, s:I, s:f, s:o, s:o}", "phase",
+                  pinn_phase_name(p->phase), "window", p->window, "n_windows", p->n_windows,
+                  "epoch", (json_int_t)r->global, "epochs_total", (json_int_t)r->total,
+                  "phase_epoch", (json_int_t)p->epoch, "phase_epochs_total",
+                  (json_int_t)p->epochs_total, "fraction", fraction > 1 ? 1.0 : fraction,
+                  "epochs_per_s", jobs_num_or_null(r->epochs_per_s > 0 ? r->epochs_per_s : NAN),
+                  "eta_s", jobs_num_or_null(eta));
     char *s = doc ? json_dumps(doc, RENDER_JSON_FLAGS) : NULL;
     json_decref(doc);
     return s;
@@ -102,11 +102,11 @@ static char *jobs_progress_json(const jobs_run *r)
 
 static char *jobs_losses_json(const pinn_progress *p)
 {
-    json_t *doc = json_pack("{s:o, s:o, s:o, s:o, s:o, s:o}", "loss", jobs_num_or_null(p->loss),
-                            "data", jobs_num_or_null(p->loss_data), "physics",
-                            jobs_num_or_null(p->loss_physics), "ic", jobs_num_or_null(p->loss_ic),
-                            "lambda_physics", jobs_num_or_null(p->lambda_physics), "lr",
-                            jobs_num_or_null(p->lr));
+    json_t *doc =
+        json_pack("{s:o, s:o, s:o, s:o, s:o, s:o}", "loss", jobs_num_or_null(p->loss), "data",
+                  jobs_num_or_null(p->loss_data), "physics", jobs_num_or_null(p->loss_physics),
+                  "ic", jobs_num_or_null(p->loss_ic), "lambda_physics",
+                  jobs_num_or_null(p->lambda_physics), "lr", jobs_num_or_null(p->lr));
     char *s = doc ? json_dumps(doc, RENDER_JSON_FLAGS) : NULL;
     json_decref(doc);
     return s;
@@ -117,9 +117,12 @@ static void jobs_flush(jobs_run *r)
 {
     char *prog = jobs_progress_json(r), *loss = jobs_losses_json(&r->last);
     store_rc rc = store_job_progress(r->s, r->job->id, prog, loss);
-    if (rc == STORE_OK && r->nhist) rc = store_history_add(r->s, r->job->model_id, r->hist, r->nhist);
-    if (rc == STORE_OK) r->nhist = 0; /* else keep the rows for the next try */
-    else if (r->nhist == JOBS_HISTORY_MAX) r->nhist = 0;
+    if (rc == STORE_OK && r->nhist)
+        rc = store_history_add(r->s, r->job->model_id, r->hist, r->nhist);
+    if (rc == STORE_OK)
+        r->nhist = 0; /* else keep the rows for the next try */
+    else if (r->nhist == JOBS_HISTORY_MAX)
+        r->nhist = 0;
     if (rc != STORE_OK)
         log_event(r->slot->owner->cfg.log, LOG_WARN, "job_progress_write_failed", "job=%s rc=%d",
                   r->job->id, (int)rc);
@@ -230,10 +233,11 @@ static void jobs_finish(jobs_run *r, const char *state, const char *error,
 {
     char q[600];
     const logger *lg = r->slot->owner->cfg.log;
-    store_rc rc = store_job_finish(r->s, r->job->id, state, error, weights, wlen, norm, figures,
-                                   timings);
+    store_rc rc =
+        store_job_finish(r->s, r->job->id, state, error, weights, wlen, norm, figures, timings);
     for (int tries = 0; rc == STORE_BUSY && tries < 10; tries++)
-        rc = store_job_finish(r->s, r->job->id, state, error, weights, wlen, norm, figures, timings);
+        rc =
+            store_job_finish(r->s, r->job->id, state, error, weights, wlen, norm, figures, timings);
     log_event(lg, rc == STORE_OK ? LOG_INFO : LOG_ERROR, "job_state",
               "job=%s model=%s state=%s epoch=%ld%s%s stored=%d", r->job->id, r->job->model_id,
               state, r->global, error ? " error=" : "", error ? log_quote(q, sizeof q, error) : "",
@@ -248,7 +252,8 @@ static void jobs_succeed(jobs_run *r, const pinn_model *model, const sim_result 
     pinn_metrics m;
     if (model_save(model, &buf, &len) != MODEL_OK ||
         pinn_evaluate(model, ref->t, ref->y, ref->n, &m)) {
-        jobs_finish(r, "failed", "out of memory saving the trained model", NULL, 0, NULL, NULL, NULL);
+        jobs_finish(r, "failed", "out of memory saving the trained model", NULL, 0, NULL, NULL,
+                    NULL);
         free(buf);
         return;
     }
@@ -323,9 +328,10 @@ static void jobs_run_one(jobs_slot *slot, store *s, const store_job *job)
     r.job = job;
     clock_gettime(CLOCK_MONOTONIC, &t0);
     r.t_flush = r.t_ckpt = r.t_rate = t0;
-    log_event(j->cfg.log, LOG_INFO, "job_state", "job=%s model=%s state=running attempt=%d "
-              "resume_epoch=%lld", job->id, job->model_id, job->attempts,
-              job->checkpoint ? job->checkpoint_epoch : 0LL);
+    log_event(j->cfg.log, LOG_INFO, "job_state",
+              "job=%s model=%s state=running attempt=%d "
+              "resume_epoch=%lld",
+              job->id, job->model_id, job->attempts, job->checkpoint ? job->checkpoint_epoch : 0LL);
     if (jobs_prepare(j, job, &t, &ref, why, sizeof why)) {
         jobs_finish(&r, "failed", why, NULL, 0, NULL, NULL, NULL);
         spec_training_free(&t);
@@ -337,17 +343,24 @@ static void jobs_run_one(jobs_slot *slot, store *s, const store_job *job)
     cfg.progress_every = JOBS_EVERY;
     cfg.checkpoint_every = JOBS_EVERY;
     jobs_plan(&r, &cfg);
-    pinn_data data = {.params = t.simulation.params, .t0 = t.simulation.t0, .t1 = t.simulation.t1,
-                      .n = ref.n, .t = ref.t, .y = ref.y};
+    pinn_data data = {.params = t.simulation.params,
+                      .t0 = t.simulation.t0,
+                      .t1 = t.simulation.t1,
+                      .n = ref.n,
+                      .t = ref.t,
+                      .y = ref.y};
     memcpy(data.y0, t.simulation.y0, sizeof data.y0);
-    pinn_hooks hooks = {.progress = jobs_on_progress, .progress_ctx = &r,
-                        .checkpoint = jobs_on_checkpoint, .checkpoint_ctx = &r,
+    pinn_hooks hooks = {.progress = jobs_on_progress,
+                        .progress_ctx = &r,
+                        .checkpoint = jobs_on_checkpoint,
+                        .checkpoint_ctx = &r,
                         .cancel = &slot->cancel};
     jobs_poll_cancel(&r);
     pinn_status st = pinn_train(&data, &cfg, &hooks, job->checkpoint, job->checkpoint_len, &model,
                                 &rep, why, sizeof why);
     if (st == PINN_EBADRESUME && job->checkpoint) {
-        log_event(j->cfg.log, LOG_WARN, "job_checkpoint_unusable", "job=%s action=restart", job->id);
+        log_event(j->cfg.log, LOG_WARN, "job_checkpoint_unusable", "job=%s action=restart",
+                  job->id);
         r.global = r.rate_epoch = 0;
         st = pinn_train(&data, &cfg, &hooks, NULL, 0, &model, &rep, why, sizeof why);
     }
@@ -359,13 +372,16 @@ static void jobs_run_one(jobs_slot *slot, store *s, const store_job *job)
         jobs_succeed(&r, model, &ref, &rep, jobs_since(&t0));
     } else if (st == PINN_CANCELLED && stopping && !user_cancel) {
         store_rc rc = store_job_requeue(s, job->id);
-        log_event(j->cfg.log, LOG_INFO, "job_state", "job=%s model=%s state=queued reason=shutdown "
-                  "epoch=%ld stored=%d", job->id, job->model_id, r.global, rc == STORE_OK);
+        log_event(j->cfg.log, LOG_INFO, "job_state",
+                  "job=%s model=%s state=queued reason=shutdown "
+                  "epoch=%ld stored=%d",
+                  job->id, job->model_id, r.global, rc == STORE_OK);
     } else if (st == PINN_CANCELLED) {
         jobs_finish(&r, "cancelled", NULL, NULL, 0, NULL, NULL, NULL);
     } else {
         char msg[1200];
-        snprintf(msg, sizeof msg, "training %s%s%.1100s", pinn_status_name(st), why[0] ? ": " : "", why);
+        snprintf(msg, sizeof msg, "training %s%s%.1100s", pinn_status_name(st), why[0] ? ": " : "",
+                 why);
         jobs_finish(&r, "failed", msg, NULL, 0, NULL, NULL, NULL);
     }
     pinn_model_free(model);
@@ -444,7 +460,8 @@ jobs *jobs_start(const jobs_config *cfg, char *err, size_t errsize)
     char e[512];
     int requeued = 0;
     jobs *j = calloc(1, sizeof *j);
-    if (!j || !(j->slots = calloc((size_t)(cfg->workers > 0 ? cfg->workers : 1), sizeof *j->slots))) {
+    if (!j ||
+        !(j->slots = calloc((size_t)(cfg->workers > 0 ? cfg->workers : 1), sizeof *j->slots))) {
         free(j);
         snprintf(err, errsize, "out of memory");
         return NULL;
@@ -537,7 +554,9 @@ int jobs_write_metrics(jobs *j, store *s, FILE *out)
     int rc = 0;
     double eps = 0;
     if (store_job_counts(s, spec_model_states, counts, 5) != STORE_OK) return -1;
-    rc |= fprintf(out, "# HELP pendulumd_jobs Training jobs by state.\n# TYPE pendulumd_jobs gauge\n") < 0;
+    rc |=
+        fprintf(out,
+                "# HELP pendulumd_jobs Training jobs by state.\n# TYPE pendulumd_jobs gauge\n") < 0;
     for (int i = 0; i < 5; i++) {
         snprintf(labels, sizeof labels, "state=\"%s\"", spec_model_states[i]);
         rc |= metrics_write_sample(out, "pendulumd_jobs", "gauge", NULL, labels, (double)counts[i]);

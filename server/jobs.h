@@ -29,11 +29,11 @@
 typedef struct jobs jobs;
 
 typedef struct jobs_config {
-    const char *db;        /* database path (each worker opens its connection) */
-    int workers;           /* threads; 0 = accept jobs but never run them */
-    int blas_threads;      /* recorded in each training config */
-    double checkpoint_s;   /* seconds of training between checkpoints */
-    spec_limits limits;    /* to re-read stored specs */
+    const char *db;      /* database path (each worker opens its connection) */
+    int workers;         /* threads; 0 = accept jobs but never run them */
+    int blas_threads;    /* recorded in each training config */
+    double checkpoint_s; /* seconds of training between checkpoints */
+    spec_limits limits;  /* to re-read stored specs */
     const logger *log;
 } jobs_config;
 

@@ -37,8 +37,8 @@ void log_event(const logger *lg, log_level l, const char *event, const char *fmt
     gettimeofday(&tv, NULL);
     gmtime_r(&tv.tv_sec, &tm);
     int n = snprintf(line, sizeof line, "ts=%04d-%02d-%02dT%02d:%02d:%02d.%03dZ level=%s event=%s",
-                     tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min,
-                     tm.tm_sec, (int)(tv.tv_usec / 1000), log_level_name(l), event);
+                     tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec,
+                     (int)(tv.tv_usec / 1000), log_level_name(l), event);
     if (n < 0) return;
     if (fmt && (size_t)n < sizeof line - 2) {
         va_list ap;
@@ -65,10 +65,14 @@ const char *log_quote(char *buf, size_t size, const char *s)
     buf[o++] = '"';
     for (; s && *s && o + 3 < size; s++) {
         char c = *s;
-        if (c == '"' || c == '\\') buf[o++] = '\\', buf[o++] = c;
-        else if (c == '\n') buf[o++] = '\\', buf[o++] = 'n';
-        else if ((unsigned char)c < 0x20) buf[o++] = ' ';
-        else buf[o++] = c;
+        if (c == '"' || c == '\\')
+            buf[o++] = '\\', buf[o++] = c;
+        else if (c == '\n')
+            buf[o++] = '\\', buf[o++] = 'n';
+        else if ((unsigned char)c < 0x20)
+            buf[o++] = ' ';
+        else
+            buf[o++] = c;
     }
     buf[o++] = '"';
     buf[o] = '\0';

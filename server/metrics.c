@@ -12,8 +12,8 @@
 
 #define METRICS_STATUSES 16
 
-static const double metrics_bounds[] = {0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025,
-                                        0.05,   0.1,   0.25,   0.5,   1.0,  2.5, 5.0, 10.0};
+static const double metrics_bounds[] = {0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05,
+                                        0.1,    0.25,  0.5,    1.0,   2.5,  5.0,   10.0};
 #define METRICS_BUCKETS (sizeof metrics_bounds / sizeof metrics_bounds[0])
 
 typedef struct metrics_route {
@@ -92,15 +92,17 @@ int metrics_write_sample(FILE *out, const char *name, const char *type, const ch
         rc |= fprintf(out, "%s%s%s%s %lld\n", name, *labels ? "{" : "", labels, *labels ? "}" : "",
                       (long long)value) < 0;
     else
-        rc |= fprintf(out, "%s%s%s%s %.9g\n", name, *labels ? "{" : "", labels,
-                      *labels ? "}" : "", value) < 0;
+        rc |= fprintf(out, "%s%s%s%s %.9g\n", name, *labels ? "{" : "", labels, *labels ? "}" : "",
+                      value) < 0;
     return rc ? -1 : 0;
 }
 
 static void metrics_labels(const metrics *m, int i, char *buf, size_t size)
 {
-    if (i == m->nroutes) snprintf(buf, size, "method=\"\",route=\"unmatched\"");
-    else snprintf(buf, size, "method=\"%s\",route=\"%s\"", m->methods[i], m->patterns[i]);
+    if (i == m->nroutes)
+        snprintf(buf, size, "method=\"\",route=\"unmatched\"");
+    else
+        snprintf(buf, size, "method=\"%s\",route=\"%s\"", m->methods[i], m->patterns[i]);
 }
 
 int metrics_write(metrics *m, FILE *out)
@@ -128,12 +130,14 @@ int metrics_write(metrics *m, FILE *out)
         metrics_labels(m, i, labels, sizeof labels);
         for (size_t b = 0; b < METRICS_BUCKETS; b++) {
             cum += r->bucket[b];
-            rc |= fprintf(out, "pendulumd_http_request_duration_seconds_bucket{%s,le=\"%g\"} %llu\n",
-                          labels, metrics_bounds[b], cum) < 0;
+            rc |=
+                fprintf(out, "pendulumd_http_request_duration_seconds_bucket{%s,le=\"%g\"} %llu\n",
+                        labels, metrics_bounds[b], cum) < 0;
         }
-        rc |= fprintf(out, "pendulumd_http_request_duration_seconds_bucket{%s,le=\"+Inf\"} %llu\n"
-                           "pendulumd_http_request_duration_seconds_sum{%s} %.9g\n"
-                           "pendulumd_http_request_duration_seconds_count{%s} %llu\n",
+        rc |= fprintf(out,
+                      "pendulumd_http_request_duration_seconds_bucket{%s,le=\"+Inf\"} %llu\n"
+                      "pendulumd_http_request_duration_seconds_sum{%s} %.9g\n"
+                      "pendulumd_http_request_duration_seconds_count{%s} %llu\n",
                       labels, r->total, labels, r->sum, labels, r->total) < 0;
     }
     rc |= metrics_write_sample(out, "pendulumd_nonfinite_values_total", "counter",

@@ -30,7 +30,7 @@
 #include "http.h"
 #include "jobs.h"
 
-#define SERVE_DRAIN_S 30      /* longest wait for in-flight requests at shutdown */
+#define SERVE_DRAIN_S      30 /* longest wait for in-flight requests at shutdown */
 #define SERVE_CACHE_MODELS 32 /* loaded models kept for predictions */
 
 static const http_route serve_routes[] = {
@@ -104,30 +104,33 @@ void serve_spec_error(http_response *res, spec_status st, const spec_errors *err
 
 static void serve_usage(FILE *out)
 {
-    fputs("usage: pendulumd serve [OPTIONS]\n"
-          "  Runs the HTTP/JSON API daemon (RK45 on demand, PINN training jobs, predictions).\n"
-          "  Every option can also be set by the environment variable shown; the option wins.\n"
-          "  --listen HOST:PORT       address to listen on (PENDULUMD_LISTEN, 127.0.0.1:8080)\n"
-          "  --db PATH                SQLite database, created with its folder\n"
-          "                           (PENDULUMD_DB, ./var/pendulumd.db)\n"
-          "  --workers N              training worker threads (PENDULUMD_WORKERS, 1)\n"
-          "  --blas-threads N         OpenBLAS threads per training job (PENDULUMD_BLAS_THREADS, 1)\n"
-          "  --max-body BYTES         largest request body; K/M/G suffixes (PENDULUMD_MAX_BODY, 4M)\n"
-          "  --max-points N           most output times per simulation or prediction\n"
-          "                           (PENDULUMD_MAX_POINTS, 100000)\n"
-          "  --api-token-file PATH    require 'Authorization: Bearer <token>' on /v1 and /v2/models,\n"
-          "                           the token being the file's first line (PENDULUMD_API_TOKEN_FILE)\n"
-          "  --log-level LEVEL        debug, info, warn, error (PENDULUMD_LOG_LEVEL, info)\n"
-          "  --conn-timeout S         idle connection timeout (PENDULUMD_CONN_TIMEOUT, 30)\n"
-          "  --max-conns N            open connections in total (PENDULUMD_MAX_CONNS, 256)\n"
-          "  --max-conns-per-ip N     open connections per client address\n"
-          "                           (PENDULUMD_MAX_CONNS_PER_IP, 64)\n"
-          "  --checkpoint-interval S  seconds between training checkpoints, at most 30\n"
-          "                           (PENDULUMD_CHECKPOINT_INTERVAL, 30)\n"
-          "  --db-pool N              SQLite connections for request threads (PENDULUMD_DB_POOL, 8)\n"
-          "Signals: SIGTERM/SIGINT drain requests, checkpoint jobs and exit 0.\n"
-          "Exit status: 0 clean shutdown, 1 start-up failure, 2 usage error.\n",
-          out);
+    fputs(
+        "usage: pendulumd serve [OPTIONS]\n"
+        "  Runs the HTTP/JSON API daemon (RK45 on demand, PINN training jobs, predictions).\n"
+        "  Every option can also be set by the environment variable shown; the option wins.\n"
+        "  --listen HOST:PORT       address to listen on (PENDULUMD_LISTEN, 127.0.0.1:8080)\n"
+        "  --db PATH                SQLite database, created with its folder\n"
+        "                           (PENDULUMD_DB, ./var/pendulumd.db)\n"
+        "  --workers N              training worker threads (PENDULUMD_WORKERS, 1)\n"
+        "  --blas-threads N         OpenBLAS threads per training job (PENDULUMD_BLAS_THREADS, 1)\n"
+        "  --max-body BYTES         largest request body; K/M/G suffixes (PENDULUMD_MAX_BODY, 4M)\n"
+        "  --max-points N           most output times per simulation or prediction\n"
+        "                           (PENDULUMD_MAX_POINTS, 100000)\n"
+        "  --api-token-file PATH    require 'Authorization: Bearer <token>' on /v1 and "
+        "/v2/models,\n"
+        "                           the token being the file's first line "
+        "(PENDULUMD_API_TOKEN_FILE)\n"
+        "  --log-level LEVEL        debug, info, warn, error (PENDULUMD_LOG_LEVEL, info)\n"
+        "  --conn-timeout S         idle connection timeout (PENDULUMD_CONN_TIMEOUT, 30)\n"
+        "  --max-conns N            open connections in total (PENDULUMD_MAX_CONNS, 256)\n"
+        "  --max-conns-per-ip N     open connections per client address\n"
+        "                           (PENDULUMD_MAX_CONNS_PER_IP, 64)\n"
+        "  --checkpoint-interval S  seconds between training checkpoints, at most 30\n"
+        "                           (PENDULUMD_CHECKPOINT_INTERVAL, 30)\n"
+        "  --db-pool N              SQLite connections for request threads (PENDULUMD_DB_POOL, 8)\n"
+        "Signals: SIGTERM/SIGINT drain requests, checkpoint jobs and exit 0.\n"
+        "Exit status: 0 clean shutdown, 1 start-up failure, 2 usage error.\n",
+        out);
 }
 
 static void serve_defaults(serve_config *c)
@@ -173,18 +176,30 @@ static int serve_set(serve_config *c, const char *name, const char *val)
 {
     long long n = 0;
     int ok = 1;
-    if (!strcmp(name, "listen")) c->listen = val;
-    else if (!strcmp(name, "db")) c->db = val;
-    else if (!strcmp(name, "api-token-file")) c->token_file = *val ? val : NULL;
-    else if (!strcmp(name, "log-level")) ok = log_level_parse(val, &c->level) == 0;
-    else if (!strcmp(name, "workers")) ok = !serve_parse_count(val, 0, 64, 0, &n), c->workers = (int)n;
-    else if (!strcmp(name, "blas-threads")) ok = !serve_parse_count(val, 1, 256, 0, &n), c->blas_threads = (int)n;
-    else if (!strcmp(name, "max-body")) ok = !serve_parse_count(val, 1024, 1LL << 32, 1, &n), c->max_body = (size_t)n;
-    else if (!strcmp(name, "max-points")) ok = !serve_parse_count(val, 1, 100000000, 0, &n), c->max_points = (size_t)n;
-    else if (!strcmp(name, "conn-timeout")) ok = !serve_parse_count(val, 1, 3600, 0, &n), c->timeout_s = (unsigned)n;
-    else if (!strcmp(name, "max-conns")) ok = !serve_parse_count(val, 1, 100000, 0, &n), c->max_conns = (unsigned)n;
-    else if (!strcmp(name, "max-conns-per-ip")) ok = !serve_parse_count(val, 1, 100000, 0, &n), c->max_conns_per_ip = (unsigned)n;
-    else if (!strcmp(name, "db-pool")) ok = !serve_parse_count(val, 1, 256, 0, &n), c->pool = (int)n;
+    if (!strcmp(name, "listen"))
+        c->listen = val;
+    else if (!strcmp(name, "db"))
+        c->db = val;
+    else if (!strcmp(name, "api-token-file"))
+        c->token_file = *val ? val : NULL;
+    else if (!strcmp(name, "log-level"))
+        ok = log_level_parse(val, &c->level) == 0;
+    else if (!strcmp(name, "workers"))
+        ok = !serve_parse_count(val, 0, 64, 0, &n), c->workers = (int)n;
+    else if (!strcmp(name, "blas-threads"))
+        ok = !serve_parse_count(val, 1, 256, 0, &n), c->blas_threads = (int)n;
+    else if (!strcmp(name, "max-body"))
+        ok = !serve_parse_count(val, 1024, 1LL << 32, 1, &n), c->max_body = (size_t)n;
+    else if (!strcmp(name, "max-points"))
+        ok = !serve_parse_count(val, 1, 100000000, 0, &n), c->max_points = (size_t)n;
+    else if (!strcmp(name, "conn-timeout"))
+        ok = !serve_parse_count(val, 1, 3600, 0, &n), c->timeout_s = (unsigned)n;
+    else if (!strcmp(name, "max-conns"))
+        ok = !serve_parse_count(val, 1, 100000, 0, &n), c->max_conns = (unsigned)n;
+    else if (!strcmp(name, "max-conns-per-ip"))
+        ok = !serve_parse_count(val, 1, 100000, 0, &n), c->max_conns_per_ip = (unsigned)n;
+    else if (!strcmp(name, "db-pool"))
+        ok = !serve_parse_count(val, 1, 256, 0, &n), c->pool = (int)n;
     else if (!strcmp(name, "checkpoint-interval")) {
         char *end;
         double d = strtod(val, &end);
@@ -194,14 +209,16 @@ static int serve_set(serve_config *c, const char *name, const char *val)
         fprintf(stderr, "pendulumd serve: unknown option '--%s'\n", name);
         return -1;
     }
-    if (!ok) fprintf(stderr, "pendulumd serve: invalid value '%s' for --%s (see --help)\n", val, name);
+    if (!ok)
+        fprintf(stderr, "pendulumd serve: invalid value '%s' for --%s (see --help)\n", val, name);
     return ok ? 0 : -1;
 }
 
 static const char *const serve_env_names[] = {
-    "listen", "db", "workers", "blas-threads", "max-body", "max-points", "api-token-file",
-    "log-level", "conn-timeout", "max-conns", "max-conns-per-ip", "checkpoint-interval",
-    "db-pool", NULL};
+    "listen",       "db",         "workers",          "blas-threads",
+    "max-body",     "max-points", "api-token-file",   "log-level",
+    "conn-timeout", "max-conns",  "max-conns-per-ip", "checkpoint-interval",
+    "db-pool",      NULL};
 
 /* PENDULUMD_<NAME with - as _, upper case> for each setting that has one. */
 static int serve_from_env(serve_config *c)
@@ -228,7 +245,7 @@ static int serve_parse_args(int argc, char **argv, serve_config *c)
             serve_usage(stdout);
             exit(0);
         }
-        if (strncmp(a, "--", 2)) {
+        if (strncmp(a, "--", 2) != 0) {
             fprintf(stderr, "pendulumd serve: unexpected argument '%s'\n", a);
             return -1;
         }
@@ -275,7 +292,8 @@ static char *serve_read_token(const serve_app *app, const char *path)
     while (n && (s[n - 1] == '\n' || s[n - 1] == '\r' || s[n - 1] == ' ' || s[n - 1] == '\t'))
         s[--n] = '\0';
     if (n < 16) {
-        fprintf(stderr, "pendulumd serve: the token in %s must have at least 16 characters\n", path);
+        fprintf(stderr, "pendulumd serve: the token in %s must have at least 16 characters\n",
+                path);
         return NULL;
     }
     return strdup(s);
@@ -357,27 +375,36 @@ static int serve_run(serve_app *app, const char *token)
     ** instead of queueing behind OpenBLAS's shared workers. */
     openblas_set_num_threads(app->cfg.blas_threads);
     if (!(app->cache = cache_new(SERVE_CACHE_MODELS))) goto out;
-    jobs_config jc = {.db = app->cfg.db, .workers = app->cfg.workers,
-                      .blas_threads = app->cfg.blas_threads, .checkpoint_s = app->cfg.checkpoint_s,
-                      .limits = app->limits, .log = &app->log};
+    jobs_config jc = {.db = app->cfg.db,
+                      .workers = app->cfg.workers,
+                      .blas_threads = app->cfg.blas_threads,
+                      .checkpoint_s = app->cfg.checkpoint_s,
+                      .limits = app->limits,
+                      .log = &app->log};
     if (!(app->jobs = jobs_start(&jc, err, sizeof err))) {
         fprintf(stderr, "pendulumd serve: %s\n", err);
         goto out;
     }
-    http_config hc = {.listen = app->cfg.listen, .max_body = app->cfg.max_body,
-                      .timeout_s = app->cfg.timeout_s, .max_conns = app->cfg.max_conns,
-                      .max_conns_per_ip = app->cfg.max_conns_per_ip, .token = token,
-                      .routes = serve_routes, .nroutes = SERVE_NROUTES, .app = app,
-                      .log = &app->log, .metrics = app->metrics};
+    http_config hc = {.listen = app->cfg.listen,
+                      .max_body = app->cfg.max_body,
+                      .timeout_s = app->cfg.timeout_s,
+                      .max_conns = app->cfg.max_conns,
+                      .max_conns_per_ip = app->cfg.max_conns_per_ip,
+                      .token = token,
+                      .routes = serve_routes,
+                      .nroutes = SERVE_NROUTES,
+                      .app = app,
+                      .log = &app->log,
+                      .metrics = app->metrics};
     if (!(http = http_start(&hc, err, sizeof err))) {
         fprintf(stderr, "pendulumd serve: %s\n", err);
         log_event(&app->log, LOG_ERROR, "listen_failed", "listen=%s", app->cfg.listen);
         goto out;
     }
     log_event(&app->log, LOG_INFO, "listening",
-              "listen=%s pid=%ld workers=%d blas_threads=%d auth=%s max_body=%zu",
-              app->cfg.listen, (long)getpid(), app->cfg.workers, app->cfg.blas_threads,
-              token ? "bearer" : "none", app->cfg.max_body);
+              "listen=%s pid=%ld workers=%d blas_threads=%d auth=%s max_body=%zu", app->cfg.listen,
+              (long)getpid(), app->cfg.workers, app->cfg.blas_threads, token ? "bearer" : "none",
+              app->cfg.max_body);
     int sig = serve_wait_signal(&set);
     log_event(&app->log, LOG_INFO, "shutdown", "signal=%s", sig == SIGTERM ? "TERM" : "INT");
     serve_drain(app, http);

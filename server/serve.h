@@ -23,19 +23,19 @@ struct jobs;
 struct cache;
 
 typedef struct serve_config {
-    const char *listen;         /* --listen, PENDULUMD_LISTEN */
-    const char *db;             /* --db, PENDULUMD_DB */
-    int workers;                /* --workers: training threads */
-    int blas_threads;           /* --blas-threads: OpenBLAS threads per training job */
-    size_t max_body;            /* --max-body: bytes */
-    size_t max_points;          /* --max-points */
-    const char *token_file;     /* --api-token-file */
-    log_level level;            /* --log-level */
-    unsigned timeout_s;         /* --conn-timeout */
-    unsigned max_conns;         /* --max-conns */
-    unsigned max_conns_per_ip;  /* --max-conns-per-ip */
-    double checkpoint_s;        /* --checkpoint-interval */
-    int pool;                   /* --db-pool: SQLite connections for requests */
+    const char *listen;        /* --listen, PENDULUMD_LISTEN */
+    const char *db;            /* --db, PENDULUMD_DB */
+    int workers;               /* --workers: training threads */
+    int blas_threads;          /* --blas-threads: OpenBLAS threads per training job */
+    size_t max_body;           /* --max-body: bytes */
+    size_t max_points;         /* --max-points */
+    const char *token_file;    /* --api-token-file */
+    log_level level;           /* --log-level */
+    unsigned timeout_s;        /* --conn-timeout */
+    unsigned max_conns;        /* --max-conns */
+    unsigned max_conns_per_ip; /* --max-conns-per-ip */
+    double checkpoint_s;       /* --checkpoint-interval */
+    int pool;                  /* --db-pool: SQLite connections for requests */
 } serve_config;
 
 typedef struct serve_app {
@@ -46,7 +46,7 @@ typedef struct serve_app {
     metrics *metrics;
     struct jobs *jobs;
     struct cache *cache;
-    atomic_int draining;        /* set at shutdown: /readyz answers 503 */
+    atomic_int draining; /* set at shutdown: /readyz answers 503 */
 } serve_app;
 
 /* Answer a failed store call: 404 (what names the resource), 409, 503

@@ -804,7 +804,7 @@ spec_status spec_parse_sim_view(const char *format, const char *fields, const ch
     int csv = 0, summary = 0, bad = 0;
     if (format) {
         if (!strcmp(format, "csv")) csv = 1;
-        else if (strcmp(format, "json")) {
+        else if (strcmp(format, "json") != 0) {
             spec_errors_add(err, "format", "format must be \"json\" or \"csv\", got '%.40s'", format);
             bad = 1;
         }
@@ -813,7 +813,7 @@ spec_status spec_parse_sim_view(const char *format, const char *fields, const ch
     }
     if (fields) {
         if (!strcmp(fields, "summary")) summary = 1;
-        else if (strcmp(fields, "all")) {
+        else if (strcmp(fields, "all") != 0) {
             spec_errors_add(err, "fields", "fields must be \"all\" or \"summary\", got '%.40s'",
                             fields);
             bad = 1;
@@ -832,7 +832,7 @@ spec_status spec_parse_flag(const char *name, const char *value, int *out, spec_
     *out = 0;
     if (!value) return SPEC_OK;
     if (!strcmp(value, "true") || !strcmp(value, "1")) *out = 1;
-    else if (strcmp(value, "false") && strcmp(value, "0")) {
+    else if (strcmp(value, "false") != 0 && strcmp(value, "0") != 0) {
         spec_errors_add(err, name, "%s must be true or false, got '%.40s'", name, value);
         return SPEC_INVALID;
     }
@@ -901,7 +901,7 @@ static int spec_oip_input(const json_t *in, const spec_limits *lim, double **t, 
     const char *dt = json_string_value(json_object_get(in, "datatype"));
     double d0 = 0, d1 = 1;
     if (spec_known_keys(in, "inputs[0]", keys, err)) return -1;
-    if (!dt || strcmp(dt, "FP64")) {
+    if (!dt || strcmp(dt, "FP64") != 0) {
         spec_errors_add(err, "inputs[0].datatype", "inputs[0].datatype must be \"FP64\"");
         return -1;
     }
@@ -968,14 +968,14 @@ spec_status spec_parse_oip_infer(const json_t *root, const spec_limits *lim, dou
         }
         json_array_foreach(outputs, k, o) {
             const char *nm = json_string_value(json_object_get(o, "name"));
-            if (!nm || strcmp(nm, "state")) {
+            if (!nm || strcmp(nm, "state") != 0) {
                 spec_errors_add(err, "outputs", "the only output is \"state\"");
                 return SPEC_INVALID;
             }
         }
     }
     const char *name = json_string_value(json_object_get(json_array_get(inputs, 0), "name"));
-    if (!json_is_array(inputs) || json_array_size(inputs) != 1 || !name || strcmp(name, "t")) {
+    if (!json_is_array(inputs) || json_array_size(inputs) != 1 || !name || strcmp(name, "t") != 0) {
         spec_errors_add(err, "inputs", "inputs must hold exactly one tensor named \"t\"");
         return SPEC_INVALID;
     }

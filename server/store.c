@@ -73,13 +73,15 @@ enum {
     ST__N
 };
 
-#define SIM_COLS "seq, id, created_at, coalesce(request_id, ''), spec, status, n_points, stats, " \
-                 "energy, seconds"
+#define SIM_COLS                                                                                   \
+    "seq, id, created_at, coalesce(request_id, ''), spec, status, n_points, stats, "               \
+    "energy, seconds"
 
-#define MODEL_COLS "m.seq, m.id, coalesce(m.name, ''), m.created_at, m.updated_at," \
-    " coalesce(m.request_id, ''), coalesce(m.simulation_id, ''), m.status, m.spec," \
-    " m.normalisation, m.metrics, m.timings, m.error, coalesce(j.id, ''), coalesce(j.state, '')," \
-    " j.progress, j.losses, coalesce(j.cancel, 0), coalesce(j.attempts, 0)," \
+#define MODEL_COLS                                                                                 \
+    "m.seq, m.id, coalesce(m.name, ''), m.created_at, m.updated_at,"                               \
+    " coalesce(m.request_id, ''), coalesce(m.simulation_id, ''), m.status, m.spec,"                \
+    " m.normalisation, m.metrics, m.timings, m.error, coalesce(j.id, ''), coalesce(j.state, ''),"  \
+    " j.progress, j.losses, coalesce(j.cancel, 0), coalesce(j.attempts, 0),"                       \
     " coalesce(j.started_at, ''), coalesce(j.finished_at, ''), coalesce(j.checkpoint_epoch, -1)"
 
 static const char *const store_sql[ST__N] = {
@@ -110,7 +112,8 @@ static const char *const store_sql[ST__N] = {
     [ST_MODEL_IMPORT] = "INSERT INTO models (id, name, created_at, updated_at, request_id, spec,"
                         " status, normalisation, weights) VALUES (?1, nullif(?2, ''), ?3, ?3,"
                         " nullif(?4, ''), ?5, 'succeeded', ?6, ?7)",
-    [ST_JOB_INSERT] = "INSERT INTO jobs (id, model_id, state, created_at) VALUES (?1, ?2, 'queued', ?3)",
+    [ST_JOB_INSERT] =
+        "INSERT INTO jobs (id, model_id, state, created_at) VALUES (?1, ?2, 'queued', ?3)",
     [ST_MODEL_BY_REQUEST] = "SELECT id FROM models WHERE request_id = ?1",
     [ST_MODEL_GET] = "SELECT " MODEL_COLS " FROM models m LEFT JOIN jobs j ON j.model_id = m.id"
                      " WHERE m.id = ?1 OR m.name = ?1 ORDER BY m.id = ?1 DESC LIMIT 1",
@@ -128,9 +131,10 @@ static const char *const store_sql[ST__N] = {
     [ST_MODEL_SET_STATUS] = "UPDATE models SET status = ?2, updated_at = ?3 WHERE id = ?1",
     [ST_JOB_REQUEUE_ALL] = "UPDATE jobs SET state = 'queued' WHERE state = 'running'",
     [ST_MODEL_REQUEUE_ALL] = "UPDATE models SET status = 'queued' WHERE status = 'running'",
-    [ST_JOB_NEXT] = "SELECT j.id, j.model_id, m.spec, j.checkpoint, coalesce(j.checkpoint_epoch, -1),"
-                    " j.attempts FROM jobs j JOIN models m ON m.id = j.model_id"
-                    " WHERE j.state = 'queued' ORDER BY j.seq LIMIT 1",
+    [ST_JOB_NEXT] =
+        "SELECT j.id, j.model_id, m.spec, j.checkpoint, coalesce(j.checkpoint_epoch, -1),"
+        " j.attempts FROM jobs j JOIN models m ON m.id = j.model_id"
+        " WHERE j.state = 'queued' ORDER BY j.seq LIMIT 1",
     [ST_JOB_START] = "UPDATE jobs SET state = 'running', attempts = attempts + 1,"
                      " started_at = coalesce(started_at, ?2) WHERE id = ?1",
     [ST_MODEL_STATUS_BY_JOB] = "UPDATE models SET status = ?2, updated_at = ?3"
@@ -146,8 +150,9 @@ static const char *const store_sql[ST__N] = {
                         " WHERE id = (SELECT model_id FROM jobs WHERE id = ?1)",
     [ST_JOB_CANCEL_REQ] = "SELECT cancel FROM jobs WHERE id = ?1",
     [ST_JOB_COUNTS] = "SELECT state, count(*) FROM jobs GROUP BY state",
-    [ST_HISTORY_ADD] = "INSERT OR REPLACE INTO history (model_id, win, phase, epoch, loss, loss_data,"
-                       " loss_physics, loss_ic, lr) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
+    [ST_HISTORY_ADD] =
+        "INSERT OR REPLACE INTO history (model_id, win, phase, epoch, loss, loss_data,"
+        " loss_physics, loss_ic, lr) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
     [ST_HISTORY_GET] = "SELECT win, phase, epoch, loss, loss_data, loss_physics, loss_ic, lr"
                        " FROM history WHERE model_id = ?1 ORDER BY win, phase, epoch",
 };
@@ -203,13 +208,15 @@ store *store_open(const char *path, char *err, size_t errsize)
         free(s);
         return NULL;
     }
-    int rc = sqlite3_open_v2(path, &s->db,
-                             SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, NULL);
+    int rc = sqlite3_open_v2(
+        path, &s->db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, NULL);
     if (rc == SQLITE_OK) {
         sqlite3_busy_timeout(s->db, STORE_BUSY_MS);
         sqlite3_extended_result_codes(s->db, 1);
-        rc = sqlite3_exec(s->db, "PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL;"
-                          " PRAGMA foreign_keys = ON;", NULL, NULL, NULL);
+        rc = sqlite3_exec(s->db,
+                          "PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL;"
+                          " PRAGMA foreign_keys = ON;",
+                          NULL, NULL, NULL);
     }
     if (rc != SQLITE_OK) {
         snprintf(err, errsize, "cannot open %s: %s", path,
@@ -233,8 +240,8 @@ void store_close(store *s)
 static sqlite3_stmt *store_stmt(store *s, int k)
 {
     if (!s->st[k]) {
-        int rc = sqlite3_prepare_v3(s->db, store_sql[k], -1, SQLITE_PREPARE_PERSISTENT, &s->st[k],
-                                    NULL);
+        int rc =
+            sqlite3_prepare_v3(s->db, store_sql[k], -1, SQLITE_PREPARE_PERSISTENT, &s->st[k], NULL);
         if (rc != SQLITE_OK) {
             snprintf(s->err, sizeof s->err, "prepare: %s", sqlite3_errmsg(s->db));
             return NULL;
@@ -314,9 +321,11 @@ int store_migrate(store *s, int *from, int *to, char *err, size_t errsize)
     if (from) *from = v;
     if (to) *to = v;
     if (v > latest) {
-        snprintf(err, errsize, "the database has schema version %d but this binary knows only "
+        snprintf(err, errsize,
+                 "the database has schema version %d but this binary knows only "
                  "versions up to %d: it was written by a newer pendulumd; upgrade the binary "
-                 "or restore a backup", v, latest);
+                 "or restore a backup",
+                 v, latest);
         store_end(s, STORE_ERROR);
         return -1;
     }
@@ -353,8 +362,10 @@ void store_new_id(const char *prefix, char *id)
     size_t got = 0;
     while (got < sizeof r) {
         ssize_t n = getrandom(r + got, sizeof r - got, 0);
-        if (n > 0) got += (size_t)n;
-        else if (errno != EINTR) break;
+        if (n > 0)
+            got += (size_t)n;
+        else if (errno != EINTR)
+            break;
     }
     if (got < sizeof r) { /* no entropy source: time and address still make it unique enough */
         struct timeval tv;
@@ -434,8 +445,8 @@ struct store_pool {
 store_pool *store_pool_open(const char *path, int n, char *err, size_t errsize)
 {
     store_pool *p = calloc(1, sizeof *p);
-    if (!p || !(p->all = calloc((size_t)n, sizeof *p->all)) ||
-        !(p->free_list = calloc((size_t)n, sizeof *p->free_list))) {
+    if (!p || !(p->all = calloc((size_t)n, sizeof(store *))) ||
+        !(p->free_list = calloc((size_t)n, sizeof(store *)))) {
         snprintf(err, errsize, "out of memory");
         if (p) free(p->all);
         free(p);
@@ -522,7 +533,7 @@ store_rc store_sim_insert(store *s, store_sim *r)
     sqlite3_clear_bindings(st); /* release the BLOB copies now */
     if (res == STORE_CONFLICT && r->request_id[0])
         return store_sim_by_request(s, r->request_id, r->id) == STORE_OK ? STORE_CONFLICT
-                                                                           : STORE_ERROR;
+                                                                         : STORE_ERROR;
     if (res == STORE_OK) r->seq = sqlite3_last_insert_rowid(s->db);
     return res;
 }
@@ -533,7 +544,9 @@ store_rc store_sim_by_request(store *s, const char *request_id, char *id)
     if (!st) return STORE_ERROR;
     sqlite3_bind_text(st, 1, request_id, -1, SQLITE_STATIC);
     int rc = sqlite3_step(st);
-    store_rc r = rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : store_fail(s, rc);
+    store_rc r = rc == SQLITE_ROW    ? STORE_OK
+                 : rc == SQLITE_DONE ? STORE_NOT_FOUND
+                                     : store_fail(s, rc);
     if (r == STORE_OK) store_copy_text(st, 0, id, STORE_ID_MAX);
     sqlite3_reset(st);
     return r;
@@ -574,7 +587,9 @@ store_rc store_sim_get(store *s, const char *id, int with_arrays, store_sim *out
     if (!st) return STORE_ERROR;
     sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
     int rc = sqlite3_step(st);
-    store_rc r = rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : store_fail(s, rc);
+    store_rc r = rc == SQLITE_ROW    ? STORE_OK
+                 : rc == SQLITE_DONE ? STORE_NOT_FOUND
+                                     : store_fail(s, rc);
     if (r == STORE_OK && (store_sim_row(st, out) || (with_arrays && store_sim_arrays(st, out)))) {
         snprintf(s->err, sizeof s->err, "simulation %s: corrupt row or out of memory", id);
         store_sim_free(out);
@@ -584,8 +599,7 @@ store_rc store_sim_get(store *s, const char *id, int with_arrays, store_sim *out
     return r;
 }
 
-store_rc store_sim_list(store *s, int64_t before, int limit, store_sim *out, int *count,
-                        int *more)
+store_rc store_sim_list(store *s, int64_t before, int limit, store_sim *out, int *count, int *more)
 {
     sqlite3_stmt *st = store_stmt(s, before > 0 ? ST_SIM_LIST_BEFORE : ST_SIM_LIST);
     int rc, n = 0;
@@ -670,7 +684,8 @@ store_rc store_sim_models(store *s, const char *sim_id, char (*ids)[STORE_ID_MAX
     if (!st) return STORE_ERROR;
     sqlite3_bind_text(st, 1, sim_id, -1, SQLITE_STATIC);
     sqlite3_bind_int(st, 2, max);
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW && n < max) store_copy_text(st, 0, ids[n++], STORE_ID_MAX);
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW && n < max)
+        store_copy_text(st, 0, ids[n++], STORE_ID_MAX);
     store_rc r = (rc == SQLITE_ROW || rc == SQLITE_DONE) ? STORE_OK : store_fail(s, rc);
     sqlite3_reset(st);
     *count = n;
@@ -747,7 +762,9 @@ static store_rc store_model_by_request(store *s, const char *request_id, char *i
     if (!st) return STORE_ERROR;
     sqlite3_bind_text(st, 1, request_id, -1, SQLITE_STATIC);
     int rc = sqlite3_step(st);
-    store_rc r = rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : store_fail(s, rc);
+    store_rc r = rc == SQLITE_ROW    ? STORE_OK
+                 : rc == SQLITE_DONE ? STORE_NOT_FOUND
+                                     : store_fail(s, rc);
     if (r == STORE_OK) store_copy_text(st, 0, id, STORE_ID_MAX);
     sqlite3_reset(st);
     return r;
@@ -830,7 +847,9 @@ store_rc store_model_get(store *s, const char *id_or_name, int with_weights, sto
     if (!st) return STORE_ERROR;
     sqlite3_bind_text(st, 1, id_or_name, -1, SQLITE_STATIC);
     int rc = sqlite3_step(st);
-    store_rc r = rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : store_fail(s, rc);
+    store_rc r = rc == SQLITE_ROW    ? STORE_OK
+                 : rc == SQLITE_DONE ? STORE_NOT_FOUND
+                                     : store_fail(s, rc);
     if (r == STORE_OK && store_model_row(st, out, with_weights)) {
         store_model_free(out);
         snprintf(s->err, sizeof s->err, "out of memory reading model %s", id_or_name);
@@ -840,8 +859,8 @@ store_rc store_model_get(store *s, const char *id_or_name, int with_weights, sto
     return r;
 }
 
-store_rc store_model_list(store *s, const char *status, int64_t before, int limit,
-                          store_model *out, int *count, int *more)
+store_rc store_model_list(store *s, const char *status, int64_t before, int limit, store_model *out,
+                          int *count, int *more)
 {
     sqlite3_stmt *st = store_stmt(s, ST_MODEL_LIST);
     int rc, n = 0;
@@ -979,8 +998,7 @@ store_rc store_job_claim(store *s, store_job *out)
     return r;
 }
 
-store_rc store_job_progress(store *s, const char *job_id, const char *progress,
-                            const char *losses)
+store_rc store_job_progress(store *s, const char *job_id, const char *progress, const char *losses)
 {
     sqlite3_stmt *st = store_stmt(s, ST_JOB_PROGRESS);
     if (!st) return STORE_ERROR;
@@ -990,8 +1008,8 @@ store_rc store_job_progress(store *s, const char *job_id, const char *progress,
     return store_exec(s, st);
 }
 
-store_rc store_job_checkpoint(store *s, const char *job_id, const unsigned char *buf,
-                              size_t len, long long epoch)
+store_rc store_job_checkpoint(store *s, const char *job_id, const unsigned char *buf, size_t len,
+                              long long epoch)
 {
     char now[STORE_TIME_MAX];
     sqlite3_stmt *st = store_stmt(s, ST_JOB_CHECKPOINT);
@@ -1033,7 +1051,8 @@ store_rc store_job_finish(store *s, const char *job_id, const char *state, const
         sqlite3_bind_text(st, 2, state, -1, SQLITE_STATIC);
         sqlite3_bind_text(st, 3, error, -1, SQLITE_STATIC);
         sqlite3_bind_text(st, 4, now, -1, SQLITE_STATIC);
-        if (weights) sqlite3_bind_blob64(st, 5, weights, (sqlite3_uint64)weights_len, SQLITE_STATIC);
+        if (weights)
+            sqlite3_bind_blob64(st, 5, weights, (sqlite3_uint64)weights_len, SQLITE_STATIC);
         sqlite3_bind_text(st, 6, normalisation, -1, SQLITE_STATIC);
         sqlite3_bind_text(st, 7, figures, -1, SQLITE_STATIC);
         sqlite3_bind_text(st, 8, timings, -1, SQLITE_STATIC);
@@ -1050,7 +1069,9 @@ store_rc store_job_cancel_requested(store *s, const char *job_id, int *cancel)
     if (!st) return STORE_ERROR;
     sqlite3_bind_text(st, 1, job_id, -1, SQLITE_STATIC);
     int rc = sqlite3_step(st);
-    store_rc r = rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : store_fail(s, rc);
+    store_rc r = rc == SQLITE_ROW    ? STORE_OK
+                 : rc == SQLITE_DONE ? STORE_NOT_FOUND
+                                     : store_fail(s, rc);
     *cancel = r == STORE_OK ? sqlite3_column_int(st, 0) : 0;
     sqlite3_reset(st);
     return r;
@@ -1076,13 +1097,16 @@ store_rc store_job_counts(store *s, const char *const *names, long long *counts,
 
 static void store_bind_real_or_null(sqlite3_stmt *st, int idx, double v)
 {
-    if (v == v && v - v == 0.0) sqlite3_bind_double(st, idx, v); /* finite */
-    else sqlite3_bind_null(st, idx);
+    if (v == v && v - v == 0.0)
+        sqlite3_bind_double(st, idx, v); /* finite */
+    else
+        sqlite3_bind_null(st, idx);
 }
 
 static double store_real_or_nan(sqlite3_stmt *st, int col)
 {
-    return sqlite3_column_type(st, col) == SQLITE_NULL ? (double)NAN : sqlite3_column_double(st, col);
+    return sqlite3_column_type(st, col) == SQLITE_NULL ? (double)NAN
+                                                       : sqlite3_column_double(st, col);
 }
 
 store_rc store_history_add(store *s, const char *model_id, const store_history_row *rows, int n)

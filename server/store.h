@@ -26,8 +26,8 @@
 
 #include "spec.h"
 
-#define STORE_ID_MAX 160  /* ids are "sim_" + 20 hex digits; room for any path segment */
-#define STORE_TIME_MAX 32 /* "2024-01-31T12:34:56.789Z" */
+#define STORE_ID_MAX   160 /* ids are "sim_" + 20 hex digits; room for any path segment */
+#define STORE_TIME_MAX 32  /* "2024-01-31T12:34:56.789Z" */
 
 typedef enum {
     STORE_OK = 0,
@@ -81,13 +81,13 @@ typedef struct store_sim {
     char id[STORE_ID_MAX];
     char created_at[STORE_TIME_MAX];
     char request_id[SPEC_REQUEST_ID_MAX + 1]; /* "" when none */
-    char *spec_json;        /* owned: the spec with defaults filled in */
-    char *stats_json;       /* owned */
-    int status;             /* ode_status */
-    size_t n;               /* points */
-    double energy[3];       /* initial, final, max_rel_drift */
+    char *spec_json;                          /* owned: the spec with defaults filled in */
+    char *stats_json;                         /* owned */
+    int status;                               /* ode_status */
+    size_t n;                                 /* points */
+    double energy[3];                         /* initial, final, max_rel_drift */
     double seconds;
-    double *t, *y, *e;      /* owned; NULL in summaries. y holds 4 columns of n */
+    double *t, *y, *e; /* owned; NULL in summaries. y holds 4 columns of n */
 } store_sim;
 
 void store_sim_free(store_sim *r); /* frees the owned members, not r */
@@ -106,8 +106,7 @@ store_rc store_sim_get(store *s, const char *id, int with_arrays, store_sim *out
 /* Up to limit summaries with seq < before (0: from the newest), newest
 ** first, into out[limit]. *count receives how many; *more whether older
 ** ones exist. Free each with store_sim_free. */
-store_rc store_sim_list(store *s, int64_t before, int limit, store_sim *out, int *count,
-                        int *more);
+store_rc store_sim_list(store *s, int64_t before, int limit, store_sim *out, int *count, int *more);
 
 /* Delete a simulation. Models trained on it block the delete
 ** (STORE_CONFLICT) unless cascade, which deletes them (their jobs and
@@ -123,29 +122,29 @@ store_rc store_count(store *s, const char *table, int64_t *n);
 
 /* ---- models and their training jobs ---- */
 
-#define STORE_NAME_MAX 129 /* model names: up to 128 characters */
+#define STORE_NAME_MAX  129 /* model names: up to 128 characters */
 #define STORE_STATE_MAX 16
 
 /* A model row with its job (when it has one: imported models have none). */
 typedef struct store_model {
     int64_t seq;
     char id[STORE_ID_MAX];
-    char name[STORE_NAME_MAX];              /* "" when none */
+    char name[STORE_NAME_MAX]; /* "" when none */
     char created_at[STORE_TIME_MAX], updated_at[STORE_TIME_MAX];
     char request_id[SPEC_REQUEST_ID_MAX + 1];
-    char simulation_id[STORE_ID_MAX];       /* "" when trained on an inline simulation */
-    char status[STORE_STATE_MAX];           /* queued running succeeded failed cancelled */
-    char *spec_json;                        /* owned: the training spec */
+    char simulation_id[STORE_ID_MAX];                /* "" when trained on an inline simulation */
+    char status[STORE_STATE_MAX];                    /* queued running succeeded failed cancelled */
+    char *spec_json;                                 /* owned: the training spec */
     char *normalisation, *metrics, *timings, *error; /* owned JSON / text, NULL when unset */
-    unsigned char *weights;                 /* owned model file, only when asked for */
+    unsigned char *weights;                          /* owned model file, only when asked for */
     size_t weights_len;
     /* the job */
-    char job_id[STORE_ID_MAX];              /* "" when none */
+    char job_id[STORE_ID_MAX]; /* "" when none */
     char job_state[STORE_STATE_MAX];
-    char *progress, *losses;                /* owned JSON, NULL when unset */
+    char *progress, *losses; /* owned JSON, NULL when unset */
     int cancel, attempts;
     char started_at[STORE_TIME_MAX], finished_at[STORE_TIME_MAX];
-    long long checkpoint_epoch;             /* -1 when no checkpoint */
+    long long checkpoint_epoch; /* -1 when no checkpoint */
 } store_model;
 
 void store_model_free(store_model *m);
@@ -163,8 +162,8 @@ store_rc store_model_import(store *s, store_model *m, int *replay);
 store_rc store_model_get(store *s, const char *id_or_name, int with_weights, store_model *out);
 
 /* Newest first, optionally only one status (NULL: all); see store_sim_list. */
-store_rc store_model_list(store *s, const char *status, int64_t before, int limit,
-                          store_model *out, int *count, int *more);
+store_rc store_model_list(store *s, const char *status, int64_t before, int limit, store_model *out,
+                          int *count, int *more);
 
 /* Delete a model (its job and history go with it). */
 store_rc store_model_delete(store *s, const char *id);
@@ -180,8 +179,8 @@ store_rc store_job_requeue_running(store *s, int *n);
 /* A job taken by a worker. */
 typedef struct store_job {
     char id[STORE_ID_MAX], model_id[STORE_ID_MAX];
-    char *spec_json;            /* owned */
-    unsigned char *checkpoint;  /* owned, NULL when starting fresh */
+    char *spec_json;           /* owned */
+    unsigned char *checkpoint; /* owned, NULL when starting fresh */
     size_t checkpoint_len;
     long long checkpoint_epoch;
     int attempts;
@@ -194,12 +193,11 @@ void store_job_free(store_job *j);
 store_rc store_job_claim(store *s, store_job *out);
 
 /* Latest progress and loss terms (JSON) of a running job. */
-store_rc store_job_progress(store *s, const char *job_id, const char *progress,
-                            const char *losses);
+store_rc store_job_progress(store *s, const char *job_id, const char *progress, const char *losses);
 
 /* Save a checkpoint (the whole training state) and the epoch it is at. */
-store_rc store_job_checkpoint(store *s, const char *job_id, const unsigned char *buf,
-                              size_t len, long long epoch);
+store_rc store_job_checkpoint(store *s, const char *job_id, const unsigned char *buf, size_t len,
+                              long long epoch);
 
 /* Put a running job back in the queue (shutdown; its checkpoint stays). */
 store_rc store_job_requeue(store *s, const char *job_id);
