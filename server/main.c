@@ -4,6 +4,7 @@
 **   pendulumd simulate   one RK simulation, spec in, result out (cli.c)
 **   pendulumd train      fit a PINN to a simulation, write a model file (cli.c)
 **   pendulumd predict    evaluate a model file (cli.c)
+**   pendulumd serve      the daemon (serve.c)
 **
 ** main owns the process-wide state: the stop flag that SIGINT/SIGTERM set.
 */
@@ -41,6 +42,7 @@ static void main_usage(FILE *out)
           "  simulate   run one RK simulation of the dual-spring pendulum (JSON/CSV out)\n"
           "  train      train a PINN on a simulation and write a model file\n"
           "  predict    evaluate a model file at given times\n"
+          "  serve      run the daemon: HTTP/JSON API, SQLite store, training workers\n"
           "Run 'pendulumd COMMAND --help' for a command's options.\n",
           out);
 }

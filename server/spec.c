@@ -652,7 +652,13 @@ spec_status spec_parse_training(const json_t *root, const spec_limits *lim,
     } else {
         bad = -1;
     }
-    bad |= spec_parse_string(root, "name", SPEC_NAME_MAX, out->name, err);
+    const json_t *name_v = json_object_get(root, "name");
+    if (name_v && !json_is_string(name_v)) {
+        spec_errors_add(err, "name", "name must be a string");
+        bad = -1;
+    } else if (name_v && spec_parse_model_name(json_string_value(name_v), out->name, err)) {
+        bad = -1;
+    }
     bad |= spec_parse_request_id(root, out->request_id, err);
     if (bad) return SPEC_INVALID;
     const char *name = pinn_config_validate(&out->config, &why);

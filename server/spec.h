@@ -63,7 +63,7 @@ spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, si
 
 /* ---- training specs ---- */
 
-#define SPEC_NAME_MAX 128
+#define SPEC_NAME_MAX 64 /* model names: see spec_parse_model_name */
 #define SPEC_ID_MAX 64
 
 /* The body of `pendulumd train` and POST /v1/models:

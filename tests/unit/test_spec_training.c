@@ -90,6 +90,9 @@ TEST(training_refuses_bad_fields)
     CHECK(train_refused(with_sim(",\"training\":{\"beta1\":1.5}"), 0, "training.beta1", "[0, 1)"));
     CHECK(train_refused(with_sim(",\"epochs\":5"), 0, "epochs", "unknown field"));
     CHECK(train_refused(with_sim(",\"network\":[1]"), 0, "network", "must be an object"));
+    CHECK(train_refused(with_sim(",\"name\":\"run 1\""), 0, "name", "must be 1 to 64 characters"));
+    CHECK(train_refused(with_sim(",\"name\":\"mdl_x\""), 0, "name", "must not start with"));
+    CHECK(train_refused(with_sim(",\"name\":7"), 0, "name", "must be a string"));
 }
 
 TEST(training_simulation_source)
@@ -106,8 +109,8 @@ TEST(training_simulation_source)
                         "simulation.n_points", "at least 2"));
     spec_training t;
     spec_errors err;
-    CHECK(train_parse("{\"simulation_id\":\"sim_42\",\"name\":\"run 1\"}", 1, &t, &err) == SPEC_OK);
-    CHECK(!t.has_simulation && !strcmp(t.simulation_id, "sim_42") && !strcmp(t.name, "run 1"));
+    CHECK(train_parse("{\"simulation_id\":\"sim_42\",\"name\":\"run-1\"}", 1, &t, &err) == SPEC_OK);
+    CHECK(!t.has_simulation && !strcmp(t.simulation_id, "sim_42") && !strcmp(t.name, "run-1"));
     spec_training_free(&t);
 }
 
