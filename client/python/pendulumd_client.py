@@ -1,0 +1,382 @@
+"""pendulumd_client: a Python client for the pendulumd HTTP API.
+
+One module, standard library only (urllib, json), for notebooks and
+scripts. Each method mirrors one endpoint and takes the same dicts as the
+HTTP bodies (see the daemon's /openapi.json); results are the JSON documents
+as plain dicts of lists. Results that hold series (simulations,
+predictions, comparisons, loss histories) are `Result` objects: still plain
+dicts, with `to_numpy()` and `to_pandas()` for when those libraries are
+installed.
+
+    from pendulumd_client import Client
+    c = Client("http://127.0.0.1:8080")            # token=... when the daemon wants one
+    sim = c.simulate({"y0": [0.3, 1.0, 0, 0], "t_span": [0, 10], "n_points": 1001})
+    m = c.train({"simulation_id": sim["id"], "network": {"hidden_layers": 2, "width": 16}})
+    m = c.wait(m["id"], progress=True)
+    cmp = c.compare(m["id"]).to_pandas()
+
+Every error answer of the daemon raises PendulumdError, which carries the
+problem document (RFC 9457); str() gives its title, detail and each field
+message, so a notebook shows at once what to fix.
+"""
+
+import json
+import os
+import sys
+import time
+import urllib.error
+import urllib.parse
+import urllib.request
+
+__all__ = ["Client", "Result", "PendulumdError", "JobFailed", "to_numpy", "to_pandas"]
+__version__ = "0.1.0"
+
+STATE = ("x", "theta", "v", "omega")
+TERMINAL = ("succeeded", "failed", "cancelled")
+
+
+class PendulumdError(Exception):
+    """An error answer of the daemon (or no answer at all).
+
+    status   HTTP status (0 when the daemon could not be reached)
+    title    the problem's title ("Unprocessable Content")
+    detail   what went wrong, in one sentence
+    errors   list of {"field", "message"} for invalid requests
+    problem  the whole problem document as sent (a dict), or None
+    method, url  the request that failed
+    """
+
+    def __init__(self, status, problem, method="", url=""):
+        self.status = status
+        self.problem = problem
+        self.method = method
+        self.url = url
+        p = problem if isinstance(problem, dict) else {}
+        self.title = p.get("title") or ("HTTP %d" % status if status else "Connection failed")
+        self.detail = p.get("detail") or p.get("error") or ""
+        self.errors = list(p.get("errors") or [])
+        super().__init__(self.__str__())
+
+    @property
+    def fields(self):
+        """{field: message} of the invalid fields."""
+        return {e.get("field", ""): e.get("message", "") for e in self.errors}
+
+    def __str__(self):
+        head = self.title + (" (%d)" % self.status if self.status else "")
+        if self.detail:
+            head += ": " + self.detail
+        lines = [head]
+        for e in self.errors:
+            field, msg = e.get("field", ""), e.get("message", "")
+            lines.append("  - " + (msg if not field or msg.startswith(field) else field + ": " + msg))
+        if self.problem and self.problem.get("errors_truncated"):
+            lines.append("  - (more errors left out)")
+        return "\n".join(lines)
+
+
+class JobFailed(PendulumdError):
+    """wait(): the training job ended failed or cancelled. .model is the
+    model document as last seen."""
+
+    def __init__(self, model):
+        self.model = model
+        status = model.get("status")
+        why = model.get("error") or ("cancelled" if status == "cancelled" else "no reason given")
+        super().__init__(0, {"title": "Training %s" % status,
+                             "detail": "model %s: %s" % (model.get("id"), why)})
+
+
+# ---- numpy / pandas helpers ------------------------------------------------------
+
+
+def _need(module, what):
+    try:
+        return __import__(module)
+    except ImportError:
+        raise ImportError(
+            "%s needs %s, which is not installed here (pip install %s, or apt install "
+            "python3-%s); the result itself is a plain dict of lists and works without it"
+            % (what, module, module, module)) from None
+
+
+def _columns(result):
+    """The series of a result as an ordered {name: list}: one index column
+    first (t or epoch), then one list per quantity."""
+    r = result
+    if "columns" in r:                                   # loss history
+        return dict(r["columns"])
+    if "t" not in r:
+        raise ValueError("this result holds no series (ask with fields='all')")
+    cols = {"t": r["t"]}
+    if "reference" in r:                                 # comparison
+        for part in ("reference", "pinn", "abs_error"):
+            for k in STATE:
+                cols["%s_%s" % (k, part)] = r[part][k]
+        return cols
+    for k in STATE:
+        cols[k] = r["y"][k]
+    if isinstance(r.get("energy"), dict) and "values" in r["energy"]:
+        cols["energy"] = r["energy"]["values"]
+    return cols
+
+
+def to_numpy(result):
+    """{name: numpy array} of a result's series (null -> nan). For a
+    simulation: t, x, theta, v, omega, energy; a prediction: t and the
+    state; a comparison: t and x_reference, x_pinn, x_abs_error, ... ; a
+    history: its columns. Needs numpy."""
+    np = _need("numpy", "to_numpy()")
+    out = {}
+    for k, v in _columns(result).items():
+        if v and isinstance(v[0], str):
+            out[k] = np.array(v)
+        else:
+            out[k] = np.array([np.nan if x is None else x for x in v], dtype=float)
+    return out
+
+
+def to_pandas(result):
+    """The series as a pandas DataFrame indexed by t (epoch for a loss
+    history). Needs pandas."""
+    pd = _need("pandas", "to_pandas()")
+    cols = {k: v if v and isinstance(v[0], str) else [float("nan") if x is None else x for x in v]
+            for k, v in _columns(result).items()}
+    return pd.DataFrame(cols).set_index("t" if "t" in cols else "epoch")
+
+
+class Result(dict):
+    """A JSON result: a plain dict, plus to_numpy() and to_pandas()."""
+
+    def to_numpy(self):
+        return to_numpy(self)
+
+    def to_pandas(self):
+        return to_pandas(self)
+
+
+# ---- the client ------------------------------------------------------------------
+
+
+def _q(s):
+    return urllib.parse.quote(str(s), safe="")
+
+
+class Client:
+    """A connection to one daemon.
+
+    url      base URL, e.g. http://127.0.0.1:8080 (default: $PENDULUMD_URL,
+             else http://127.0.0.1:8080)
+    token    bearer token when the daemon runs with --api-token-file
+             (default: $PENDULUMD_TOKEN)
+    timeout  seconds per request
+    """
+
+    def __init__(self, url=None, token=None, timeout=120.0):
+        self.url = (url or os.environ.get("PENDULUMD_URL") or "http://127.0.0.1:8080").rstrip("/")
+        self.token = token if token is not None else os.environ.get("PENDULUMD_TOKEN") or None
+        self.timeout = timeout
+
+    def __repr__(self):
+        return "Client(%r%s)" % (self.url, ", token=..." if self.token else "")
+
+    # -- transport --
+
+    def request(self, method, path, body=None, query=None, ctype=None, raw=False, retries=3):
+        """One request. body: a dict (sent as JSON) or bytes; query: dict
+        (None values left out). Returns the decoded JSON (None for 204), or
+        the bytes when raw. Raises PendulumdError."""
+        url = self.url + path
+        if query:
+            q = {k: ("true" if v is True else "false" if v is False else v)
+                 for k, v in query.items() if v is not None}
+            if q:
+                url += "?" + urllib.parse.urlencode(q)
+        headers = {"Accept": "application/json, application/problem+json, */*"}
+        data = None
+        if body is not None:
+            if isinstance(body, (bytes, bytearray)):
+                data, headers["Content-Type"] = bytes(body), ctype or "application/octet-stream"
+            else:
+                data, headers["Content-Type"] = json.dumps(body).encode(), "application/json"
+        if self.token:
+            headers["Authorization"] = "Bearer " + self.token
+        for attempt in range(retries + 1):
+            req = urllib.request.Request(url, data=data, method=method, headers=headers)
+            try:
+                with urllib.request.urlopen(req, timeout=self.timeout) as r:
+                    payload = r.read()
+                    if r.status == 204 or not payload:
+                        return None
+                    if raw:
+                        return payload
+                    if "json" not in (r.headers.get("Content-Type") or ""):
+                        return payload.decode("utf-8")
+                    return json.loads(payload)
+            except urllib.error.HTTPError as e:
+                payload = e.read()
+                retry_after = e.headers.get("Retry-After")
+                # A busy database is transient: safe to retry reads and deletes.
+                if e.code == 503 and retry_after and method in ("GET", "DELETE") and attempt < retries:
+                    time.sleep(min(float(retry_after or 1), 5.0))
+                    continue
+                raise PendulumdError(e.code, self._problem(e.code, payload), method, url) from None
+            except (urllib.error.URLError, OSError) as e:
+                reason = getattr(e, "reason", e)
+                raise PendulumdError(0, {"title": "Cannot reach pendulumd",
+                                         "detail": "%s %s: %s" % (method, url, reason)},
+                                     method, url) from None
+
+    @staticmethod
+    def _problem(status, payload):
+        try:
+            doc = json.loads(payload)
+            if isinstance(doc, dict):
+                return doc
+        except ValueError:
+            pass
+        text = payload.decode("utf-8", "replace").strip()[:300]
+        return {"title": "HTTP %d" % status, "status": status, "detail": text}
+
+    # -- health --
+
+    def health(self):
+        """GET /healthz: {"status": "ok"}."""
+        return self.request("GET", "/healthz")
+
+    def ready(self):
+        """GET /readyz: {"status": "ready", "schema_version": N}."""
+        return self.request("GET", "/readyz")
+
+    # -- simulations --
+
+    def simulate(self, spec, fields=None):
+        """POST /v1/simulations: run RK45 now on a SimulationSpec dict
+        ({"params": {...}, "y0": [...], "t_span": [...], "n_points": N, ...}).
+        fields="summary" leaves out the series."""
+        return Result(self.request("POST", "/v1/simulations", spec, {"fields": fields}))
+
+    def get_simulation(self, sim_id, fields=None, format=None):
+        """GET /v1/simulations/{id}. format="csv" returns the CSV text."""
+        doc = self.request("GET", "/v1/simulations/" + _q(sim_id), query={"fields": fields, "format": format})
+        return doc if isinstance(doc, str) else Result(doc)
+
+    def simulations(self, limit=None, cursor=None):
+        """GET /v1/simulations: one page, newest first: {"items": [...],
+        "next_cursor": str or None}; pass next_cursor back for the next."""
+        return self.request("GET", "/v1/simulations", query={"limit": limit, "cursor": cursor})
+
+    def iter_simulations(self, limit=100):
+        """Every simulation, newest first, page after page."""
+        return self._pages(self.simulations, limit)
+
+    def delete_simulation(self, sim_id, cascade=False):
+        """DELETE /v1/simulations/{id}; cascade=True also deletes the models
+        trained on it."""
+        self.request("DELETE", "/v1/simulations/" + _q(sim_id), query={"cascade": True if cascade else None})
+
+    # -- models --
+
+    def train(self, spec):
+        """POST /v1/models: queue a training job from a TrainingSpec dict
+        ({"simulation_id": ...} or {"simulation": {...}}, "network",
+        "training", "name"). Returns the model (status "queued" or "running")."""
+        return self.request("POST", "/v1/models", spec)
+
+    def model(self, model_id):
+        """GET /v1/models/{id} (id or name): status, progress, losses, metrics."""
+        return self.request("GET", "/v1/models/" + _q(model_id))
+
+    def models(self, limit=None, cursor=None, status=None):
+        """GET /v1/models: one page, newest first, optionally only one status."""
+        return self.request("GET", "/v1/models", query={"limit": limit, "cursor": cursor, "status": status})
+
+    def iter_models(self, limit=100, status=None):
+        """Every model, newest first, page after page."""
+        return self._pages(lambda limit, cursor: self.models(limit, cursor, status), limit)
+
+    def wait(self, model_id, progress=None, interval=0.5, timeout=None):
+        """Poll a model until its job ends. progress: None, True (one
+        updating line on stderr) or a callable given each model document.
+        Returns the model when it succeeded; raises JobFailed when it failed
+        or was cancelled, TimeoutError after timeout seconds."""
+        if progress is True:
+            progress = _print_progress
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            m = self.model(model_id)
+            if progress:
+                progress(m)
+            if m["status"] in TERMINAL:
+                if progress is _print_progress:
+                    sys.stderr.write("\n")
+                if m["status"] != "succeeded":
+                    raise JobFailed(m)
+                return m
+            if deadline is not None and time.monotonic() > deadline:
+                raise TimeoutError("model %s still %s after %gs" % (model_id, m["status"], timeout))
+            time.sleep(interval)
+
+    def history(self, model_id):
+        """GET /v1/models/{id}/history: loss curves as columns (epoch, phase,
+        loss, loss_data, loss_physics, loss_ic, lr)."""
+        return Result(self.request("GET", "/v1/models/%s/history" % _q(model_id)))
+
+    def predict(self, model_id, body):
+        """POST /v1/models/{id}/predict with {"t": [...]} or
+        {"t_span": [a, b], "n_points": N}."""
+        return Result(self.request("POST", "/v1/models/%s/predict" % _q(model_id), body))
+
+    def compare(self, model_id, n_points=None):
+        """GET /v1/models/{id}/compare: PINN, RK45 reference, absolute error
+        and metrics on one grid."""
+        return Result(self.request("GET", "/v1/models/%s/compare" % _q(model_id), query={"n_points": n_points}))
+
+    def cancel(self, model_id):
+        """POST /v1/models/{id}/cancel: cancel a queued job at once, ask a
+        running one to stop. Returns the model."""
+        return self.request("POST", "/v1/models/%s/cancel" % _q(model_id))
+
+    def delete_model(self, model_id):
+        """DELETE /v1/models/{id} (cancels its job)."""
+        self.request("DELETE", "/v1/models/" + _q(model_id))
+
+    def export_model(self, model_id, path=None):
+        """GET /v1/models/{id}/export: the model file's bytes, also written
+        to path when given."""
+        data = self.request("GET", "/v1/models/%s/export" % _q(model_id), raw=True)
+        if path is not None:
+            with open(path, "wb") as f:
+                f.write(data)
+        return data
+
+    def import_model(self, data, name=None):
+        """POST /v1/models/import: add a model file trained elsewhere. data:
+        the bytes, or a path to the file. Returns the new model."""
+        if not isinstance(data, (bytes, bytearray)):
+            with open(data, "rb") as f:
+                data = f.read()
+        return self.request("POST", "/v1/models/import", bytes(data), {"name": name})
+
+    # -- helpers --
+
+    @staticmethod
+    def _pages(fetch, limit):
+        cursor = None
+        while True:
+            page = fetch(limit=limit, cursor=cursor)
+            yield from page["items"]
+            cursor = page.get("next_cursor")
+            if not cursor:
+                return
+
+
+def _print_progress(m):
+    p = m.get("progress") or {}
+    frac = p.get("fraction") or 0.0
+    bar = "#" * int(frac * 30)
+    eta = p.get("eta_s")
+    sys.stderr.write("\r%s %-9s [%-30s] %5.1f%%  epoch %s/%s%s   " % (
+        m.get("id"), m.get("status"), bar, 100 * frac, p.get("epoch"), p.get("epochs_total"),
+        "  eta %.0fs" % eta if eta is not None else ""))
+    sys.stderr.flush()

@@ -1,0 +1,309 @@
+"""tests/pyclient: client/python/pendulumd_client.py against a real daemon.
+
+Run by run.sh as `python3 test_client.py BUILD_DIR`: starts two daemons on
+free loopback ports (one open, one with a bearer token) with their own
+SQLite files in a temporary folder, and exercises every method of the
+client, its errors and its helpers. Prints "N passed, N failed" last.
+"""
+import io
+import os
+import sys
+import tempfile
+import unittest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+sys.path.insert(0, os.path.join(ROOT, "client", "python"))
+sys.path.insert(0, HERE)
+
+import pendulumd_client as pc  # noqa: E402
+from daemon import Daemon, free_port  # noqa: E402
+
+BUILD = None
+TOKEN = "pyclient-test-token-0123456789"
+SIM = {"y0": [0.3, 1.0, 0, 0], "t_span": [0, 2], "n_points": 101}
+TINY = {"network": {"hidden_layers": 2, "width": 16},
+        "training": {"pretrain_epochs": 300, "physics_epochs": 300, "lbfgs_iterations": 50,
+                     "n_collocation": 100, "windows": 1}}
+LONG = dict(TINY, training=dict(TINY["training"], pretrain_epochs=10 ** 6))
+
+
+def have(module):
+    try:
+        __import__(module)
+        return True
+    except ImportError:
+        return False
+
+
+class DaemonCase(unittest.TestCase):
+    token = None
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory(prefix="pyclient-")
+        cls.daemon = Daemon(BUILD, cls.tmp.name, token=cls.token).start()
+        cls.c = pc.Client(cls.daemon.url, token=cls.token)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.daemon.stop()
+        cls.tmp.cleanup()
+
+
+class Simulations(DaemonCase):
+    def test_health(self):
+        self.assertEqual(self.c.health(), {"status": "ok"})
+        self.assertEqual(self.c.ready()["status"], "ready")
+
+    def test_simulate_result_is_plain_dict_of_lists(self):
+        r = self.c.simulate(SIM)
+        self.assertIsInstance(r, dict)
+        self.assertIsInstance(r, pc.Result)
+        self.assertEqual(r["status"], "success")
+        self.assertEqual(len(r["t"]), 101)
+        self.assertEqual(sorted(r["y"]), ["omega", "theta", "v", "x"])
+        self.assertIsInstance(r["y"]["x"], list)
+        self.assertEqual(r["y"]["theta"][0], 1.0)
+        self.assertLess(r["energy"]["max_rel_drift"], 1e-6)
+
+    def test_summary_get_csv(self):
+        r = self.c.simulate(SIM, fields="summary")
+        self.assertNotIn("t", r)
+        g = self.c.get_simulation(r["id"])
+        self.assertEqual(len(g["y"]["omega"]), 101)
+        self.assertNotIn("y", self.c.get_simulation(r["id"], fields="summary"))
+        csv = self.c.get_simulation(r["id"], format="csv")
+        self.assertIsInstance(csv, str)
+        self.assertEqual(len(csv.strip().splitlines()), 102)
+        self.assertIn("theta", csv.splitlines()[0])
+
+    def test_list_pagination_and_delete(self):
+        ids = [self.c.simulate(dict(SIM, y0=[0.01 * i, 0.1, 0, 0]), fields="summary")["id"] for i in range(3)]
+        page = self.c.simulations(limit=2)
+        self.assertEqual(len(page["items"]), 2)
+        self.assertTrue(page["next_cursor"])
+        self.assertEqual(page["items"][0]["id"], ids[-1])      # newest first
+        nxt = self.c.simulations(limit=2, cursor=page["next_cursor"])
+        self.assertNotIn(nxt["items"][0]["id"], [s["id"] for s in page["items"]])
+        every = [s["id"] for s in self.c.iter_simulations(limit=2)]
+        self.assertEqual(len(every), len(set(every)))
+        for i in ids:
+            self.assertIn(i, every)
+        self.c.delete_simulation(ids[0])
+        with self.assertRaises(pc.PendulumdError) as e:
+            self.c.get_simulation(ids[0])
+        self.assertEqual(e.exception.status, 404)
+        self.assertIn("Not Found", str(e.exception))
+
+    def test_invalid_spec_names_each_field(self):
+        bad = {"params": {"M": -1}, "y0": [0.3, 1.0, 0], "t_span": [0, 2], "n_points": 0}
+        with self.assertRaises(pc.PendulumdError) as e:
+            self.c.simulate(bad)
+        err = e.exception
+        self.assertEqual(err.status, 422)
+        self.assertEqual(err.title, "Unprocessable Content")
+        self.assertEqual(set(err.fields), {"params.M", "y0", "n_points"})
+        self.assertEqual(err.problem["status"], 422)
+        text = str(err)
+        self.assertTrue(text.startswith("Unprocessable Content (422)"), text)
+        for field in ("params.M", "y0", "n_points"):
+            self.assertIn(field, text)
+        self.assertIn(err.fields["n_points"], text)
+        self.assertEqual(len(text.splitlines()), 4, text)
+
+    def test_unknown_field(self):
+        with self.assertRaises(pc.PendulumdError) as e:
+            self.c.simulate(dict(SIM, tspan=[0, 1]))
+        self.assertIn("tspan", str(e.exception))
+
+    def test_unreachable(self):
+        c = pc.Client("http://127.0.0.1:%d" % free_port(), timeout=2)
+        with self.assertRaises(pc.PendulumdError) as e:
+            c.health()
+        self.assertEqual(e.exception.status, 0)
+        self.assertIn("Cannot reach pendulumd", str(e.exception))
+
+    def test_default_url_from_environment(self):
+        os.environ["PENDULUMD_URL"] = self.daemon.url + "/"
+        try:
+            self.assertEqual(pc.Client().health()["status"], "ok")
+        finally:
+            del os.environ["PENDULUMD_URL"]
+
+    @unittest.skipUnless(have("numpy"), "numpy not installed")
+    def test_to_numpy(self):
+        a = self.c.simulate(SIM).to_numpy()
+        self.assertEqual(sorted(a), ["energy", "omega", "t", "theta", "v", "x"])
+        self.assertEqual(a["x"].shape, (101,))
+        self.assertEqual(a["x"].dtype.kind, "f")
+
+    def test_to_pandas_or_clear_message(self):
+        r = self.c.simulate(SIM)
+        if have("pandas"):
+            df = r.to_pandas()
+            self.assertEqual(list(df.columns), ["x", "theta", "v", "omega", "energy"])
+            self.assertEqual(df.index.name, "t")
+        else:
+            with self.assertRaises(ImportError) as e:
+                r.to_pandas()
+            self.assertIn("needs pandas, which is not installed", str(e.exception))
+
+    def test_summary_has_no_series(self):
+        with self.assertRaises(ValueError):
+            pc._columns(self.c.simulate(SIM, fields="summary"))
+
+
+class Models(DaemonCase):
+    def test_train_wait_and_results(self):
+        sim = self.c.simulate(SIM, fields="summary")
+        m = self.c.train(dict(TINY, simulation_id=sim["id"], name="pyclient-tiny"))
+        self.assertIn(m["status"], ("queued", "running"))
+        seen = []
+        done = self.c.wait(m["id"], progress=seen.append, interval=0.05, timeout=120)
+        self.assertEqual(done["status"], "succeeded")
+        self.assertTrue(seen and seen[-1]["status"] == "succeeded")
+        self.assertEqual(self.c.model("pyclient-tiny")["id"], m["id"])      # by name
+        self.assertIn(m["id"], [x["id"] for x in self.c.models(status="succeeded")["items"]])
+        self.assertIn(m["id"], [x["id"] for x in self.c.iter_models(limit=1)])
+
+        h = self.c.history(m["id"])
+        self.assertEqual(h["status"], "succeeded")
+        for col in ("epoch", "phase", "loss"):
+            self.assertEqual(len(h["columns"][col]), h["n"])
+
+        p = self.c.predict(m["id"], {"t_span": [0, 2], "n_points": 11})
+        self.assertEqual(p["n_points"], 11)
+        self.assertEqual(len(p["y"]["theta"]), 11)
+        p2 = self.c.predict(m["id"], {"t": [0.0, 0.5]})
+        self.assertEqual(p2["t"], [0.0, 0.5])
+
+        cmp = self.c.compare(m["id"], n_points=21)
+        self.assertEqual(len(cmp["abs_error"]["x"]), 21)
+        self.assertIn("rmse", cmp["metrics"])
+
+        if have("numpy"):
+            a = cmp.to_numpy()
+            self.assertIn("theta_pinn", a)
+            self.assertLess(float(a["theta_abs_error"].max()), 0.5)
+            hn = h.to_numpy()
+            self.assertEqual(hn["phase"].dtype.kind, "U")
+
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "m.pnd")
+            blob = self.c.export_model(m["id"], path)
+            self.assertGreater(len(blob), 100)
+            with open(path, "rb") as f:
+                self.assertEqual(f.read(), blob)
+            imported = self.c.import_model(path, name="pyclient-imported")
+            self.assertEqual(imported["status"], "succeeded")
+            again = self.c.import_model(blob)
+            self.assertNotEqual(again["id"], imported["id"])
+        q = self.c.predict("pyclient-imported", {"t": [0.5]})
+        self.assertEqual(q["y"], self.c.predict(m["id"], {"t": [0.5]})["y"])
+
+        # a simulation with models needs cascade
+        with self.assertRaises(pc.PendulumdError) as e:
+            self.c.delete_simulation(sim["id"])
+        self.assertEqual(e.exception.status, 409)
+        self.assertIn("cascade", str(e.exception))
+        self.c.delete_simulation(sim["id"], cascade=True)
+        with self.assertRaises(pc.PendulumdError):
+            self.c.model(m["id"])
+
+    def test_cancel_and_wait_raises(self):
+        m = self.c.train(dict(LONG, simulation=SIM))
+        self.c.cancel(m["id"])
+        with self.assertRaises(pc.JobFailed) as e:
+            self.c.wait(m["id"], interval=0.05, timeout=60)
+        self.assertEqual(e.exception.model["status"], "cancelled")
+        self.assertIn("cancelled", str(e.exception))
+        self.assertIsInstance(e.exception, pc.PendulumdError)
+
+    def test_wait_timeout_and_progress_line(self):
+        m = self.c.train(dict(LONG, simulation=SIM))
+        err = io.StringIO()
+        old, sys.stderr = sys.stderr, err
+        try:
+            with self.assertRaises(TimeoutError):
+                self.c.wait(m["id"], progress=True, interval=0.05, timeout=0.3)
+        finally:
+            sys.stderr = old
+        self.assertIn(m["id"], err.getvalue())
+        self.assertIn("epoch", err.getvalue())
+        self.c.delete_model(m["id"])
+        with self.assertRaises(pc.PendulumdError) as e:
+            self.c.model(m["id"])
+        self.assertEqual(e.exception.status, 404)
+
+    def test_invalid_training_and_predict_errors(self):
+        with self.assertRaises(pc.PendulumdError) as e:
+            self.c.train({"network": {"width": 16}})
+        self.assertEqual(e.exception.status, 422)
+        self.assertIn("simulation", e.exception.fields)
+        with self.assertRaises(pc.PendulumdError) as e:
+            self.c.predict("no-such-model", {"t": [0.0]})
+        self.assertEqual(e.exception.status, 404)
+        with self.assertRaises(pc.PendulumdError) as e:
+            self.c.import_model(b"not a model file")
+        self.assertIn(e.exception.status, (400, 422))
+
+
+class TokenAuth(DaemonCase):
+    token = TOKEN
+
+    def test_token(self):
+        self.assertEqual(self.c.simulate(SIM, fields="summary")["status"], "success")
+        anon = pc.Client(self.daemon.url)
+        self.assertEqual(anon.health()["status"], "ok")          # /healthz is open
+        with self.assertRaises(pc.PendulumdError) as e:
+            anon.simulations()
+        self.assertEqual(e.exception.status, 401)
+        self.assertIn("Unauthorized", str(e.exception))
+        self.assertIn("bearer token", str(e.exception))
+        with self.assertRaises(pc.PendulumdError) as e:
+            pc.Client(self.daemon.url, token="wrong-token-wrong-token").models()
+        self.assertEqual(e.exception.status, 401)
+
+    def test_token_from_environment(self):
+        os.environ["PENDULUMD_TOKEN"] = TOKEN
+        try:
+            self.assertIn("items", pc.Client(self.daemon.url).models())
+        finally:
+            del os.environ["PENDULUMD_TOKEN"]
+
+
+class Offline(unittest.TestCase):
+    def test_error_text_without_fields(self):
+        e = pc.PendulumdError(409, {"title": "Conflict", "status": 409, "detail": "model not trained"})
+        self.assertEqual(str(e), "Conflict (409): model not trained")
+
+    def test_oip_error_document(self):
+        e = pc.PendulumdError(404, {"error": "no such model"})
+        self.assertEqual(str(e), "HTTP 404 (404): no such model")
+
+    def test_field_prefix_added_when_missing(self):
+        e = pc.PendulumdError(422, {"title": "Unprocessable Content", "detail": "1 invalid field",
+                                    "errors": [{"field": "y0", "message": "must have 4 numbers"}]})
+        self.assertIn("  - y0: must have 4 numbers", str(e))
+
+    @unittest.skipIf(have("numpy"), "numpy is installed")
+    def test_numpy_missing_message(self):
+        with self.assertRaises(ImportError) as e:
+            pc.Result({"t": [0.0], "y": {k: [0.0] for k in pc.STATE}}).to_numpy()
+        self.assertIn("needs numpy", str(e.exception))
+
+
+def main():
+    global BUILD
+    BUILD = sys.argv[1] if len(sys.argv) > 1 else "build"
+    suite = unittest.defaultTestLoader.loadTestsFromModule(sys.modules[__name__])
+    result = unittest.TextTestRunner(verbosity=2, stream=sys.stdout).run(suite)
+    failed = len(result.failures) + len(result.errors)
+    passed = result.testsRun - failed - len(result.skipped)
+    print("%d passed, %d failed" % (passed, failed))
+    return 1 if failed or not result.wasSuccessful() else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
