@@ -47,8 +47,26 @@ EMBED_FILES = $(sort $(wildcard migrations/*.sql)) $(wildcard server/openapi.jso
 EMBED_PATHS = $(foreach f,$(EMBED_FILES),$(lastword $(subst =, ,$(f))))
 
 # >>> dashboard: the dashboard's build steps (owned by the dashboard's author)
-DASHBOARD_EMBED =
-dashboard:
+# uPlot comes from npm (client/dashboard/package-lock.json, `npm ci`); its
+# dist files are copied to $(BUILD)/dashboard and embedded flat under
+# client/dashboard/, served by the daemon at /dashboard/NAME
+# (server/api_dashboard.c), with the standard cases for the form.
+# This section comes before `all`, so it names the default goal.
+.DEFAULT_GOAL := all
+DASH_DIR   = client/dashboard
+DASH_OUT   = $(BUILD)/dashboard
+DASH_NPM   = $(DASH_DIR)/node_modules/.package-lock.json
+DASH_VENDOR = uPlot.iife.min.js uPlot.min.css
+DASHBOARD_EMBED = $(foreach f,$(DASH_VENDOR),$(DASH_DIR)/$(f)=$(DASH_OUT)/$(f)) \
+                  $(DASH_DIR)/cases.json=data/cases.json
+dashboard: $(DASH_VENDOR:%=$(DASH_OUT)/%)
+$(DASH_NPM): $(DASH_DIR)/package.json $(DASH_DIR)/package-lock.json
+	@command -v npm >/dev/null 2>&1 || sh tools/deps.sh nodejs npm
+	cd $(DASH_DIR) && npm ci --no-audit --no-fund --loglevel=error
+	@touch $@
+$(DASH_OUT)/%: $(DASH_NPM)
+	@mkdir -p $(@D)
+	cp $(DASH_DIR)/node_modules/uplot/dist/$* $@
 # <<< dashboard
 
 # >>> client: pendulumctl (C, libcurl + jansson)

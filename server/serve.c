@@ -21,6 +21,7 @@
 
 #include <cblas.h>
 
+#include "api_dashboard.h"
 #include "api_meta.h"
 #include "api_models.h"
 #include "api_oip.h"
@@ -37,6 +38,8 @@ static const http_route serve_routes[] = {
     {"GET", "/readyz", api_meta_readyz, HTTP_OPEN},
     {"GET", "/metrics", api_meta_metrics, HTTP_OPEN},
     {"GET", "/openapi.json", api_meta_openapi, HTTP_OPEN},
+    {"GET", "/", api_dashboard_index, HTTP_OPEN},
+    {"GET", "/dashboard/{file}", api_dashboard_file, HTTP_OPEN},
     {"POST", "/v1/simulations", api_simulations_create, HTTP_JSON_BODY},
     {"GET", "/v1/simulations", api_simulations_list, 0},
     {"GET", "/v1/simulations/{id}", api_simulations_get, 0},

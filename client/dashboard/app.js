@@ -1,0 +1,954 @@
+/*
+ * app.js: the pendulumd lab dashboard.
+ *
+ * One page over the daemon's /v1 API (fetch, JSON): lists of simulations
+ * and models refreshed by polling (faster while a job runs), a form for
+ * simulations and one for training, and a detail view per simulation or
+ * model drawn with uPlot. No framework: a small element helper, one state
+ * object, and render functions that rebuild their part of the page.
+ *
+ * Auth: when the daemon answers 401 the page asks for the token once, keeps
+ * it in sessionStorage and sends it as "Authorization: Bearer"; a refused
+ * token asks again. Every API error reaches the user in plain words, with
+ * each invalid field named and marked in its form.
+ */
+(function () {
+  'use strict';
+
+  const TOKEN_KEY = 'pendulumd.token';
+  const STATE = ['x', 'theta', 'v', 'omega'];
+  const LABEL = { x: 'x', theta: 'θ', v: 'v', omega: 'ω' };
+  const UNIT = { x: 'm', theta: 'rad', v: 'm/s', omega: 'rad/s' };
+  const COLOR = { x: '#2457d6', theta: '#d9730d', v: '#16794c', omega: '#7a3fd1' };
+  const REF = '#1d2330';
+  const PINN = '#e0402b';
+  const ACTIVE = ['queued', 'running'];
+  const PARAMS = ['M', 'm', 'l', 'k1', 'k2', 'g', 'c_x', 'c_theta', 'F0', 'Omega'];
+  const TRAIN_DEFAULTS = { name: '', hidden_layers: 2, width: 32, pretrain_epochs: 2000, physics_epochs: 1000,
+                           lbfgs_iterations: 200, lr: 0.001, n_collocation: 200, windows: 1 };
+
+  const state = {
+    token: sessionStorage.getItem(TOKEN_KEY) || null,
+    cases: null,          // data/cases.json
+    sims: [], simCursor: null,
+    models: [], modelCursor: null,
+    selected: null,       // {kind: 'sim' | 'model', id}
+    detail: null,         // the selected document
+    charts: [],           // live uPlot instances of the detail view
+    lossChart: null,
+    historyN: -1,
+    compareFor: null,     // model id whose comparison is drawn
+    up: null,
+  };
+
+  /* ---- DOM helpers ------------------------------------------------------ */
+
+  const $ = (sel, root) => (root || document).querySelector(sel);
+
+  function h(tag, attrs, ...children) {
+    const el = document.createElement(tag);
+    for (const [k, v] of Object.entries(attrs || {})) {
+      if (v == null || v === false) continue;
+      if (k === 'class') el.className = v;
+      else if (k === 'text') el.textContent = v;
+      else if (k.startsWith('on')) el.addEventListener(k.slice(2), v);
+      else if (k === 'style') el.style.cssText = v;
+      else el.setAttribute(k, v === true ? '' : v);
+    }
+    for (const c of children.flat()) if (c != null && c !== false) el.append(c instanceof Node ? c : String(c));
+    return el;
+  }
+
+  const ICONS = {
+    trash: 'M4 7h16M9 7V4h6v3M6 7l1 13h10l1-13M10 11v6M14 11v6',
+    stop: 'M7 7h10v10H7z',
+    download: 'M12 4v11M7 10l5 5 5-5M5 20h14',
+    close: 'M6 6l12 12M18 6L6 18',
+  };
+  function icon(name) {
+    const ns = 'http://www.w3.org/2000/svg';
+    const svg = document.createElementNS(ns, 'svg');
+    svg.setAttribute('viewBox', '0 0 24 24');
+    const p = document.createElementNS(ns, 'path');
+    p.setAttribute('d', ICONS[name]);
+    svg.append(p);
+    return svg;
+  }
+  function iconButton(name, title, onclick, cls) {
+    return h('button', { type: 'button', class: 'icon-btn ' + (cls || ''), title, 'aria-label': title,
+      onclick: (e) => { e.stopPropagation(); onclick(e); } }, icon(name));
+  }
+
+  /* ---- formatting --------------------------------------------------------- */
+
+  function fmt(v, digits) {
+    if (v == null || !isFinite(v)) return '–';
+    const a = Math.abs(v);
+    if (a !== 0 && (a < 1e-3 || a >= 1e5)) return v.toExponential(digits == null ? 2 : digits);
+    return (+v.toPrecision(digits == null ? 4 : digits + 2)).toString();
+  }
+  function duration(s) {
+    if (s == null || !isFinite(s)) return '–';
+    if (s < 1) return '<1 s';
+    if (s < 60) return Math.round(s) + ' s';
+    if (s < 3600) return Math.floor(s / 60) + ' min ' + String(Math.round(s % 60)).padStart(2, '0') + ' s';
+    return Math.floor(s / 3600) + ' h ' + String(Math.round((s % 3600) / 60)).padStart(2, '0') + ' min';
+  }
+  function ago(iso) {
+    const s = (Date.now() - Date.parse(iso)) / 1000;
+    if (!isFinite(s)) return '';
+    if (s < 45) return 'just now';
+    if (s < 3600) return Math.round(s / 60) + ' min ago';
+    if (s < 86400) return Math.round(s / 3600) + ' h ago';
+    return new Date(iso).toLocaleDateString();
+  }
+  const count = (n) => (n == null ? '–' : n >= 1e6 ? +(n / 1e6).toFixed(2) + 'M' : n >= 1e4 ? +(n / 1e3).toFixed(1) + 'k' : String(n));
+  const shortId = (id) => id.replace(/^(sim|mdl)_/, '').slice(0, 8);
+
+  /* ---- the API ---------------------------------------------------------- */
+
+  class ApiError extends Error {
+    constructor(status, problem) {
+      super((problem && (problem.detail || problem.title)) || 'HTTP ' + status);
+      this.status = status;
+      this.problem = problem || {};
+      this.errors = (problem && problem.errors) || [];
+    }
+  }
+
+  /* What went wrong, for a person: a headline and the details. */
+  function plainWords(err, doing) {
+    const p = err.problem || {};
+    const detail = p.detail || p.error || '';
+    const what = doing ? 'Could not ' + doing : 'The request failed';
+    switch (err.status) {
+      case 0: return { title: 'The daemon cannot be reached', text: 'Is pendulumd still running at ' + location.host + '? (' + err.message + ')' };
+      case 401: return { title: 'Access token needed', text: 'The daemon refused the request without a valid token.' };
+      case 404: return { title: what + ': not found', text: 'It no longer exists; it may have been deleted. ' + detail };
+      case 409: return { title: what, text: detail.charAt(0).toUpperCase() + detail.slice(1) + '.' };
+      case 413: return { title: what + ': too large', text: detail };
+      case 422: return { title: what + ': ' + (err.errors.length === 1 ? 'one field needs fixing' : err.errors.length + ' fields need fixing'),
+                         list: err.errors.map((e) => e.message) };
+      case 503: return { title: 'The daemon is busy', text: (detail || 'It is busy or shutting down') + '. Try again in a moment.' };
+      default:
+        if (err.status >= 500) return { title: what + ': internal error', text: (detail || 'The daemon hit an internal error') + '. It is in the daemon\'s log.' };
+        return { title: what, text: detail || err.message };
+    }
+  }
+
+  let tokenPrompt = null;   // one dialog at a time for every request that got 401
+
+  async function api(method, path, body, opts) {
+    opts = opts || {};
+    for (let attempt = 0; ; attempt++) {
+      const headers = { Accept: 'application/json' };
+      if (state.token) headers.Authorization = 'Bearer ' + state.token;
+      let init = { method, headers };
+      if (body !== undefined) {
+        headers['Content-Type'] = 'application/json';
+        init.body = JSON.stringify(body);
+      }
+      let res;
+      try {
+        res = await fetch(path, init);
+      } catch (e) {
+        setUp(false);
+        throw new ApiError(0, { title: 'Network error', detail: e.message });
+      }
+      setUp(true);
+      if (res.status === 401 && attempt < 3 && !opts.noPrompt) {
+        const hadToken = !!state.token;
+        await askToken(hadToken ? 'The daemon refused that token. Enter the right one.' : null);
+        continue;
+      }
+      if (res.status === 204) return null;
+      const type = res.headers.get('Content-Type') || '';
+      if (!res.ok) {
+        let problem = null;
+        try { problem = await res.json(); } catch (_) { problem = { detail: res.statusText }; }
+        throw new ApiError(res.status, problem);
+      }
+      if (opts.blob) return res.blob();
+      return type.includes('json') ? res.json() : res.text();
+    }
+  }
+
+  function askToken(reason) {
+    if (tokenPrompt) return tokenPrompt;
+    const dlg = $('#token-dialog');
+    $('#token-reason').textContent = reason || 'This daemon requires a bearer token (--api-token-file). Enter it to continue.';
+    $('#token-input').value = '';
+    tokenPrompt = new Promise((resolve) => {
+      const done = (token) => {
+        dlg.close();
+        tokenPrompt = null;
+        if (token) setToken(token);
+        resolve();
+      };
+      $('#token-form').onsubmit = (e) => { e.preventDefault(); done($('#token-input').value.trim()); };
+      $('#token-cancel').onclick = () => done(null);
+      $('#token-forget').onclick = () => { setToken(null); done(null); };
+      dlg.oncancel = (e) => { e.preventDefault(); done(null); };
+      dlg.showModal();
+      $('#token-input').focus();
+    });
+    return tokenPrompt;
+  }
+
+  function setToken(token) {
+    state.token = token || null;
+    if (token) sessionStorage.setItem(TOKEN_KEY, token);
+    else sessionStorage.removeItem(TOKEN_KEY);
+    $('#token-button').textContent = token ? 'Token set' : 'Set token';
+  }
+
+  function setUp(up) {
+    if (state.up === up) return;
+    state.up = up;
+    const el = $('#server-status');
+    el.className = 'server-status ' + (up ? 'up' : 'down');
+    el.lastElementChild.textContent = up ? 'daemon online' : 'daemon unreachable';
+  }
+
+  /* ---- toasts and confirmation ------------------------------------------ */
+
+  function toast(kind, title, text, list) {
+    const t = h('div', { class: 'toast ' + kind, role: kind === 'error' ? 'alert' : 'status' },
+      h('b', { text: title }),
+      iconButton('close', 'Dismiss', () => t.remove()),
+      text ? h('p', { text }) : null,
+      list && list.length ? h('ul', null, list.map((m) => h('li', { text: m }))) : null);
+    $('#toasts').append(t);
+    setTimeout(() => t.remove(), kind === 'error' ? 12000 : 4000);
+  }
+  function showError(err, doing) {
+    if (!(err instanceof ApiError)) { console.error(err); err = new ApiError(-1, { detail: String(err.message || err) }); }
+    const w = plainWords(err, doing);
+    toast('error', w.title, w.text, w.list);
+  }
+
+  function confirmDialog(title, text, ok) {
+    const dlg = $('#confirm-dialog');
+    $('#confirm-title').textContent = title;
+    $('#confirm-text').textContent = text;
+    $('#confirm-ok').textContent = ok || 'Delete';
+    return new Promise((resolve) => {
+      dlg.onclose = () => resolve(dlg.returnValue === 'ok');
+      dlg.returnValue = 'cancel';
+      dlg.showModal();
+    });
+  }
+
+  /* Field errors of a 422 into a form: inputs marked, messages listed. */
+  function formErrors(form, box, err) {
+    form.querySelectorAll('.invalid').forEach((el) => el.classList.remove('invalid'));
+    box.hidden = true;
+    box.replaceChildren();
+    if (!err) return;
+    const w = plainWords(err, null);
+    for (const e of err.errors || []) {
+      const f = e.field || '';
+      form.querySelectorAll('input, select').forEach((el) => {
+        const n = el.name, df = el.dataset.field;
+        if (n === f || df === f || (df && f.startsWith(df + '[')) || (f.startsWith(n + '.'))
+            || ('training.' + n) === f || ('network.' + n) === f) el.classList.add('invalid');
+      });
+    }
+    box.append(h('b', { text: err.status === 422 ? w.title.replace(/^The request failed: /, '').replace(/^./, (c) => c.toUpperCase()) : w.title }));
+    if (w.text) box.append(h('div', { text: w.text }));
+    if (w.list) box.append(h('ul', null, w.list.map((m) => h('li', { text: m }))));
+    box.hidden = false;
+  }
+
+  /* ---- the simulation form ---------------------------------------------- */
+
+  function numberOrNull(s) {
+    s = (s || '').trim();
+    if (s === '') return null;
+    const v = Number(s);
+    return isFinite(v) ? v : s;   // a wrong value goes to the daemon, which names it
+  }
+
+  function fillForm(caseName) {
+    const f = $('#sim-form');
+    const c = state.cases;
+    if (!c) return;
+    const cs = c.cases.find((x) => x.name === caseName);
+    if (!cs) return;
+    STATE.forEach((k, i) => { f.elements['y0.' + k].value = cs.y0[i]; });
+    f.elements.t0.value = c.t_span[0];
+    f.elements.t1.value = c.t_span[1];
+    f.elements.n_points.value = c.n_points;
+    for (const p of PARAMS) f.elements['params.' + p].value = c.params[p] != null ? c.params[p] : '';
+  }
+
+  function simSpec() {
+    const f = $('#sim-form').elements;
+    const spec = { y0: STATE.map((k) => numberOrNull(f['y0.' + k].value)),
+                   t_span: [numberOrNull(f.t0.value), numberOrNull(f.t1.value)] };
+    const n = numberOrNull(f.n_points.value);
+    if (n != null) spec.n_points = n;
+    const params = {};
+    for (const p of PARAMS) {
+      const v = numberOrNull(f['params.' + p].value);
+      if (v != null) params[p] = v;
+    }
+    if (Object.keys(params).length) spec.params = params;
+    if (f.method.value !== 'dopri5') spec.method = f.method.value;
+    for (const k of ['rtol', 'atol']) {
+      const v = numberOrNull(f[k].value);
+      if (v != null) spec[k] = v;
+    }
+    return spec;
+  }
+
+  /* Which standard case a simulation is, or null. */
+  function caseOf(spec) {
+    const c = state.cases;
+    if (!c || !spec || !spec.y0) return null;
+    const y0 = Array.isArray(spec.y0) ? spec.y0 : STATE.map((k) => spec.y0[k]);
+    const p = spec.params || {};
+    const same = (a, b) => Math.abs(a - b) < 1e-12;
+    if (PARAMS.some((k) => p[k] != null && !same(p[k], c.params[k] != null ? c.params[k] : 0))) return null;
+    const hit = c.cases.find((cs) => cs.y0.every((v, i) => same(v, y0[i])));
+    return hit ? hit.name : null;
+  }
+
+  function setupSimForm() {
+    const f = $('#sim-form');
+    const sel = $('#case-select');
+    const c = state.cases;
+    sel.replaceChildren(
+      ...(c ? c.cases.map((cs) => h('option', { value: cs.name, text: cs.name + ' · [' + cs.y0.join(', ') + ']' })) : []),
+      h('option', { value: 'custom', text: 'Custom' }));
+    if (c) { sel.value = c.cases[0].name; fillForm(sel.value); }
+    sel.addEventListener('change', () => { if (sel.value !== 'custom') fillForm(sel.value); });
+    f.addEventListener('input', (e) => {
+      if (e.target === sel) return;
+      e.target.classList.remove('invalid');
+      if (sel.value !== 'custom' && caseOf(simSpec()) !== sel.value) sel.value = 'custom';
+    });
+    f.addEventListener('submit', async (e) => {
+      e.preventDefault();
+      const btn = $('#run-sim');
+      btn.disabled = true;
+      btn.textContent = 'Running…';
+      try {
+        const sim = await api('POST', '/v1/simulations', simSpec());
+        formErrors(f, $('#sim-form-errors'), null);
+        toast('ok', 'Simulation finished', sim.n_points + ' points, ' + sim.status + ', energy drift ' + fmt(sim.energy.max_rel_drift) + '.');
+        await refreshLists();
+        select('sim', sim.id, sim);
+      } catch (err) {
+        if (err.status === 422 || err.status === 400) formErrors(f, $('#sim-form-errors'), err);
+        else showError(err, 'run the simulation');
+      } finally {
+        btn.disabled = false;
+        btn.textContent = 'Run simulation';
+      }
+    });
+  }
+
+  /* ---- lists -------------------------------------------------------------- */
+
+  async function refreshLists() {
+    const limit = (n) => Math.min(100, Math.max(25, n));
+    const [sims, models] = await Promise.all([
+      api('GET', '/v1/simulations?limit=' + limit(state.sims.length)),
+      api('GET', '/v1/models?limit=' + limit(state.models.length)),
+    ]);
+    state.sims = sims.items;
+    state.simCursor = sims.next_cursor;
+    state.models = models.items;
+    state.modelCursor = models.next_cursor;
+    renderLists();
+  }
+
+  async function loadMore(kind) {
+    const path = kind === 'sim' ? '/v1/simulations' : '/v1/models';
+    const cursor = kind === 'sim' ? state.simCursor : state.modelCursor;
+    try {
+      const page = await api('GET', path + '?limit=25&cursor=' + encodeURIComponent(cursor));
+      if (kind === 'sim') { state.sims = state.sims.concat(page.items); state.simCursor = page.next_cursor; }
+      else { state.models = state.models.concat(page.items); state.modelCursor = page.next_cursor; }
+      renderLists();
+    } catch (err) { showError(err, 'load more'); }
+  }
+
+  function simTitle(s) {
+    const name = caseOf(s.spec);
+    const p = (s.spec && s.spec.params) || {};
+    const extra = (p.c_x || p.c_theta) ? ' · damped' : '';
+    return (name || 'custom') + extra + ((p.F0) ? ' · forced' : '');
+  }
+
+  function simSub(s) {
+    const sp = s.spec || {};
+    const y0 = sp.y0 ? STATE.map((k) => fmt(Array.isArray(sp.y0) ? sp.y0[STATE.indexOf(k)] : sp.y0[k], 2)) : [];
+    return 'y0 [' + y0.join(', ') + '] · t ∈ [' + (sp.t_span || []).join(', ') + '] · ' + s.n_points + ' pts · ' + ago(s.created_at);
+  }
+
+  function progressBar(m, compact) {
+    const p = m.progress || {};
+    const frac = m.status === 'queued' ? 0 : Math.max(0, Math.min(1, p.fraction || 0));
+    const label = m.status === 'queued' ? 'waiting for a worker'
+      : Math.round(frac * 100) + '%' + (p.eta_s != null ? ' · ETA ' + duration(p.eta_s) : '');
+    return h('div', { class: 'progress', 'data-role': 'progress' },
+      h('div', { class: 'bar ' + m.status, role: 'progressbar', 'aria-valuemin': 0, 'aria-valuemax': 100, 'aria-valuenow': Math.round(frac * 100) },
+        h('i', { style: 'width:' + (frac * 100).toFixed(1) + '%' })),
+      h('span', { class: 'eta', text: compact ? label : label }));
+  }
+
+  function renderLists() {
+    const sel = state.selected || {};
+    const sl = $('#sim-list');
+    sl.replaceChildren(...state.sims.map((s) => h('li', {
+      class: 'item' + (sel.kind === 'sim' && sel.id === s.id ? ' selected' : ''), 'data-id': s.id,
+      onclick: () => select('sim', s.id) },
+      h('div', { class: 'item-title' }, h('span', { text: simTitle(s) }), h('span', { class: 'mono', style: 'color:var(--faint);font-weight:400', text: shortId(s.id) }),
+        s.status !== 'success' ? h('span', { class: 'badge bad', text: s.status }) : null),
+      h('div', { class: 'item-sub', text: simSub(s) }),
+      h('div', { class: 'item-actions' }, iconButton('trash', 'Delete simulation', () => deleteSim(s), 'danger')))));
+    $('#sim-count').textContent = state.sims.length + (state.simCursor ? '+' : '');
+    $('#sim-more').hidden = !state.simCursor;
+
+    const ml = $('#model-list');
+    ml.replaceChildren(...state.models.map((m) => {
+      const active = ACTIVE.includes(m.status);
+      return h('li', {
+        class: 'item' + (sel.kind === 'model' && sel.id === m.id ? ' selected' : ''), 'data-id': m.id, 'data-status': m.status,
+        onclick: () => select('model', m.id) },
+        h('div', { class: 'item-title' }, h('span', { text: m.name || shortId(m.id) }), h('span', { class: 'badge ' + m.status, text: m.status })),
+        active ? progressBar(m, true)
+          : h('div', { class: 'item-sub', text: modelSub(m) }),
+        h('div', { class: 'item-actions' },
+          active ? iconButton('stop', 'Cancel training', () => cancelModel(m)) : null,
+          iconButton('trash', 'Delete model', () => deleteModel(m), 'danger')));
+    }));
+    $('#model-count').textContent = state.models.length + (state.modelCursor ? '+' : '');
+    $('#model-more').hidden = !state.modelCursor;
+  }
+
+  function modelSub(m) {
+    const bits = [];
+    if (m.metrics && m.metrics.rmse) bits.push('RMSE θ ' + fmt(m.metrics.rmse.theta, 1));
+    if (m.losses && m.losses.loss != null) bits.push('loss ' + fmt(m.losses.loss, 1));
+    if (m.status === 'failed' && m.error) bits.push(m.error);
+    bits.push(ago(m.updated_at || m.created_at));
+    return bits.join(' · ');
+  }
+
+  async function deleteSim(s) {
+    const models = state.models.filter((m) => m.simulation_id === s.id);
+    if (!(await confirmDialog('Delete simulation?', 'Simulation ' + s.id + ' will be deleted' +
+      (models.length ? ', with the ' + models.length + ' model(s) trained on it.' : '.')))) return;
+    try {
+      try {
+        await api('DELETE', '/v1/simulations/' + s.id + (models.length ? '?cascade=true' : ''));
+      } catch (err) {
+        if (err.status !== 409) throw err;
+        if (!(await confirmDialog('Delete its models too?', err.problem.detail + '.', 'Delete all'))) return;
+        await api('DELETE', '/v1/simulations/' + s.id + '?cascade=true');
+      }
+      toast('ok', 'Simulation deleted', s.id);
+      if (state.selected && (state.selected.id === s.id || models.some((m) => m.id === state.selected.id))) select(null);
+      await refreshLists();
+    } catch (err) { showError(err, 'delete the simulation'); }
+  }
+
+  async function deleteModel(m) {
+    if (!(await confirmDialog('Delete model?', 'Model ' + (m.name || m.id) + ' will be deleted' +
+      (ACTIVE.includes(m.status) ? ' and its training stopped.' : '.')))) return;
+    try {
+      await api('DELETE', '/v1/models/' + m.id);
+      toast('ok', 'Model deleted', m.name || m.id);
+      if (state.selected && state.selected.id === m.id) select(null);
+      await refreshLists();
+    } catch (err) { showError(err, 'delete the model'); }
+  }
+
+  async function cancelModel(m) {
+    try {
+      const doc = await api('POST', '/v1/models/' + m.id + '/cancel');
+      toast('ok', doc.status === 'cancelled' ? 'Training cancelled' : 'Cancelling…', m.name || m.id);
+      await refreshLists();
+      if (state.selected && state.selected.id === m.id) refreshDetail();
+    } catch (err) { showError(err, 'cancel the training'); }
+  }
+
+  /* ---- charts ------------------------------------------------------------- */
+
+  function destroyCharts() {
+    state.charts.forEach((c) => c.u.destroy());
+    state.charts = [];
+    state.lossChart = null;
+  }
+
+  const clean = (a) => a.map((v) => (v == null || !isFinite(v) ? null : v));
+  const positive = (a) => a.map((v) => (v == null || !(v > 0) || !isFinite(v) ? null : v));
+
+  function axis(label, extra) {
+    return Object.assign({ label, labelSize: 18, labelFont: '12px system-ui, sans-serif', font: '11px system-ui, sans-serif',
+      stroke: '#667085', grid: { stroke: '#edf0f3', width: 1 }, ticks: { stroke: '#d5dae1', width: 1, size: 4 } }, extra || {});
+  }
+  const logAxis = (label) => axis(label, { values: (u, vals) => vals.map((v) => (v == null ? '' : v.toExponential(0).replace('e+', 'e'))), size: 54 });
+
+  /* A chart in card `el`: opts without width/height; sized to its box. */
+  function mount(el, opts, data, height) {
+    el.replaceChildren();
+    const width = Math.max(280, el.clientWidth || 600);
+    const u = new uPlot(Object.assign({ width, height: height || 240 }, opts), data, el);
+    const y = opts.scales && opts.scales.y;
+    el.dataset.scale = y && y.distr === 3 ? 'log' : 'linear';   // for the browser test
+    const c = { u, el, height: height || 240 };
+    state.charts.push(c);
+    return u;
+  }
+
+  function resizeCharts() {
+    for (const c of state.charts) {
+      const w = Math.max(280, c.el.clientWidth);
+      if (Math.abs(w - c.u.width) > 2) c.u.setSize({ width: w, height: c.height });
+    }
+  }
+
+  function series(label, stroke, extra) {
+    return Object.assign({ label, stroke, width: 1.5, points: { show: false }, value: (u, v) => fmt(v) }, extra || {});
+  }
+
+  function timeChart(el, t, cols, yLabel, opts) {
+    opts = opts || {};
+    const sync = opts.sync ? { key: opts.sync, setSeries: false } : undefined;
+    return mount(el, {
+      scales: { x: { time: false }, y: opts.log ? { distr: 3 } : {} },
+      axes: [axis('t [s]'), opts.log ? logAxis(yLabel) : axis(yLabel, { size: 56 })],
+      series: [{ label: 't', value: (u, v) => fmt(v) }].concat(cols.map((c) => series(c.label, c.color, c.opts))),
+      cursor: { sync, drag: { x: true, y: false } },
+      legend: { live: true },
+    }, [t].concat(cols.map((c) => (opts.log ? positive(c.data) : clean(c.data)))), opts.height);
+  }
+
+  /* Phase portraits: curves that turn back on themselves, so uPlot's
+   * mode 2 (x per series) with a path builder that joins the points in
+   * order. Scales are set from the data with a little padding. */
+  function tracePath(u, si) {
+    const s = u.series[si];
+    const [xs, ys] = u.data[si];
+    const p = new Path2D();
+    let pen = false;
+    for (let i = 0; i < xs.length; i++) {
+      if (xs[i] == null || ys[i] == null) { pen = false; continue; }
+      const px = u.valToPos(xs[i], s.facets[0].scale, true), py = u.valToPos(ys[i], s.facets[1].scale, true);
+      if (pen) p.lineTo(px, py); else p.moveTo(px, py);
+      pen = true;
+    }
+    return { stroke: p, fill: null, clip: null, flags: 0 };
+  }
+
+  function padRange(arrs) {
+    let lo = Infinity, hi = -Infinity;
+    for (const a of arrs) for (const v of a) if (v != null && isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+    if (!isFinite(lo)) return [-1, 1];
+    const pad = (hi - lo) * 0.06 || Math.abs(hi) * 0.1 || 1;
+    return [lo - pad, hi + pad];
+  }
+
+  function phaseChart(el, curves, xLabel, yLabel) {
+    const xr = padRange(curves.map((c) => c.x)), yr = padRange(curves.map((c) => c.y));
+    return mount(el, {
+      mode: 2,
+      scales: { x: { time: false, auto: false, range: () => xr }, y: { auto: false, range: () => yr } },
+      axes: [axis(xLabel), axis(yLabel, { size: 56 })],
+      series: [{}].concat(curves.map((c) => Object.assign({
+        label: c.label, stroke: c.color, width: c.width || 1.5, paths: tracePath, points: { show: false },
+        facets: [{ scale: 'x', auto: false }, { scale: 'y', auto: false }] }, c.opts || {}))),
+      cursor: { show: false },
+      legend: { live: false, show: curves.length > 1 },
+    }, [null].concat(curves.map((c) => [clean(c.x), clean(c.y)])), 260);
+  }
+
+  function chartCard(title, note, full) {
+    const body = h('div', { class: 'chart' });
+    const card = h('section', { class: 'card chart-card' + (full ? ' full' : '') },
+      h('header', null, h('h3', { text: title }), note ? h('span', { class: 'note', text: note }) : null), body);
+    return { card, body };
+  }
+
+  /* ---- selection and detail views -------------------------------------- */
+
+  function select(kind, id, doc) {
+    destroyCharts();
+    state.selected = kind ? { kind, id } : null;
+    state.detail = doc || null;
+    state.historyN = -1;
+    state.compareFor = null;
+    if (kind) history.replaceState(null, '', '#' + kind + '/' + id);
+    else history.replaceState(null, '', location.pathname);
+    renderLists();
+    const main = $('#detail');
+    if (!kind) {
+      main.replaceChildren(h('div', { class: 'placeholder' }, h('h1', { text: 'No selection' }),
+        h('p', { text: 'Run a simulation with the form, or pick a simulation or a model from the lists.' })));
+      return;
+    }
+    main.replaceChildren(h('div', { class: 'placeholder' }, h('p', { text: 'Loading…' })));
+    refreshDetail();
+  }
+
+  async function refreshDetail() {
+    const sel = state.selected;
+    if (!sel) return;
+    try {
+      if (sel.kind === 'sim') {
+        const doc = state.detail && state.detail.t ? state.detail : await api('GET', '/v1/simulations/' + sel.id);
+        if (state.selected !== sel) return;
+        state.detail = doc;
+        renderSim(doc);
+      } else {
+        const doc = await api('GET', '/v1/models/' + sel.id);
+        if (state.selected !== sel) return;
+        const first = !state.detail || state.detail.id !== doc.id || !$('#model-view');
+        const changed = first || state.detail.status !== doc.status;
+        state.detail = doc;
+        if (changed) renderModel(doc); else updateModel(doc);
+        await refreshModelCharts(doc);
+      }
+    } catch (err) {
+      if (err.status === 404) {
+        toast('error', 'No longer there', (sel.kind === 'sim' ? 'Simulation ' : 'Model ') + sel.id + ' was deleted.');
+        select(null);
+        refreshLists().catch(() => {});
+      } else showError(err, 'load ' + (sel.kind === 'sim' ? 'the simulation' : 'the model'));
+    }
+  }
+
+  function kpi(k, v, small) {
+    return h('div', { class: 'kpi' }, h('div', { class: 'k', text: k }), h('div', { class: 'v' }, v, small ? h('small', { text: ' ' + small }) : null));
+  }
+
+  function specLine(spec) {
+    const p = spec.params || {};
+    const y0 = Array.isArray(spec.y0) ? spec.y0 : STATE.map((k) => spec.y0[k]);
+    const parts = [h('b', { text: 'y0 ' }), '[' + y0.map((v) => fmt(v)).join(', ') + ']   ',
+      h('b', { text: 'params ' }), ['M', 'm', 'l', 'k1', 'k2', 'g'].map((k) => k + '=' + fmt(p[k])).join('  ')];
+    const df = ['c_x', 'c_theta', 'F0', 'Omega'].filter((k) => p[k]);
+    if (df.length) parts.push('   ', h('b', { text: 'damping/forcing ' }), df.map((k) => k + '=' + fmt(p[k])).join('  '));
+    return h('div', { class: 'spec-line' }, parts);
+  }
+
+  async function download(path, filename) {
+    try {
+      const blob = await api('GET', path, undefined, { blob: true });
+      const url = URL.createObjectURL(blob);
+      const a = h('a', { href: url, download: filename });
+      document.body.append(a);
+      a.click();
+      a.remove();
+      setTimeout(() => URL.revokeObjectURL(url), 1000);
+    } catch (err) { showError(err, 'download ' + filename); }
+  }
+
+  function renderSim(s) {
+    destroyCharts();
+    const sp = s.spec || {};
+    const name = caseOf(sp);
+    const head = h('section', { class: 'card', id: 'sim-view', 'data-id': s.id },
+      h('div', { class: 'detail-head' },
+        h('div', null,
+          h('div', { class: 'title' }, h('h1', { text: 'Simulation ' + (name ? name : 'custom') }),
+            h('span', { class: 'badge ' + (s.status === 'success' ? 'success' : 'bad'), text: s.status })),
+          h('div', { class: 'sub mono', text: s.id + ' · ' + new Date(s.created_at).toLocaleString() })),
+        h('div', { class: 'detail-actions' },
+          h('button', { type: 'button', class: 'btn primary', id: 'train-open', onclick: () => toggleTrain(s) }, 'Train a PINN…'),
+          h('button', { type: 'button', class: 'btn', onclick: () => download('/v1/simulations/' + s.id + '?format=csv', s.id + '.csv') }, icon('download'), 'CSV'),
+          h('button', { type: 'button', class: 'btn', onclick: () => deleteSim(s) }, icon('trash'), 'Delete'))),
+      h('div', { class: 'kpis' },
+        kpi('points', String(s.n_points)),
+        kpi('time span', '[' + (sp.t_span || []).join(', ') + ']', 's'),
+        kpi('method', sp.method || 'dopri5', 'rtol ' + fmt(sp.rtol, 0)),
+        kpi('steps', String(s.stats.naccept), s.stats.nreject + ' rejected'),
+        kpi('f evals', String(s.stats.nfev)),
+        kpi('energy drift', fmt(s.energy.max_rel_drift, 1), 'max rel.'),
+        kpi('solve time', s.seconds != null ? fmt(s.seconds * 1000, 1) : '–', 'ms')),
+      specLine(sp),
+      h('div', { class: 'train-panel', id: 'train-panel', hidden: true }));
+    const c1 = chartCard('Block displacement x(t)', 'm');
+    const c2 = chartCard('Pendulum angle θ(t)', 'rad');
+    const c3 = chartCard('Phase portrait: block (x, v)');
+    const c4 = chartCard('Phase portrait: pendulum (θ, ω)');
+    const c5 = chartCard('Energy drift |E(t) − E(0)| / |E(0)|', 'log scale', true);
+    $('#detail').replaceChildren(head, h('div', { class: 'charts', id: 'sim-charts' }, c1.card, c2.card, c3.card, c4.card, c5.card));
+    if (!s.t) return;
+    const y = s.y;
+    timeChart(c1.body, s.t, [{ label: 'x', color: COLOR.x, data: y.x }], 'x [m]', { sync: 'sim' });
+    timeChart(c2.body, s.t, [{ label: 'θ', color: COLOR.theta, data: y.theta }], 'θ [rad]', { sync: 'sim' });
+    phaseChart(c3.body, [{ label: 'x, v', color: COLOR.x, x: y.x, y: y.v }], 'x [m]', 'v [m/s]');
+    phaseChart(c4.body, [{ label: 'θ, ω', color: COLOR.theta, x: y.theta, y: y.omega }], 'θ [rad]', 'ω [rad/s]');
+    const E = s.energy.values || [];
+    const e0 = Math.max(Math.abs(s.energy.initial), 1e-300);
+    timeChart(c5.body, s.t, [{ label: 'relative drift', color: '#475467', data: E.map((e) => (e == null ? null : Math.abs(e - s.energy.initial) / e0)) }],
+      'drift', { log: true, sync: 'sim', height: 200 });
+  }
+
+  function toggleTrain(s) {
+    const panel = $('#train-panel');
+    if (!panel.hidden) { panel.hidden = true; return; }
+    const d = TRAIN_DEFAULTS;
+    const fld = (name, label, value, hint) => h('label', { class: 'field' }, h('span', null, label, hint ? h('em', { text: ' ' + hint }) : null),
+      h('input', { name, value: String(value), inputmode: name === 'name' ? null : 'decimal', placeholder: name === 'name' ? 'optional' : null }));
+    const errors = h('div', { class: 'form-errors', role: 'alert', hidden: true });
+    const form = h('form', { novalidate: true, autocomplete: 'off', id: 'train-form' },
+      fld('name', 'name', d.name), fld('hidden_layers', 'hidden layers', d.hidden_layers), fld('width', 'width', d.width),
+      fld('pretrain_epochs', 'data epochs', d.pretrain_epochs, 'AdamW'), fld('physics_epochs', 'physics epochs', d.physics_epochs),
+      fld('lbfgs_iterations', 'L-BFGS iters', d.lbfgs_iterations), fld('lr', 'learning rate', d.lr), fld('n_collocation', 'collocation pts', d.n_collocation),
+      fld('windows', 'time windows', d.windows), h('div'),
+      errors,
+      h('div', { class: 'form-actions' },
+        h('span', { class: 'hint', style: 'margin-right:auto', text: 'Trains on this simulation (' + s.n_points + ' reference points); runs in the daemon\'s worker.' }),
+        h('button', { type: 'button', class: 'btn ghost', onclick: () => { panel.hidden = true; } }, 'Cancel'),
+        h('button', { type: 'submit', class: 'btn primary', id: 'train-start' }, 'Start training')));
+    form.addEventListener('submit', async (e) => {
+      e.preventDefault();
+      const v = (n) => numberOrNull(form.elements[n].value);
+      const training = {};
+      for (const k of ['pretrain_epochs', 'physics_epochs', 'lbfgs_iterations', 'lr', 'n_collocation', 'windows']) if (v(k) != null) training[k] = v(k);
+      const body = { simulation_id: s.id, network: { hidden_layers: v('hidden_layers'), width: v('width') }, training };
+      const name = form.elements.name.value.trim();
+      if (name) body.name = name;
+      const btn = $('#train-start');
+      btn.disabled = true;
+      try {
+        const m = await api('POST', '/v1/models', body);
+        toast('ok', 'Training queued', (m.name || m.id) + ' is ' + m.status + '.');
+        await refreshLists();
+        select('model', m.id);
+      } catch (err) {
+        btn.disabled = false;
+        if (err.status === 422 || err.status === 400) formErrors(form, errors, err);
+        else showError(err, 'start the training');
+      }
+    });
+    panel.replaceChildren(form);
+    panel.hidden = false;
+    form.elements.name.focus();
+  }
+
+  /* -- model view -- */
+
+  function phaseText(m) {
+    const p = m.progress || {};
+    if (m.status === 'queued') return 'Queued: waiting for a free worker';
+    if (!p.phase) return 'Starting…';
+    const names = { pretrain: 'data pre-training', physics: 'physics fine-tuning', lbfgs: 'L-BFGS' };
+    let t = (names[p.phase] || p.phase) + ' · step ' + (p.phase_epoch || 0) + ' / ' + (p.phase_epochs_total || 0);
+    if (p.n_windows > 1) t += ' · window ' + (p.window + 1) + ' / ' + p.n_windows;
+    return t;
+  }
+
+  function jobBlock(m) {
+    const p = m.progress || {};
+    return h('div', { class: 'job', id: 'job-block' },
+      h('div', { class: 'job-line' }, h('span', null, h('b', { text: phaseText(m) })),
+        h('span', { text: 'epoch ' + (p.epoch || 0) + ' / ' + (p.epochs_total || 0) + (p.epochs_per_s ? ' · ' + fmt(p.epochs_per_s, 1) + ' epochs/s' : '') })),
+      progressBar(m));
+  }
+
+  function renderModel(m) {
+    destroyCharts();
+    state.historyN = -1;
+    state.compareFor = null;
+    const active = ACTIVE.includes(m.status);
+    const sp = m.spec || {};
+    const net = sp.network || {};
+    const tr = sp.training || {};
+    const simLink = m.simulation_id ? h('a', { onclick: () => select('sim', m.simulation_id), text: m.simulation_id }) : 'an inline simulation';
+    const t = m.timings || {};
+    const head = h('section', { class: 'card', id: 'model-view', 'data-id': m.id, 'data-status': m.status },
+      h('div', { class: 'detail-head' },
+        h('div', null,
+          h('div', { class: 'title' }, h('h1', { text: 'Model ' + (m.name || shortId(m.id)) }), h('span', { class: 'badge ' + m.status, id: 'model-status', text: m.status })),
+          h('div', { class: 'sub' }, h('span', { class: 'mono', text: m.id }), ' · trained on ', simLink, ' · ' + new Date(m.created_at).toLocaleString())),
+        h('div', { class: 'detail-actions' },
+          active ? h('button', { type: 'button', class: 'btn', onclick: () => cancelModel(m) }, icon('stop'), 'Cancel') : null,
+          m.status === 'succeeded' ? h('button', { type: 'button', class: 'btn', onclick: () => download('/v1/models/' + m.id + '/export', (m.name || m.id) + '.pndmodel') }, icon('download'), 'Export') : null,
+          h('button', { type: 'button', class: 'btn', onclick: () => deleteModel(m) }, icon('trash'), 'Delete'))),
+      h('div', { class: 'kpis' },
+        kpi('network', (net.hidden_layers || '?') + ' × ' + (net.width || '?'), 'tanh'),
+        kpi('epochs', count(m.progress && m.progress.epochs_total), [tr.pretrain_epochs, tr.physics_epochs, tr.lbfgs_iterations].map((n) => count(n || 0)).join(' + ')),
+        kpi('final loss', m.losses ? fmt(m.losses.loss, 2) : '–'),
+        kpi('RMSE θ', m.metrics && m.metrics.rmse ? fmt(m.metrics.rmse.theta, 2) : '–', 'rad'),
+        kpi('wall time', t.wall_seconds != null ? duration(t.wall_seconds) : '–'),
+        kpi('attempts', m.job ? String(m.job.attempts) : '–')),
+      active ? jobBlock(m) : null,
+      m.status === 'failed' ? h('div', { class: 'error-box', text: 'Training failed: ' + (m.error || 'no reason given') }) : null);
+
+    const loss = chartCard('Loss curves', 'log scale · phases end to end', true);
+    loss.body.id = 'loss-chart';
+    const parts = [head, h('div', { class: 'charts' }, loss.card)];
+    if (m.status === 'succeeded') {
+      const cx = chartCard('x(t): PINN vs RK45', 'm');
+      const ct = chartCard('θ(t): PINN vs RK45', 'rad');
+      const ce = chartCard('Absolute error |PINN − RK45|', 'log scale', true);
+      const cp = chartCard('Phase portrait (θ, ω): PINN vs RK45');
+      const mt = h('section', { class: 'card chart-card', id: 'metrics-card' }, h('header', null, h('h3', { text: 'Metrics against RK45' }), h('span', { class: 'note', id: 'metrics-note' })), h('div', { id: 'metrics-table' }));
+      cx.body.id = 'cmp-x'; ct.body.id = 'cmp-theta'; ce.body.id = 'cmp-err'; cp.body.id = 'cmp-phase';
+      parts[1].append(cx.card, ct.card, ce.card, cp.card, mt);
+    }
+    $('#detail').replaceChildren(...parts);
+    loss.body.append(h('div', { class: 'chart-empty', text: active ? 'Waiting for the first losses…' : 'No loss history.' }));
+  }
+
+  function updateModel(m) {
+    const job = $('#job-block');
+    if (job) job.replaceWith(jobBlock(m));
+  }
+
+  /* Epochs count within each phase and window: lay them end to end, and
+   * remember where each phase starts (drawn as dashed lines). */
+  function lossSeries(hist) {
+    const c = hist.columns;
+    const n = hist.n;
+    const step = new Array(n);
+    const starts = [];
+    let offset = 0;
+    for (let i = 0; i < n; i++) {
+      if (i === 0 || c.phase[i] !== c.phase[i - 1] || c.window[i] !== c.window[i - 1]) {
+        if (i) offset += c.epoch[i - 1];
+        starts.push({ at: offset, phase: c.phase[i], window: c.window[i] });
+      }
+      step[i] = offset + c.epoch[i];
+    }
+    const cols = [{ key: 'loss', label: 'total', color: REF }, { key: 'loss_data', label: 'data', color: COLOR.x },
+                  { key: 'loss_physics', label: 'physics', color: COLOR.theta }, { key: 'loss_ic', label: 'initial cond.', color: COLOR.omega }]
+      .filter((s) => c[s.key] && c[s.key].some((v) => v > 0));
+    return { step, starts, cols: cols.map((s) => Object.assign(s, { data: positive(c[s.key]) })) };
+  }
+
+  function phaseMarkers(starts, multiWindow) {
+    return (u) => {
+      const ctx = u.ctx;
+      ctx.save();
+      ctx.strokeStyle = '#98a2b3';
+      ctx.fillStyle = '#667085';
+      ctx.setLineDash([4, 4]);
+      ctx.lineWidth = 1;
+      ctx.font = (11 * devicePixelRatio) + 'px system-ui, sans-serif';
+      for (const s of starts) {
+        const x = Math.round(u.valToPos(s.at, 'x', true));
+        if (x < u.bbox.left || x > u.bbox.left + u.bbox.width) continue;
+        ctx.beginPath();
+        ctx.moveTo(x, u.bbox.top);
+        ctx.lineTo(x, u.bbox.top + u.bbox.height);
+        ctx.stroke();
+        ctx.fillText(' ' + s.phase + (multiWindow ? ' w' + (s.window + 1) : ''), x + 2, u.bbox.top + 12 * devicePixelRatio);
+      }
+      ctx.restore();
+    };
+  }
+
+  async function refreshModelCharts(m) {
+    const el = $('#loss-chart');
+    if (!el) return;
+    const active = ACTIVE.includes(m.status);
+    if (active || state.historyN < 0) {
+      const hist = await api('GET', '/v1/models/' + m.id + '/history');
+      if (state.selected == null || state.selected.id !== m.id) return;
+      if (hist.n > 0 && hist.n !== state.historyN) {
+        const ls = lossSeries(hist);
+        const data = [ls.step].concat(ls.cols.map((s) => s.data));
+        const multi = ls.starts.some((s) => s.window > 0);
+        if (state.lossChart && state.lossChart.series.length === ls.cols.length + 1) {
+          state.lossChart._starts = ls.starts;
+          state.lossChart.setData(data);
+        } else {
+          if (state.lossChart) { state.charts = state.charts.filter((c) => c.u !== state.lossChart); state.lossChart.destroy(); }
+          const u = mount(el, {
+            scales: { x: { time: false }, y: { distr: 3 } },
+            axes: [axis('epoch'), logAxis('loss')],
+            series: [{ label: 'epoch', value: (u, v) => (v == null ? '–' : String(v)) }].concat(ls.cols.map((s) => series(s.label, s.color))),
+            hooks: { draw: [(u) => phaseMarkers(u._starts || [], multi)(u)] },
+            legend: { live: true },
+          }, data, 260);
+          u._starts = ls.starts;
+          state.lossChart = u;
+        }
+        state.historyN = hist.n;
+      }
+    }
+    if (m.status === 'succeeded' && state.compareFor !== m.id) {
+      state.compareFor = m.id;
+      const cmp = await api('GET', '/v1/models/' + m.id + '/compare');
+      if (state.selected == null || state.selected.id !== m.id) return;
+      renderCompare(cmp);
+    }
+  }
+
+  function renderCompare(cmp) {
+    const ref = (k) => ({ label: 'RK45', color: 'rgba(29,35,48,.45)', data: cmp.reference[k], opts: { width: 3 } });
+    const pinn = (k) => ({ label: 'PINN', color: PINN, data: cmp.pinn[k], opts: { width: 1.5, dash: [6, 4] } });
+    timeChart($('#cmp-x'), cmp.t, [ref('x'), pinn('x')], 'x [m]', { sync: 'cmp' });
+    timeChart($('#cmp-theta'), cmp.t, [ref('theta'), pinn('theta')], 'θ [rad]', { sync: 'cmp' });
+    timeChart($('#cmp-err'), cmp.t, STATE.map((k) => ({ label: '|Δ' + LABEL[k] + '| ' + UNIT[k], color: COLOR[k], data: cmp.abs_error[k] })),
+      'absolute error', { log: true, sync: 'cmp' });
+    phaseChart($('#cmp-phase'), [
+      { label: 'RK45', color: 'rgba(29,35,48,.45)', width: 3, x: cmp.reference.theta, y: cmp.reference.omega },
+      { label: 'PINN', color: PINN, width: 1.5, x: cmp.pinn.theta, y: cmp.pinn.omega, opts: { dash: [6, 4] } }], 'θ [rad]', 'ω [rad/s]');
+    const rows = [['mae', 'MAE'], ['rmse', 'RMSE'], ['max_abs', 'max |error|'], ['rel_l2', 'relative L2']];
+    const table = h('table', { class: 'metrics' },
+      h('thead', null, h('tr', null, h('th', { text: 'metric' }), STATE.map((k) => h('th', null, h('span', { class: 'swatch', style: 'background:' + COLOR[k] }), LABEL[k] + ' [' + UNIT[k] + ']')))),
+      h('tbody', null, rows.filter(([key]) => cmp.metrics[key]).map(([key, label]) => h('tr', null, h('td', { class: 'label', text: label }),
+        STATE.map((k) => h('td', { text: fmt(cmp.metrics[key][k], 2) }))))));
+    $('#metrics-table').replaceChildren(table);
+    $('#metrics-note').textContent = cmp.n_points + ' points';
+  }
+
+  /* ---- polling ------------------------------------------------------------ */
+
+  let timer = null;
+  function schedule() {
+    clearTimeout(timer);
+    const busy = state.models.some((m) => ACTIVE.includes(m.status));
+    timer = setTimeout(tick, document.hidden ? 10000 : busy ? 1000 : 4000);
+  }
+  async function tick() {
+    try {
+      await refreshLists();
+      const sel = state.selected;
+      if (sel && sel.kind === 'model' && state.detail && (ACTIVE.includes(state.detail.status)
+          || (state.models.find((m) => m.id === sel.id) || {}).status !== state.detail.status)) await refreshDetail();
+    } catch (err) {
+      if (err.status !== 0 && err.status !== 401) showError(err, 'refresh the lists');
+    } finally {
+      schedule();
+    }
+  }
+
+  /* ---- start ---------------------------------------------------------- */
+
+  async function start() {
+    setToken(state.token);
+    $('#token-button').addEventListener('click', async () => { await askToken('Enter the bearer token of this daemon (or Forget to clear it).'); tick(); });
+    $('#sim-more').addEventListener('click', () => loadMore('sim'));
+    $('#model-more').addEventListener('click', () => loadMore('model'));
+    window.addEventListener('resize', () => { clearTimeout(start.rz); start.rz = setTimeout(resizeCharts, 120); });
+    document.addEventListener('visibilitychange', () => { if (!document.hidden) tick(); });
+    try {
+      const r = await fetch('/dashboard/cases.json');
+      if (r.ok) state.cases = await r.json();
+    } catch (_) { /* the form still works with custom values */ }
+    setupSimForm();
+    try {
+      await refreshLists();
+    } catch (err) { showError(err, 'load the lists'); }
+    const m = /^#(sim|model)\/([\w.-]+)$/.exec(location.hash);
+    if (m) select(m[1], m[2]);
+    schedule();
+    document.body.dataset.ready = '1';
+  }
+
+  if (typeof uPlot === 'undefined') {
+    document.addEventListener('DOMContentLoaded', () => toast('error', 'Charts unavailable', 'uPlot did not load (/dashboard/uPlot.iife.min.js).'));
+  }
+  if (document.readyState === 'loading') document.addEventListener('DOMContentLoaded', start);
+  else start();
+})();
