@@ -335,7 +335,8 @@ def test_models():
     doc = wait_model(d, mid)
     check("training succeeds", doc["status"] == "succeeded" and doc["metrics"] and doc["timings"]
           and doc["progress"]["fraction"] == 1.0 and doc["error"] is None, doc)
-    check("metrics per component", set(doc["metrics"]["max_abs"]) == {"x", "theta", "v", "omega"}, doc.get("metrics"))
+    check("metrics per component", {"x", "theta", "v", "omega"} <= set(doc["metrics"])
+          and set(doc["metrics"]["x"]) == {"mae", "rmse", "max_abs", "rel_l2"}, doc.get("metrics"))
     st, _, byname = d.json("GET", "/v1/models/tiny-1")
     check("a model by its name", st == 200 and byname["id"] == mid, st)
 
@@ -346,7 +347,7 @@ def test_models():
     check("predict t_span + n_points", st == 200 and p["n_points"] == 1000 and len(p["y"]["omega"]) == 1000, st)
     st, _, c = d.json("GET", "/v1/models/%s/compare?n_points=51" % mid)
     ok = st == 200 and c["n_points"] == 51 and set(c) >= {"t", "reference", "pinn", "abs_error", "metrics"}
-    ok = ok and set(c["metrics"]) == {"mae", "rmse", "max_abs", "rel_l2"} and c["metrics"]["max_abs"]["x"] < 0.05
+    ok = ok and set(c["metrics"]) == {"x", "theta", "v", "omega"} and c["metrics"]["x"]["max_abs"] < 0.05
     check("compare with RK45", ok, (st, str(c)[:300]))
     st, _, hist = d.json("GET", "/v1/models/%s/history" % mid)
     cols = hist["columns"] if st == 200 else {}
@@ -362,7 +363,7 @@ def test_models():
     st1, _, p1 = d.json("POST", "/v1/models/%s/predict" % mid, {"t": [0, 0.5, 1.0]})
     check("imported model predicts the same", st == 200 and p2["y"] == p1["y"], (st, p2))
     st, _, c2 = d.json("GET", "/v1/models/imported-1/compare?n_points=11")
-    check("compare an imported model (reference from the file)", st == 200 and c2["metrics"]["max_abs"]["x"] < 0.05, (st, str(c2)[:200]))
+    check("compare an imported model (reference from the file)", st == 200 and c2["metrics"]["x"]["max_abs"] < 0.05, (st, str(c2)[:200]))
     st, h, doc = d.json("POST", "/v1/models/import", blob[:100], ctype="application/octet-stream")
     check("truncated model file -> 422 body", st == 422 and "body" in problem_field(doc), (st, doc))
     st, h, doc = d.json("POST", "/v1/models/import", b"x" * 200, ctype="application/octet-stream")
