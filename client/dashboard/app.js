@@ -103,6 +103,13 @@
     return new Date(iso).toLocaleDateString();
   }
   const count = (n) => (n == null ? '–' : n >= 1e6 ? +(n / 1e6).toFixed(2) + 'M' : n >= 1e4 ? +(n / 1e3).toFixed(1) + 'k' : String(n));
+  /* metrics[component][name] (older daemons: metrics[name][component]). */
+  function metric(ms, comp, name) {
+    if (!ms) return null;
+    if (ms[comp] && name in ms[comp]) return ms[comp][name];
+    if (ms[name] && comp in ms[name]) return ms[name][comp];
+    return undefined;
+  }
   const shortId = (id) => id.replace(/^(sim|mdl)_/, '').slice(0, 8);
 
   /* ---- the API ---------------------------------------------------------- */
@@ -431,7 +438,7 @@
 
   function modelSub(m) {
     const bits = [];
-    if (m.metrics && m.metrics.rmse) bits.push('RMSE θ ' + fmt(m.metrics.rmse.theta, 1));
+    if (metric(m.metrics, 'theta', 'rmse') != null) bits.push('RMSE θ ' + fmt(metric(m.metrics, 'theta', 'rmse'), 1));
     if (m.losses && m.losses.loss != null) bits.push('loss ' + fmt(m.losses.loss, 1));
     if (m.status === 'failed' && m.error) bits.push(m.error);
     bits.push(ago(m.updated_at || m.created_at));
@@ -776,7 +783,7 @@
         kpi('network', (net.hidden_layers || '?') + ' × ' + (net.width || '?'), 'tanh'),
         kpi('epochs', count(m.progress && m.progress.epochs_total), [tr.pretrain_epochs, tr.physics_epochs, tr.lbfgs_iterations].map((n) => count(n || 0)).join(' + ')),
         kpi('final loss', m.losses ? fmt(m.losses.loss, 2) : '–'),
-        kpi('RMSE θ', m.metrics && m.metrics.rmse ? fmt(m.metrics.rmse.theta, 2) : '–', 'rad'),
+        kpi('RMSE θ', fmt(metric(m.metrics, 'theta', 'rmse'), 2), 'rad'),
         kpi('wall time', t.wall_seconds != null ? duration(t.wall_seconds) : '–'),
         kpi('attempts', m.job ? String(m.job.attempts) : '–')),
       active ? jobBlock(m) : null,
@@ -896,8 +903,8 @@
     const rows = [['mae', 'MAE'], ['rmse', 'RMSE'], ['max_abs', 'max |error|'], ['rel_l2', 'relative L2']];
     const table = h('table', { class: 'metrics' },
       h('thead', null, h('tr', null, h('th', { text: 'metric' }), STATE.map((k) => h('th', null, h('span', { class: 'swatch', style: 'background:' + COLOR[k] }), LABEL[k] + ' [' + UNIT[k] + ']')))),
-      h('tbody', null, rows.filter(([key]) => cmp.metrics[key]).map(([key, label]) => h('tr', null, h('td', { class: 'label', text: label }),
-        STATE.map((k) => h('td', { text: fmt(cmp.metrics[key][k], 2) }))))));
+      h('tbody', null, rows.filter(([key]) => metric(cmp.metrics, 'x', key) !== undefined).map(([key, label]) => h('tr', null, h('td', { class: 'label', text: label }),
+        STATE.map((k) => h('td', { text: fmt(metric(cmp.metrics, k, key), 2) }))))));
     $('#metrics-table').replaceChildren(table);
     $('#metrics-note').textContent = cmp.n_points + ' points';
   }

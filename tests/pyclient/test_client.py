@@ -180,7 +180,7 @@ class Models(DaemonCase):
 
         cmp = self.c.compare(m["id"], n_points=21)
         self.assertEqual(len(cmp["abs_error"]["x"]), 21)
-        self.assertIn("rmse", cmp["metrics"])
+        self.assertEqual(sorted(cmp["metrics"]["theta"]), ["mae", "max_abs", "rel_l2", "rmse"])
 
         if have("numpy"):
             a = cmp.to_numpy()
