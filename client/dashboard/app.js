@@ -659,7 +659,7 @@
     destroyCharts();
     const sp = s.spec || {};
     const name = caseOf(sp);
-    const head = h('section', { class: 'card', id: 'sim-view', 'data-id': s.id },
+    const head = h('section', { class: 'card', id: 'sim-view', 'data-id': s.id, 'data-drift': s.energy.max_rel_drift },
       h('div', { class: 'detail-head' },
         h('div', null,
           h('div', { class: 'title' }, h('h1', { text: 'Simulation ' + (name ? name : 'custom') }),

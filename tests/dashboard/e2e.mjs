@@ -178,6 +178,19 @@ async function main() {
     mkdirSync(artifacts, { recursive: true });
     await page.screenshot({ path: join(artifacts, 'dashboard.png'), fullPage: true });
     check('screenshot saved to tests/artifacts/dashboard.png', true);
+
+    // -- custom parameters: damping and forcing through the form
+    await page.click('details.more:nth-of-type(2) > summary');
+    await page.fill('input[name="params.c_x"]', '0.4');
+    await page.fill('input[name="params.F0"]', '0.2');
+    await page.fill('input[name="params.Omega"]', '2.2');
+    await page.click('#run-sim');
+    await page.waitForFunction(() => /custom/.test(document.querySelector('#sim-view h1')?.textContent || ''));
+    const line = await page.textContent('#sim-view .spec-line');
+    check('damping and forcing reach the daemon', /c_x=0\.4/.test(line) && /F0=0\.2/.test(line) && /Omega=2\.2/.test(line), line);
+    check('the list marks it damped and forced', /damped · forced/.test(await page.textContent('#sim-list .item:first-child')));
+    await page.waitForFunction(() => document.querySelectorAll('#sim-charts canvas').length >= 5);
+    check('its energy is not conserved (drift > 1e-3)', Number(await page.getAttribute('#sim-view', 'data-drift')) > 1e-3);
     check('no script errors in the page', pageErrors.length === 0, pageErrors);
     check('the token dialog was shown once', dialogs === 1 && !(await page.isVisible('#token-dialog[open]')));
   } catch (e) {

@@ -287,6 +287,25 @@ class Offline(unittest.TestCase):
                                     "errors": [{"field": "y0", "message": "must have 4 numbers"}]})
         self.assertIn("  - y0: must have 4 numbers", str(e))
 
+    @unittest.skipUnless(have("venv") and have("ensurepip") and have("setuptools"), "no venv/setuptools")
+    def test_pip_installable(self):
+        """pip install from a copy of the folder (offline: no build isolation)."""
+        import shutil
+        import subprocess
+        with tempfile.TemporaryDirectory() as tmp:
+            src = os.path.join(tmp, "src")
+            shutil.copytree(os.path.join(ROOT, "client", "python"), src,
+                            ignore=shutil.ignore_patterns("__pycache__", "build", "*.egg-info"))
+            env = os.path.join(tmp, "venv")
+            subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", env], check=True)
+            py = os.path.join(env, "bin", "python")
+            r = subprocess.run([py, "-m", "pip", "install", "--quiet", "--no-build-isolation", "--no-deps",
+                                "--no-index", src], capture_output=True, text=True)
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            r = subprocess.run([py, "-c", "import pendulumd_client as p; print(p.__file__, p.Client)"],
+                               capture_output=True, text=True, cwd=tmp)
+            self.assertIn("site-packages", r.stdout, r.stderr)
+
     @unittest.skipIf(have("numpy"), "numpy is installed")
     def test_numpy_missing_message(self):
         with self.assertRaises(ImportError) as e:
