@@ -165,8 +165,7 @@
       setUp(true);
       if (res.status === 401 && attempt < 3 && !opts.noPrompt) {
         const hadToken = !!state.token;
-        await askToken(hadToken ? 'The daemon refused that token. Enter the right one.' : null);
-        continue;
+        if (await askToken(hadToken ? 'The daemon refused that token. Enter the right one.' : null)) continue;
       }
       if (res.status === 204) return null;
       const type = res.headers.get('Content-Type') || '';
@@ -180,6 +179,7 @@
     }
   }
 
+  /* Resolves true when a token was entered, false when the user declined. */
   function askToken(reason) {
     if (tokenPrompt) return tokenPrompt;
     const dlg = $('#token-dialog');
@@ -190,7 +190,7 @@
         dlg.close();
         tokenPrompt = null;
         if (token) setToken(token);
-        resolve();
+        resolve(!!token);
       };
       $('#token-form').onsubmit = (e) => { e.preventDefault(); done($('#token-input').value.trim()); };
       $('#token-cancel').onclick = () => done(null);
@@ -220,6 +220,8 @@
   /* ---- toasts and confirmation ------------------------------------------ */
 
   function toast(kind, title, text, list) {
+    // The same error from every poll is shown once.
+    if (kind === 'error' && [...document.querySelectorAll('#toasts .toast.error b')].some((b) => b.textContent === title)) return;
     const t = h('div', { class: 'toast ' + kind, role: kind === 'error' ? 'alert' : 'status' },
       h('b', { text: title }),
       iconButton('close', 'Dismiss', () => t.remove()),
