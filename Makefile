@@ -10,6 +10,8 @@
 # Dependencies are resolved by tools/deps.sh, then the real work happens in a
 # sub-make so that pkg-config runs only once the packages are there.
 
+.DEFAULT_GOAL := all
+
 BUILD     ?= build
 SAN       ?= 0
 CC        ?= cc
@@ -51,8 +53,6 @@ EMBED_PATHS = $(foreach f,$(EMBED_FILES),$(lastword $(subst =, ,$(f))))
 # dist files are copied to $(BUILD)/dashboard and embedded flat under
 # client/dashboard/, served by the daemon at /dashboard/NAME
 # (server/api_dashboard.c), with the standard cases for the form.
-# This section comes before `all`, so it names the default goal.
-.DEFAULT_GOAL := all
 DASH_DIR   = client/dashboard
 DASH_OUT   = $(BUILD)/dashboard
 DASH_NPM   = $(DASH_DIR)/node_modules/.package-lock.json
