@@ -40,9 +40,22 @@ LDLIBS        = $(PKG_LIBS) -lpthread -lm
 CORE_SRC   = $(wildcard core/*.c)
 SERVER_SRC = $(filter-out server/main.c,$(wildcard server/*.c))
 UNIT_SRC   = $(wildcard tests/unit/*.c)
-# Files compiled into the binary (server/embed.h).
+# Files compiled into the binary (server/embed.h): NAME=PATH or PATH.
 EMBED_FILES = $(sort $(wildcard migrations/*.sql)) $(wildcard server/openapi.json) \
-              $(sort $(wildcard client/dashboard/*.html client/dashboard/*.js client/dashboard/*.css))
+              $(sort $(wildcard client/dashboard/*.html client/dashboard/*.js client/dashboard/*.css)) \
+              $(DASHBOARD_EMBED)
+EMBED_PATHS = $(foreach f,$(EMBED_FILES),$(lastword $(subst =, ,$(f))))
+
+# >>> dashboard: the dashboard's build steps (owned by the dashboard's author)
+DASHBOARD_EMBED =
+dashboard:
+# <<< dashboard
+
+# >>> client: pendulumctl (C, libcurl + jansson)
+CLIENT_SRC = $(wildcard client/*.c)
+CLIENT_OBJ = $(CLIENT_SRC:%.c=$(BUILD)/%.o)
+CTL_BIN    = $(if $(CLIENT_SRC),$(BUILD)/pendulumctl)
+# <<< client
 EMBED_OBJ  = $(BUILD)/gen/embedded.o
 CORE_OBJ   = $(CORE_SRC:%.c=$(BUILD)/%.o)
 SERVER_OBJ = $(SERVER_SRC:%.c=$(BUILD)/%.o) $(EMBED_OBJ)
@@ -51,12 +64,14 @@ UNIT_OBJ   = $(UNIT_SRC:%.c=$(BUILD)/%.o)
 BIN        = $(BUILD)/pendulumd
 UNIT_BIN   = $(BUILD)/unit_tests
 
-.PHONY: all deps test-deps bench-deps build run test check unit suite \
+.PHONY: all deps test-deps bench-deps build run test check unit suite dashboard \
         memcheck bench lint format clean
 
 all: deps
+	@$(MAKE) --no-print-directory dashboard
 	@$(MAKE) --no-print-directory build
 	@mkdir -p bin && ln -sf ../$(BIN) bin/pendulumd
+	@if [ -n "$(CTL_BIN)" ]; then ln -sf ../$(CTL_BIN) bin/pendulumctl; fi
 
 deps:
 	@sh tools/deps.sh $(DEPS_BUILD)
@@ -67,12 +82,13 @@ test-deps: deps
 bench-deps: deps
 	@sh tools/deps.sh $(DEPS_BENCH)
 
-build: $(BIN) $(UNIT_BIN)
+build: $(BIN) $(UNIT_BIN) $(CTL_BIN)
 
 run: all
 	./bin/pendulumd serve
 
 test: test-deps
+	@$(MAKE) --no-print-directory dashboard
 	@$(MAKE) --no-print-directory check
 
 # Every suite runs even when an earlier one fails; the exit status is the OR.
@@ -121,6 +137,13 @@ $(BIN): $(BUILD)/server/main.o $(SERVER_OBJ) $(CORE_OBJ)
 $(UNIT_BIN): $(UNIT_OBJ) $(SERVER_OBJ) $(CORE_OBJ)
 	$(CC) $(LDSAN) -o $@ $^ $(LDLIBS)
 
+$(BUILD)/pendulumctl: $(CLIENT_OBJ)
+	$(CC) $(LDSAN) -o $@ $^ $(shell pkg-config --libs jansson libcurl) -lm
+
+$(BUILD)/client/%.o: client/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS_BASE) $(OPT) -Iclient $(shell pkg-config --cflags jansson libcurl) -MMD -MP -c -o $@ $<
+
 $(BUILD)/core/%.o: core/%.c
 	@mkdir -p $(@D)
 	$(CC) $(CORE_CFLAGS) -MMD -MP -c -o $@ $<
@@ -129,7 +152,7 @@ $(BUILD)/server/%.o: server/%.c
 	@mkdir -p $(@D)
 	$(CC) $(SERVER_CFLAGS) -MMD -MP -c -o $@ $<
 
-$(BUILD)/gen/embedded.c: $(EMBED_FILES) tools/embed.sh Makefile
+$(BUILD)/gen/embedded.c: $(EMBED_PATHS) tools/embed.sh Makefile
 	@mkdir -p $(@D)
 	sh tools/embed.sh $@ $(EMBED_FILES)
 
@@ -140,4 +163,4 @@ $(BUILD)/tests/unit/%.o: tests/unit/%.c
 	@mkdir -p $(@D)
 	$(CC) $(SERVER_CFLAGS) -Itests/unit -MMD -MP -c -o $@ $<
 
--include $(CORE_OBJ:.o=.d) $(SERVER_OBJ:.o=.d) $(UNIT_OBJ:.o=.d) $(BUILD)/server/main.d
+-include $(CORE_OBJ:.o=.d) $(SERVER_OBJ:.o=.d) $(UNIT_OBJ:.o=.d) $(CLIENT_OBJ:.o=.d) $(BUILD)/server/main.d
