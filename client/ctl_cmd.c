@@ -1,0 +1,279 @@
+/*
+** ctl_cmd.c: shared requests and the status, list and delete subcommands
+** (see ctl_cmd.h).
+*/
+#include "ctl_cmd.h"
+
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ctl_render.h"
+
+#define CTL_PAGE_MAX 100 /* the server's largest page */
+
+const ctl_flag ctl_cmd_global_flags[] = {
+    {"server", CTL_STR, NULL, "URL", "daemon URL (PENDULUMD_URL, http://127.0.0.1:8080)"},
+    {"token", CTL_STR, NULL, "TOKEN", "bearer token (PENDULUMD_TOKEN)"},
+    {"json", CTL_BOOL, NULL, "", "print the server's JSON documents as they are"},
+    {"help", CTL_BOOL, NULL, "", "this help"},
+    {NULL, CTL_BOOL, NULL, NULL, NULL},
+};
+
+int ctl_cmd_usage_error(const ctl *c, const char *fmt, ...)
+{
+    va_list ap;
+    fprintf(stderr, "pendulumctl %s: ", c->cmd);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fprintf(stderr, "\nRun 'pendulumctl %s --help' for its options.\n", c->cmd);
+    return CTL_EUSAGE;
+}
+
+int ctl_cmd_send(ctl *c, const char *method, const char *path, const char *ctype,
+                 const void *data, size_t len, ctl_response *res)
+{
+    char err[CURL_ERROR_SIZE + 512];
+    if (!ctl_http_request(&c->http, method, path, ctype, data, len, res, err, sizeof err))
+        return CTL_OK;
+    fprintf(stderr, "pendulumctl: cannot reach the server: %s\n", err);
+    return CTL_ECONN;
+}
+
+int ctl_cmd_report(const ctl *c, const ctl_response *res)
+{
+    ctl_render_problem(stderr, res->status, res->body, res->len);
+    if (c->json && ctl_response_is_json(res)) ctl_render_raw(stdout, res->body, res->len);
+    return CTL_EFAIL;
+}
+
+int ctl_cmd_call_raw(ctl *c, const char *method, const char *path, const char *ctype,
+                     const void *data, size_t len, ctl_response *res)
+{
+    int rc = ctl_cmd_send(c, method, path, ctype, data, len, res);
+    if (rc) return rc;
+    if (res->status >= 200 && res->status < 300) return CTL_OK;
+    rc = ctl_cmd_report(c, res);
+    ctl_response_free(res);
+    return rc;
+}
+
+int ctl_cmd_call(ctl *c, const char *method, const char *path, const json_t *body,
+                 ctl_response *res)
+{
+    char *text = body ? json_dumps(body, JSON_COMPACT) : NULL;
+    if (body && !text) {
+        fprintf(stderr, "pendulumctl: out of memory\n");
+        return CTL_EFAIL;
+    }
+    int rc = ctl_cmd_call_raw(c, method, path, "application/json", text, text ? strlen(text) : 0,
+                              res);
+    free(text);
+    return rc;
+}
+
+int ctl_cmd_doc(const ctl *c, const ctl_response *res, json_t **doc)
+{
+    json_error_t je;
+    *doc = json_loadb(res->body, res->len, 0, &je);
+    if (*doc) return CTL_OK;
+    fprintf(stderr, "pendulumctl %s: the server's answer is not JSON: %s\n", c->cmd, je.text);
+    return CTL_EFAIL;
+}
+
+int ctl_cmd_path(ctl *c, char *buf, size_t len, const char *prefix, const char *id,
+                 const char *suffix)
+{
+    char *e = ctl_http_escape(&c->http, id);
+    int n = e ? snprintf(buf, len, "%s%s%s", prefix, e, suffix) : -1;
+    curl_free(e);
+    if (n >= 0 && (size_t)n < len) return CTL_OK;
+    return ctl_cmd_usage_error(c, "id too long: '%.40s...'", id);
+}
+
+int ctl_cmd_is_simulation(const char *id)
+{
+    return !strncmp(id, "sim_", 4);
+}
+
+/* GET path and print it with --json as it came, else with render. */
+static int ctl_cmd_show(ctl *c, const char *path, void (*render)(FILE *, const json_t *))
+{
+    ctl_response res;
+    json_t *doc = NULL;
+    int rc = ctl_cmd_call(c, "GET", path, NULL, &res);
+    if (rc) return rc;
+    if (c->json || c->csv) ctl_render_raw(stdout, res.body, res.len);
+    else if (!(rc = ctl_cmd_doc(c, &res, &doc))) render(stdout, doc);
+    json_decref(doc);
+    ctl_response_free(&res);
+    return rc;
+}
+
+/* ---- status ----------------------------------------------------------------- */
+
+static int ctl_cmd_status_run(ctl *c, const ctl_args *a)
+{
+    char path[512];
+    if (a->npos != 1) return ctl_cmd_usage_error(c, "give one simulation or model id");
+    const char *id = a->pos[0];
+    int sim = ctl_cmd_is_simulation(id);
+    if (c->csv && !sim) return ctl_cmd_usage_error(c, "--csv is for simulations (sim_...)");
+    /* a person reading a summary needs no 1001-row trajectory */
+    const char *q = !sim ? "" : c->csv ? "?format=csv" : c->json ? "" : "?fields=summary";
+    int rc = ctl_cmd_path(c, path, sizeof path, sim ? "/v1/simulations/" : "/v1/models/", id, q);
+    return rc ? rc : ctl_cmd_show(c, path, sim ? ctl_render_sim : ctl_render_model);
+}
+
+static const ctl_flag ctl_cmd_status_flags[] = {
+    {"csv", CTL_BOOL, NULL, "", "a simulation's trajectory as CSV (t,x,theta,v,omega,energy)"},
+    {NULL, CTL_BOOL, NULL, NULL, NULL},
+};
+
+const ctl_command ctl_cmd_status = {"status", "ID",
+                                    "a simulation (sim_...) or a model (id or name): status, "
+                                    "progress, losses, metrics",
+                                    ctl_cmd_status_flags, NULL, ctl_cmd_status_run};
+
+/* ---- list ------------------------------------------------------------------- */
+
+/* Up to want items (0: all) of a collection, following next_cursor. */
+static int ctl_cmd_collect(ctl *c, const char *base, const char *filter, long long want,
+                           json_t *items)
+{
+    char path[1024];
+    json_t *doc = NULL;
+    const char *cursor = NULL;
+    int rc = CTL_OK;
+    for (;;) {
+        long long left = want ? want - (long long)json_array_size(items) : CTL_PAGE_MAX;
+        if (left <= 0) break;
+        snprintf(path, sizeof path, "%s?limit=%lld%s%s%s", base,
+                 left < CTL_PAGE_MAX ? left : CTL_PAGE_MAX, filter, cursor ? "&cursor=" : "",
+                 cursor ? cursor : ""); /* cursors are opaque but URL-safe (c2, ...) */
+        ctl_response res;
+        json_t *page = NULL;
+        if ((rc = ctl_cmd_call(c, "GET", path, NULL, &res))) break;
+        rc = ctl_cmd_doc(c, &res, &page);
+        ctl_response_free(&res);
+        if (rc) break;
+        json_array_extend(items, json_object_get(page, "items"));
+        json_decref(doc);
+        doc = page; /* keeps cursor alive until the next page replaces it */
+        cursor = json_string_value(json_object_get(page, "next_cursor"));
+        if (!cursor) break;
+    }
+    json_decref(doc);
+    return rc;
+}
+
+static int ctl_cmd_list_run(ctl *c, const ctl_args *a)
+{
+    char err[256], filter[128] = "";
+    long long limit = 20;
+    const char *kind = a->npos ? a->pos[0] : "all", *status = ctl_args_get(a, "status");
+    int sims = !strcmp(kind, "all") || !strcmp(kind, "simulations");
+    int models = !strcmp(kind, "all") || !strcmp(kind, "models");
+    if (a->npos > 1 || (!sims && !models))
+        return ctl_cmd_usage_error(c, "list what? simulations, models (default: both)");
+    if (ctl_args_int(a, "limit", &limit, err, sizeof err) || limit < 1)
+        return ctl_cmd_usage_error(c, "%s", limit < 1 ? "--limit must be at least 1" : err);
+    if (ctl_args_get(a, "all")) limit = 0;
+    if (status && (sims && !models)) return ctl_cmd_usage_error(c, "--status is for models");
+    if (status) snprintf(filter, sizeof filter, "&status=%.64s", status);
+    json_t *s = json_array(), *m = json_array();
+    int rc = sims ? ctl_cmd_collect(c, "/v1/simulations", "", limit, s) : CTL_OK;
+    if (!rc && models) rc = ctl_cmd_collect(c, "/v1/models", filter, limit, m);
+    if (!rc && c->json) {
+        json_t *out = sims && models ? json_pack("{s:O, s:O}", "simulations", s, "models", m)
+                                     : json_pack("{s:O}", "items", sims ? s : m);
+        json_dumpf(out, stdout, JSON_COMPACT);
+        fputc('\n', stdout);
+        json_decref(out);
+    } else if (!rc) {
+        if (sims && models) puts("simulations:");
+        if (sims) ctl_render_sim_list(stdout, s);
+        if (sims && models) puts("\nmodels:");
+        if (models) ctl_render_model_list(stdout, m);
+    }
+    json_decref(s);
+    json_decref(m);
+    return rc;
+}
+
+static const ctl_flag ctl_cmd_list_flags[] = {
+    {"limit", CTL_INT, NULL, "N", "at most N of each (20)"},
+    {"all", CTL_BOOL, NULL, "", "every one, page after page"},
+    {"status", CTL_STR, NULL, "STATUS", "models in this status: queued, running, succeeded, "
+                                        "failed, cancelled"},
+    {NULL, CTL_BOOL, NULL, NULL, NULL},
+};
+
+const ctl_command ctl_cmd_list = {"list", "[simulations|models]", "newest first, as tables",
+                                  ctl_cmd_list_flags, NULL, ctl_cmd_list_run};
+
+/* ---- delete ----------------------------------------------------------------- */
+
+static int ctl_cmd_delete_run(ctl *c, const ctl_args *a)
+{
+    char path[512];
+    int cascade = ctl_args_get(a, "cascade") != NULL, rc = CTL_OK;
+    if (!a->npos) return ctl_cmd_usage_error(c, "give the ids to delete");
+    json_t *done = json_array();
+    for (int i = 0; i < a->npos && !rc; i++) {
+        const char *id = a->pos[i];
+        int sim = ctl_cmd_is_simulation(id);
+        rc = ctl_cmd_path(c, path, sizeof path, sim ? "/v1/simulations/" : "/v1/models/", id,
+                          sim && cascade ? "?cascade=true" : "");
+        ctl_response res;
+        if (!rc && !(rc = ctl_cmd_call(c, "DELETE", path, NULL, &res))) {
+            ctl_response_free(&res);
+            json_array_append_new(done, json_string(id));
+            if (!c->json) printf("deleted %s\n", id);
+        }
+    }
+    if (c->json) {
+        json_t *out = json_pack("{s:O}", "deleted", done);
+        json_dumpf(out, stdout, JSON_COMPACT);
+        fputc('\n', stdout);
+        json_decref(out);
+    }
+    json_decref(done);
+    return rc;
+}
+
+static const ctl_flag ctl_cmd_delete_flags[] = {
+    {"cascade", CTL_BOOL, NULL, "", "with a simulation, also the models trained on it"},
+    {NULL, CTL_BOOL, NULL, NULL, NULL},
+};
+
+const ctl_command ctl_cmd_delete = {"delete", "ID...",
+                                    "delete simulations and models (a model's job is cancelled)",
+                                    ctl_cmd_delete_flags, NULL, ctl_cmd_delete_run};
+
+/* ---- health ----------------------------------------------------------------- */
+
+/* Exit 0 when the daemon answers 200: a probe for HEALTHCHECK lines and
+** scripts that wait for a daemon to come up (no token needed). */
+static int ctl_cmd_health_run(ctl *c, const ctl_args *a)
+{
+    ctl_response res;
+    if (a->npos) return ctl_cmd_usage_error(c, "no arguments expected");
+    int rc = ctl_cmd_call(c, "GET", ctl_args_get(a, "ready") ? "/readyz" : "/healthz", NULL, &res);
+    if (rc) return rc;
+    if (c->json) ctl_render_raw(stdout, res.body, res.len);
+    else printf("ok\n");
+    ctl_response_free(&res);
+    return CTL_OK;
+}
+
+static const ctl_flag ctl_cmd_health_flags[] = {
+    {"ready", CTL_BOOL, NULL, "", "readiness instead: database reachable, schema current, not "
+                                  "draining"},
+    {NULL, CTL_BOOL, NULL, NULL, NULL},
+};
+
+const ctl_command ctl_cmd_health = {"health", "", "is the daemon up? (exit 0 if so)",
+                                    ctl_cmd_health_flags, NULL, ctl_cmd_health_run};

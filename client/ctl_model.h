@@ -1,0 +1,13 @@
+/*
+** ctl_model.h: the subcommands about models: train, wait, predict, compare,
+** cancel, export, import.
+*/
+#ifndef CTL_MODEL_H
+#define CTL_MODEL_H
+
+#include "ctl_cmd.h"
+
+extern const ctl_command ctl_model_train, ctl_model_wait, ctl_model_predict, ctl_model_compare,
+    ctl_model_cancel, ctl_model_export, ctl_model_import;
+
+#endif
