@@ -204,7 +204,7 @@ void ctl_render_model(FILE *out, const json_t *model)
     }
     if (json_is_string(json_object_get(model, "error"))) ctl_kv(out, "error", ctl_get(model, "error", a));
     if (json_is_object(metrics)) {
-        fprintf(out, "\nerror against RK45 (%s points):\n", ctl_get(metrics, "reference_points", a));
+        fputs("\nerror against the RK45 reference:\n", out);
         ctl_render_metrics(out, metrics);
     }
 }
@@ -220,8 +220,8 @@ void ctl_render_metrics(FILE *out, const json_t *metrics)
     for (int i = 0; i < 4; i++) {
         row[0] = ctl_components[i];
         for (int k = 0; k < 4; k++)
-            row[k + 1] = ctl_render_value(json_object_get(json_object_get(metrics, kinds[k]),
-                                                          ctl_components[i]),
+            row[k + 1] = ctl_render_value(json_object_get(json_object_get(metrics, ctl_components[i]),
+                                                          kinds[k]),
                                           cells[k + 1], CTL_CELL);
         if (ctl_table_row(&t, row)) break;
     }

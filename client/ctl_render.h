@@ -47,8 +47,8 @@ void ctl_render_sim(FILE *out, const json_t *sim);
 /* One model: status, progress, losses, metrics, error. */
 void ctl_render_model(FILE *out, const json_t *model);
 
-/* A metrics object {mae: {x, theta, v, omega}, rmse: ...} as a table with
-** one row per state component. */
+/* A metrics object {x: {mae, rmse, max_abs, rel_l2}, theta: ...} (the train
+** report's shape) as a table with one row per state component. */
 void ctl_render_metrics(FILE *out, const json_t *metrics);
 
 /* Lists (the "items" of a page, concatenated). */

@@ -110,7 +110,7 @@ expect 0 "$C" wait ctl-tiny --interval 0.1 && grep -q "^model=mdl_[0-9a-f]* stat
     && ok wait_plain_lines_exit_0 || bad wait_plain_lines_exit_0 "$(cat "$TMP/out")"
 expect 0 "$C" status ctl-tiny --json && jcheck 'd["spec"]["training"]["lr"] == 0.002 and d["spec"]["network"]["width"] == 8 and d["simulation_id"] is not None' \
     && ok train_flags_in_spec || bad train_flags_in_spec "$(head -c 400 "$TMP/out")"
-expect 0 "$C" status ctl-tiny && grep -q "^error against RK45" "$TMP/out" && grep -q "^theta " "$TMP/out" \
+expect 0 "$C" status ctl-tiny && grep -q "^error against the RK45 reference" "$TMP/out" && grep -Eq "^theta +[0-9]" "$TMP/out" \
     && ok status_model_metrics || bad status_model_metrics "$(cat "$TMP/out")"
 printf '{"simulation": {"y0": [0.05, 0.05, 0, 0], "t_span": [0, 1], "n_points": 21}, "name": "ctl-spec"}' > "$TMP/train.json"
 expect 0 "$C" train "$TMP/train.json" $TINY --t-end 2 --wait --json && jcheck 'd["status"] == "succeeded" and d["name"] == "ctl-spec" and d["spec"]["simulation"]["t_span"] == [0.0, 2.0]' \
@@ -129,11 +129,11 @@ expect 0 "$C" predict ctl-tiny --t 0,0.5,1 --csv && [ "$(head -n 1 "$TMP/out")" 
 expect 0 "$C" predict ctl-tiny --t-end 1 --n-points 3 --json && jcheck 'd["t"] == [0, 0.5, 1] and len(d["y"]["omega"]) == 3' \
     && ok predict_json || bad predict_json "$(cat "$TMP/out")"
 expect 2 "$C" predict ctl-tiny --t 0,abc && ok predict_bad_times_exit_2 || bad predict_bad_times_exit_2 ""
-expect 0 "$C" compare ctl-tiny && grep -q "^reference *success" "$TMP/out" && grep -q "^component  *mae  *rmse  *max_abs  *rel_l2" "$TMP/out" \
+expect 0 "$C" compare ctl-tiny && grep -q "^reference *success" "$TMP/out" && grep -q "^component  *mae  *rmse  *max_abs  *rel_l2" "$TMP/out" && grep -Eq "^omega +[0-9]" "$TMP/out" \
     && ok compare_table || bad compare_table "$(cat "$TMP/out")"
 expect 0 "$C" compare ctl-tiny --n-points 4 --csv && head -n 1 "$TMP/out" | grep -q "^t,ref_x,.*,pinn_omega,err_x,err_theta,err_v,err_omega$" \
     && [ "$(wc -l < "$TMP/out")" -eq 5 ] && ok compare_csv || bad compare_csv "$(cat "$TMP/out")"
-expect 0 "$C" compare ctl-tiny --json && jcheck 'set(d["metrics"]["rmse"]) == {"x", "theta", "v", "omega"}' && ok compare_json || bad compare_json ""
+expect 0 "$C" compare ctl-tiny --json && jcheck 'set(d["metrics"]) >= {"x", "theta", "v", "omega"} and set(d["metrics"]["theta"]) == {"mae", "rmse", "max_abs", "rel_l2"}' && ok compare_json || bad compare_json ""
 
 # ---- export, import ------------------------------------------------------------------
 
