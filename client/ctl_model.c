@@ -165,8 +165,7 @@ static const ctl_flag ctl_model_wait_flags[] = {
 
 const ctl_command ctl_model_wait = {
     "wait", "ID",
-    "follow a training job to its end: a progress bar on a terminal, a line per change "
-    "otherwise; exit 1 if it fails or is cancelled",
+    "follow a training job to its end (exit 1 if it fails or is cancelled)",
     ctl_model_wait_flags, NULL, ctl_model_wait_run};
 
 /* ---- train ----------------------------------------------------------------------- */

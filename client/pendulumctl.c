@@ -45,7 +45,8 @@ static void ctl_usage(FILE *out)
 
 static void ctl_command_usage(FILE *out, const ctl_command *cmd)
 {
-    fprintf(out, "usage: pendulumctl %s %s\n  %s\n", cmd->name, cmd->synopsis, cmd->summary);
+    fprintf(out, "usage: pendulumctl %s%s%s\n  %s\n", cmd->name, *cmd->synopsis ? " " : "",
+            cmd->synopsis, cmd->summary);
     if (cmd->flags[0].name || (cmd->extra && cmd->extra[0].name)) fputs("options:\n", out);
     ctl_args_usage(out, cmd->flags);
     if (cmd->extra) ctl_args_usage(out, cmd->extra);

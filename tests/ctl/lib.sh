@@ -13,7 +13,8 @@ free_port() {
     /usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'
 }
 
-# start_daemon: sets DPID, PORT, PENDULUMD_URL, PENDULUMD_TOKEN (exported).
+# start_daemon: sets DPID, PORT, PENDULUMD_URL, PENDULUMD_TOKEN (exported);
+# the database is $DB (default $TMP/db/pendulumd.db).
 # Waits for /healthz, and makes sure the answer came from this daemon (a
 # port can be taken between free_port and the bind).
 start_daemon() {
@@ -21,8 +22,9 @@ start_daemon() {
     TOKEN=ctl-suite-token-0123456789abcdef
     printf '%s\n' "$TOKEN" > "$TMP/token"
     chmod 600 "$TMP/token"
-    mkdir -p "$TMP/db"
-    "$BUILD/pendulumd" serve --listen "127.0.0.1:$PORT" --db "$TMP/db/pendulumd.db" \
+    DB=${DB:-$TMP/db/pendulumd.db}
+    mkdir -p "$(dirname "$DB")"
+    "$BUILD/pendulumd" serve --listen "127.0.0.1:$PORT" --db "$DB" \
         --api-token-file "$TMP/token" --workers 1 --checkpoint-interval 1 \
         > "$TMP/daemon.log" 2>&1 &
     DPID=$!

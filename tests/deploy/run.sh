@@ -159,6 +159,26 @@ preempt run2
 first=$(grep -m 1 "event=progress" "$TMP/run2.err")
 case "$first" in *phase=physics*) ok requeued_task_resumes ;; *) bad requeued_task_resumes "$first" ;; esac
 
+# DEPLOY.md's backup: sqlite3's online backup while the daemon runs (a
+# training job writing checkpoints), then a restore the daemon starts on.
+if command -v sqlite3 > /dev/null 2>&1; then
+    "$C" train --case case1 --t-end 1 --n-points 21 --hidden-layers 1 --width 8 --pretrain-epochs 5000000 --name busy > /dev/null
+    sqlite3 "$DB" ".backup '$TMP/backup.db'" && [ "$(sqlite3 "$TMP/backup.db" 'PRAGMA integrity_check')" = ok ] \
+        && ok online_backup_while_running || bad online_backup_while_running "backup failed"
+    stop_daemon
+    mkdir -p "$TMP/restore" && cp "$TMP/backup.db" "$TMP/restore/pendulumd.db"
+    DB="$TMP/restore/pendulumd.db"
+    if start_daemon; then
+        expect 0 "$C" status sweep1-b --json && jcheck 'd["status"] == "succeeded"' \
+            && expect 0 "$C" predict sweep1-b --t 0.5 && ok restored_backup_serves_models || bad restored_backup_serves_models "$(cat "$TMP/err")"
+        "$C" cancel busy > /dev/null 2>&1
+    else
+        bad restored_backup_serves_models "daemon did not start on the backup"
+    fi
+else
+    skip online_backup_while_running "sqlite3 not installed"
+fi
+
 stop_daemon
 [ "$DRC" = 0 ] && ok daemon_clean_exit || bad daemon_clean_exit "exit $DRC"
 summary
