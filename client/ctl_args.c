@@ -20,8 +20,8 @@ static const ctl_flag *ctl_args_find(const ctl_flag *const *tables, const char *
 
 /* One "--flag[=value]" at argv[*i]; takes the next argument as its value
 ** when the flag needs one and no '=' was given. */
-static int ctl_args_flag(ctl_args *a, int argc, char **argv, int *i,
-                         const ctl_flag *const *tables, char *err, size_t errlen)
+static int ctl_args_flag(ctl_args *a, int argc, char **argv, int *i, const ctl_flag *const *tables,
+                         char *err, size_t errlen)
 {
     const char *arg = argv[*i];
     if (!strcmp(arg, "-h")) arg = "--help";
@@ -29,7 +29,7 @@ static int ctl_args_flag(ctl_args *a, int argc, char **argv, int *i,
     size_t n = eq ? (size_t)(eq - name) : strlen(name);
     const ctl_flag *f = !strcmp(argv[*i], "-o") ? ctl_args_find(tables, "output", 6)
                                                 : ctl_args_find(tables, name, n);
-    if (!f || (arg[1] != '-' && strcmp(argv[*i], "-o"))) {
+    if (!f || (arg[1] != '-' && strcmp(argv[*i], "-o") != 0)) {
         snprintf(err, errlen, "unknown option '%s'", argv[*i]);
         return -1;
     }
@@ -159,8 +159,7 @@ static int ctl_args_in(const ctl_flag *table, const ctl_flag *f)
     return 0;
 }
 
-int ctl_args_apply(const ctl_args *a, const ctl_flag *table, json_t *body, char *err,
-                   size_t errlen)
+int ctl_args_apply(const ctl_args *a, const ctl_flag *table, json_t *body, char *err, size_t errlen)
 {
     for (int i = 0; i < a->nset; i++) {
         const ctl_flag *f = a->set[i].flag;

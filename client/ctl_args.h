@@ -24,7 +24,7 @@ typedef enum {
 } ctl_kind;
 
 typedef struct {
-    const char *name;    /* without the leading "--"; NULL ends a table */
+    const char *name; /* without the leading "--"; NULL ends a table */
     ctl_kind kind;
     const char *path;    /* body path set from the value (ctl_spec_set syntax), or NULL */
     const char *metavar; /* the value's name in the usage text */

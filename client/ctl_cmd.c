@@ -32,8 +32,8 @@ int ctl_cmd_usage_error(const ctl *c, const char *fmt, ...)
     return CTL_EUSAGE;
 }
 
-int ctl_cmd_send(ctl *c, const char *method, const char *path, const char *ctype,
-                 const void *data, size_t len, ctl_response *res)
+int ctl_cmd_send(ctl *c, const char *method, const char *path, const char *ctype, const void *data,
+                 size_t len, ctl_response *res)
 {
     char err[CURL_ERROR_SIZE + 512];
     if (!ctl_http_request(&c->http, method, path, ctype, data, len, res, err, sizeof err))
@@ -68,8 +68,8 @@ int ctl_cmd_call(ctl *c, const char *method, const char *path, const json_t *bod
         fprintf(stderr, "pendulumctl: out of memory\n");
         return CTL_EFAIL;
     }
-    int rc = ctl_cmd_call_raw(c, method, path, "application/json", text, text ? strlen(text) : 0,
-                              res);
+    int rc =
+        ctl_cmd_call_raw(c, method, path, "application/json", text, text ? strlen(text) : 0, res);
     free(text);
     return rc;
 }
@@ -105,8 +105,10 @@ static int ctl_cmd_show(ctl *c, const char *path, void (*render)(FILE *, const j
     json_t *doc = NULL;
     int rc = ctl_cmd_call(c, "GET", path, NULL, &res);
     if (rc) return rc;
-    if (c->json || c->csv) ctl_render_raw(stdout, res.body, res.len);
-    else if (!(rc = ctl_cmd_doc(c, &res, &doc))) render(stdout, doc);
+    if (c->json || c->csv)
+        ctl_render_raw(stdout, res.body, res.len);
+    else if (!(rc = ctl_cmd_doc(c, &res, &doc)))
+        render(stdout, doc);
     json_decref(doc);
     ctl_response_free(&res);
     return rc;
@@ -132,10 +134,13 @@ static const ctl_flag ctl_cmd_status_flags[] = {
     {NULL, CTL_BOOL, NULL, NULL, NULL},
 };
 
-const ctl_command ctl_cmd_status = {"status", "ID",
+const ctl_command ctl_cmd_status = {"status",
+                                    "ID",
                                     "a simulation (sim_...) or a model (id or name): status, "
                                     "progress, losses, metrics",
-                                    ctl_cmd_status_flags, NULL, ctl_cmd_status_run};
+                                    ctl_cmd_status_flags,
+                                    NULL,
+                                    ctl_cmd_status_run};
 
 /* ---- list ------------------------------------------------------------------- */
 
@@ -149,10 +154,12 @@ static int ctl_cmd_collect(ctl *c, const char *base, const char *filter, long lo
     int rc = CTL_OK;
     for (;;) {
         long long left = want ? want - (long long)json_array_size(items) : CTL_PAGE_MAX;
+        char head[512];
         if (left <= 0) break;
-        snprintf(path, sizeof path, "%s?limit=%lld%s%s%s", base,
-                 left < CTL_PAGE_MAX ? left : CTL_PAGE_MAX, filter, cursor ? "&cursor=" : "",
-                 cursor ? cursor : ""); /* cursors are opaque but URL-safe (c2, ...) */
+        snprintf(head, sizeof head, "%s?limit=%lld%s%s", base,
+                 left < CTL_PAGE_MAX ? left : CTL_PAGE_MAX, filter, cursor ? "&cursor=" : "");
+        /* the cursor is opaque: escape it like an id */
+        if ((rc = ctl_cmd_path(c, path, sizeof path, head, cursor ? cursor : "", ""))) break;
         ctl_response res;
         json_t *page = NULL;
         if ((rc = ctl_cmd_call(c, "GET", path, NULL, &res))) break;
@@ -182,7 +189,7 @@ static int ctl_cmd_list_run(ctl *c, const ctl_args *a)
         return ctl_cmd_usage_error(c, "%s", limit < 1 ? "--limit must be at least 1" : err);
     if (ctl_args_get(a, "all")) limit = 0;
     if (status && (sims && !models)) return ctl_cmd_usage_error(c, "--status is for models");
-    if (status) snprintf(filter, sizeof filter, "&status=%.64s", status);
+    if (status && ctl_cmd_path(c, filter, sizeof filter, "&status=", status, "")) return CTL_EUSAGE;
     json_t *s = json_array(), *m = json_array();
     int rc = sims ? ctl_cmd_collect(c, "/v1/simulations", "", limit, s) : CTL_OK;
     if (!rc && models) rc = ctl_cmd_collect(c, "/v1/models", filter, limit, m);
@@ -206,13 +213,15 @@ static int ctl_cmd_list_run(ctl *c, const ctl_args *a)
 static const ctl_flag ctl_cmd_list_flags[] = {
     {"limit", CTL_INT, NULL, "N", "at most N of each (20)"},
     {"all", CTL_BOOL, NULL, "", "every one, page after page"},
-    {"status", CTL_STR, NULL, "STATUS", "models in this status: queued, running, succeeded, "
-                                        "failed, cancelled"},
+    {"status", CTL_STR, NULL, "STATUS",
+     "models in this status: queued, running, succeeded, "
+     "failed, cancelled"},
     {NULL, CTL_BOOL, NULL, NULL, NULL},
 };
 
-const ctl_command ctl_cmd_list = {"list", "[simulations|models]", "newest first, as tables",
-                                  ctl_cmd_list_flags, NULL, ctl_cmd_list_run};
+const ctl_command ctl_cmd_list = {
+    "list", "[simulations|models]", "newest first, as tables", ctl_cmd_list_flags,
+    NULL,   ctl_cmd_list_run};
 
 /* ---- delete ----------------------------------------------------------------- */
 
@@ -249,9 +258,12 @@ static const ctl_flag ctl_cmd_delete_flags[] = {
     {NULL, CTL_BOOL, NULL, NULL, NULL},
 };
 
-const ctl_command ctl_cmd_delete = {"delete", "ID...",
+const ctl_command ctl_cmd_delete = {"delete",
+                                    "ID...",
                                     "delete simulations and models (a model's job is cancelled)",
-                                    ctl_cmd_delete_flags, NULL, ctl_cmd_delete_run};
+                                    ctl_cmd_delete_flags,
+                                    NULL,
+                                    ctl_cmd_delete_run};
 
 /* ---- health ----------------------------------------------------------------- */
 
@@ -263,17 +275,21 @@ static int ctl_cmd_health_run(ctl *c, const ctl_args *a)
     if (a->npos) return ctl_cmd_usage_error(c, "no arguments expected");
     int rc = ctl_cmd_call(c, "GET", ctl_args_get(a, "ready") ? "/readyz" : "/healthz", NULL, &res);
     if (rc) return rc;
-    if (c->json) ctl_render_raw(stdout, res.body, res.len);
-    else printf("ok\n");
+    if (c->json)
+        ctl_render_raw(stdout, res.body, res.len);
+    else
+        printf("ok\n");
     ctl_response_free(&res);
     return CTL_OK;
 }
 
 static const ctl_flag ctl_cmd_health_flags[] = {
-    {"ready", CTL_BOOL, NULL, "", "readiness instead: database reachable, schema current, not "
-                                  "draining"},
+    {"ready", CTL_BOOL, NULL, "",
+     "readiness instead: database reachable, schema current, not "
+     "draining"},
     {NULL, CTL_BOOL, NULL, NULL, NULL},
 };
 
-const ctl_command ctl_cmd_health = {"health", "", "is the daemon up? (exit 0 if so)",
-                                    ctl_cmd_health_flags, NULL, ctl_cmd_health_run};
+const ctl_command ctl_cmd_health = {
+    "health",          "", "is the daemon up? (exit 0 if so)", ctl_cmd_health_flags, NULL,
+    ctl_cmd_health_run};

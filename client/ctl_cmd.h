@@ -36,8 +36,7 @@ typedef struct {
 
 /* "pendulumctl CMD: message" and a pointer to --help on stderr; returns
 ** CTL_EUSAGE. */
-int ctl_cmd_usage_error(const ctl *c, const char *fmt, ...)
-    __attribute__((format(printf, 2, 3)));
+int ctl_cmd_usage_error(const ctl *c, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
 /* Send a request (body: JSON document or NULL) and check it: on a 2xx
 ** response fills *res and returns CTL_OK; otherwise prints the error (the
@@ -53,8 +52,8 @@ int ctl_cmd_call_raw(ctl *c, const char *method, const char *path, const char *c
 /* The request without the check: 0 with *res filled whatever the status,
 ** or CTL_ECONN after printing why. For callers that handle statuses
 ** themselves (wait retries a 503). */
-int ctl_cmd_send(ctl *c, const char *method, const char *path, const char *ctype,
-                 const void *data, size_t len, ctl_response *res);
+int ctl_cmd_send(ctl *c, const char *method, const char *path, const char *ctype, const void *data,
+                 size_t len, ctl_response *res);
 
 /* Print the error for a non-2xx response; returns CTL_EFAIL. */
 int ctl_cmd_report(const ctl *c, const ctl_response *res);

@@ -94,7 +94,7 @@ static void ctl_http_setup(ctl_http *h, const char *method, const char *url,
         curl_easy_setopt(c, CURLOPT_POST, 1L);
         curl_easy_setopt(c, CURLOPT_POSTFIELDS, body ? body : "");
         curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)(body ? len : 0));
-    } else if (strcmp(method, "GET")) {
+    } else if (strcmp(method, "GET") != 0) {
         curl_easy_setopt(c, CURLOPT_CUSTOMREQUEST, method);
     }
 }
@@ -142,7 +142,8 @@ char *ctl_http_escape(ctl_http *h, const char *s)
 int ctl_response_is_json(const ctl_response *res)
 {
     const char *ct = res->content_type;
-    return ct && (!strncmp(ct, "application/json", 16) || !strncmp(ct, "application/problem+json", 24));
+    return ct &&
+           (!strncmp(ct, "application/json", 16) || !strncmp(ct, "application/problem+json", 24));
 }
 
 void ctl_response_free(ctl_response *res)

@@ -22,7 +22,7 @@
 #include "ctl_spec.h"
 
 #define CTL_BUSY_RETRIES 60 /* 503s in a row before wait gives up (~1 s apart) */
-#define CTL_BAR_WIDTH 30
+#define CTL_BAR_WIDTH    30
 
 static const ctl_flag ctl_model_no_flags[] = {{NULL, CTL_BOOL, NULL, NULL, NULL}};
 
@@ -45,8 +45,10 @@ static int ctl_model_print(ctl *c, const ctl_response *res)
 {
     json_t *doc = NULL;
     int rc = CTL_OK;
-    if (c->json) ctl_render_raw(stdout, res->body, res->len);
-    else if (!(rc = ctl_cmd_doc(c, res, &doc))) ctl_render_model(stdout, doc);
+    if (c->json)
+        ctl_render_raw(stdout, res->body, res->len);
+    else if (!(rc = ctl_cmd_doc(c, res, &doc)))
+        ctl_render_model(stdout, doc);
     json_decref(doc);
     return rc;
 }
@@ -74,7 +76,8 @@ static int ctl_model_fetch(ctl *c, const char *path, json_t **doc)
 
 static int ctl_model_done(const char *status)
 {
-    return !strcmp(status, "succeeded") || !strcmp(status, "failed") || !strcmp(status, "cancelled");
+    return !strcmp(status, "succeeded") || !strcmp(status, "failed") ||
+           !strcmp(status, "cancelled");
 }
 
 /* Has the job moved since last (status, phase or epoch)? Plain-line mode
@@ -115,8 +118,10 @@ static int ctl_model_follow(ctl *c, const char *id, double interval, double time
     while (!rc && !(rc = ctl_model_fetch(c, path, &doc))) {
         const char *status = json_string_value(json_object_get(doc, "status"));
         if (!status) status = "?";
-        if (!c->json && c->tty) ctl_render_progress_bar(stdout, doc, CTL_BAR_WIDTH);
-        else if (!c->json && ctl_model_moved(doc, last)) ctl_render_progress_line(stdout, doc);
+        if (!c->json && c->tty)
+            ctl_render_progress_bar(stdout, doc, CTL_BAR_WIDTH);
+        else if (!c->json && ctl_model_moved(doc, last))
+            ctl_render_progress_line(stdout, doc);
         json_decref(last);
         last = doc;
         doc = NULL;
@@ -144,7 +149,8 @@ static int ctl_model_wait_opts(ctl *c, const ctl_args *a, double *interval, doub
     if (ctl_args_real(a, "interval", interval, err, sizeof err) ||
         ctl_args_real(a, "timeout", timeout, err, sizeof err))
         return ctl_cmd_usage_error(c, "%s", err);
-    if (*interval < 0.01 || *interval > 3600) return ctl_cmd_usage_error(c, "--interval: 0.01 to 3600");
+    if (*interval < 0.01 || *interval > 3600)
+        return ctl_cmd_usage_error(c, "--interval: 0.01 to 3600");
     if (*timeout < 0) return ctl_cmd_usage_error(c, "--timeout must not be negative");
     return CTL_OK;
 }
@@ -164,9 +170,12 @@ static const ctl_flag ctl_model_wait_flags[] = {
 };
 
 const ctl_command ctl_model_wait = {
-    "wait", "ID",
+    "wait",
+    "ID",
     "follow a training job to its end (exit 1 if it fails or is cancelled)",
-    ctl_model_wait_flags, NULL, ctl_model_wait_run};
+    ctl_model_wait_flags,
+    NULL,
+    ctl_model_wait_run};
 
 /* ---- train ----------------------------------------------------------------------- */
 
@@ -263,9 +272,12 @@ static int ctl_model_train_run(ctl *c, const ctl_args *a)
 }
 
 const ctl_command ctl_model_train = {
-    "train", "SIM_ID | SPEC.json | - | --case NAME",
+    "train",
+    "SIM_ID | SPEC.json | - | --case NAME",
     "queue a PINN training job on a stored simulation, a training spec, or a standard case",
-    ctl_model_train_flags, ctl_sim_spec_flags, ctl_model_train_run};
+    ctl_model_train_flags,
+    ctl_sim_spec_flags,
+    ctl_model_train_run};
 
 /* ---- predict ----------------------------------------------------------------------- */
 
@@ -310,11 +322,14 @@ static json_t *ctl_model_predict_body(ctl *c, const ctl_args *a, int *rc)
     *rc = CTL_EUSAGE;
     if (list) {
         json_t *t = ctl_model_times(list);
-        if (!t) ctl_cmd_usage_error(c, "--t wants numbers separated by commas, got '%s'", list);
-        else *rc = CTL_OK;
+        if (!t)
+            ctl_cmd_usage_error(c, "--t wants numbers separated by commas, got '%s'", list);
+        else
+            *rc = CTL_OK;
         return t ? json_pack("{s:o}", "t", t) : NULL;
     }
-    if (ctl_args_real(a, "t0", &t0, err, sizeof err) || ctl_args_real(a, "t-end", &t_end, err, sizeof err) ||
+    if (ctl_args_real(a, "t0", &t0, err, sizeof err) ||
+        ctl_args_real(a, "t-end", &t_end, err, sizeof err) ||
         ctl_args_int(a, "n-points", &n, err, sizeof err)) {
         ctl_cmd_usage_error(c, "%s", err);
         return NULL;
@@ -322,7 +337,8 @@ static json_t *ctl_model_predict_body(ctl *c, const ctl_args *a, int *rc)
     if ((t_end < 0 || n < 0) && (*rc = ctl_model_span(c, a->pos[0], &t_end, &n))) return NULL;
     *rc = CTL_EUSAGE;
     if (t_end < 0 || n < 0) {
-        ctl_cmd_usage_error(c, "the model's training span is unknown (imported?): give --t-end and --n-points");
+        ctl_cmd_usage_error(
+            c, "the model's training span is unknown (imported?): give --t-end and --n-points");
         return NULL;
     }
     *rc = CTL_OK;
@@ -354,8 +370,10 @@ static int ctl_model_predict_run(ctl *c, const ctl_args *a)
         rc = ctl_cmd_call(c, "POST", path, body, &res);
     json_decref(body);
     if (rc) return rc;
-    if (c->json) ctl_render_raw(stdout, res.body, res.len);
-    else if (!(rc = ctl_cmd_doc(c, &res, &doc))) rc = ctl_model_print_states(c, doc);
+    if (c->json)
+        ctl_render_raw(stdout, res.body, res.len);
+    else if (!(rc = ctl_cmd_doc(c, &res, &doc)))
+        rc = ctl_model_print_states(c, doc);
     json_decref(doc);
     ctl_response_free(&res);
     return rc;
@@ -370,23 +388,29 @@ static const ctl_flag ctl_model_predict_flags[] = {
     {NULL, CTL_BOOL, NULL, NULL, NULL},
 };
 
-const ctl_command ctl_model_predict = {"predict", "ID", "evaluate a trained model at times",
-                                       ctl_model_predict_flags, NULL, ctl_model_predict_run};
+const ctl_command ctl_model_predict = {"predict",
+                                       "ID",
+                                       "evaluate a trained model at times",
+                                       ctl_model_predict_flags,
+                                       NULL,
+                                       ctl_model_predict_run};
 
 /* ---- compare ----------------------------------------------------------------------- */
 
 static int ctl_model_print_compare(ctl *c, const json_t *doc)
 {
-    static const char *const names[] = {"t",        "ref_x",     "ref_theta",  "ref_v",  "ref_omega",
-                                        "pinn_x",   "pinn_theta", "pinn_v",    "pinn_omega",
-                                        "err_x",    "err_theta", "err_v",      "err_omega"};
+    static const char *const names[] = {
+        "t",      "ref_x",      "ref_theta", "ref_v",     "ref_omega", "pinn_x",   "pinn_theta",
+        "pinn_v", "pinn_omega", "err_x",     "err_theta", "err_v",     "err_omega"};
     static const char *const parts[] = {"reference", "pinn", "abs_error"};
     static const char *const comp[] = {"x", "theta", "v", "omega"};
     char a[64];
     const json_t *cols[13] = {json_object_get(doc, "t")};
     if (!c->csv) {
-        printf("%-13s %s\n", "model", ctl_render_value(json_object_get(doc, "model_id"), a, sizeof a));
-        printf("%-13s %s\n", "points", ctl_render_value(json_object_get(doc, "n_points"), a, sizeof a));
+        printf("%-13s %s\n", "model",
+               ctl_render_value(json_object_get(doc, "model_id"), a, sizeof a));
+        printf("%-13s %s\n", "points",
+               ctl_render_value(json_object_get(doc, "n_points"), a, sizeof a));
         printf("%-13s %s\n\n", "reference",
                ctl_render_value(json_object_get(doc, "reference_status"), a, sizeof a));
         ctl_render_metrics(stdout, json_object_get(doc, "metrics"));
@@ -411,8 +435,10 @@ static int ctl_model_compare_run(ctl *c, const ctl_args *a)
     ctl_response res;
     json_t *doc = NULL;
     if (rc || (rc = ctl_cmd_call(c, "GET", path, NULL, &res))) return rc;
-    if (c->json) ctl_render_raw(stdout, res.body, res.len);
-    else if (!(rc = ctl_cmd_doc(c, &res, &doc))) rc = ctl_model_print_compare(c, doc);
+    if (c->json)
+        ctl_render_raw(stdout, res.body, res.len);
+    else if (!(rc = ctl_cmd_doc(c, &res, &doc)))
+        rc = ctl_model_print_compare(c, doc);
     json_decref(doc);
     ctl_response_free(&res);
     return rc;
@@ -424,10 +450,13 @@ static const ctl_flag ctl_model_compare_flags[] = {
     {NULL, CTL_BOOL, NULL, NULL, NULL},
 };
 
-const ctl_command ctl_model_compare = {"compare", "ID",
+const ctl_command ctl_model_compare = {"compare",
+                                       "ID",
                                        "a trained model against the RK45 reference: error "
                                        "metrics, or the curves with --csv",
-                                       ctl_model_compare_flags, NULL, ctl_model_compare_run};
+                                       ctl_model_compare_flags,
+                                       NULL,
+                                       ctl_model_compare_run};
 
 /* ---- cancel ------------------------------------------------------------------------ */
 
@@ -443,8 +472,9 @@ static int ctl_model_cancel_run(ctl *c, const ctl_args *a)
     return rc;
 }
 
-const ctl_command ctl_model_cancel = {"cancel", "ID", "cancel a queued or running training job",
-                                      ctl_model_no_flags, NULL, ctl_model_cancel_run};
+const ctl_command ctl_model_cancel = {
+    "cancel",           "ID", "cancel a queued or running training job",
+    ctl_model_no_flags, NULL, ctl_model_cancel_run};
 
 /* ---- export, import ---------------------------------------------------------------- */
 
@@ -476,22 +506,29 @@ static int ctl_model_export_run(ctl *c, const ctl_args *a)
     int rc = ctl_cmd_path(c, path, sizeof path, "/v1/models/", a->pos[0], "/export");
     if (rc || (rc = ctl_cmd_call(c, "GET", path, NULL, &res))) return rc;
     rc = ctl_model_write(c, out, res.body, res.len);
-    if (!rc && strcmp(out, "-")) {
-        if (c->json) printf("{\"id\":\"%s\",\"file\":\"%s\",\"bytes\":%zu}\n", a->pos[0], out, res.len);
-        else printf("exported %s to %s (%zu bytes)\n", a->pos[0], out, res.len);
+    if (!rc && strcmp(out, "-") != 0) {
+        if (c->json)
+            printf("{\"id\":\"%s\",\"file\":\"%s\",\"bytes\":%zu}\n", a->pos[0], out, res.len);
+        else
+            printf("exported %s to %s (%zu bytes)\n", a->pos[0], out, res.len);
     }
     ctl_response_free(&res);
     return rc;
 }
 
 static const ctl_flag ctl_model_export_flags[] = {
-    {"output", CTL_STR, NULL, "FILE", "where to write the model file (-: stdout; default "
-                                      "ID.pndmodel); -o for short"},
+    {"output", CTL_STR, NULL, "FILE",
+     "where to write the model file (-: stdout; default "
+     "ID.pndmodel); -o for short"},
     {NULL, CTL_BOOL, NULL, NULL, NULL},
 };
 
-const ctl_command ctl_model_export = {"export", "ID", "download a trained model's file",
-                                      ctl_model_export_flags, NULL, ctl_model_export_run};
+const ctl_command ctl_model_export = {"export",
+                                      "ID",
+                                      "download a trained model's file",
+                                      ctl_model_export_flags,
+                                      NULL,
+                                      ctl_model_export_run};
 
 /* The whole of path ("-": stdin) in a new buffer (caller frees it, even
 ** on failure). Returns 0, or -1 with errno set. */
@@ -529,7 +566,8 @@ static int ctl_model_import_run(ctl *c, const ctl_args *a)
     ctl_response res;
     const char *name = ctl_args_get(a, "name");
     if (a->npos != 1) return ctl_cmd_usage_error(c, "give one model file (or - for stdin)");
-    int rc = name ? ctl_cmd_path(c, path, sizeof path, "/v1/models/import?name=", name, "") : CTL_OK;
+    int rc =
+        name ? ctl_cmd_path(c, path, sizeof path, "/v1/models/import?name=", name, "") : CTL_OK;
     if (rc) return rc;
     if (ctl_model_slurp(a->pos[0], &data, &len)) {
         free(data);
@@ -549,7 +587,10 @@ static const ctl_flag ctl_model_import_flags[] = {
     {NULL, CTL_BOOL, NULL, NULL, NULL},
 };
 
-const ctl_command ctl_model_import = {"import", "MODEL_FILE",
+const ctl_command ctl_model_import = {"import",
+                                      "MODEL_FILE",
                                       "add a model file trained elsewhere ('pendulumd train "
                                       "--out', or an export)",
-                                      ctl_model_import_flags, NULL, ctl_model_import_run};
+                                      ctl_model_import_flags,
+                                      NULL,
+                                      ctl_model_import_run};

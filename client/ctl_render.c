@@ -15,8 +15,11 @@ static const char *const ctl_components[] = {"x", "theta", "v", "omega"};
 int ctl_table_init(ctl_table *t, int ncol, const char *const *headers)
 {
     memset(t, 0, sizeof *t);
+    if (ncol < 1 || ncol > 32) return -1; /* 32: the widths ctl_table_print keeps */
     t->ncol = ncol;
-    return ctl_table_row(t, headers);
+    if (ctl_table_row(t, headers) == 0) return 0;
+    ctl_table_free(t); /* callers only free tables that were made */
+    return -1;
 }
 
 int ctl_table_row(ctl_table *t, const char *const *cells)
@@ -53,8 +56,10 @@ void ctl_table_print(const ctl_table *t, FILE *out)
         for (int j = 0; j < ncol; j++) {
             const char *s = t->cell[(size_t)i * (size_t)t->ncol + (size_t)j];
             /* no padding after the last column: no trailing blanks in pipes */
-            if (j + 1 < ncol) fprintf(out, "%-*s  ", (int)width[j], s);
-            else fputs(s, out);
+            if (j + 1 < ncol)
+                fprintf(out, "%-*s  ", (int)width[j], s);
+            else
+                fputs(s, out);
         }
         fputc('\n', out);
     }
@@ -69,12 +74,18 @@ void ctl_table_free(ctl_table *t)
 
 const char *ctl_render_value(const json_t *v, char *buf, size_t len)
 {
-    if (json_is_integer(v)) snprintf(buf, len, "%lld", (long long)json_integer_value(v));
-    else if (json_is_number(v)) snprintf(buf, len, "%.6g", json_number_value(v));
-    else if (json_is_string(v)) snprintf(buf, len, "%s", json_string_value(v));
-    else if (json_is_true(v)) snprintf(buf, len, "true");
-    else if (json_is_false(v)) snprintf(buf, len, "false");
-    else snprintf(buf, len, "-");
+    if (json_is_integer(v))
+        snprintf(buf, len, "%lld", (long long)json_integer_value(v));
+    else if (json_is_number(v))
+        snprintf(buf, len, "%.6g", json_number_value(v));
+    else if (json_is_string(v))
+        snprintf(buf, len, "%s", json_string_value(v));
+    else if (json_is_true(v))
+        snprintf(buf, len, "true");
+    else if (json_is_false(v))
+        snprintf(buf, len, "false");
+    else
+        snprintf(buf, len, "-");
     return buf;
 }
 
@@ -95,7 +106,8 @@ void ctl_render_problem(FILE *out, long status, const char *body, size_t len)
     }
     size_t i;
     json_t *e;
-    json_array_foreach(json_object_get(doc, "errors"), i, e) {
+    json_array_foreach(json_object_get(doc, "errors"), i, e)
+    {
         const char *field = json_string_value(json_object_get(e, "field"));
         const char *msg = json_string_value(json_object_get(e, "message"));
         size_t n = field ? strlen(field) : 0;
@@ -153,7 +165,8 @@ void ctl_render_sim(FILE *out, const json_t *sim)
     ctl_kv(out, "t_span", line);
     ctl_render_y0(json_object_get(spec, "y0"), line, sizeof line);
     ctl_kv(out, "y0", line);
-    snprintf(line, sizeof line, "%s (rtol %s)", ctl_get(spec, "method", a), ctl_get(spec, "rtol", b));
+    snprintf(line, sizeof line, "%s (rtol %s)", ctl_get(spec, "method", a),
+             ctl_get(spec, "rtol", b));
     ctl_kv(out, "method", line);
     snprintf(line, sizeof line, "%s accepted, %s rejected, %s evaluations",
              ctl_get(stats, "naccept", a), ctl_get(stats, "nreject", b), ctl_get(stats, "nfev", c));
@@ -179,7 +192,8 @@ void ctl_render_model(FILE *out, const json_t *model)
 {
     char a[CTL_CELL], b[CTL_CELL], c[CTL_CELL], d[CTL_CELL], line[4 * CTL_CELL];
     const json_t *p = json_object_get(model, "progress"), *job = json_object_get(model, "job");
-    const json_t *loss = json_object_get(model, "losses"), *metrics = json_object_get(model, "metrics");
+    const json_t *loss = json_object_get(model, "losses"),
+                 *metrics = json_object_get(model, "metrics");
     ctl_kv(out, "id", ctl_get(model, "id", a));
     ctl_kv(out, "name", ctl_get(model, "name", a));
     ctl_kv(out, "status", ctl_get(model, "status", a));
@@ -202,7 +216,8 @@ void ctl_render_model(FILE *out, const json_t *model)
                  ctl_get(job, "state", b), ctl_get(job, "attempts", c));
         ctl_kv(out, "job", line);
     }
-    if (json_is_string(json_object_get(model, "error"))) ctl_kv(out, "error", ctl_get(model, "error", a));
+    if (json_is_string(json_object_get(model, "error")))
+        ctl_kv(out, "error", ctl_get(model, "error", a));
     if (json_is_object(metrics)) {
         fputs("\nerror against the RK45 reference:\n", out);
         ctl_render_metrics(out, metrics);
@@ -220,9 +235,9 @@ void ctl_render_metrics(FILE *out, const json_t *metrics)
     for (int i = 0; i < 4; i++) {
         row[0] = ctl_components[i];
         for (int k = 0; k < 4; k++)
-            row[k + 1] = ctl_render_value(json_object_get(json_object_get(metrics, ctl_components[i]),
-                                                          kinds[k]),
-                                          cells[k + 1], CTL_CELL);
+            row[k + 1] = ctl_render_value(
+                json_object_get(json_object_get(metrics, ctl_components[i]), kinds[k]),
+                cells[k + 1], CTL_CELL);
         if (ctl_table_row(&t, row)) break;
     }
     ctl_table_print(&t, out);
@@ -233,21 +248,23 @@ void ctl_render_metrics(FILE *out, const json_t *metrics)
 
 void ctl_render_sim_list(FILE *out, const json_t *items)
 {
-    static const char *const head[] = {"ID", "CREATED", "STATUS", "POINTS", "T_END", "METHOD",
-                                       "Y0", "DRIFT"};
+    static const char *const head[] = {"ID",    "CREATED", "STATUS", "POINTS",
+                                       "T_END", "METHOD",  "Y0",     "DRIFT"};
     char c[8][4 * CTL_CELL];
     const char *row[8];
     size_t i;
     json_t *s;
     ctl_table t;
     if (ctl_table_init(&t, 8, head)) return;
-    json_array_foreach(items, i, s) {
+    json_array_foreach(items, i, s)
+    {
         const json_t *spec = json_object_get(s, "spec");
         row[0] = ctl_get(s, "id", c[0]);
         row[1] = ctl_get(s, "created_at", c[1]);
         row[2] = ctl_get(s, "status", c[2]);
         row[3] = ctl_get(s, "n_points", c[3]);
-        row[4] = ctl_render_value(json_array_get(json_object_get(spec, "t_span"), 1), c[4], CTL_CELL);
+        row[4] =
+            ctl_render_value(json_array_get(json_object_get(spec, "t_span"), 1), c[4], CTL_CELL);
         row[5] = ctl_get(spec, "method", c[5]);
         ctl_render_y0(json_object_get(spec, "y0"), c[6], sizeof c[6]);
         row[6] = c[6];
@@ -267,12 +284,14 @@ void ctl_render_model_list(FILE *out, const json_t *items)
     json_t *m;
     ctl_table t;
     if (ctl_table_init(&t, 6, head)) return;
-    json_array_foreach(items, i, m) {
+    json_array_foreach(items, i, m)
+    {
         row[0] = ctl_get(m, "id", c[0]);
         row[1] = ctl_get(m, "name", c[1]);
         row[2] = ctl_get(m, "status", c[2]);
-        snprintf(c[3], sizeof c[3], "%.0f%%",
-                 100.0 * json_number_value(json_object_get(json_object_get(m, "progress"), "fraction")));
+        snprintf(
+            c[3], sizeof c[3], "%.0f%%",
+            100.0 * json_number_value(json_object_get(json_object_get(m, "progress"), "fraction")));
         row[3] = c[3];
         row[4] = ctl_get(m, "simulation_id", c[4]);
         row[5] = ctl_get(m, "updated_at", c[5]);
@@ -288,12 +307,14 @@ void ctl_render_model_list(FILE *out, const json_t *items)
 ** "nan" where the server wrote null for a non-finite value. */
 static void ctl_csv_number(FILE *out, const json_t *v)
 {
-    if (json_is_number(v)) fprintf(out, "%.17g", json_number_value(v));
-    else fputs("nan", out);
+    if (json_is_number(v))
+        fprintf(out, "%.17g", json_number_value(v));
+    else
+        fputs("nan", out);
 }
 
-static void ctl_render_csv(FILE *out, int ncol, const char *const *names,
-                           const json_t *const *cols, size_t n)
+static void ctl_render_csv(FILE *out, int ncol, const char *const *names, const json_t *const *cols,
+                           size_t n)
 {
     for (int j = 0; j < ncol; j++) fprintf(out, "%s%s", j ? "," : "", names[j]);
     fputc('\n', out);

@@ -53,11 +53,15 @@ json_t *ctl_sim_base(ctl *c, const ctl_args *a, const char *path)
         ctl_cmd_usage_error(c, "give a spec file or --case, not both");
         return NULL;
     }
-    if (path) spec = ctl_spec_load(path, err, sizeof err);
-    else spec = name ? ctl_case_spec(name) : ctl_sim_default();
+    if (path)
+        spec = ctl_spec_load(path, err, sizeof err);
+    else
+        spec = name ? ctl_case_spec(name) : ctl_sim_default();
     if (!spec) {
-        if (path) ctl_cmd_usage_error(c, "%s", err);
-        else ctl_cmd_usage_error(c, "no standard case '%s' (case1..case5)", name);
+        if (path)
+            ctl_cmd_usage_error(c, "%s", err);
+        else
+            ctl_cmd_usage_error(c, "no standard case '%s' (case1..case5)", name);
         return NULL;
     }
     return spec;
@@ -84,8 +88,10 @@ static int ctl_sim_simulate_run(ctl *c, const ctl_args *a)
     int rc = ctl_cmd_call(c, "POST", path, spec, &res);
     json_decref(spec);
     if (rc) return rc;
-    if (c->csv || c->json) ctl_render_raw(stdout, res.body, res.len);
-    else if (!(rc = ctl_cmd_doc(c, &res, &doc))) ctl_render_sim(stdout, doc);
+    if (c->csv || c->json)
+        ctl_render_raw(stdout, res.body, res.len);
+    else if (!(rc = ctl_cmd_doc(c, &res, &doc)))
+        ctl_render_sim(stdout, doc);
     json_decref(doc);
     ctl_response_free(&res);
     return rc;
@@ -95,14 +101,18 @@ static int ctl_sim_simulate_run(ctl *c, const ctl_args *a)
 ** pendulumctl.c), these are the ones only simulate has. */
 static const ctl_flag ctl_sim_simulate_flags[] = {
     {"set", CTL_SET, NULL, "PATH=VALUE", "any spec field, e.g. params.c_x=0.1 or max_step=0.01"},
-    {"request-id", CTL_STR, "request_id", "ID", "idempotency key: a retry returns the first result"},
+    {"request-id", CTL_STR, "request_id", "ID",
+     "idempotency key: a retry returns the first result"},
     {"csv", CTL_BOOL, NULL, "", "the trajectory as CSV (t,x,theta,v,omega,energy)"},
     {NULL, CTL_BOOL, NULL, NULL, NULL},
 };
 
-const ctl_command ctl_sim_simulate = {"simulate", "[SPEC.json|-]",
+const ctl_command ctl_sim_simulate = {"simulate",
+                                      "[SPEC.json|-]",
                                       "run RK45 on the server and store the result",
-                                      ctl_sim_simulate_flags, ctl_sim_spec_flags, ctl_sim_simulate_run};
+                                      ctl_sim_simulate_flags,
+                                      ctl_sim_spec_flags,
+                                      ctl_sim_simulate_run};
 
 /* ---- cases ------------------------------------------------------------------- */
 
@@ -136,5 +146,6 @@ static int ctl_sim_cases_run(ctl *c, const ctl_args *a)
 
 static const ctl_flag ctl_sim_no_flags[] = {{NULL, CTL_BOOL, NULL, NULL, NULL}};
 
-const ctl_command ctl_sim_cases = {"cases", "", "the standard cases compiled into pendulumctl",
-                                   ctl_sim_no_flags, NULL, ctl_sim_cases_run};
+const ctl_command ctl_sim_cases = {
+    "cases",          "",   "the standard cases compiled into pendulumctl",
+    ctl_sim_no_flags, NULL, ctl_sim_cases_run};

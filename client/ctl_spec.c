@@ -15,8 +15,8 @@ static const ctl_case ctl_case_table[] = {
     {"case4", "high energy, strongly nonlinear", {0.30, 1.00, 0.0, 0.0}},
     {"case5", "strong excitation, large swing", {0.50, 2.00, 0.0, 0.0}},
 };
-#define CTL_NCASES (sizeof ctl_case_table / sizeof ctl_case_table[0])
-#define CTL_CASE_T_END 10.0
+#define CTL_NCASES        (sizeof ctl_case_table / sizeof ctl_case_table[0])
+#define CTL_CASE_T_END    10.0
 #define CTL_CASE_N_POINTS 1001
 
 const ctl_case *ctl_cases(size_t *n)
@@ -29,9 +29,9 @@ const ctl_case *ctl_cases(size_t *n)
 ** same thing whatever the server's defaults become. */
 static json_t *ctl_case_params(void)
 {
-    return json_pack("{s:f, s:f, s:f, s:f, s:f, s:f, s:f, s:f, s:f, s:f}", "M", 1.0, "m", 0.5,
-                     "l", 1.0, "k1", 5.0, "k2", 5.0, "g", 9.81, "c_x", 0.0, "c_theta", 0.0,
-                     "F0", 0.0, "Omega", 0.0);
+    return json_pack("{s:f, s:f, s:f, s:f, s:f, s:f, s:f, s:f, s:f, s:f}", "M", 1.0, "m", 0.5, "l",
+                     1.0, "k1", 5.0, "k2", 5.0, "g", 9.81, "c_x", 0.0, "c_theta", 0.0, "F0", 0.0,
+                     "Omega", 0.0);
 }
 
 static json_t *ctl_vec4(const double *v)
@@ -42,10 +42,10 @@ static json_t *ctl_vec4(const double *v)
 json_t *ctl_case_spec(const char *name)
 {
     for (size_t i = 0; i < CTL_NCASES; i++) {
-        if (strcmp(ctl_case_table[i].name, name)) continue;
+        if (strcmp(ctl_case_table[i].name, name) != 0) continue;
         return json_pack("{s:o, s:o, s:[f, f], s:i}", "params", ctl_case_params(), "y0",
-                         ctl_vec4(ctl_case_table[i].y0), "t_span", 0.0, CTL_CASE_T_END,
-                         "n_points", CTL_CASE_N_POINTS);
+                         ctl_vec4(ctl_case_table[i].y0), "t_span", 0.0, CTL_CASE_T_END, "n_points",
+                         CTL_CASE_N_POINTS);
     }
     return NULL;
 }
@@ -55,8 +55,8 @@ json_t *ctl_cases_json(void)
     json_t *list = json_array();
     for (size_t i = 0; list && i < CTL_NCASES; i++) {
         const ctl_case *c = &ctl_case_table[i];
-        json_array_append_new(list, json_pack("{s:s, s:s, s:o}", "name", c->name, "note",
-                                              c->note, "y0", ctl_vec4(c->y0)));
+        json_array_append_new(list, json_pack("{s:s, s:s, s:o}", "name", c->name, "note", c->note,
+                                              "y0", ctl_vec4(c->y0)));
     }
     return json_pack("{s:o, s:[f, f], s:i, s:o}", "params", ctl_case_params(), "t_span", 0.0,
                      CTL_CASE_T_END, "n_points", CTL_CASE_N_POINTS, "cases", list);
@@ -67,8 +67,10 @@ json_t *ctl_spec_load(const char *path, char *err, size_t errlen)
     json_error_t je;
     json_t *root = !strcmp(path, "-") ? json_loadf(stdin, 0, &je) : json_load_file(path, 0, &je);
     if (!root) {
-        if (je.line > 0) snprintf(err, errlen, "%s:%d: %s", path, je.line, je.text);
-        else snprintf(err, errlen, "%s", je.text); /* cannot open: jansson names the file */
+        if (je.line > 0)
+            snprintf(err, errlen, "%s:%d: %s", path, je.line, je.text);
+        else
+            snprintf(err, errlen, "%s", je.text); /* cannot open: jansson names the file */
         return NULL;
     }
     if (!json_is_object(root)) {

@@ -21,10 +21,9 @@
 #define CTL_DEFAULT_URL "http://127.0.0.1:8080"
 
 static const ctl_command *const ctl_commands[] = {
-    &ctl_sim_simulate, &ctl_model_train,   &ctl_cmd_status,    &ctl_model_wait,
-    &ctl_model_predict, &ctl_model_compare, &ctl_cmd_list,     &ctl_model_cancel,
-    &ctl_cmd_delete,   &ctl_model_export,  &ctl_model_import,  &ctl_sim_cases,
-    &ctl_cmd_health,
+    &ctl_sim_simulate,  &ctl_model_train, &ctl_cmd_status,   &ctl_model_wait, &ctl_model_predict,
+    &ctl_model_compare, &ctl_cmd_list,    &ctl_model_cancel, &ctl_cmd_delete, &ctl_model_export,
+    &ctl_model_import,  &ctl_sim_cases,   &ctl_cmd_health,
 };
 #define CTL_NCOMMANDS ((int)(sizeof ctl_commands / sizeof ctl_commands[0]))
 
@@ -59,8 +58,10 @@ static void ctl_command_usage(FILE *out, const ctl_command *cmd)
 static int ctl_find_command(int argc, char **argv)
 {
     for (int i = 1; i < argc; i++) {
-        if (!strcmp(argv[i], "--server") || !strcmp(argv[i], "--token")) i++;
-        else if (argv[i][0] != '-') return i;
+        if (!strcmp(argv[i], "--server") || !strcmp(argv[i], "--token"))
+            i++;
+        else if (argv[i][0] != '-')
+            return i;
     }
     return -1;
 }

@@ -166,6 +166,13 @@ expect 0 "$C" list models --status cancelled --json && jcheck '[m["name"] for m 
     && ok list_models_by_status || bad list_models_by_status "$(head -c 300 "$TMP/out")"
 expect 0 "$C" list && grep -q "^models:" "$TMP/out" && grep -q " ctl-long  *cancelled " "$TMP/out" && ok list_both || bad list_both "$(cat "$TMP/out")"
 
+# A job that fails: wait shows its error and exits 1.
+expect 1 "$C" train --case case1 --t-end 1 --n-points 21 --hidden-layers 1 --width 8 --pretrain-epochs 50 \
+    --physics-epochs 10 --lbfgs-iterations 1 --lr 1e300 --name ctl-diverges --wait --interval 0.1 \
+    && grep -q "^pendulumctl train: model mdl_[0-9a-f]* failed: training diverged" "$TMP/err" \
+    && grep -q "status=failed" "$TMP/out" && ok train_wait_failed_exit_1 || bad train_wait_failed_exit_1 "$(cat "$TMP/err")"
+expect 1 "$C" wait ctl-diverges && grep -q "model ctl-diverges failed: " "$TMP/err" && ok wait_failed_exit_1 || bad wait_failed_exit_1 ""
+
 # ---- delete ------------------------------------------------------------------------
 
 expect 0 "$C" delete ctl-stdin ctl-long && grep -q "^deleted ctl-long" "$TMP/out" && ok delete_models || bad delete_models "$(cat "$TMP/out")"
