@@ -369,9 +369,9 @@ void ctl_render_progress_bar(FILE *out, const json_t *model, int width)
     eta[0] = '\0';
     if (json_is_number(json_object_get(p, "eta_s")))
         snprintf(eta, sizeof eta, ", eta %.0fs", json_number_value(json_object_get(p, "eta_s")));
-    /* trailing blanks wipe what a longer previous line left behind */
+    /* ESC [ K (erase to end of line) wipes what a longer previous line left */
     const char *status = json_string_value(json_object_get(model, "status"));
-    fprintf(out, "\r[%s] %s%s %-10s", bar, text, eta, status ? status : "");
+    fprintf(out, "\r[%s] %s%s %s\033[K", bar, text, eta, status ? status : "");
     fflush(out);
 }
 

@@ -34,7 +34,7 @@ static void ctl_usage(FILE *out)
           out);
     for (int i = 0; i < CTL_NCOMMANDS; i++)
         fprintf(out, "  %-10s %s\n", ctl_commands[i]->name, ctl_commands[i]->summary);
-    fputs("global options (anywhere on the line):\n", out);
+    fputs("global options (before or after the command):\n", out);
     ctl_args_usage(out, ctl_cmd_global_flags);
     fputs("Run 'pendulumctl COMMAND --help' for a command's options.\n"
           "Exit status: 0 ok, 1 server error or failed/cancelled job, 2 usage or local file\n"

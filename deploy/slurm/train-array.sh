@@ -19,6 +19,7 @@
 # Environment:
 #   PENDULUMD_URL, PENDULUMD_TOKEN  the daemon to import into (pendulumctl reads them;
 #                                   keep the token out of the command line)
+#   PENDULUMD_TOKEN_FILE  or: a file whose first line is the token (chmod 600)
 #   SWEEP_NAME     model name prefix (default: the sweep folder's name)
 #   OUT_DIR        models, checkpoints, reports (default: SWEEP_DIR/models)
 #   PENDULUMD, PENDULUMCTL  the binaries (default: from PATH)
@@ -43,6 +44,11 @@ IMPORT_TRIES=${IMPORT_TRIES:-5}
 THREADS=${SLURM_CPUS_PER_TASK:-1}
 
 log() { echo "event=$1 task=$TASK ${2:-}" >&2; }
+
+if [ -n "${PENDULUMD_TOKEN_FILE:-}" ]; then
+    PENDULUMD_TOKEN=$(head -n 1 "$PENDULUMD_TOKEN_FILE")
+    export PENDULUMD_TOKEN
+fi
 
 # The spec of this task: sorted, so that index i means the same file in every task.
 # -L: a Kubernetes ConfigMap volume holds its files as symlinks

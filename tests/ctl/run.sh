@@ -183,7 +183,9 @@ expect 1 "$C" status ctl-tiny && ok cascade_deleted_models || bad cascade_delete
 
 # ---- valgrind: a few subcommands, no leaks, no errors ------------------------------------
 
-if command -v valgrind > /dev/null 2>&1; then
+if ldd "$C" 2> /dev/null | grep -q libasan; then
+    echo "skip valgrind_clean: $C is an ASan build (the sanitizers check it instead)"
+elif command -v valgrind > /dev/null 2>&1; then
     vg() { valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect "$@"; }
     expect 0 vg "$C" simulate --case case1 --t-end 1 --n-points 5 && expect 0 vg "$C" list --json \
         && expect 0 vg "$C" predict ctl-imported --t 0,1 --csv && expect 1 vg "$C" simulate --n-points 0 \

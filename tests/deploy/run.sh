@@ -131,7 +131,8 @@ expect 2 task SLURM_ARRAY_TASK_ID=2 && grep -q "event=no_spec task=2 count=2" "$
 DEAD="http://127.0.0.1:$(free_port)"
 expect 3 task JOB_COMPLETION_INDEX=0 PENDULUMD_URL="$DEAD" IMPORT_TRIES=2 && grep -q "event=import_retry task=0 try=1" "$TMP/err" \
     && [ -s "$TMP/models/sweep1-a.pndmodel" ] && ok unreachable_daemon_keeps_model_exit_3 || bad unreachable_daemon_keeps_model_exit_3 "$(tail -n 5 "$TMP/err")"
-expect 0 task JOB_COMPLETION_INDEX=0 && grep -q "event=imported task=0 name=sweep1-a" "$TMP/err" && ! grep -q "event=trained" "$TMP/err" \
+expect 0 task JOB_COMPLETION_INDEX=0 PENDULUMD_TOKEN= PENDULUMD_TOKEN_FILE="$TMP/token" \
+    && grep -q "event=imported task=0 name=sweep1-a" "$TMP/err" && ! grep -q "event=trained" "$TMP/err" \
     && ok retry_imports_without_retraining || bad retry_imports_without_retraining "$(cat "$TMP/err")"
 expect 1 env PENDULUMD_TOKEN=wrong-token-wrong-token PENDULUMD="$TRAINER" PENDULUMCTL="$C" OUT_DIR="$TMP/out2" \
     SLURM_ARRAY_TASK_ID=0 bash "$TASK" "$TMP/sweep1" && grep -q "Unauthorized (401)" "$TMP/err" \
