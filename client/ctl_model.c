@@ -297,7 +297,9 @@ static json_t *ctl_model_times(const char *s)
     return NULL;
 }
 
-/* The span the model was trained on (t_span[1], n_points), when known. */
+/* The end and grid of the model's training data, for the ones the caller
+** passes (non-NULL). CTL_EUSAGE with a message when the model does not
+** know them (an imported model has no spec). */
 static int ctl_model_span(ctl *c, const char *id, double *t_end, long long *n)
 {
     char path[512];
@@ -307,42 +309,42 @@ static int ctl_model_span(ctl *c, const char *id, double *t_end, long long *n)
     const json_t *sim = json_object_get(json_object_get(doc, "spec"), "simulation");
     const json_t *end = json_array_get(json_object_get(sim, "t_span"), 1);
     const json_t *np = json_object_get(sim, "n_points");
-    if (json_is_number(end) && *t_end < 0) *t_end = json_number_value(end);
-    if (json_is_integer(np) && *n < 0) *n = json_integer_value(np);
+    int known = (!t_end || json_is_number(end)) && (!n || json_is_integer(np));
+    if (known && t_end) *t_end = json_number_value(end);
+    if (known && n) *n = json_integer_value(np);
     json_decref(doc);
-    return CTL_OK;
+    if (known) return CTL_OK;
+    return ctl_cmd_usage_error(c, "the model's training span is unknown (imported?): give "
+                                  "--t-end and --n-points");
 }
 
-static json_t *ctl_model_predict_body(ctl *c, const ctl_args *a, int *rc)
+/* The predict body: --t's times, or a grid whose missing ends come from
+** the training data. Returns an exit code, *body set when CTL_OK. */
+static int ctl_model_predict_body(ctl *c, const ctl_args *a, json_t **body)
 {
     char err[256];
-    double t0 = 0, t_end = -1;
-    long long n = -1;
+    double t0 = 0, t_end = 0;
+    long long n = 0;
     const char *list = ctl_args_get(a, "t");
-    *rc = CTL_EUSAGE;
+    int end_given = ctl_args_get(a, "t-end") != NULL, n_given = ctl_args_get(a, "n-points") != NULL;
+    int rc = CTL_OK;
+    *body = NULL;
     if (list) {
         json_t *t = ctl_model_times(list);
         if (!t)
-            ctl_cmd_usage_error(c, "--t wants numbers separated by commas, got '%s'", list);
-        else
-            *rc = CTL_OK;
-        return t ? json_pack("{s:o}", "t", t) : NULL;
+            return ctl_cmd_usage_error(c, "--t wants numbers separated by commas, got '%s'", list);
+        *body = json_pack("{s:o}", "t", t);
+        return *body ? CTL_OK : CTL_EFAIL;
     }
     if (ctl_args_real(a, "t0", &t0, err, sizeof err) ||
         ctl_args_real(a, "t-end", &t_end, err, sizeof err) ||
-        ctl_args_int(a, "n-points", &n, err, sizeof err)) {
-        ctl_cmd_usage_error(c, "%s", err);
-        return NULL;
-    }
-    if ((t_end < 0 || n < 0) && (*rc = ctl_model_span(c, a->pos[0], &t_end, &n))) return NULL;
-    *rc = CTL_EUSAGE;
-    if (t_end < 0 || n < 0) {
-        ctl_cmd_usage_error(
-            c, "the model's training span is unknown (imported?): give --t-end and --n-points");
-        return NULL;
-    }
-    *rc = CTL_OK;
-    return json_pack("{s:[f, f], s:I}", "t_span", t0, t_end, "n_points", (json_int_t)n);
+        ctl_args_int(a, "n-points", &n, err, sizeof err))
+        return ctl_cmd_usage_error(c, "%s", err);
+    if (!end_given || !n_given)
+        rc = ctl_model_span(c, a->pos[0], end_given ? NULL : &t_end, n_given ? NULL : &n);
+    if (rc) return rc;
+    *body = json_pack("{s:[f, f], s:I}", "t_span", t0, t_end, "n_points", (json_int_t)n);
+    return *body ? CTL_OK : CTL_EFAIL;
 }
 
 /* t and the four state columns of a {t, y: {x, theta, v, omega}} document. */
@@ -363,8 +365,8 @@ static int ctl_model_predict_run(ctl *c, const ctl_args *a)
     char path[512];
     int rc;
     if (a->npos != 1) return ctl_cmd_usage_error(c, "give one model id or name");
-    json_t *body = ctl_model_predict_body(c, a, &rc), *doc = NULL;
-    if (!body) return rc;
+    json_t *body = NULL, *doc = NULL;
+    if ((rc = ctl_model_predict_body(c, a, &body))) return rc;
     ctl_response res;
     if (!(rc = ctl_cmd_path(c, path, sizeof path, "/v1/models/", a->pos[0], "/predict")))
         rc = ctl_cmd_call(c, "POST", path, body, &res);
@@ -426,12 +428,12 @@ static int ctl_model_print_compare(ctl *c, const json_t *doc)
 
 static int ctl_model_compare_run(ctl *c, const ctl_args *a)
 {
-    char path[512], q[64] = "", err[256];
+    char path[512], q[64] = "/compare", err[256];
     long long n = 0;
     if (a->npos != 1) return ctl_cmd_usage_error(c, "give one model id or name");
     if (ctl_args_int(a, "n-points", &n, err, sizeof err)) return ctl_cmd_usage_error(c, "%s", err);
-    if (n) snprintf(q, sizeof q, "/compare?n_points=%lld", n);
-    int rc = ctl_cmd_path(c, path, sizeof path, "/v1/models/", a->pos[0], n ? q : "/compare");
+    if (ctl_args_get(a, "n-points")) snprintf(q, sizeof q, "/compare?n_points=%lld", n);
+    int rc = ctl_cmd_path(c, path, sizeof path, "/v1/models/", a->pos[0], q);
     ctl_response res;
     json_t *doc = NULL;
     if (rc || (rc = ctl_cmd_call(c, "GET", path, NULL, &res))) return rc;

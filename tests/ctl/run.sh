@@ -128,11 +128,14 @@ expect 0 "$C" predict ctl-tiny --t 0,0.5,1 --csv && [ "$(head -n 1 "$TMP/out")" 
     && [ "$(wc -l < "$TMP/out")" -eq 4 ] && grep -q "^0,0.29999999999999999,1," "$TMP/out" && ok predict_csv || bad predict_csv "$(cat "$TMP/out")"
 expect 0 "$C" predict ctl-tiny --t-end 1 --n-points 3 --json && jcheck 'd["t"] == [0, 0.5, 1] and len(d["y"]["omega"]) == 3' \
     && ok predict_json || bad predict_json "$(cat "$TMP/out")"
+expect 0 "$C" predict ctl-tiny --t0 -1 --t-end -0.5 --n-points 2 --json && jcheck 'd["t"] == [-1, -0.5]' \
+    && ok predict_negative_span || bad predict_negative_span "$(cat "$TMP/out")"
 expect 2 "$C" predict ctl-tiny --t 0,abc && ok predict_bad_times_exit_2 || bad predict_bad_times_exit_2 ""
 expect 0 "$C" compare ctl-tiny && grep -q "^reference *success" "$TMP/out" && grep -q "^component  *mae  *rmse  *max_abs  *rel_l2" "$TMP/out" && grep -Eq "^omega +[0-9]" "$TMP/out" \
     && ok compare_table || bad compare_table "$(cat "$TMP/out")"
 expect 0 "$C" compare ctl-tiny --n-points 4 --csv && head -n 1 "$TMP/out" | grep -q "^t,ref_x,.*,pinn_omega,err_x,err_theta,err_v,err_omega$" \
     && [ "$(wc -l < "$TMP/out")" -eq 5 ] && ok compare_csv || bad compare_csv "$(cat "$TMP/out")"
+expect 1 "$C" compare ctl-tiny --n-points 0 && grep -q "(422)" "$TMP/err" && ok compare_bad_grid_exit_1 || bad compare_bad_grid_exit_1 "$(cat "$TMP/err")"
 expect 0 "$C" compare ctl-tiny --json && jcheck 'set(d["metrics"]) >= {"x", "theta", "v", "omega"} and set(d["metrics"]["theta"]) == {"mae", "rmse", "max_abs", "rel_l2"}' && ok compare_json || bad compare_json ""
 
 # ---- export, import ------------------------------------------------------------------
