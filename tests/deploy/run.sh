@@ -38,6 +38,19 @@ if command -v systemd-analyze > /dev/null 2>&1; then
     else
         bad systemd_unit_verifies "$(cat "$TMP/verify")"
     fi
+    # The daemon's own calls must not be in the deny list: setpriority (the
+    # training threads' nice 10), and what serving needs.
+    denied=$(sed -n 's/^SystemCallFilter=~//p' "$DEPLOY/pendulumd.service")
+    hits=""
+    for g in $denied; do
+        for call in setpriority accept4 bind listen fsync pwrite64 futex clone3 sched_getaffinity; do
+            case "$g" in
+            @*) systemd-analyze syscall-filter "$g" 2> /dev/null | grep -qx "    $call" && hits="$hits $g:$call" ;;
+            *) [ "$g" = "$call" ] && hits="$hits $call" ;;
+            esac
+        done
+    done
+    [ -z "$hits" ] && ok unit_allows_daemon_syscalls || bad unit_allows_daemon_syscalls "denied:$hits"
 else
     skip systemd_unit_verifies "systemd-analyze not installed"
 fi
