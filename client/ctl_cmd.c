@@ -225,23 +225,32 @@ const ctl_command ctl_cmd_list = {
 
 /* ---- delete ----------------------------------------------------------------- */
 
-static int ctl_cmd_delete_run(ctl *c, const ctl_args *a)
+/* DELETE one simulation or model. The server's 409 for a simulation that
+** still has models speaks of ?cascade=true; say what that is here. */
+static int ctl_cmd_delete_one(ctl *c, const char *id, int cascade)
 {
     char path[512];
+    ctl_response res;
+    int sim = ctl_cmd_is_simulation(id);
+    int rc = ctl_cmd_path(c, path, sizeof path, sim ? "/v1/simulations/" : "/v1/models/", id,
+                          sim && cascade ? "?cascade=true" : "");
+    if (rc || (rc = ctl_cmd_send(c, "DELETE", path, NULL, NULL, 0, &res))) return rc;
+    if (res.status < 200 || res.status >= 300) rc = ctl_cmd_report(c, &res);
+    if (rc && sim && res.status == 409)
+        fputs("  (pendulumctl: --cascade deletes them too)\n", stderr);
+    ctl_response_free(&res);
+    return rc;
+}
+
+static int ctl_cmd_delete_run(ctl *c, const ctl_args *a)
+{
     int cascade = ctl_args_get(a, "cascade") != NULL, rc = CTL_OK;
     if (!a->npos) return ctl_cmd_usage_error(c, "give the ids to delete");
     json_t *done = json_array();
     for (int i = 0; i < a->npos && !rc; i++) {
-        const char *id = a->pos[i];
-        int sim = ctl_cmd_is_simulation(id);
-        rc = ctl_cmd_path(c, path, sizeof path, sim ? "/v1/simulations/" : "/v1/models/", id,
-                          sim && cascade ? "?cascade=true" : "");
-        ctl_response res;
-        if (!rc && !(rc = ctl_cmd_call(c, "DELETE", path, NULL, &res))) {
-            ctl_response_free(&res);
-            json_array_append_new(done, json_string(id));
-            if (!c->json) printf("deleted %s\n", id);
-        }
+        if ((rc = ctl_cmd_delete_one(c, a->pos[i], cascade))) break;
+        json_array_append_new(done, json_string(a->pos[i]));
+        if (!c->json) printf("deleted %s\n", a->pos[i]);
     }
     if (c->json) {
         json_t *out = json_pack("{s:O}", "deleted", done);

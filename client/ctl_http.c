@@ -11,9 +11,12 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* Connect timeout only: a simulation or a big prediction may legitimately
-** take long, and a wait loop makes many short requests anyway. */
+/* No total timeout: a big simulation or prediction is computed before the
+** first byte and may legitimately take a while. But a transfer that moves
+** nothing for CTL_STALL_S is given up (exit 3), so that a hung daemon cannot
+** hold a script, or a cluster allocation, forever. */
 #define CTL_CONNECT_TIMEOUT_S 10L
+#define CTL_STALL_S           600L
 
 int ctl_http_init(ctl_http *h, const char *base, const char *token)
 {
@@ -88,6 +91,8 @@ static void ctl_http_setup(ctl_http *h, const char *method, const char *url,
     curl_easy_setopt(c, CURLOPT_WRITEDATA, res);
     curl_easy_setopt(c, CURLOPT_ERRORBUFFER, errbuf);
     curl_easy_setopt(c, CURLOPT_CONNECTTIMEOUT, CTL_CONNECT_TIMEOUT_S);
+    curl_easy_setopt(c, CURLOPT_LOW_SPEED_LIMIT, 1L);
+    curl_easy_setopt(c, CURLOPT_LOW_SPEED_TIME, CTL_STALL_S);
     curl_easy_setopt(c, CURLOPT_NOSIGNAL, 1L);
     curl_easy_setopt(c, CURLOPT_USERAGENT, "pendulumctl/1");
     if (!strcmp(method, "POST")) {

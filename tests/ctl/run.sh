@@ -181,6 +181,8 @@ expect 1 "$C" wait ctl-diverges && grep -q "model ctl-diverges failed: " "$TMP/e
 expect 0 "$C" delete ctl-stdin ctl-long && grep -q "^deleted ctl-long" "$TMP/out" && ok delete_models || bad delete_models "$(cat "$TMP/out")"
 expect 1 "$C" status ctl-long && ok deleted_is_gone || bad deleted_is_gone ""
 expect 1 "$C" delete ctl-long && grep -q "Not Found (404)" "$TMP/err" && ok delete_unknown_exit_1 || bad delete_unknown_exit_1 ""
+expect 1 "$C" delete "$SIM" && grep -q "Conflict (409)" "$TMP/err" && grep -q -- "--cascade deletes them too" "$TMP/err" \
+    && ok delete_simulation_with_models_exit_1 || bad delete_simulation_with_models_exit_1 "$(cat "$TMP/err")"
 expect 0 "$C" delete "$SIM" --cascade --json && jcheck "d == {'deleted': ['$SIM']}" && ok delete_cascade || bad delete_cascade "$(cat "$TMP/out") $(cat "$TMP/err")"
 expect 1 "$C" status ctl-tiny && ok cascade_deleted_models || bad cascade_deleted_models "ctl-tiny survived"
 
