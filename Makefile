@@ -133,7 +133,7 @@ memcheck: $(UNIT_BIN)
 
 # One suite per folder: tests/NAME/run.sh BUILD_DIR (real binary, real files,
 # real daemon where needed). `make suite S=cli` runs one.
-suite: $(BIN)
+suite: $(BIN) $(CTL_BIN)
 	@sh tests/$(S)/run.sh $(BUILD)
 
 bench: bench-deps
@@ -144,7 +144,7 @@ lint: deps
 	@sh tools/lint.sh
 
 format:
-	clang-format -i core/*.[ch] server/*.[ch] tests/unit/*.[ch]
+	clang-format -i core/*.[ch] server/*.[ch] client/*.[ch] tests/unit/*.[ch]
 
 clean:
 	rm -rf build bin

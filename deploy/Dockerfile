@@ -12,7 +12,7 @@
 FROM debian:bookworm AS build
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
-        build-essential pkg-config ca-certificates \
+        build-essential pkg-config ca-certificates nodejs npm \
         libmicrohttpd-dev libjansson-dev libopenblas-dev libsqlite3-dev libcurl4-openssl-dev \
  && rm -rf /var/lib/apt/lists/*
 WORKDIR /src

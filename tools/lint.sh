@@ -16,15 +16,15 @@ fi
 
 echo "== cppcheck"
 cppcheck -q --std=c11 --enable=warning,performance,portability --error-exitcode=1 \
-    --inline-suppr --suppress=missingIncludeSystem -Icore -Iserver core server || status=1
+    --inline-suppr --suppress=missingIncludeSystem -Icore -Iserver -Iclient core server client || status=1
 
 echo "== clang-tidy"
-for f in core/*.c server/*.c; do
-    clang-tidy -quiet "$f" -- $cflags 2>/dev/null || { echo "clang-tidy: $f"; status=1; }
+for f in core/*.c server/*.c client/*.c; do
+    clang-tidy -quiet "$f" -- $cflags -Iclient 2>/dev/null || { echo "clang-tidy: $f"; status=1; }
 done
 
 echo "== clang-format (advice)"
-n=$(for f in core/*.[ch] server/*.[ch]; do clang-format --dry-run "$f" 2>&1; done | grep -c "warning:" || true)
+n=$(for f in core/*.[ch] server/*.[ch] client/*.[ch]; do clang-format --dry-run "$f" 2>&1; done | grep -c "warning:" || true)
 echo "clang-format: $n lines differ from .clang-format (run make format)"
 
 [ $status -eq 0 ] && echo "lint: clean" || echo "lint: FAILED"
