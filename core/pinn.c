@@ -82,26 +82,31 @@ void pinn_config_default(pinn_config *c)
     c->checkpoint_every = 0;
 }
 
-/* "accurate": time windows of two seconds (for the standard 10 s span),
-** each a small network with normal-mode time features and a hard IC at the
-** window's RK state; short AdamW phases, then a long L-BFGS phase on data +
-** physics in double precision. See README for the ablation. */
+/* "accurate": ten time windows (one second each on the standard span),
+** each a 4 x 64 network with sin/cos features at the normal-mode
+** frequencies and their first harmonics, a hard IC at the window's RK
+** state, residuals scaled per component, data weighted 10x; short AdamW
+** phases (500 + 500 epochs, lr 1e-3 decaying to 1e-4), then L-BFGS (3000
+** iterations, history 100) on data + physics in double precision. The
+** history size matters: m = 30 or 50 converges to ~100x larger losses in
+** the same iterations (README, ablation). */
 static void pinn_config_accurate(pinn_config *c)
 {
     pinn_config_default(c);
     c->hidden_layers = 4;
     c->width = 64;
     c->time_features = 2;
-    c->pretrain_epochs = 1000;
-    c->physics_epochs = 1000;
+    c->pretrain_epochs = 500;
+    c->physics_epochs = 500;
     c->lbfgs_iterations = 3000;
     c->lr = 1e-3;
     c->physics_lr = 1e-3;
     c->lr_decay = 0.1;
     c->weight_decay = 0.0;
-    c->n_collocation = 600;
+    c->lambda_data = 10.0;
+    c->n_collocation = 200;
     c->hard_ic = 1;
-    c->windows = 5;
+    c->windows = 10;
     c->residual_scaling = 1;
     c->lbfgs_history = 100;
 }
