@@ -8,6 +8,16 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* The update loop is compiled per instruction set (as mlp.c's kernels) and
+** without errno for sqrt so that it vectorises; sqrt and division are
+** correctly rounded in every clone, so the results are the same bits. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define ADAMW_KERNEL                                                                          \
+    __attribute__((target_clones("avx512f", "avx2", "default"), optimize("O3", "no-math-errno")))
+#else
+#define ADAMW_KERNEL
+#endif
+
 void adamw_params_default(adamw_params *p)
 {
     p->lr = 1e-3;
@@ -44,20 +54,27 @@ void adamw_reset(adamw *a)
     memset(a->v, 0, a->n * sizeof *a->v);
 }
 
+ADAMW_KERNEL static void adamw_update(size_t n, double *restrict x, const double *restrict g,
+                                      double *restrict m, double *restrict v, double decay,
+                                      double b1, double b2, double step_size, double bc2_sqrt,
+                                      double eps)
+{
+    double c1 = 1.0 - b1, c2 = 1.0 - b2;
+    for (size_t i = 0; i < n; i++) {
+        x[i] *= decay;
+        m[i] = m[i] * b1 + c1 * g[i];
+        v[i] = v[i] * b2 + c2 * (g[i] * g[i]);
+        double denom = sqrt(v[i]) / bc2_sqrt + eps;
+        x[i] -= step_size * (m[i] / denom);
+    }
+}
+
 void adamw_step(adamw *a, const adamw_params *p, double *x, const double *g)
 {
     a->step++;
     double t = (double)a->step;
     double decay = 1.0 - p->lr * p->weight_decay;
-    double b1 = p->beta1, b2 = p->beta2, c1 = 1.0 - b1, c2 = 1.0 - b2;
-    double step_size = p->lr / (1.0 - pow(b1, t));
-    double bc2_sqrt = sqrt(1.0 - pow(b2, t));
-    double *m = a->m, *v = a->v;
-    for (size_t i = 0; i < a->n; i++) {
-        x[i] *= decay;
-        m[i] = m[i] * b1 + c1 * g[i];
-        v[i] = v[i] * b2 + c2 * (g[i] * g[i]);
-        double denom = sqrt(v[i]) / bc2_sqrt + p->eps;
-        x[i] -= step_size * (m[i] / denom);
-    }
+    double step_size = p->lr / (1.0 - pow(p->beta1, t));
+    double bc2_sqrt = sqrt(1.0 - pow(p->beta2, t));
+    adamw_update(a->n, x, g, a->m, a->v, decay, p->beta1, p->beta2, step_size, bc2_sqrt, p->eps);
 }
