@@ -109,6 +109,7 @@ static void pinn_config_accurate(pinn_config *c)
     c->windows = 10;
     c->residual_scaling = 1;
     c->lbfgs_history = 100;
+    c->threads = 1; /* 4 x 64 GEMMs: a second BLAS thread costs more than it gives */
 }
 
 int pinn_config_preset(const char *name, pinn_config *cfg)
