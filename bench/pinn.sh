@@ -1,7 +1,7 @@
 #!/bin/sh
 # bench/pinn.sh BUILD_DIR: the PINN section of `make bench` (issue 3 §5).
 #
-# Standalone: builds bench/pinn_bench.c against BUILD_DIR/core/*.o with
+# Standalone: builds bench/pinn/pinn_bench.c against BUILD_DIR/core/*.o with
 # OpenBLAS (it needs -lopenblas, which bench/run.sh's generic build lacks),
 # then runs, one after the other so that they never share the CPU:
 #   1. pinn_bench: our epochs/s per phase for the paper's 4 x 256 network,
@@ -17,7 +17,8 @@
 # Exit status: non-zero when a program fails (not when a target is missed).
 set -u
 [ $# -eq 1 ] || { echo "usage: sh bench/pinn.sh BUILD_DIR" >&2; exit 2; }
-BUILD=$1
+BUILD=$(cd "$1" && pwd) || exit 1
+cd "$(dirname "$0")/.." || exit 1
 OUT=$BUILD/bench
 PY=/usr/bin/python3
 mkdir -p "$OUT"
@@ -33,7 +34,7 @@ fail() {
 # shellcheck disable=SC2046
 ${CC:-cc} -std=c11 -D_POSIX_C_SOURCE=200809L -O2 -g -Wall -Wextra -Werror -Wshadow \
     -Wstrict-prototypes -Wmissing-prototypes -Icore $(pkg-config --cflags openblas) \
-    -o "$OUT/pinn_bench" bench/pinn_bench.c "$@" $(pkg-config --libs openblas) -lm ||
+    -o "$OUT/pinn_bench" bench/pinn/pinn_bench.c "$@" $(pkg-config --libs openblas) -lm ||
     { echo "pinn bench: building pinn_bench FAILED" >&2; exit 1; }
 
 echo "running pinn_bench (pendulumd, 2 threads) ..."

@@ -1,7 +1,7 @@
 /*
 ** pinn_accuracy.c: trains a preset on the standard cases and measures the
 ** error against a tight RK reference on a grid twice as fine as the
-** training data (bench/accuracy.sh makes the table from its output).
+** training data (bench/pinn/accuracy.sh makes the table from its output).
 **
 ** For each case of data/cases.json: reference data = DOP853 at rtol = atol
 ** = 1e-12 on the case's n_points; evaluation grid = 2 n_points - 1 points
