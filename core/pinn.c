@@ -957,9 +957,12 @@ static pinn_status pinn_run_phase(pinn_trainer *t)
                 t->epoch++;
                 if (t->rep) t->rep->epochs[PINN_LBFGS]++;
             } else {
-                stop = 1; /* converged or stalled: the phase is over */
+                /* Converged or stalled: the phase is over. Marking it complete
+                ** keeps a checkpoint taken now from iterating again on resume. */
+                stop = 1;
+                t->epoch = total;
             }
-            s = pinn_after_epoch(t, stop ? t->epoch : total);
+            s = pinn_after_epoch(t, total);
         }
         if (s == PINN_OK) memcpy(t->net.params, t->lb_x, t->n_params * sizeof(double));
     }

@@ -179,7 +179,8 @@ int pinn_evaluate(const pinn_model *m, const double *t, const double *y_ref, siz
 typedef struct pinn_progress {
     pinn_phase phase;
     int window, n_windows;            /* current window (0-based) and count */
-    long epoch;                       /* epochs / iterations done in this phase and window */
+    long epoch;                       /* epochs / iterations done in this phase and window
+                                         (epochs_total once L-BFGS has stopped early) */
     long epochs_total;                /* planned for this phase */
     double loss;                      /* weighted total of the last evaluation */
     double loss_data, loss_physics, loss_ic;
