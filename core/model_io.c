@@ -28,11 +28,11 @@
 
 #include <math.h>
 #include <stdarg.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "bytebuf.h"
+#include "msg.h"
 
 #define MODEL_HEADER 24u
 #define MODEL_TRAILER 4u
@@ -106,7 +106,7 @@ static model_status model_fail(char *err, size_t size, model_status s, const cha
     if (err && size) {
         va_list ap;
         va_start(ap, fmt);
-        vsnprintf(err, size, fmt, ap);
+        msg_vformat(err, size, fmt, ap);
         va_end(ap);
     }
     return s;

@@ -18,7 +18,6 @@
 #include <float.h>
 #include <math.h>
 #include <stdarg.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -27,6 +26,7 @@
 #include "bytebuf.h"
 #include "lbfgs.h"
 #include "model_io.h"
+#include "msg.h"
 
 #define D PENDULUM_DIM
 
@@ -538,7 +538,7 @@ static void pinn_err(pinn_trainer *t, const char *fmt, ...)
     if (!t->err || t->err_size == 0) return;
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(t->err, t->err_size, fmt, ap);
+    msg_vformat(t->err, t->err_size, fmt, ap);
     va_end(ap);
 }
 
@@ -1175,7 +1175,7 @@ int pinn_predict(const pinn_model *m, const double *t, size_t n, double *y, doub
     if (n == 0) return 0;
     int n_in = pinn_model_n_inputs(m);
     size_t cap = PINN_PREDICT_CHUNK, cols = 2 * cap;
-    double *x = malloc((size_t)n_in * cols * sizeof(double));
+    double *x = calloc((size_t)n_in * cols, sizeof(double));
     double *tt = malloc(cap * sizeof(double));
     size_t *idx = malloc(cap * sizeof(size_t));
     mlp_work *work = NULL;
@@ -1203,7 +1203,7 @@ int pinn_predict(const pinn_model *m, const double *t, size_t n, double *y, doub
             if (cnt == 0) break;
             /* dydt wanted: collocation columns (primal + tangent); else data columns */
             size_t nd = dydt ? 0 : cnt, nc = dydt ? cnt : 0, c2 = nd + 2 * nc;
-            double u[1 + 2 * PINN_MAX_FREQ], du[1 + 2 * PINN_MAX_FREQ];
+            double u[1 + 2 * PINN_MAX_FREQ] = {0}, du[1 + 2 * PINN_MAX_FREQ] = {0};
             for (size_t j = 0; j < cnt; j++) {
                 pinn_inputs(&b, tt[j], u, du);
                 for (int i = 0; i < n_in; i++) {
@@ -1259,7 +1259,7 @@ void pinn_metrics_compute(const double *y, const double *y_ref, size_t n, pinn_m
 int pinn_evaluate(const pinn_model *m, const double *t, const double *y_ref, size_t n,
                   pinn_metrics *out)
 {
-    double *y = malloc((D * n + 1) * sizeof(double));
+    double *y = calloc(D * n + 1, sizeof(double));
     if (!y) return -1;
     int rc = pinn_predict(m, t, n, y, NULL);
     if (rc == 0) pinn_metrics_compute(y, y_ref, n, out);
