@@ -18,7 +18,6 @@
 #include <float.h>
 #include <math.h>
 #include <stdarg.h>
-#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
@@ -27,6 +26,7 @@
 #include "bytebuf.h"
 #include "lbfgs.h"
 #include "model_io.h"
+#include "msg.h"
 
 #define D PENDULUM_DIM
 
@@ -82,28 +82,34 @@ void pinn_config_default(pinn_config *c)
     c->checkpoint_every = 0;
 }
 
-/* "accurate": time windows of two seconds (for the standard 10 s span),
-** each a small network with normal-mode time features and a hard IC at the
-** window's RK state; short AdamW phases, then a long L-BFGS phase on data +
-** physics in double precision. See README for the ablation. */
+/* "accurate": ten time windows (one second each on the standard span),
+** each a 4 x 64 network with sin/cos features at the normal-mode
+** frequencies and their first harmonics, a hard IC at the window's RK
+** state, residuals scaled per component, data weighted 10x; short AdamW
+** phases (500 + 500 epochs, lr 1e-3 decaying to 1e-4), then L-BFGS (3000
+** iterations, history 100) on data + physics in double precision. The
+** history size matters: m = 30 or 50 converges to ~100x larger losses in
+** the same iterations (README, ablation). */
 static void pinn_config_accurate(pinn_config *c)
 {
     pinn_config_default(c);
     c->hidden_layers = 4;
     c->width = 64;
     c->time_features = 2;
-    c->pretrain_epochs = 1000;
-    c->physics_epochs = 1000;
+    c->pretrain_epochs = 500;
+    c->physics_epochs = 500;
     c->lbfgs_iterations = 3000;
     c->lr = 1e-3;
     c->physics_lr = 1e-3;
     c->lr_decay = 0.1;
     c->weight_decay = 0.0;
-    c->n_collocation = 600;
+    c->lambda_data = 10.0;
+    c->n_collocation = 200;
     c->hard_ic = 1;
-    c->windows = 5;
+    c->windows = 10;
     c->residual_scaling = 1;
     c->lbfgs_history = 100;
+    c->threads = 1; /* 4 x 64 GEMMs: a second BLAS thread costs more than it gives */
 }
 
 int pinn_config_preset(const char *name, pinn_config *cfg)
@@ -532,7 +538,7 @@ static void pinn_err(pinn_trainer *t, const char *fmt, ...)
     if (!t->err || t->err_size == 0) return;
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(t->err, t->err_size, fmt, ap);
+    msg_vformat(t->err, t->err_size, fmt, ap);
     va_end(ap);
 }
 
@@ -951,9 +957,12 @@ static pinn_status pinn_run_phase(pinn_trainer *t)
                 t->epoch++;
                 if (t->rep) t->rep->epochs[PINN_LBFGS]++;
             } else {
-                stop = 1; /* converged or stalled: the phase is over */
+                /* Converged or stalled: the phase is over. Marking it complete
+                ** keeps a checkpoint taken now from iterating again on resume. */
+                stop = 1;
+                t->epoch = total;
             }
-            s = pinn_after_epoch(t, stop ? t->epoch : total);
+            s = pinn_after_epoch(t, total);
         }
         if (s == PINN_OK) memcpy(t->net.params, t->lb_x, t->n_params * sizeof(double));
     }
@@ -1166,7 +1175,7 @@ int pinn_predict(const pinn_model *m, const double *t, size_t n, double *y, doub
     if (n == 0) return 0;
     int n_in = pinn_model_n_inputs(m);
     size_t cap = PINN_PREDICT_CHUNK, cols = 2 * cap;
-    double *x = malloc((size_t)n_in * cols * sizeof(double));
+    double *x = calloc((size_t)n_in * cols, sizeof(double));
     double *tt = malloc(cap * sizeof(double));
     size_t *idx = malloc(cap * sizeof(size_t));
     mlp_work *work = NULL;
@@ -1194,7 +1203,7 @@ int pinn_predict(const pinn_model *m, const double *t, size_t n, double *y, doub
             if (cnt == 0) break;
             /* dydt wanted: collocation columns (primal + tangent); else data columns */
             size_t nd = dydt ? 0 : cnt, nc = dydt ? cnt : 0, c2 = nd + 2 * nc;
-            double u[1 + 2 * PINN_MAX_FREQ], du[1 + 2 * PINN_MAX_FREQ];
+            double u[1 + 2 * PINN_MAX_FREQ] = {0}, du[1 + 2 * PINN_MAX_FREQ] = {0};
             for (size_t j = 0; j < cnt; j++) {
                 pinn_inputs(&b, tt[j], u, du);
                 for (int i = 0; i < n_in; i++) {
@@ -1250,7 +1259,7 @@ void pinn_metrics_compute(const double *y, const double *y_ref, size_t n, pinn_m
 int pinn_evaluate(const pinn_model *m, const double *t, const double *y_ref, size_t n,
                   pinn_metrics *out)
 {
-    double *y = malloc((D * n + 1) * sizeof(double));
+    double *y = calloc(D * n + 1, sizeof(double));
     if (!y) return -1;
     int rc = pinn_predict(m, t, n, y, NULL);
     if (rc == 0) pinn_metrics_compute(y, y_ref, n, out);
