@@ -1174,7 +1174,9 @@ int pinn_predict(const pinn_model *m, const double *t, size_t n, double *y, doub
 {
     if (n == 0) return 0;
     int n_in = pinn_model_n_inputs(m);
-    size_t cap = PINN_PREDICT_CHUNK, cols = 2 * cap;
+    /* Scratch for at most one chunk, and no more than the request needs: a
+    ** 10-point prediction should not pay for 512. */
+    size_t cap = n < PINN_PREDICT_CHUNK ? n : PINN_PREDICT_CHUNK, cols = 2 * cap;
     double *x = calloc((size_t)n_in * cols, sizeof(double));
     double *tt = malloc(cap * sizeof(double));
     size_t *idx = malloc(cap * sizeof(size_t));
