@@ -130,7 +130,8 @@ static model_status model_parse(bytebuf_reader *r, pinn_model *m, char *err, siz
     if (bad) FORMAT("parameter %s %s", bad, why);
     uint32_t hidden = bytebuf_get_u32(r), width = bytebuf_get_u32(r), n_in = bytebuf_get_u32(r);
     uint32_t n_out = bytebuf_get_u32(r), hard = bytebuf_get_u32(r), n_freq = bytebuf_get_u32(r);
-    if (hidden < 1 || hidden + 1 > MLP_MAX_LAYERS) FORMAT("%u hidden layers", hidden);
+    /* hidden > MAX - 1, not hidden + 1 > MAX: that wraps for 0xffffffff */
+    if (hidden < 1 || hidden > MLP_MAX_LAYERS - 1) FORMAT("%u hidden layers", hidden);
     if (width < 1 || width > 4096) FORMAT("width %u", width);
     if (n_freq > PINN_MAX_FREQ) FORMAT("%u time-feature frequencies", n_freq);
     if (n_in != 1 + 2 * n_freq) FORMAT("%u inputs for %u frequencies", n_in, n_freq);
