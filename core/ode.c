@@ -29,7 +29,7 @@ struct ode_stepper {
     ode_options opt;
     double t, t_old, t_bound, h_abs, h_prev;
     double error_exponent;
-    double *y, *y_old, *y_tmp, *y_err; /* y_err: scratch for the 3rd-order error estimate */
+    double *y, *y_old, *y_tmp;
     double *atol;                  /* n absolute tolerances (a scalar expanded) */
     double *k;                     /* (stages + 1 + extra) rows of n */
     double *dense;                  /* dop853: 7 rows of n, built lazily */
@@ -129,46 +129,19 @@ static double *ode_k(const ode_stepper *s, int i)
     return s->k + (size_t)i * s->n;
 }
 
-/* out = sum_{j < nrow} w[j] k_j, each component summed in stage order.
-** The solver's inner loop: components go in blocks of four with the stage
-** rows inside, so a block's accumulators stay in registers (out may alias
-** nothing the compiler could prove). Measured against the plain
-** component-outer loop and a stage-outer loop: fewest instructions, and
-** as fast or faster (the stage-outer form, accumulating through memory,
-** was twice as slow). */
-static void ode_weighted_sum(const ode_stepper *s, const double *w, int nrow, double *out)
-{
-    const size_t n = s->n;
-    const double *restrict k = s->k;
-    size_t i = 0;
-    for (; i + 4 <= n; i += 4) {
-        double a0 = 0.0, a1 = 0.0, a2 = 0.0, a3 = 0.0;
-        for (int j = 0; j < nrow; j++) {
-            const double c = w[j], *restrict kj = k + (size_t)j * n + i;
-            a0 += c * kj[0];
-            a1 += c * kj[1];
-            a2 += c * kj[2];
-            a3 += c * kj[3];
-        }
-        out[i] = a0;
-        out[i + 1] = a1;
-        out[i + 2] = a2;
-        out[i + 3] = a3;
-    }
-    for (; i < n; i++) {
-        double acc = 0.0;
-        for (int j = 0; j < nrow; j++) acc += w[j] * k[(size_t)j * n + i];
-        out[i] = acc;
-    }
-}
-
-/* out = y + h * sum_{j < nrow} w[j] k_j (the increment summed first, for
-** rounding at tight tolerances). */
+/* out = y + h * sum_{j < nrow} w[j] k_j, each component summed in stage
+** order, the increment before y. The solver's inner loop, kept in its
+** plainest form: blocking the components with the stage rows inside, or
+** accumulating stage-outer, ran fewer instructions but measured 10-25%
+** slower here (bench/ode.sh, old and new side by side). */
 static void ode_combine(const ode_stepper *s, const double *y, double h, const double *w, int nrow,
                         double *out)
 {
-    ode_weighted_sum(s, w, nrow, out);
-    for (size_t i = 0; i < s->n; i++) out[i] = y[i] + h * out[i];
+    for (size_t i = 0; i < s->n; i++) {
+        double acc = 0.0;
+        for (int j = 0; j < nrow; j++) acc += w[j] * s->k[(size_t)j * s->n + i];
+        out[i] = y[i] + h * acc;
+    }
 }
 
 /* The stages of one step of size h from (t, y); k_0 must hold f(t, y).
@@ -186,19 +159,22 @@ static int ode_rk_stages(ode_stepper *s, double t, const double *y, double h, do
 
 /* Scaled error norm of the step just computed (y -> y_new, size h): the
 ** embedded estimate h sum_j e[j] k_j (and for dop853 the 3rd-order one) in
-** the RMS norm scaled by atol + rtol max(|y|, |y_new|). y_tmp (free once
-** the stages are done) and y_err hold the estimates. */
+** the RMS norm scaled by atol + rtol max(|y|, |y_new|). */
 static double ode_error_norm(ode_stepper *s, const double *y_new, double h)
 {
     const rk_tableau *tb = s->tab;
-    const size_t n = s->n;
-    double *e5v = s->y_tmp, *e3v = s->y_err, e5 = 0.0, e3 = 0.0;
-    ode_weighted_sum(s, tb->e, tb->stages + 1, e5v);
-    if (tb->e3) ode_weighted_sum(s, tb->e3, tb->stages + 1, e3v);
+    size_t n = s->n;
+    double e5 = 0.0, e3 = 0.0;
     for (size_t i = 0; i < n; i++) {
         double sc = s->atol[i] + s->opt.rtol * fmax(fabs(s->y[i]), fabs(y_new[i]));
-        e5 += (e5v[i] / sc) * (e5v[i] / sc);
-        if (tb->e3) e3 += (e3v[i] / sc) * (e3v[i] / sc);
+        double a5 = 0.0, a3 = 0.0;
+        for (int j = 0; j <= tb->stages; j++) {
+            double kj = s->k[(size_t)j * n + i];
+            a5 += tb->e[j] * kj;
+            if (tb->e3) a3 += tb->e3[j] * kj;
+        }
+        e5 += (a5 / sc) * (a5 / sc);
+        e3 += (a3 / sc) * (a3 / sc);
     }
     if (!tb->e3) return fabs(h) * sqrt(e5 / (double)n);
     /* DOP853: err = |h| e5^2 / sqrt((e5^2 + 0.01 e3^2) n) */
@@ -243,7 +219,7 @@ static int ode_options_valid(const ode_options *o, size_t n)
 static ode_stepper *ode_stepper_alloc(const rk_tableau *tab, size_t n)
 {
     size_t rows = (size_t)tab->stages + 1 + (size_t)tab->extra;
-    size_t total = 5 * n + rows * n + 7 * n;
+    size_t total = 4 * n + rows * n + 7 * n;
     ode_stepper *s = calloc(1, sizeof *s);
     double *mem = calloc(total, sizeof *mem);
     if (!s || !mem) {
@@ -254,9 +230,8 @@ static ode_stepper *ode_stepper_alloc(const rk_tableau *tab, size_t n)
     s->y = mem;
     s->y_old = mem + n;
     s->y_tmp = mem + 2 * n;
-    s->y_err = mem + 3 * n;
-    s->atol = mem + 4 * n;
-    s->k = mem + 5 * n;
+    s->atol = mem + 3 * n;
+    s->k = mem + 4 * n;
     s->dense = s->k + rows * n;
     return s;
 }
