@@ -482,8 +482,9 @@ ode_status ode_solve(ode_rhs_fn f, void *ctx, size_t n, double t0, const double 
     ode_status st;
     size_t k = 0;
     if (stats) memset(stats, 0, sizeof *stats);
-    if (n_eval && (!t_eval || !y_out || !ode_t_eval_valid(t_eval, n_eval, t0, t1)))
-        return ODE_BAD_INPUT;
+    if (n_eval && (!t_eval || !y_out)) return ODE_BAD_INPUT;
+    st = ODE_BAD_INPUT;
+    if (n_eval && !ode_t_eval_valid(t_eval, n_eval, t0, t1)) goto fill; /* no sample is reached */
     ode_stepper *s = ode_stepper_new(f, ctx, n, t0, y0, t1, opt, &st);
     if (!s) goto fill;
     for (; k < n_eval && t_eval[k] <= t0; k++) ode_store(y_out, n, n_eval, k, y0);

@@ -677,6 +677,7 @@ TEST(ode_status_bad_input)
     CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, repeated, 3, y, &o, NULL) == ODE_BAD_INPUT);
     CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, below, 3, y, &o, NULL) == ODE_BAD_INPUT);
     CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, above, 3, y, &o, NULL) == ODE_BAD_INPUT);
+    for (int i = 0; i < 6; i++) CHECK(isnan(y[i])); /* no sample reached: all NaN, never garbage */
     ode_options bad = o;
     bad.rtol = -1e-6;
     CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, good, 3, y, &bad, NULL) == ODE_BAD_INPUT);
