@@ -254,6 +254,11 @@ static int spec_parse_span(const json_t *v, sim_spec *s, spec_errors *err)
                         "than t_span[0] (%g)", span[1], span[0]);
         return -1;
     }
+    if (!isfinite(span[1] - span[0])) { /* t1 - t0 overflows: no output time is computable */
+        spec_errors_add(err, "t_span", "t_span must have a finite length, got [%g, %g]", span[0],
+                        span[1]);
+        return -1;
+    }
     s->t0 = span[0];
     s->t1 = span[1];
     return 0;

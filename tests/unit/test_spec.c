@@ -194,6 +194,13 @@ TEST(spec_t_span_empty)
                   "must be greater than t_span[0]");
 }
 
+TEST(spec_t_span_overflowing_length)
+{
+    CHECK_REFUSED("{\"y0\": [0, 0, 0, 0], \"t_span\": [-1e308, 1e308]}", SPEC_INVALID, "t_span",
+                  "finite length");
+    CHECK_ACCEPTED("{\"y0\": [0, 0, 0, 0], \"t_span\": [-1e307, 1e307]}");
+}
+
 TEST(spec_t_span_wrong_length)
 {
     CHECK_REFUSED("{\"y0\": [0, 0, 0, 0], \"t_span\": [0, 1, 2]}", SPEC_INVALID, "t_span",
