@@ -382,7 +382,7 @@ static void http_on_completed(void *cls, struct MHD_Connection *conn, void **con
     http_server *s = cls;
     http_ctx *c = *con_cls;
     struct timespec end;
-    char route[160];
+    char route[160], path[2 * sizeof c->path + 3];
     (void)conn;
     if (!c) return;
     clock_gettime(CLOCK_MONOTONIC, &end);
@@ -392,8 +392,9 @@ static void http_on_completed(void *cls, struct MHD_Connection *conn, void **con
     const char *pattern = c->route >= 0 ? s->cfg.routes[c->route].pattern : "unmatched";
     log_event(s->cfg.log, LOG_INFO, "request",
               "method=%s route=%s path=%s status=%d duration_ms=%.3f bytes_in=%zu bytes_out=%zu%s",
-              c->method, log_quote(route, sizeof route, pattern), c->path, status, sec * 1e3,
-              c->len, c->bytes_out, toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "" : " aborted=1");
+              c->method, log_quote(route, sizeof route, pattern),
+              log_quote(path, sizeof path, c->path), status, sec * 1e3, c->len, c->bytes_out,
+              toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "" : " aborted=1");
     if (s->cfg.metrics) metrics_observe(s->cfg.metrics, c->route, status, sec);
     free(c->buf);
     free(c);

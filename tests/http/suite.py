@@ -160,7 +160,7 @@ def test_simulations():
           'pendulumd_http_requests_total{method="POST",route="/v1/simulations",status="201"} 6' in text, text[:600])
     check("metrics: latency histogram", 'pendulumd_http_request_duration_seconds_bucket{method="GET",route="/v1/simulations/{id}",le="+Inf"}' in text)
     log = d.log_text()
-    check("request log line", "event=request method=POST route=\"/v1/simulations\" path=/v1/simulations status=201 duration_ms=" in log, log[-500:])
+    check("request log line", "event=request method=POST route=\"/v1/simulations\" path=\"/v1/simulations\" status=201 duration_ms=" in log, log[-500:])
     rc = d.stop()
     check("SIGTERM exits 0", rc == 0, rc)
     check("shutdown logged", "event=stopped status=0" in d.log_text())
@@ -201,6 +201,10 @@ def test_errors():
 
     st, h, doc = d.json("GET", "/v1/simulations/sim_doesnotexist")
     check("unknown id -> 404", st == 404 and is_problem(h, doc, 404), (st, doc))
+    out = raw_exchange(d.port, b"GET /v1/simulations/a%0Aevent=forged HTTP/1.1\r\nHost: x\r\n"
+                       b"Connection: close\r\n\r\n")
+    check("a decoded newline in the path stays inside its log line", out.startswith(b"HTTP/1.1 404")
+          and not any(l.startswith("event=forged") for l in d.log_text().splitlines()), out[:100])
     st, h, doc = d.json("GET", "/v1/nothing")
     check("unknown route -> 404", st == 404 and is_problem(h, doc, 404), (st, doc))
     st, h, doc = d.json("PUT", "/v1/simulations")
