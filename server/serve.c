@@ -411,6 +411,11 @@ static int serve_run(serve_app *app, const char *token)
     int sig = serve_wait_signal(&set);
     log_event(&app->log, LOG_INFO, "shutdown", "signal=%s", sig == SIGTERM ? "TERM" : "INT");
     serve_drain(app, http);
+    /* No handler may run once the workers are gone: keep-alive connections
+    ** outlive the drain (it only stops accepting), and a late request
+    ** would reach the freed pool through app->jobs. */
+    http_stop(http);
+    http = NULL;
     jobs_stop(app->jobs); /* running jobs checkpoint and go back to the queue */
     app->jobs = NULL;
     status = 0;
