@@ -173,7 +173,8 @@ const char *store_errmsg(const store *s)
 static store_rc store_fail(store *s, int rc)
 {
     snprintf(s->err, sizeof s->err, "%s", sqlite3_errmsg(s->db));
-    if (rc == SQLITE_BUSY || rc == SQLITE_LOCKED) return STORE_BUSY;
+    /* extended result codes are on: SQLITE_BUSY_SNAPSHOT, _RECOVERY, ... */
+    if ((rc & 0xff) == SQLITE_BUSY || (rc & 0xff) == SQLITE_LOCKED) return STORE_BUSY;
     if ((rc & 0xff) == SQLITE_CONSTRAINT) return STORE_CONFLICT;
     return STORE_ERROR;
 }
