@@ -434,6 +434,25 @@ static void store_copy_text(sqlite3_stmt *st, int col, char *dst, size_t size)
     snprintf(dst, size, "%s", t ? (const char *)t : "");
 }
 
+/* Step a one-row query: STORE_OK on its row, STORE_NOT_FOUND when empty. */
+static store_rc store_step_row(store *s, sqlite3_stmt *st)
+{
+    int rc = sqlite3_step(st);
+    return rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : store_fail(s, rc);
+}
+
+/* The id column of the row whose request_id is request_id (statement k). */
+static store_rc store_id_by_request(store *s, int k, const char *request_id, char *id)
+{
+    sqlite3_stmt *st = store_stmt(s, k);
+    if (!st) return STORE_ERROR;
+    sqlite3_bind_text(st, 1, request_id, -1, SQLITE_STATIC);
+    store_rc r = store_step_row(s, st);
+    if (r == STORE_OK) store_copy_text(st, 0, id, STORE_ID_MAX);
+    sqlite3_reset(st);
+    return r;
+}
+
 /* ---- pool -------------------------------------------------------------------- */
 
 struct store_pool {
@@ -541,16 +560,7 @@ store_rc store_sim_insert(store *s, store_sim *r)
 
 store_rc store_sim_by_request(store *s, const char *request_id, char *id)
 {
-    sqlite3_stmt *st = store_stmt(s, ST_SIM_BY_REQUEST);
-    if (!st) return STORE_ERROR;
-    sqlite3_bind_text(st, 1, request_id, -1, SQLITE_STATIC);
-    int rc = sqlite3_step(st);
-    store_rc r = rc == SQLITE_ROW    ? STORE_OK
-                 : rc == SQLITE_DONE ? STORE_NOT_FOUND
-                                     : store_fail(s, rc);
-    if (r == STORE_OK) store_copy_text(st, 0, id, STORE_ID_MAX);
-    sqlite3_reset(st);
-    return r;
+    return store_id_by_request(s, ST_SIM_BY_REQUEST, request_id, id);
 }
 
 /* The SIM_COLS of the current row into *out (arrays untouched). */
@@ -587,10 +597,7 @@ store_rc store_sim_get(store *s, const char *id, int with_arrays, store_sim *out
     memset(out, 0, sizeof *out);
     if (!st) return STORE_ERROR;
     sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
-    int rc = sqlite3_step(st);
-    store_rc r = rc == SQLITE_ROW    ? STORE_OK
-                 : rc == SQLITE_DONE ? STORE_NOT_FOUND
-                                     : store_fail(s, rc);
+    store_rc r = store_step_row(s, st);
     if (r == STORE_OK && (store_sim_row(st, out) || (with_arrays && store_sim_arrays(st, out)))) {
         snprintf(s->err, sizeof s->err, "simulation %s: corrupt row or out of memory", id);
         store_sim_free(out);
@@ -756,27 +763,12 @@ static int store_model_row(sqlite3_stmt *st, store_model *m, int with_weights)
     return m->spec_json ? 0 : -1;
 }
 
-/* One-row lookup of an id by request id (models). */
-static store_rc store_model_by_request(store *s, const char *request_id, char *id)
-{
-    sqlite3_stmt *st = store_stmt(s, ST_MODEL_BY_REQUEST);
-    if (!st) return STORE_ERROR;
-    sqlite3_bind_text(st, 1, request_id, -1, SQLITE_STATIC);
-    int rc = sqlite3_step(st);
-    store_rc r = rc == SQLITE_ROW    ? STORE_OK
-                 : rc == SQLITE_DONE ? STORE_NOT_FOUND
-                                     : store_fail(s, rc);
-    if (r == STORE_OK) store_copy_text(st, 0, id, STORE_ID_MAX);
-    sqlite3_reset(st);
-    return r;
-}
-
 /* Replay check shared by create and import: inside the transaction. */
 static store_rc store_model_replay(store *s, store_model *m, int *replay)
 {
     *replay = 0;
     if (!m->request_id[0]) return STORE_OK;
-    store_rc r = store_model_by_request(s, m->request_id, m->id);
+    store_rc r = store_id_by_request(s, ST_MODEL_BY_REQUEST, m->request_id, m->id);
     if (r == STORE_OK) {
         *replay = 1;
         return STORE_CONFLICT;
@@ -847,10 +839,7 @@ store_rc store_model_get(store *s, const char *id_or_name, int with_weights, sto
     memset(out, 0, sizeof *out);
     if (!st) return STORE_ERROR;
     sqlite3_bind_text(st, 1, id_or_name, -1, SQLITE_STATIC);
-    int rc = sqlite3_step(st);
-    store_rc r = rc == SQLITE_ROW    ? STORE_OK
-                 : rc == SQLITE_DONE ? STORE_NOT_FOUND
-                                     : store_fail(s, rc);
+    store_rc r = store_step_row(s, st);
     if (r == STORE_OK && store_model_row(st, out, with_weights)) {
         store_model_free(out);
         snprintf(s->err, sizeof s->err, "out of memory reading model %s", id_or_name);
@@ -970,8 +959,7 @@ store_rc store_job_claim(store *s, store_job *out)
     store_rc r = store_begin(s);
     if (r != STORE_OK) return r;
     sqlite3_stmt *st = store_stmt(s, ST_JOB_NEXT);
-    int rc = st ? sqlite3_step(st) : SQLITE_ERROR;
-    r = rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : store_fail(s, rc);
+    r = st ? store_step_row(s, st) : STORE_ERROR;
     if (r == STORE_OK) {
         store_copy_text(st, 0, out->id, sizeof out->id);
         store_copy_text(st, 1, out->model_id, sizeof out->model_id);
@@ -1069,10 +1057,7 @@ store_rc store_job_cancel_requested(store *s, const char *job_id, int *cancel)
     sqlite3_stmt *st = store_stmt(s, ST_JOB_CANCEL_REQ);
     if (!st) return STORE_ERROR;
     sqlite3_bind_text(st, 1, job_id, -1, SQLITE_STATIC);
-    int rc = sqlite3_step(st);
-    store_rc r = rc == SQLITE_ROW    ? STORE_OK
-                 : rc == SQLITE_DONE ? STORE_NOT_FOUND
-                                     : store_fail(s, rc);
+    store_rc r = store_step_row(s, st);
     *cancel = r == STORE_OK ? sqlite3_column_int(st, 0) : 0;
     sqlite3_reset(st);
     return r;
