@@ -39,20 +39,25 @@ static json_t *api_oip_tensor_meta(const char *name, int width)
     return json_pack("{s:s, s:s, s:[i, i]}", "name", name, "datatype", "FP64", "shape", -1, width);
 }
 
-void api_oip_model(http_request *req, http_response *res)
+/* The model of /v2/models/{name} (metadata) into *m, or answer the error. */
+static int api_oip_lookup(http_request *req, http_response *res, store_model *m)
 {
     serve_app *app = req->app;
-    store_model m;
     char msg[200];
     store *s = store_pool_get(app->pool);
-    store_rc rc = store_model_get(s, req->param[0], 0, &m);
+    store_rc rc = store_model_get(s, req->param[0], 0, m);
     store_pool_put(app->pool, s);
-    if (rc != STORE_OK) {
-        snprintf(msg, sizeof msg, "no model with id or name '%.100s'", req->param[0]);
-        http_oip_error(res, rc == STORE_NOT_FOUND ? 404 : 503,
-                       rc == STORE_NOT_FOUND ? msg : "database busy");
-        return;
-    }
+    if (rc == STORE_OK) return 0;
+    snprintf(msg, sizeof msg, "no model with id or name '%.100s'", req->param[0]);
+    http_oip_error(res, rc == STORE_NOT_FOUND ? 404 : 503,
+                   rc == STORE_NOT_FOUND ? msg : "database busy");
+    return -1;
+}
+
+void api_oip_model(http_request *req, http_response *res)
+{
+    store_model m;
+    if (api_oip_lookup(req, res, &m)) return;
     json_t *doc = json_pack("{s:s, s:[s], s:s, s:[o], s:[o], s:{s:s, s:s}}", "name", req->param[0],
                             "versions", API_OIP_VERSION, "platform", "pendulumd-pinn", "inputs",
                             api_oip_tensor_meta("t", 1), "outputs", api_oip_tensor_meta("state", 4),
@@ -63,18 +68,8 @@ void api_oip_model(http_request *req, http_response *res)
 
 void api_oip_model_ready(http_request *req, http_response *res)
 {
-    serve_app *app = req->app;
     store_model m;
-    char msg[200];
-    store *s = store_pool_get(app->pool);
-    store_rc rc = store_model_get(s, req->param[0], 0, &m);
-    store_pool_put(app->pool, s);
-    if (rc != STORE_OK) {
-        snprintf(msg, sizeof msg, "no model with id or name '%.100s'", req->param[0]);
-        http_oip_error(res, rc == STORE_NOT_FOUND ? 404 : 503,
-                       rc == STORE_NOT_FOUND ? msg : "database busy");
-        return;
-    }
+    if (api_oip_lookup(req, res, &m)) return;
     int ready = !strcmp(m.status, "succeeded");
     store_model_free(&m);
     http_reply_json(res, ready ? 200 : 503,
