@@ -400,6 +400,9 @@ def test_models():
     check("OIP unknown model -> 404 error", st == 404 and "error" in doc, (st, doc))
     st, _, doc = d.json("POST", "/v2/models/tiny-1/infer", inf, auth=False)
     check("OIP infer needs the token", st == 401 and "error" in doc, (st, doc))
+    st, h, doc = d.json("POST", "/v2/models/tiny-1/infer", json.dumps(inf), ctype="text/plain")
+    check("OIP infer wrong Content-Type -> 415 OIP error (as in openapi.json)", st == 415
+          and h["content-type"] == "application/json" and "error" in doc, (st, doc))
 
     # list, filters, errors
     st, _, doc = d.json("GET", "/v1/models?status=succeeded&limit=1")
