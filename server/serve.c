@@ -11,6 +11,7 @@
 #include "serve.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <malloc.h>
 #include <signal.h>
 #include <stdio.h>
@@ -165,7 +166,10 @@ static int serve_parse_count(const char *s, long long lo, long long hi, int size
         const char *u = "KMG";
         const char *p = strchr(u, *end >= 'a' ? *end - 32 : *end);
         if (!p || end[1]) return -1;
-        for (long k = 0; k <= p - u; k++) v *= 1024;
+        for (long k = 0; k <= p - u; k++) {
+            if (v > LLONG_MAX / 1024 || v < LLONG_MIN / 1024) return -1; /* would overflow */
+            v *= 1024;
+        }
         end++;
     }
     if (*end || v < lo || v > hi) return -1;
