@@ -224,7 +224,8 @@ int cli_write_file(const char *path, const void *data, size_t len)
         p += w;
         len -= (size_t)w;
     }
-    if (fsync(fd) || close(fd)) {
+    if (fsync(fd)) goto fail;
+    if (close(fd)) {
         fd = -1;
         goto fail;
     }
