@@ -188,12 +188,16 @@ static int jobs_on_checkpoint(const unsigned char *state, size_t len, const pinn
                               void *ctx)
 {
     jobs_run *r = ctx;
+    jobs *j = r->slot->owner;
     int final = atomic_load(&r->slot->cancel) != 0;
     jobs_track(r, p);
-    if (!final && jobs_since(&r->t_ckpt) < r->slot->owner->cfg.checkpoint_s) return 0;
-    if (final && r->slot->user_cancel) return 0; /* cancelled for good: nothing to resume */
+    if (!final && jobs_since(&r->t_ckpt) < j->cfg.checkpoint_s) return 0;
+    pthread_mutex_lock(&j->mu); /* user_cancel is written by request threads */
+    int user_cancel = r->slot->user_cancel;
+    pthread_mutex_unlock(&j->mu);
+    if (final && user_cancel) return 0; /* cancelled for good: nothing to resume */
     store_rc rc = store_job_checkpoint(r->s, r->job->id, state, len, r->global);
-    log_event(r->slot->owner->cfg.log, rc == STORE_OK ? LOG_INFO : LOG_WARN, "job_checkpoint",
+    log_event(j->cfg.log, rc == STORE_OK ? LOG_INFO : LOG_WARN, "job_checkpoint",
               "job=%s model=%s epoch=%ld phase=%s bytes=%zu ok=%d", r->job->id, r->job->model_id,
               r->global, pinn_phase_name(p->phase), len, rc == STORE_OK);
     clock_gettime(CLOCK_MONOTONIC, &r->t_ckpt);
