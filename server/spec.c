@@ -300,6 +300,11 @@ static int spec_parse_times(const json_t *root, const spec_limits *lim, sim_spec
         return -1;
     }
     if (te) return spec_parse_t_eval(te, lim, s, err);
+    if (!np && s->n_points > lim->max_points) { /* the default must obey the limit too */
+        spec_errors_add(err, "n_points", "n_points defaults to %zu, more than the limit of %zu: "
+                        "give n_points or t_eval", s->n_points, lim->max_points);
+        return -1;
+    }
     if (!np) return 0;
     if (spec_count(np, "n_points", 1, (long)lim->max_points, &n, err)) return -1;
     s->n_points = (size_t)n;

@@ -194,6 +194,24 @@ TEST(spec_t_span_empty)
                   "must be greater than t_span[0]");
 }
 
+/* --max-points below the default of 1001: the default is refused too. */
+TEST(spec_default_n_points_obeys_the_limit)
+{
+    const char *body = "{" BASE "}";
+    spec_errors err = {0};
+    spec_limits lim;
+    sim_spec s;
+    spec_limits_default(&lim);
+    lim.max_points = 500;
+    json_t *root = spec_load(body, strlen(body), &err);
+    CHECK(root);
+    spec_status st = spec_parse_simulation(root, &lim, &s, NULL, &err);
+    json_decref(root);
+    sim_spec_free(&s);
+    CHECK(st == SPEC_INVALID && err.n == 1 && !strcmp(err.e[0].field, "n_points"));
+    CHECK(strstr(err.e[0].message, "limit of 500"));
+}
+
 TEST(spec_t_span_overflowing_length)
 {
     CHECK_REFUSED("{\"y0\": [0, 0, 0, 0], \"t_span\": [-1e308, 1e308]}", SPEC_INVALID, "t_span",
