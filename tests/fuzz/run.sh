@@ -6,7 +6,7 @@
 # tests/fuzz/corpus/NAME (new inputs go to a temporary folder, never into
 # the corpus). A target passes when it runs its budget without a finding.
 #
-#   FUZZ_RUNS=N      inputs per target (default 4000)
+#   FUZZ_RUNS=N      inputs per target (default 40000)
 #   FUZZ_SECONDS=S   run each target for S seconds instead (local bug hunting)
 #   FUZZ_ONLY=NAME   one target
 # A finding is saved as BUILD_DIR/fuzz/crash-NAME-*: fix the bug, then add
@@ -16,7 +16,7 @@ BUILD="${1:-build}"
 OUT="$BUILD/fuzz"
 HERE=$(dirname "$0")
 ROOT="$HERE/../.."
-RUNS="${FUZZ_RUNS:-4000}"
+RUNS="${FUZZ_RUNS:-40000}"
 sh "$ROOT/tools/deps.sh" clang libclang-rt-14-dev pkg-config libmicrohttpd-dev libjansson-dev \
     libopenblas-dev || exit 1
 CC=clang
@@ -59,6 +59,10 @@ if [ ! -f "$stamp" ] || [ -n "$newer" ]; then
 fi
 
 export OPENBLAS_NUM_THREADS=1
+# Same seed, same inputs only without ASLR: libFuzzer's comparison tracing
+# records operand values, pointers among them.
+NOASLR=""
+if setarch "$(uname -m)" -R true 2>/dev/null; then NOASLR="setarch $(uname -m) -R"; fi
 for dir in "$HERE"/corpus/*/; do
     name=$(basename "$dir")
     [ -n "${FUZZ_ONLY:-}" ] && [ "$name" != "$FUZZ_ONLY" ] && continue
@@ -67,8 +71,8 @@ for dir in "$HERE"/corpus/*/; do
     fi
     mkdir -p "$TMP/$name"
     if [ -n "${FUZZ_SECONDS:-}" ]; then budget="-max_total_time=$FUZZ_SECONDS"; else budget="-runs=$RUNS"; fi
-    "$OUT/$name" "$budget" -seed=1 -max_len=4096 -timeout=20 -rss_limit_mb=2048 \
-        -print_final_stats=0 -artifact_prefix="$OUT/crash-$name-" \
+    $NOASLR "$OUT/$name" "$budget" -seed=1 -max_len=4096 -timeout=20 -rss_limit_mb=2048 \
+        -print_final_stats=0 -reload=0 -artifact_prefix="$OUT/crash-$name-" \
         "$TMP/$name" "$dir" > "$TMP/$name.log" 2>&1
     rc=$?
     if [ $rc -eq 0 ]; then
