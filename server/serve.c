@@ -11,6 +11,7 @@
 #include "serve.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <malloc.h>
 #include <signal.h>
 #include <stdio.h>
@@ -165,7 +166,10 @@ static int serve_parse_count(const char *s, long long lo, long long hi, int size
         const char *u = "KMG";
         const char *p = strchr(u, *end >= 'a' ? *end - 32 : *end);
         if (!p || end[1]) return -1;
-        for (long k = 0; k <= p - u; k++) v *= 1024;
+        for (long k = 0; k <= p - u; k++) {
+            if (v > LLONG_MAX / 1024 || v < LLONG_MIN / 1024) return -1; /* would overflow */
+            v *= 1024;
+        }
         end++;
     }
     if (*end || v < lo || v > hi) return -1;
@@ -411,6 +415,11 @@ static int serve_run(serve_app *app, const char *token)
     int sig = serve_wait_signal(&set);
     log_event(&app->log, LOG_INFO, "shutdown", "signal=%s", sig == SIGTERM ? "TERM" : "INT");
     serve_drain(app, http);
+    /* No handler may run once the workers are gone: keep-alive connections
+    ** outlive the drain (it only stops accepting), and a late request
+    ** would reach the freed pool through app->jobs. */
+    http_stop(http);
+    http = NULL;
     jobs_stop(app->jobs); /* running jobs checkpoint and go back to the queue */
     app->jobs = NULL;
     status = 0;
