@@ -392,6 +392,7 @@ cache_entry *api_models_acquire(void *ctx, const char *id_or_name, int oip, char
         return e;
     }
     store_model m;
+    unsigned long long generation = cache_generation(app->cache);
     store *s = store_pool_get(app->pool);
     store_rc rc = store_model_get(s, id_or_name, 0, &m);
     if (rc == STORE_OK && !strcmp(m.status, "succeeded") &&
@@ -421,7 +422,7 @@ cache_entry *api_models_acquire(void *ctx, const char *id_or_name, int oip, char
             log_event(&app->log, LOG_ERROR, "model_load_failed", "model=%s message=\"%s\"", m.id,
                       err);
             api_error(res, oip, 500, "the stored model file does not load (logged)");
-        } else if (!(e = cache_insert(app->cache, m.id, pm))) {
+        } else if (!(e = cache_insert(app->cache, m.id, pm, generation))) {
             api_error(res, oip, 500, "out of memory loading the model");
         }
     }
@@ -545,6 +546,7 @@ void api_models_compare(http_request *req, http_response *res)
         goto out_model;
     }
     size_t n = spec.t_eval ? spec.n_points : 2 * spec.n_points - 1; /* twice as fine */
+    if (n > app->limits.max_points) n = app->limits.max_points;
     if (n < 2) n = 2;
     free(spec.t_eval);
     spec.t_eval = NULL;
@@ -636,11 +638,12 @@ void api_models_import(http_request *req, http_response *res)
     m.weights = (unsigned char *)req->body; /* borrowed for the insert */
     m.weights_len = req->body_len;
     int replay = 0;
+    unsigned long long generation = cache_generation(app->cache);
     store *s = store_pool_get(app->pool);
     store_rc rc = m.spec_json && m.normalisation ? store_model_import(s, &m, &replay) : STORE_ERROR;
     m.weights = NULL;
     if (rc == STORE_OK) {
-        cache_entry *e = cache_insert(app->cache, m.id, pm); /* ready to predict */
+        cache_entry *e = cache_insert(app->cache, m.id, pm, generation); /* ready to predict */
         pm = NULL;
         if (e) cache_release(app->cache, e);
         api_reply_model(app, s, m.id, 201, res);

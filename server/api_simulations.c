@@ -307,6 +307,27 @@ void api_simulations_list(http_request *req, http_response *res)
     http_reply_json(res, 200, doc);
 }
 
+/* Stop and unload every model trained on simulation sim_id (a cascading
+** delete): all of them, however many, in a buffer that grows. */
+static void api_simulations_forget_models(serve_app *app, store *s, const char *sim_id)
+{
+    int cap = 64, n = 0;
+    char (*ids)[STORE_ID_MAX] = NULL;
+    for (;;) {
+        char (*grown)[STORE_ID_MAX] = realloc(ids, (size_t)cap * sizeof *ids);
+        if (!grown || store_sim_models(s, sim_id, grown, cap, &n) != STORE_OK) {
+            ids = grown ? grown : ids;
+            n = 0;
+            break;
+        }
+        ids = grown;
+        if (n < cap) break;
+        cap *= 2;
+    }
+    for (int i = 0; i < n; i++) api_models_forget(app, ids[i]);
+    free(ids);
+}
+
 void api_simulations_delete(http_request *req, http_response *res)
 {
     serve_app *app = req->app;
@@ -318,12 +339,7 @@ void api_simulations_delete(http_request *req, http_response *res)
         return;
     }
     store *s = store_pool_get(app->pool);
-    if (cascade) { /* stop and unload the models that go with it */
-        char ids[64][STORE_ID_MAX];
-        int n = 0;
-        if (store_sim_models(s, req->param[0], ids, 64, &n) == STORE_OK)
-            for (int i = 0; i < n; i++) api_models_forget(app, ids[i]);
-    }
+    if (cascade) api_simulations_forget_models(app, s, req->param[0]);
     store_rc rc = store_sim_delete(s, req->param[0], cascade);
     if (rc == STORE_CONFLICT) {
         char detail[256];

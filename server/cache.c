@@ -22,6 +22,7 @@ struct cache_entry {
 
 struct cache {
     pthread_mutex_t mu;
+    unsigned long long evictions; /* cache_evict calls: see cache_generation */
     size_t max, n;
     cache_entry **e;
     unsigned long long clock;
@@ -83,9 +84,29 @@ cache_entry *cache_acquire(cache *c, const char *id)
     return e;
 }
 
-cache_entry *cache_insert(cache *c, const char *id, pinn_model *m)
+unsigned long long cache_generation(cache *c)
 {
     pthread_mutex_lock(&c->mu);
+    unsigned long long g = c->evictions;
+    pthread_mutex_unlock(&c->mu);
+    return g;
+}
+
+cache_entry *cache_insert(cache *c, const char *id, pinn_model *m, unsigned long long generation)
+{
+    pthread_mutex_lock(&c->mu);
+    if (generation != c->evictions) { /* an evict raced our load: serve it once, keep nothing */
+        pthread_mutex_unlock(&c->mu);
+        cache_entry *once = calloc(1, sizeof *once);
+        if (!once) {
+            pinn_model_free(m);
+            return NULL;
+        }
+        snprintf(once->id, sizeof once->id, "%s", id);
+        once->m = m;
+        once->refs = 1;
+        return once;
+    }
     long i = cache_find(c, id);
     if (i >= 0) { /* lost a race with another loader: keep theirs */
         cache_entry *e = c->e[i];
@@ -135,6 +156,7 @@ void cache_evict(cache *c, const char *id)
     pthread_mutex_lock(&c->mu);
     long i = cache_find(c, id);
     if (i >= 0) cache_unlist(c, (size_t)i);
+    c->evictions++;
     pthread_mutex_unlock(&c->mu);
 }
 

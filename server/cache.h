@@ -27,10 +27,17 @@ void cache_free(cache *c); /* all entries must be released */
 /* The loaded model of this id, pinned, or NULL when not cached. */
 cache_entry *cache_acquire(cache *c, const char *id);
 
+/* A counter of cache_evict calls. Read it before loading a model from the
+** database and pass it to cache_insert: a delete that evicts while the
+** load is in flight must not leave the deleted model cached. */
+unsigned long long cache_generation(cache *c);
+
 /* Add a model (the cache takes ownership of m) and return it pinned. When
 ** another thread added the same id meanwhile, m is freed and that entry is
-** returned instead. NULL when memory ran out (m freed). */
-cache_entry *cache_insert(cache *c, const char *id, pinn_model *m);
+** returned instead. When an eviction happened since `generation`, the
+** entry serves this caller only and is freed at its release. NULL when
+** memory ran out (m freed). */
+cache_entry *cache_insert(cache *c, const char *id, pinn_model *m, unsigned long long generation);
 
 /* The model of a pinned entry (valid until cache_release). */
 const pinn_model *cache_model(const cache_entry *e);
