@@ -19,8 +19,8 @@ PYTHON    ?= /usr/bin/python3
 
 DEPS_BUILD = pkg-config libmicrohttpd-dev libjansson-dev libopenblas-dev libsqlite3-dev \
              libcurl4-openssl-dev
-DEPS_TEST  = python3-scipy python3-numpy valgrind
-DEPS_BENCH = libgsl-dev python3-scipy python3-numpy
+DEPS_TEST  = python3-scipy python3-numpy python3-torch valgrind
+DEPS_BENCH = libgsl-dev python3-scipy python3-numpy python3-torch wrk
 
 PKGS      = jansson libmicrohttpd sqlite3 libcurl openblas
 PKG_CFLAGS = $(shell pkg-config --cflags $(PKGS))

@@ -21,7 +21,7 @@ sh tools/deps.sh libgsl-dev python3-scipy python3-numpy || exit 1
 
 set -- "$BUILD"/core/*.o
 [ -f "$1" ] || { echo "bench: no core objects in $BUILD/core (run make build)" >&2; exit 1; }
-GSL_FLAGS=$(pkg-config --cflags --libs gsl) || { echo "bench: pkg-config gsl failed" >&2; exit 1; }
+GSL_FLAGS=$(pkg-config --cflags --libs gsl openblas) || { echo "bench: pkg-config gsl openblas failed" >&2; exit 1; }
 CFLAGS="-std=c11 -D_POSIX_C_SOURCE=200809L -O2 -g -Wall -Wextra -Werror -Wshadow \
 -Wstrict-prototypes -Wmissing-prototypes -Icore"
 mkdir -p "$BUILD/bench"
