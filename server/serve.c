@@ -120,6 +120,8 @@ static void serve_usage(FILE *out)
         "  --max-body BYTES         largest request body; K/M/G suffixes (PENDULUMD_MAX_BODY, 4M)\n"
         "  --max-points N           most output times per simulation or prediction\n"
         "                           (PENDULUMD_MAX_POINTS, 100000)\n"
+        "  --max-steps N            most solver steps one simulation may take, also the\n"
+        "                           default when a spec gives none (PENDULUMD_MAX_STEPS, 1000000)\n"
         "  --api-token-file PATH    require 'Authorization: Bearer <token>' on /v1 and "
         "/v2/models,\n"
         "                           the token being the file's first line "
@@ -145,6 +147,7 @@ static void serve_defaults(serve_config *c)
     c->blas_threads = 1;
     c->max_body = 4u << 20;
     c->max_points = 100000;
+    c->max_steps = 1000000; /* ~0.5 s of solver time: bounds one request's work */
     c->token_file = NULL;
     c->level = LOG_INFO;
     c->timeout_s = 30;
@@ -199,6 +202,8 @@ static int serve_set(serve_config *c, const char *name, const char *val)
         ok = !serve_parse_count(val, 1024, 1LL << 32, 1, &n), c->max_body = (size_t)n;
     else if (!strcmp(name, "max-points"))
         ok = !serve_parse_count(val, 1, 100000000, 0, &n), c->max_points = (size_t)n;
+    else if (!strcmp(name, "max-steps"))
+        ok = !serve_parse_count(val, 1000, 100000000, 0, &n), c->max_steps = (long)n;
     else if (!strcmp(name, "conn-timeout"))
         ok = !serve_parse_count(val, 1, 3600, 0, &n), c->timeout_s = (unsigned)n;
     else if (!strcmp(name, "max-conns"))
@@ -225,7 +230,7 @@ static const char *const serve_env_names[] = {
     "listen",       "db",         "workers",          "blas-threads",
     "max-body",     "max-points", "api-token-file",   "log-level",
     "conn-timeout", "max-conns",  "max-conns-per-ip", "checkpoint-interval",
-    "db-pool",      NULL};
+    "db-pool",      "max-steps",  NULL};
 
 /* PENDULUMD_<NAME with - as _, upper case> for each setting that has one. */
 static int serve_from_env(serve_config *c)
@@ -455,6 +460,7 @@ int serve_main(int argc, char **argv)
     app.log.fd = 2;
     spec_limits_default(&app.limits);
     app.limits.max_points = app.cfg.max_points;
+    app.limits.max_steps = app.cfg.max_steps;
     char *token = NULL;
     if (app.cfg.token_file && !(token = serve_read_token(&app, app.cfg.token_file))) return 1;
     int status = serve_run(&app, token);

@@ -29,6 +29,7 @@ typedef struct serve_config {
     int blas_threads;          /* --blas-threads: OpenBLAS threads per training job */
     size_t max_body;           /* --max-body: bytes */
     size_t max_points;         /* --max-points */
+    long max_steps;            /* --max-steps */
     const char *token_file;    /* --api-token-file */
     log_level level;           /* --log-level */
     unsigned timeout_s;        /* --conn-timeout */

@@ -373,6 +373,8 @@ static int spec_parse_solver(const json_t *root, const spec_limits *lim, sim_spe
     if ((v = json_object_get(root, "atol")) && spec_parse_atol(v, s->atol, err)) bad = 1;
     if (spec_positive(root, "first_step", &s->first_step, err)) bad = 1;
     if (spec_positive(root, "max_step", &s->max_step, err)) bad = 1;
+    /* The limit is also the default, so that no request's work is unbounded. */
+    s->max_steps = lim->max_steps;
     if ((v = json_object_get(root, "max_steps")) &&
         spec_count(v, "max_steps", 1, lim->max_steps, &s->max_steps, err))
         bad = 1;
@@ -636,6 +638,32 @@ static int spec_parse_preset(const json_t *root, spec_training *out, spec_errors
     return 0;
 }
 
+/* Each field is capped, but not their product: a job's memory grows with
+** width^2 x layers x (windows + optimiser state) and with the activations
+** of every data and collocation column. Refuse a spec that would need more
+** than SPEC_MAX_TRAIN_BYTES rather than let one job take the daemon down. */
+#define SPEC_MAX_TRAIN_BYTES (2.0 * 1024 * 1024 * 1024)
+
+static int spec_check_training_memory(const spec_training *t, spec_errors *err)
+{
+    const pinn_config *c = &t->config;
+    double w = c->width, layers = c->hidden_layers, n_in = 1.0 + 4.0 * c->time_features;
+    double per_window = n_in * w + w + (layers - 1) * (w * w + w) + 4 * w + 4;
+    /* weights of every window, and for the one in training: gradient, two
+    ** AdamW moments, the L-BFGS history (2 m vectors) and a few work vectors */
+    double params = per_window * (c->windows + 6.0 + 2.0 * c->lbfgs_history);
+    double columns = (t->has_simulation ? (double)t->simulation.n_points : 0.0) + 1.0 +
+                     2.0 * c->n_collocation;
+    double activations = columns * w * (layers + 1) * 4.0;
+    double bytes = 8.0 * (params + activations);
+    if (bytes <= SPEC_MAX_TRAIN_BYTES) return 0;
+    spec_errors_add(err, "network.width", "the training would need about %.1f GiB of memory, more "
+                    "than the %.0f GiB a job may use: reduce network.width, network.hidden_layers, "
+                    "training.windows, training.n_collocation or training.lbfgs_history",
+                    bytes / 1073741824.0, SPEC_MAX_TRAIN_BYTES / 1073741824.0);
+    return -1;
+}
+
 spec_status spec_parse_training(const json_t *root, const spec_limits *lim,
                                 int allow_simulation_id, spec_training *out, spec_errors *err)
 {
@@ -671,6 +699,7 @@ spec_status spec_parse_training(const json_t *root, const spec_limits *lim,
     }
     bad |= spec_parse_request_id(root, out->request_id, err);
     if (bad) return SPEC_INVALID;
+    if (spec_check_training_memory(out, err)) return SPEC_INVALID;
     const char *name = pinn_config_validate(&out->config, &why);
     if (name) {
         const spec_field *f = spec_training_field(NULL, name);

@@ -40,7 +40,7 @@ typedef struct spec_errors {
 
 typedef struct spec_limits {
     size_t max_points; /* largest n_points / t_eval length */
-    long max_steps;    /* largest max_steps a client may ask for */
+    long max_steps;    /* largest max_steps a client may ask for, and the default */
 } spec_limits;
 
 /* Defaults: 100000 points, 10^7 steps. Every parser takes lim == NULL as

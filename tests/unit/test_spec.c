@@ -432,7 +432,8 @@ TEST(spec_full_round_trip)
     ok = p.status == SPEC_OK && memcmp(&s->params, &d.params, sizeof d.params) == 0 &&
          s->n_points == d.n_points && s->t_eval == NULL && s->method == d.method &&
          s->rtol == d.rtol && s->atol[2] == d.atol[2] && s->first_step == 0.0 &&
-         s->max_step == 0.0 && s->max_steps == 0 && p.request_id[0] == '\0' &&
+         s->max_step == 0.0 && s->max_steps == 10000000L /* the limit is the default */ &&
+         p.request_id[0] == '\0' &&
          s->y0[0] == 0.1 && s->y0[1] == 0.2 && s->t0 == 0.0 && s->t1 == 10.0;
     done(&p);
     CHECK(ok);

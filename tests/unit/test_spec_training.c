@@ -93,6 +93,10 @@ TEST(training_refuses_bad_fields)
     CHECK(train_refused(with_sim(",\"name\":\"run 1\""), 0, "name", "must be 1 to 64 characters"));
     CHECK(train_refused(with_sim(",\"name\":\"mdl_x\""), 0, "name", "must not start with"));
     CHECK(train_refused(with_sim(",\"name\":7"), 0, "name", "must be a string"));
+    CHECK(train_refused(with_sim(",\"network\":{\"width\":4096,\"hidden_layers\":15}"), 0,
+                        "network.width", "GiB of memory"));
+    CHECK(train_refused(with_sim(",\"training\":{\"n_collocation\":1000000},"
+                                 "\"network\":{\"width\":1024}"), 0, "network.width", "GiB"));
 }
 
 TEST(training_simulation_source)
