@@ -192,6 +192,14 @@ MLP_KERNEL static void mlp_k_tanh_bias(double *z, size_t n, double b)
     for (size_t i = 0; i < n; i++) z[i] = mlp_tanh1(z[i] + b);
 }
 
+/* One column (a single prediction time): z[i] = tanh(z[i] + b[i]) down the
+** rows in one call, instead of one call per one-element row. */
+MLP_KERNEL static void mlp_k_tanh_bias_column(double *restrict z, const double *restrict b,
+                                              size_t n)
+{
+    for (size_t i = 0; i < n; i++) z[i] = mlp_tanh1(z[i] + b[i]);
+}
+
 /* Tangent columns: dz[i] *= 1 - a[i]^2. */
 MLP_KERNEL static void mlp_k_tangent(const double *restrict a, double *restrict dz, size_t n)
 {
@@ -278,6 +286,22 @@ void mlp_work_free(mlp_work *w)
 
 /* ---------------------------------------------------------------- passes */
 
+/* Z (rows x cols) = W (rows x k) A (k x cols), all row-major. A few columns
+** (a small prediction, spread over its time windows) go through dgemv:
+** dgemm would pack W for every call, which costs more than the product. */
+#define MLP_GEMV_COLS 4
+static void mlp_product(const double *W, int rows, int k, const double *A, size_t cols, double *Z)
+{
+    if (cols <= MLP_GEMV_COLS) {
+        for (size_t j = 0; j < cols; j++)
+            cblas_dgemv(CblasRowMajor, CblasNoTrans, rows, k, 1.0, W, k, A + j, (int)cols, 0.0,
+                        Z + j, (int)cols);
+        return;
+    }
+    cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, (int)cols, k, 1.0, W, k, A,
+                (int)cols, 0.0, Z, (int)cols);
+}
+
 const double *mlp_forward(const mlp *net, mlp_work *w, const double *x, size_t n_d, size_t n_c)
 {
     size_t cols = n_d + 2 * n_c, prim = n_d + n_c;
@@ -290,9 +314,14 @@ const double *mlp_forward(const mlp *net, mlp_work *w, const double *x, size_t n
         const double *W = net->params + mlp_weight_offset(net, l);
         const double *b = W + (size_t)rows * (size_t)k;
         double *z = w->act[l];
-        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasNoTrans, rows, (int)cols, k, 1.0, W, k, in,
-                    (int)cols, 0.0, z, (int)cols);
+        mlp_product(W, rows, k, in, cols, z);
         int hidden = l + 1 < net->n_layers;
+        if (cols == 1) { /* one primal column: the rows are contiguous */
+            if (hidden) mlp_k_tanh_bias_column(z, b, (size_t)rows);
+            else for (int i = 0; i < rows; i++) z[i] += b[i];
+            in = z;
+            continue;
+        }
         for (int i = 0; i < rows; i++) {
             double *zi = z + (size_t)i * cols;
             if (hidden) {

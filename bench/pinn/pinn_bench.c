@@ -1,8 +1,8 @@
 /*
 ** pinn_bench.c: speed of the PINN trainer per phase, and of the bare DGEMMs
 ** an epoch is made of, for `make bench` (built and run by bench/pinn.sh;
-** it lives in bench/pinn/ so that bench/run.sh's generic bench/*.c build,
-** which does not link OpenBLAS, leaves it alone).
+** it lives in bench/pinn/, apart from the ODE programs that bench/run.sh
+** builds generically).
 **
 ** Trains the paper's network (default 4 x 256, 1001 data points of case 4,
 ** 2000 collocation points, soft IC) for a few epochs of each phase through
