@@ -463,13 +463,11 @@ void api_models_predict(http_request *req, http_response *res)
     double *y = api_predict_times(cache_model(e), p.t, p.n, 0, res);
     cache_release(app->cache, e);
     if (y) {
-        size_t nonfinite = 0;
-        json_t *doc =
-            json_pack("{s:s, s:I, s:o, s:o}", "model_id", id, "n_points", (json_int_t)p.n, "t",
-                      render_array(p.t, p.n, &nonfinite), "y", render_columns(y, p.n, &nonfinite));
-        if (doc) json_object_set_new(doc, "nonfinite", json_integer((json_int_t)nonfinite));
+        size_t nonfinite = 0, len = 0;
+        char *text = render_prediction_text(id, p.t, y, p.n, &len, &nonfinite);
         metrics_add_nonfinite(app->metrics, (long)nonfinite);
-        http_reply_json(res, 200, doc);
+        if (text) http_reply_body(res, 200, "application/json", text, len);
+        else http_problem(res, 500, "out of memory writing the prediction", NULL);
     }
     free(y);
     spec_predict_free(&p);

@@ -4,6 +4,9 @@
 #include "render.h"
 
 #include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
 json_t *render_real(double v, size_t *nonfinite)
 {
@@ -174,4 +177,95 @@ json_t *render_model_normalisation(const pinn_model *m)
                                               render_components(win->s_y, NULL)));
     }
     return list;
+}
+
+/* ---- direct text for the prediction reply ---- */
+
+typedef struct {
+    char *p;
+    size_t len, cap;
+    int failed;
+} render_buf;
+
+static void render_put(render_buf *b, const char *s, size_t n)
+{
+    if (b->failed) return;
+    if (b->len + n + 1 > b->cap) {
+        size_t cap = b->cap ? b->cap : 256;
+        while (cap < b->len + n + 1) cap *= 2;
+        char *p = realloc(b->p, cap);
+        if (!p) {
+            b->failed = 1;
+            return;
+        }
+        b->p = p;
+        b->cap = cap;
+    }
+    memcpy(b->p + b->len, s, n);
+    b->len += n;
+    b->p[b->len] = '\0';
+}
+
+/* A real as jansson writes it with JSON_REAL_PRECISION(17): "%.17g", and
+** ".0" appended when that looks like an integer; null when not finite. */
+static void render_put_real(render_buf *b, double v, size_t *nonfinite)
+{
+    char s[40];
+    if (!isfinite(v)) {
+        (*nonfinite)++;
+        render_put(b, "null", 4);
+        return;
+    }
+    int n = snprintf(s, sizeof s - 2, "%.17g", v);
+    char *e = strchr(s, 'e');
+    if (!e && !strchr(s, '.')) {
+        s[n++] = '.';
+        s[n++] = '0';
+        s[n] = '\0';
+    } else if (e) { /* as jansson: "1e+20" -> "1e20", "1e-05" -> "1e-5" */
+        char *d = e + 1, *src = d;
+        if (*src == '+') src++;
+        else if (*src == '-') d++, src++;
+        while (*src == '0' && src[1]) src++;
+        memmove(d, src, strlen(src) + 1);
+        n = (int)strlen(s);
+    }
+    render_put(b, s, (size_t)n);
+}
+
+static void render_put_array(render_buf *b, const double *v, size_t n, size_t *nonfinite)
+{
+    render_put(b, "[", 1);
+    for (size_t k = 0; k < n; k++) {
+        if (k) render_put(b, ",", 1);
+        render_put_real(b, v[k], nonfinite);
+    }
+    render_put(b, "]", 1);
+}
+
+char *render_prediction_text(const char *model_id, const double *t, const double *y, size_t n,
+                             size_t *len, size_t *nonfinite)
+{
+    render_buf b = {0};
+    char head[256];
+    *nonfinite = 0;
+    int hl = snprintf(head, sizeof head, "{\"model_id\":\"%s\",\"n_points\":%zu,\"t\":", model_id, n);
+    render_put(&b, head, (size_t)hl);
+    render_put_array(&b, t, n, nonfinite);
+    render_put(&b, ",\"y\":{", 6);
+    for (int c = 0; c < PENDULUM_DIM; c++) {
+        char key[32];
+        int kl = snprintf(key, sizeof key, "%s\"%s\":", c ? "," : "", pendulum_state_names[c]);
+        render_put(&b, key, (size_t)kl);
+        render_put_array(&b, y + (size_t)c * n, n, nonfinite);
+    }
+    char tail[64];
+    int tl = snprintf(tail, sizeof tail, "},\"nonfinite\":%zu}", *nonfinite);
+    render_put(&b, tail, (size_t)tl);
+    if (b.failed) {
+        free(b.p);
+        return NULL;
+    }
+    *len = b.len;
+    return b.p;
 }
