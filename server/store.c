@@ -776,26 +776,40 @@ static store_rc store_model_replay(store *s, store_model *m, int *replay)
     return r == STORE_NOT_FOUND ? STORE_OK : r;
 }
 
+/* The common start of inserting a new model row (create and import): the
+** replay check, a fresh id and timestamps, the status, and columns 1-4 (id,
+** name, created_at, request_id) bound on statement `which`. NULL with *r
+** set when the insert must not go on. Inside the caller's transaction. */
+static sqlite3_stmt *store_model_start(store *s, store_model *m, int *replay, int which,
+                                       const char *status, store_rc *r)
+{
+    *r = store_model_replay(s, m, replay);
+    if (*r != STORE_OK) return NULL;
+    sqlite3_stmt *st = store_stmt(s, which);
+    if (!st) {
+        *r = STORE_ERROR;
+        return NULL;
+    }
+    store_new_id("mdl", m->id);
+    store_now(m->created_at);
+    snprintf(m->updated_at, sizeof m->updated_at, "%s", m->created_at);
+    snprintf(m->status, sizeof m->status, "%s", status);
+    sqlite3_bind_text(st, 1, m->id, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 2, m->name, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 3, m->created_at, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 4, m->request_id, -1, SQLITE_STATIC);
+    return st;
+}
+
 store_rc store_model_create(store *s, store_model *m, int *replay)
 {
     store_rc r = store_begin(s);
     if (r != STORE_OK) return r;
-    r = store_model_replay(s, m, replay);
-    sqlite3_stmt *st = r == STORE_OK ? store_stmt(s, ST_MODEL_INSERT) : NULL;
+    sqlite3_stmt *st = store_model_start(s, m, replay, ST_MODEL_INSERT, "queued", &r);
     if (st) {
-        store_new_id("mdl", m->id);
-        store_now(m->created_at);
-        snprintf(m->updated_at, sizeof m->updated_at, "%s", m->created_at);
-        snprintf(m->status, sizeof m->status, "queued");
-        sqlite3_bind_text(st, 1, m->id, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 2, m->name, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 3, m->created_at, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 4, m->request_id, -1, SQLITE_STATIC);
         sqlite3_bind_text(st, 5, m->simulation_id, -1, SQLITE_STATIC);
         sqlite3_bind_text(st, 6, m->spec_json, -1, SQLITE_STATIC);
         r = store_exec(s, st);
-    } else if (r == STORE_OK) {
-        r = STORE_ERROR;
     }
     if (r == STORE_OK && (st = store_stmt(s, ST_JOB_INSERT))) {
         store_new_id("job", m->job_id);
@@ -812,23 +826,12 @@ store_rc store_model_import(store *s, store_model *m, int *replay)
 {
     store_rc r = store_begin(s);
     if (r != STORE_OK) return r;
-    r = store_model_replay(s, m, replay);
-    sqlite3_stmt *st = r == STORE_OK ? store_stmt(s, ST_MODEL_IMPORT) : NULL;
+    sqlite3_stmt *st = store_model_start(s, m, replay, ST_MODEL_IMPORT, "succeeded", &r);
     if (st) {
-        store_new_id("mdl", m->id);
-        store_now(m->created_at);
-        snprintf(m->updated_at, sizeof m->updated_at, "%s", m->created_at);
-        snprintf(m->status, sizeof m->status, "succeeded");
-        sqlite3_bind_text(st, 1, m->id, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 2, m->name, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 3, m->created_at, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 4, m->request_id, -1, SQLITE_STATIC);
         sqlite3_bind_text(st, 5, m->spec_json, -1, SQLITE_STATIC);
         sqlite3_bind_text(st, 6, m->normalisation, -1, SQLITE_STATIC);
         sqlite3_bind_blob64(st, 7, m->weights, (sqlite3_uint64)m->weights_len, SQLITE_STATIC);
         r = store_exec(s, st);
-    } else if (r == STORE_OK) {
-        r = STORE_ERROR;
     }
     return store_end(s, r);
 }
