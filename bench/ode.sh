@@ -23,6 +23,11 @@ fail() {
     exit 1
 }
 
+# ode_bench links the core objects and with them OpenBLAS, whose idle pool
+# threads otherwise wake and spin beside the timed solves (perf showed 10% of
+# the process in sched_yield); no ODE code calls BLAS.
+OPENBLAS_NUM_THREADS=1
+export OPENBLAS_NUM_THREADS
 echo "running ode_bench (pendulumd, GSL) ..."
 # shellcheck disable=SC2086
 "$OUT/ode_bench" $TOLS > "$OUT/ode_c.json" 2> "$OUT/ode_c.log" || fail ode_bench "$OUT/ode_c.log"

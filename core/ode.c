@@ -1,11 +1,14 @@
 /*
 ** ode.c: the adaptive Runge-Kutta driver behind ode.h.
 **
-** One generic step routine serves every tableau; the methods differ only in
-** their coefficients, their error norm (dop853 blends a 5th- and a
-** 3rd-order estimate, as Hairer's code does) and their dense output.
+** The driver is generic: step-size control, error norm (dop853 blends a
+** 5th- and a 3rd-order estimate, as Hairer's code does), dense output and
+** the solve loops. The stages of a step are not: each tableau brings its
+** own step routine (rk_tableau.c) with the coefficients compiled in and the
+** zero terms left out, because for a handful of components those sums,
+** not the arithmetic of the driver, are the cost beside f itself.
 ** Workspace is allocated once per integration, so a step does no
-** allocation and touches only the stage array.
+** allocation, and state arrays and stage rows move by pointer, not memcpy.
 */
 #include "ode.h"
 
@@ -23,16 +26,16 @@
 
 struct ode_stepper {
     const rk_tableau *tab;
-    ode_rhs_fn f;
-    void *ctx;
     size_t n;
     ode_options opt;
     double t, t_old, t_bound, h_abs, h_prev;
     double error_exponent;
-    double *y, *y_old, *y_tmp;
+    double *mem;                   /* the one workspace block the arrays live in */
+    double *y, *y_old, *y_new, *y_tmp; /* y, y_old and y_new rotate on acceptance */
     double *atol;                  /* n absolute tolerances (a scalar expanded) */
-    double *k;                     /* (stages + 1 + extra) rows of n */
     double *dense;                  /* dop853: 7 rows of n, built lazily */
+    double *err, *err3;            /* error sums of the last trial step */
+    rk_step_io io;
     int stepped, dense_ready, done;
     ode_status failed; /* sticky: a failed stepper stays failed */
     ode_stats stats;
@@ -93,6 +96,11 @@ const char *ode_status_name(ode_status s)
 
 /* ---- helpers ----------------------------------------------------------- */
 
+/* fmax and fmin without the libm call GCC emits for them (their NaN rules
+** cost a call; every operand here is a number). */
+static inline double ode_max(double a, double b) { return a > b ? a : b; }
+static inline double ode_min(double a, double b) { return a < b ? a : b; }
+
 static double ode_atol(const ode_options *o, size_t i)
 {
     return o->n_atol == 1 ? o->atol[0] : o->atol[i];
@@ -108,7 +116,7 @@ static int ode_all_finite(const double *v, size_t n)
 static int ode_eval(ode_stepper *s, double t, const double *y, double *dydt)
 {
     s->stats.nfev++;
-    return s->f(t, y, dydt, s->ctx);
+    return s->io.f(t, y, dydt, s->io.ctx);
 }
 
 /* RMS norm of v / (atol + rtol |ref|). */
@@ -126,35 +134,31 @@ static double ode_scaled_norm(const ode_stepper *s, const double *v, const doubl
 /* Row i of the stage array. */
 static double *ode_k(const ode_stepper *s, int i)
 {
-    return s->k + (size_t)i * s->n;
+    return s->io.k[i];
 }
 
 /* out = y + h * sum_{j < nrow} w[j] k_j, each component summed in stage
-** order, the increment before y. The solver's inner loop, kept in its
-** plainest form: blocking the components with the stage rows inside, or
-** accumulating stage-outer, ran fewer instructions but measured 10-25%
-** slower here (bench/ode.sh, old and new side by side). */
+** order, the increment before y: the generic form of rk_tableau.c's
+** compiled stages, for the dense-output stages of dop853, which run only
+** in steps that have an output point. */
 static void ode_combine(const ode_stepper *s, const double *y, double h, const double *w, int nrow,
                         double *out)
 {
     for (size_t i = 0; i < s->n; i++) {
         double acc = 0.0;
-        for (int j = 0; j < nrow; j++) acc += w[j] * s->k[(size_t)j * s->n + i];
+        for (int j = 0; j < nrow; j++) acc += w[j] * ode_k(s, j)[i];
         out[i] = y[i] + h * acc;
     }
 }
 
 /* The stages of one step of size h from (t, y); k_0 must hold f(t, y).
-** Leaves y_new in `out` and f(t + h, y_new) in k_s. */
+** Leaves y_new in `out`, f(t + h, y_new) in k_s and the error sums. */
 static int ode_rk_stages(ode_stepper *s, double t, const double *y, double h, double *out)
 {
-    const rk_tableau *tb = s->tab;
-    for (int i = 1; i < tb->stages; i++) {
-        ode_combine(s, y, h, tb->a + (size_t)i * RK_MAX_STAGES, i, s->y_tmp);
-        if (ode_eval(s, t + tb->c[i] * h, s->y_tmp, ode_k(s, i))) return -1;
-    }
-    ode_combine(s, y, h, tb->b, tb->stages, out);
-    return ode_eval(s, t + h, out, ode_k(s, tb->stages)) ? -1 : 0;
+    s->io.nfev = 0;
+    int rc = s->tab->step(&s->io, t, y, h, out, s->err, s->err3);
+    s->stats.nfev += s->io.nfev;
+    return rc;
 }
 
 /* Scaled error norm of the step just computed (y -> y_new, size h): the
@@ -162,21 +166,14 @@ static int ode_rk_stages(ode_stepper *s, double t, const double *y, double h, do
 ** the RMS norm scaled by atol + rtol max(|y|, |y_new|). */
 static double ode_error_norm(ode_stepper *s, const double *y_new, double h)
 {
-    const rk_tableau *tb = s->tab;
     size_t n = s->n;
     double e5 = 0.0, e3 = 0.0;
     for (size_t i = 0; i < n; i++) {
-        double sc = s->atol[i] + s->opt.rtol * fmax(fabs(s->y[i]), fabs(y_new[i]));
-        double a5 = 0.0, a3 = 0.0;
-        for (int j = 0; j <= tb->stages; j++) {
-            double kj = s->k[(size_t)j * n + i];
-            a5 += tb->e[j] * kj;
-            if (tb->e3) a3 += tb->e3[j] * kj;
-        }
-        e5 += (a5 / sc) * (a5 / sc);
-        e3 += (a3 / sc) * (a3 / sc);
+        double sc = s->atol[i] + s->opt.rtol * ode_max(fabs(s->y[i]), fabs(y_new[i]));
+        e5 += (s->err[i] / sc) * (s->err[i] / sc);
+        if (s->tab->e3) e3 += (s->err3[i] / sc) * (s->err3[i] / sc);
     }
-    if (!tb->e3) return fabs(h) * sqrt(e5 / (double)n);
+    if (!s->tab->e3) return fabs(h) * sqrt(e5 / (double)n);
     /* DOP853: err = |h| e5^2 / sqrt((e5^2 + 0.01 e3^2) n) */
     double denom = e5 + 0.01 * e3;
     return denom > 0.0 ? fabs(h) * e5 / sqrt(denom * (double)n) : 0.0;
@@ -219,7 +216,7 @@ static int ode_options_valid(const ode_options *o, size_t n)
 static ode_stepper *ode_stepper_alloc(const rk_tableau *tab, size_t n)
 {
     size_t rows = (size_t)tab->stages + 1 + (size_t)tab->extra;
-    size_t total = 4 * n + rows * n + 7 * n;
+    size_t total = 5 * n + rows * n + 7 * n + 2 * n;
     ode_stepper *s = calloc(1, sizeof *s);
     double *mem = calloc(total, sizeof *mem);
     if (!s || !mem) {
@@ -227,12 +224,16 @@ static ode_stepper *ode_stepper_alloc(const rk_tableau *tab, size_t n)
         free(mem);
         return NULL;
     }
+    s->mem = mem;
     s->y = mem;
     s->y_old = mem + n;
-    s->y_tmp = mem + 2 * n;
-    s->atol = mem + 3 * n;
-    s->k = mem + 4 * n;
-    s->dense = s->k + rows * n;
+    s->y_new = mem + 2 * n;
+    s->y_tmp = mem + 3 * n;
+    s->atol = mem + 4 * n;
+    for (size_t r = 0; r < rows; r++) s->io.k[r] = mem + (5 + r) * n;
+    s->dense = mem + (5 + rows) * n;
+    s->err = s->dense + 7 * n;
+    s->err3 = s->err + n;
     return s;
 }
 
@@ -250,9 +251,11 @@ ode_stepper *ode_stepper_new(ode_rhs_fn f, void *ctx, size_t n, double t0, const
         return NULL;
     }
     s->tab = tab;
-    s->f = f;
-    s->ctx = ctx;
     s->n = n;
+    s->io.f = f;
+    s->io.ctx = ctx;
+    s->io.n = n;
+    s->io.y_tmp = s->y_tmp;
     s->opt = *opt;
     s->opt.rtol = fmax(opt->rtol, 100.0 * DBL_EPSILON);
     if (s->opt.max_step == 0.0) s->opt.max_step = INFINITY;
@@ -278,7 +281,7 @@ fail:
 void ode_stepper_free(ode_stepper *s)
 {
     if (!s) return;
-    free(s->y); /* the start of the single workspace block */
+    free(s->mem);
     free(s);
 }
 
@@ -288,12 +291,15 @@ double ode_stepper_t_old(const ode_stepper *s) { return s->t_old; }
 const double *ode_stepper_y(const ode_stepper *s) { return s->y; }
 const ode_stats *ode_stepper_stats(const ode_stepper *s) { return &s->stats; }
 
-/* Make the trial step just computed (y_new in y_tmp's partner) current. */
-static void ode_accept(ode_stepper *s, double t_new, double h, double *y_new)
+/* Make the trial step just computed (in y_new) current: the three state
+** arrays rotate instead of being copied, because at a few components a copy
+** costs as much as the arithmetic of a stage. */
+static void ode_accept(ode_stepper *s, double t_new, double h)
 {
-    size_t n = s->n;
-    memcpy(s->y_old, s->y, n * sizeof *s->y);
-    memcpy(s->y, y_new, n * sizeof *s->y);
+    double *spare = s->y_old;
+    s->y_old = s->y;
+    s->y = s->y_new;
+    s->y_new = spare;
     s->t_old = s->t;
     s->t = t_new;
     s->h_prev = h;
@@ -303,16 +309,25 @@ static void ode_accept(ode_stepper *s, double t_new, double h, double *y_new)
     if (t_new >= s->t_bound) s->done = 1;
 }
 
+/* The last step's f(t + h, y_new) becomes this step's k_0: a swap of rows,
+** made when the next step starts because dense output still reads both. */
+static void ode_fsal(ode_stepper *s)
+{
+    double *k0 = s->io.k[0];
+    s->io.k[0] = s->io.k[s->tab->stages];
+    s->io.k[s->tab->stages] = k0;
+}
+
 static ode_status ode_stepper_try(ode_stepper *s)
 {
     size_t n = s->n;
     int rejected = 0, nonfinite = 0;
-    double *y_new = s->dense; /* scratch: dense data is rebuilt after every step */
+    double *y_new = s->y_new;
     /* 10 ulp of t, as solve_ivp (without a libm call per step) */
-    double min_step = fmax(10.0 * DBL_EPSILON * fabs(s->t), DBL_MIN);
-    double h_abs = fmin(s->h_abs, s->opt.max_step);
+    double min_step = ode_max(10.0 * DBL_EPSILON * fabs(s->t), DBL_MIN);
+    double h_abs = ode_min(s->h_abs, s->opt.max_step);
     /* k_0 = f(t, y): from the constructor, or the last step's FSAL stage. */
-    if (s->stepped) memcpy(ode_k(s, 0), ode_k(s, s->tab->stages), n * sizeof *s->k);
+    if (s->stepped) ode_fsal(s);
     for (;;) {
         if (h_abs < min_step) return nonfinite ? ODE_NONFINITE : ODE_STEP_UNDERFLOW;
         if (s->stats.naccept + s->stats.nreject >= s->opt.max_steps) return ODE_STEP_LIMIT;
@@ -324,14 +339,14 @@ static ode_status ode_stepper_try(ode_stepper *s)
         nonfinite = !isfinite(err) || !ode_all_finite(y_new, n);
         if (!nonfinite && err < 1.0) {
             double factor = err == 0.0 ? ODE_MAX_FACTOR
-                                       : fmin(ODE_MAX_FACTOR, ODE_SAFETY * pow(err, s->error_exponent));
-            if (rejected) factor = fmin(1.0, factor);
+                                       : ode_min(ODE_MAX_FACTOR, ODE_SAFETY * pow(err, s->error_exponent));
+            if (rejected) factor = ode_min(1.0, factor);
             s->h_abs = h * factor;
-            ode_accept(s, t_new, h, y_new);
+            ode_accept(s, t_new, h);
             return ODE_SUCCESS;
         }
         double shrink = nonfinite ? ODE_MIN_FACTOR
-                                  : fmax(ODE_MIN_FACTOR, ODE_SAFETY * pow(err, s->error_exponent));
+                                  : ode_max(ODE_MIN_FACTOR, ODE_SAFETY * pow(err, s->error_exponent));
         h_abs = h * shrink;
         rejected = 1;
         s->stats.nreject++;
@@ -360,7 +375,7 @@ static void ode_dense_poly(const ode_stepper *s, double x, double *y)
             const double *p = tb->p + (size_t)j * deg;
             double poly = 0.0;
             for (int q = deg - 1; q >= 0; q--) poly = (poly + p[q]) * x;
-            acc += poly * s->k[(size_t)j * s->n + i];
+            acc += poly * ode_k(s, j)[i];
         }
         y[i] = s->y_old[i] + h * acc;
     }
@@ -396,7 +411,7 @@ static int ode_dense_dop853_build(ode_stepper *s)
         s->dense[2 * n + i] = 2.0 * dy - h * (f_new[i] + f_old[i]);
         for (int r = 0; r < 4; r++) {
             double acc = 0.0;
-            for (int j = 0; j < rows; j++) acc += tb->d[(size_t)r * RK_MAX_STAGES + j] * s->k[(size_t)j * n + i];
+            for (int j = 0; j < rows; j++) acc += tb->d[(size_t)r * RK_MAX_STAGES + j] * ode_k(s, j)[i];
             s->dense[(size_t)(3 + r) * n + i] = h * acc;
         }
     }
@@ -500,9 +515,9 @@ ode_status ode_solve_fixed(ode_method m, ode_rhs_fn f, void *ctx, size_t n, doub
     if (!s) return st;
     st = ODE_SUCCESS;
     for (long i = 0; i < nsteps && st == ODE_SUCCESS; i++) {
-        if (i > 0) memcpy(ode_k(s, 0), ode_k(s, s->tab->stages), n * sizeof *s->k);
-        if (ode_rk_stages(s, s->t, s->y, h, s->dense)) st = ODE_RHS_FAILED;
-        else ode_accept(s, t0 + h * (double)(i + 1), h, s->dense);
+        if (i > 0) ode_fsal(s);
+        if (ode_rk_stages(s, s->t, s->y, h, s->y_new)) st = ODE_RHS_FAILED;
+        else ode_accept(s, t0 + h * (double)(i + 1), h);
     }
     memcpy(y_end, s->y, n * sizeof *y_end);
     if (stats) *stats = s->stats;

@@ -82,6 +82,7 @@ ode_status ode_stepper_step(ode_stepper *s);
 int ode_stepper_done(const ode_stepper *s);
 double ode_stepper_t(const ode_stepper *s);      /* end of the last step */
 double ode_stepper_t_old(const ode_stepper *s);  /* start of the last step */
+/* The state at ode_stepper_t: owned by the stepper, valid until its next step. */
 const double *ode_stepper_y(const ode_stepper *s);
 const ode_stats *ode_stepper_stats(const ode_stepper *s);
 

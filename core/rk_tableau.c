@@ -1,12 +1,64 @@
 /*
-** rk_tableau.c: coefficient tables. Values are the published ones:
-** dopri5 from Dormand & Prince (1980) with Shampine's (1986) dense output,
-** rkf45 from Fehlberg (1969), dop853 from Hairer's DOP853 Fortran code
-** (Hairer, Norsett & Wanner, Solving ODEs I, II.10).
+** rk_tableau.c: coefficient tables and the step routine compiled from each.
+** Values are the published ones: dopri5 from Dormand & Prince (1980) with
+** Shampine's (1986) dense output, rkf45 from Fehlberg (1969), dop853 from
+** Hairer's DOP853 Fortran code (Hairer, Norsett & Wanner, Solving ODEs I,
+** II.10).
+**
+** The step routines: rk_step_template is written once, over a tableau's
+** arrays, and instantiated per method with those static const arrays as
+** arguments. Inlined and with its loops over stages unrolled, every
+** coefficient becomes a constant and every zero term (half of dop853's
+** matrix) drops out, which is what hand-written solvers (Hairer's Fortran,
+** GSL's rk8pd.c) do by spelling the stages out. Measured on the pendulum
+** (bench/ode.sh, side by side with the generic loops it replaced): the
+** cost per step beside f fell by about half; per evaluation the solver now
+** matches GSL's hand-unrolled steppers. Summation order is unchanged
+** (stage order, from 0.0), so results are bit-identical to the generic
+** loops; only the additions of exact zeros are gone.
 */
 #include "rk_tableau.h"
 
 #define N RK_MAX_STAGES
+
+#define RK_INLINE static inline __attribute__((always_inline))
+
+/* sum_{j < nrow} w[j] k_j[m], skipping zero weights (folded away once w is
+** a constant). */
+RK_INLINE double rk_dot(const double *w, int nrow, double *const *k, size_t m)
+{
+    double acc = 0.0;
+#pragma GCC unroll 16
+    for (int j = 0; j < nrow; j++)
+        if (w[j] != 0.0) acc += w[j] * k[j][m];
+    return acc;
+}
+
+RK_INLINE int rk_step_template(rk_step_io *io, double t, const double *y, double h, double *y_new,
+                               double *err, double *err3, int s, const double *c,
+                               const double (*a)[N], const double *b, const double *e,
+                               const double *e3)
+{
+    /* Locals, not io's fields: they stay in registers across the calls to f. */
+    size_t n = io->n;
+    double *const *k = io->k;
+    double *y_tmp = io->y_tmp;
+    int (*f)(double, const double *, double *, void *) = io->f;
+    void *ctx = io->ctx;
+#pragma GCC unroll 16
+    for (int i = 1; i < s; i++) {
+        for (size_t m = 0; m < n; m++) y_tmp[m] = y[m] + h * rk_dot(a[i], i, k, m);
+        io->nfev++;
+        if (f(t + c[i] * h, y_tmp, k[i], ctx)) return -1;
+    }
+    for (size_t m = 0; m < n; m++) y_new[m] = y[m] + h * rk_dot(b, s, k, m);
+    io->nfev++;
+    if (f(t + h, y_new, k[s], ctx)) return -1;
+    for (size_t m = 0; m < n; m++) err[m] = rk_dot(e, s + 1, k, m);
+    if (e3)
+        for (size_t m = 0; m < n; m++) err3[m] = rk_dot(e3, s + 1, k, m);
+    return 0;
+}
 
 /* ---- Dormand-Prince 5(4) ---------------------------------------------- */
 
@@ -35,7 +87,15 @@ static const double dopri5_p[] = {
     0.0, 40617522.0 / 29380423, -110615467.0 / 29380423, 69997945.0 / 29380423,
 };
 
+static int dopri5_step(rk_step_io *io, double t, const double *y, double h, double *y_new,
+                       double *err, double *err3)
+{
+    return rk_step_template(io, t, y, h, y_new, err, err3, 6, dopri5_c, dopri5_a, dopri5_b,
+                            dopri5_e, NULL);
+}
+
 const rk_tableau rk_dopri5 = {
+    .step = dopri5_step,
     .name = "dopri5", .stages = 6, .order = 5, .error_order = 4,
     .c = dopri5_c, .a = &dopri5_a[0][0], .b = dopri5_b, .e = dopri5_e,
     .dense = RK_DENSE_POLY, .dense_degree = 4, .p = dopri5_p,
@@ -59,7 +119,15 @@ static const double rkf45_b[] = {16.0 / 135, 0.0, 6656.0 / 12825, 28561.0 / 5643
 static const double rkf45_e[] = {1.0 / 360, 0.0, -128.0 / 4275, -2197.0 / 75240, 1.0 / 50,
                                  2.0 / 55, 0.0};
 
+static int rkf45_step(rk_step_io *io, double t, const double *y, double h, double *y_new,
+                      double *err, double *err3)
+{
+    return rk_step_template(io, t, y, h, y_new, err, err3, 6, rkf45_c, rkf45_a, rkf45_b, rkf45_e,
+                            NULL);
+}
+
 const rk_tableau rk_rkf45 = {
+    .step = rkf45_step,
     .name = "rkf45", .stages = 6, .order = 5, .error_order = 4,
     .c = rkf45_c, .a = &rkf45_a[0][0], .b = rkf45_b, .e = rkf45_e,
     .dense = RK_DENSE_HERMITE3,
@@ -165,7 +233,15 @@ static const double dop853_d[][N] = {
      -0.39177261675615439165231486172e2, -0.14972683625798562581422125276e3},
 };
 
+static int dop853_step(rk_step_io *io, double t, const double *y, double h, double *y_new,
+                       double *err, double *err3)
+{
+    return rk_step_template(io, t, y, h, y_new, err, err3, 12, dop853_c, dop853_a,
+                            dop853_a[12], dop853_e5, dop853_e3);
+}
+
 const rk_tableau rk_dop853 = {
+    .step = dop853_step,
     .name = "dop853", .stages = 12, .order = 8, .error_order = 7,
     .c = dop853_c, .a = &dop853_a[0][0], .b = &dop853_a[12][0], .e = dop853_e5, .e3 = dop853_e3,
     .dense = RK_DENSE_DOP853, .extra = 3, .d = &dop853_d[0][0],

@@ -8,15 +8,40 @@
 ** advances with b (local extrapolation: the higher-order formula), and the
 ** error estimate is h sum_i e[i] k_i where k_s is f(t + h, y_new), which
 ** every method here evaluates anyway (it is the next step's first stage).
+**
+** Each tableau also carries `step`, its stages compiled with the
+** coefficients as constants (one template in rk_tableau.c, instantiated per
+** method), which is what the solver runs; the arrays stay the reference
+** and serve the dense output.
 */
 #ifndef RK_TABLEAU_H
 #define RK_TABLEAU_H
+
+#include <stddef.h>
 
 #define RK_MAX_STAGES 16 /* stages including FSAL and dense-output extras */
 
 typedef enum { RK_DENSE_HERMITE3, RK_DENSE_POLY, RK_DENSE_DOP853 } rk_dense_kind;
 
+/* What one trial step reads and writes (see rk_step_fn). */
+typedef struct rk_step_io {
+    int (*f)(double t, const double *y, double *dydt, void *ctx); /* the system */
+    void *ctx;             /* passed to f */
+    size_t n;              /* components */
+    long nfev;             /* incremented once per evaluation of f */
+    double *k[RK_MAX_STAGES]; /* stage rows of n; k[0] = f(t, y) on entry */
+    double *y_tmp;         /* n scratch values */
+} rk_step_io;
+
+/* One trial step of size h from (t, y): computes k_1..k_{s-1}, y_new =
+** y + h sum b_j k_j, k_s = f(t + h, y_new), and the unscaled error sums
+** err[i] = sum_j e_j k_j[i] (err3 likewise with e3; untouched when the
+** method has none). Returns 0, or -1 as soon as f fails. */
+typedef int (*rk_step_fn)(rk_step_io *io, double t, const double *y, double h, double *y_new,
+                          double *err, double *err3);
+
 typedef struct rk_tableau {
+    rk_step_fn step;       /* the stages with these coefficients compiled in */
     const char *name;
     int stages;            /* s: stages per step, k_0..k_{s-1}; k_s = f(t+h, y_new) */
     int order;             /* order of the propagated solution */
