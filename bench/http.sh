@@ -11,8 +11,12 @@
 #   POST /v1/simulations case 5, 1001 pts  RK45 + SQLite insert + render
 # and prints requests/s and p50/p99 latency for each, then checks the
 # targets of issue 4 (printed MISSED when missed; not a failure).
+# The 10-point target is a ratio to /healthz on a shared, noisy machine, so
+# the two are measured in alternating rounds (healthz, predict, healthz,
+# ...): each round's ratio pairs runs seconds apart, and the table shows
+# medians over the rounds, the check the median of the paired ratios.
 # Environment: BENCH_HTTP_SECONDS (default 5), BENCH_HTTP_CONNS (default 2, one per core),
-# BENCH_BLAS_THREADS (the daemon's --blas-threads, default 1).
+# BENCH_HTTP_ROUNDS (default 3), BENCH_BLAS_THREADS (the daemon's --blas-threads, default 1).
 set -u
 [ $# -eq 1 ] || { echo "usage: sh bench/http.sh BUILD_DIR" >&2; exit 2; }
 BUILD=$(cd "$1" && pwd) || exit 1
@@ -21,6 +25,7 @@ sh tools/deps.sh wrk curl || exit 1
 PY=/usr/bin/python3
 SECS=${BENCH_HTTP_SECONDS:-5}
 CONNS=${BENCH_HTTP_CONNS:-2}
+ROUNDS=${BENCH_HTTP_ROUNDS:-3}
 BLAS=${BENCH_BLAS_THREADS:-1}
 TMP=$(mktemp -d)
 PID=""
@@ -94,8 +99,12 @@ PYEOF
 }
 
 : > "$TMP/results"
-run healthz
-run predict10 predict10
+r=0
+while [ $r -lt "$ROUNDS" ]; do
+    run healthz
+    run predict10 predict10
+    r=$((r + 1))
+done
 run predict1000_idle predict1000
 run simulation_case5 sim5
 # One job on the default settings ("accurate" on case 5), then predictions while it trains.
@@ -107,7 +116,7 @@ EPS=$(curl -sf "$B/v1/models/$TRAIN" | field 'd["progress"]["epochs_per_s"] or 0
 STATUS=$(curl -sf "$B/v1/models/$TRAIN" | field 'd["status"]')
 curl -sf -X POST "$B/v1/models/$TRAIN/cancel" > /dev/null
 
-echo "pendulumd HTTP (wrk -t1 -c$CONNS -d${SECS}s, loopback, --blas-threads $BLAS, $(nproc) cores)"
+echo "pendulumd HTTP (wrk -t1 -c$CONNS -d${SECS}s, loopback, --blas-threads $BLAS, $(nproc) cores; healthz and predict 10: medians of $ROUNDS alternating rounds)"
 $PY - "$TMP/results" "$EPS" "$STATUS" <<'PYEOF'
 import sys
 rows = [l.split() for l in open(sys.argv[1]) if l.strip()]
@@ -117,18 +126,26 @@ labels = {"healthz": "GET /healthz", "predict10": "POST predict, 10 points",
           "simulation_case5": "POST /v1/simulations, case 5, 1001 points"}
 print("| %-42s | %10s | %8s | %8s | %6s |" % ("request", "req/s", "p50 ms", "p99 ms", "non-2xx"))
 print("|%s|%s|%s|%s|%s|" % ("-" * 44, "-" * 12, "-" * 10, "-" * 10, "-" * 8))
-r = {}
+def median(v):
+    v = sorted(v)
+    return v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2])
+runs = {}
 for name, rps, p50, p99, bad in rows:
-    r[name] = (float(rps), float(p50), float(p99))
-    print("| %-42s | %10.0f | %8.2f | %8.2f | %6s |" % (labels.get(name, name), float(rps), float(p50), float(p99), bad))
+    runs.setdefault(name, []).append((float(rps), float(p50), float(p99), int(bad)))
+r = {}
+for name, rs in runs.items():
+    r[name] = tuple(median([x[i] for x in rs]) for i in range(3))
+    print("| %-42s | %10.0f | %8.2f | %8.2f | %6d |" % (labels.get(name, name), r[name][0], r[name][1], r[name][2], sum(x[3] for x in rs)))
 print("training job during the last run: %s, %.1f epochs/s" % (sys.argv[3], float(sys.argv[2])))
 def target(ok, text):
     print(("ok     " if ok else "MISSED ") + text)
 if "predict1000_training" in r:
     target(r["predict1000_training"][2] < 20.0, "predict 1000 points while training: p99 %.2f ms < 20 ms" % r["predict1000_training"][2])
-if "predict10" in r and "healthz" in r:
-    ratio = r["predict10"][0] / r["healthz"][0]
-    target(ratio >= 0.5, "predict 10 points: %.0f%% of /healthz throughput (>= 50%%)" % (100 * ratio))
+if "predict10" in runs and "healthz" in runs:
+    pairs = [p[0] / h[0] for h, p in zip(runs["healthz"], runs["predict10"])]
+    ratio = median(pairs)
+    target(ratio >= 0.5, "predict 10 points: %.0f%% of /healthz throughput (>= 50%%; median of rounds %s)"
+           % (100 * ratio, ", ".join("%.0f%%" % (100 * x) for x in pairs)))
 PYEOF
 grep -i -E "level=(warn|error)" "$TMP/daemon.log" | grep -v token_file | head -5
 exit 0

@@ -1185,7 +1185,7 @@ int pinn_predict(const pinn_model *m, const double *t, size_t n, double *y, doub
     if (!x || !tt || !idx) goto done;
     for (int w = 0; w < m->n_windows; w++) {
         const pinn_window *pw = &m->windows[w];
-        if (!work && !(work = mlp_work_new(&pw->net, cap, cap))) goto done;
+        if (!work && !(work = mlp_work_new(&pw->net, dydt ? 0 : cap, dydt ? cap : 0))) goto done;
         pinn_batch b;
         memset(&b, 0, sizeof b);
         b.mu_t = pw->mu_t;

@@ -3,6 +3,8 @@
 */
 #include "render.h"
 
+#include "dtoa.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -187,60 +189,55 @@ typedef struct {
     int failed;
 } render_buf;
 
-static void render_put(render_buf *b, const char *s, size_t n)
+/* Room for n more bytes and the NUL at the end of b; NULL (and b failed)
+** when memory ran out. */
+static char *render_reserve(render_buf *b, size_t n)
 {
-    if (b->failed) return;
+    if (b->failed) return NULL;
     if (b->len + n + 1 > b->cap) {
         size_t cap = b->cap ? b->cap : 256;
         while (cap < b->len + n + 1) cap *= 2;
         char *p = realloc(b->p, cap);
         if (!p) {
             b->failed = 1;
-            return;
+            return NULL;
         }
         b->p = p;
         b->cap = cap;
     }
-    memcpy(b->p + b->len, s, n);
+    return b->p + b->len;
+}
+
+static void render_put(render_buf *b, const char *s, size_t n)
+{
+    char *at = render_reserve(b, n);
+    if (!at) return;
+    memcpy(at, s, n);
     b->len += n;
     b->p[b->len] = '\0';
 }
 
-/* A real as jansson writes it with JSON_REAL_PRECISION(17): "%.17g", and
-** ".0" appended when that looks like an integer; null when not finite. */
-static void render_put_real(render_buf *b, double v, size_t *nonfinite)
-{
-    char s[40];
-    if (!isfinite(v)) {
-        (*nonfinite)++;
-        render_put(b, "null", 4);
-        return;
-    }
-    int n = snprintf(s, sizeof s - 2, "%.17g", v);
-    char *e = strchr(s, 'e');
-    if (!e && !strchr(s, '.')) {
-        s[n++] = '.';
-        s[n++] = '0';
-        s[n] = '\0';
-    } else if (e) { /* as jansson: "1e+20" -> "1e20", "1e-05" -> "1e-5" */
-        char *d = e + 1, *src = d;
-        if (*src == '+') src++;
-        else if (*src == '-') d++, src++;
-        while (*src == '0' && src[1]) src++;
-        memmove(d, src, strlen(src) + 1);
-        n = (int)strlen(s);
-    }
-    render_put(b, s, (size_t)n);
-}
-
+/* [v0,v1,...]: each real as the shortest text that reads back to it
+** (dtoa.h), null when not finite. Room for the whole array is made once. */
 static void render_put_array(render_buf *b, const double *v, size_t n, size_t *nonfinite)
 {
-    render_put(b, "[", 1);
+    char *at = render_reserve(b, 2 + n * DTOA_BUF);
+    if (!at) return;
+    char *p = at;
+    *p++ = '[';
     for (size_t k = 0; k < n; k++) {
-        if (k) render_put(b, ",", 1);
-        render_put_real(b, v[k], nonfinite);
+        if (k) *p++ = ',';
+        if (isfinite(v[k])) {
+            p += dtoa_shortest(v[k], p);
+        } else {
+            (*nonfinite)++;
+            memcpy(p, "null", 4);
+            p += 4;
+        }
     }
-    render_put(b, "]", 1);
+    *p++ = ']';
+    b->len += (size_t)(p - at);
+    b->p[b->len] = '\0';
 }
 
 char *render_prediction_text(const char *model_id, const double *t, const double *y, size_t n,
@@ -254,9 +251,10 @@ char *render_prediction_text(const char *model_id, const double *t, const double
     render_put_array(&b, t, n, nonfinite);
     render_put(&b, ",\"y\":{", 6);
     for (int c = 0; c < PENDULUM_DIM; c++) {
-        char key[32];
-        int kl = snprintf(key, sizeof key, "%s\"%s\":", c ? "," : "", pendulum_state_names[c]);
-        render_put(&b, key, (size_t)kl);
+        const char *name = pendulum_state_names[c];
+        render_put(&b, c ? ",\"" : "\"", c ? 2 : 1);
+        render_put(&b, name, strlen(name));
+        render_put(&b, "\":", 2);
         render_put_array(&b, y + (size_t)c * n, n, nonfinite);
     }
     char tail[64];

@@ -1,36 +1,50 @@
 /*
-** test_render.c: the direct-text prediction reply is byte for byte the
-** document jansson writes for the same content.
+** test_render.c: the direct-text prediction reply and the number writer
+** under it (dtoa.c).
+**
+** The reply must be the document jansson builds for the same content: it
+** is parsed back with jansson and compared value for value (json_equal
+** compares reals exactly). dtoa_shortest must read back to the very same
+** double for every finite input (random bit patterns, random magnitudes,
+** the edge cases), in %g's layout, and be no longer than "%.17g".
 */
+#include <float.h>
 #include <math.h>
+#include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
+#include "dtoa.h"
 #include "render.h"
 #include "unit.h"
 
-static char *jansson_prediction(const char *id, const double *t, const double *y, size_t n)
+static json_t *jansson_prediction(const char *id, const double *t, const double *y, size_t n)
 {
     size_t nonfinite = 0;
     json_t *doc = json_pack("{s:s, s:I, s:o, s:o}", "model_id", id, "n_points", (json_int_t)n, "t",
                             render_array(t, n, &nonfinite), "y", render_columns(y, n, &nonfinite));
     json_object_set_new(doc, "nonfinite", json_integer((json_int_t)nonfinite));
-    char *s = json_dumps(doc, RENDER_JSON_FLAGS);
-    json_decref(doc);
-    return s;
+    return doc;
 }
 
-TEST(render_prediction_text_matches_jansson)
+static uint64_t test_xorshift(uint64_t *x)
+{
+    *x ^= *x << 13, *x ^= *x >> 7, *x ^= *x << 17;
+    return *x;
+}
+
+TEST(render_prediction_text_is_the_jansson_document)
 {
     enum { N = 200 };
     double t[N], y[4 * N];
-    unsigned long long x = 88172645463325252ull;
+    uint64_t x = 88172645463325252ull;
     for (size_t k = 0; k < N; k++) {
         t[k] = (double)k * 0.05;
         for (int c = 0; c < 4; c++) {
-            x ^= x << 13, x ^= x >> 7, x ^= x << 17;
-            double u = (double)(x >> 11) / 9007199254740992.0;
-            double scale = pow(10.0, (double)((int)(x % 61) - 30)); /* 1e-30 .. 1e30 */
+            uint64_t r = test_xorshift(&x);
+            double u = (double)(r >> 11) / 9007199254740992.0;
+            double scale = pow(10.0, (double)((int)(r % 61) - 30)); /* 1e-30 .. 1e30 */
             y[(size_t)c * N + k] = (u - 0.5) * scale;
         }
     }
@@ -38,13 +52,78 @@ TEST(render_prediction_text_matches_jansson)
     y[10] = NAN, y[11] = INFINITY, y[N + 1] = -INFINITY, y[12] = 123456789012345678.0;
     size_t len = 0, nonfinite = 0;
     char *ours = render_prediction_text("mdl_0123abcd", t, y, N, &len, &nonfinite);
-    char *theirs = jansson_prediction("mdl_0123abcd", t, y, N);
-    CHECK(ours && theirs);
+    CHECK(ours != NULL);
     CHECK(nonfinite == 3 && len == strlen(ours));
-    size_t i = 0;
-    while (ours[i] && ours[i] == theirs[i]) i++;
-    CHECK_MSG(ours[i] == theirs[i], "differ at byte %zu: ours ...%.40s, jansson ...%.40s", i,
-              ours + (i > 20 ? i - 20 : 0), theirs + (i > 20 ? i - 20 : 0));
+    json_error_t jerr;
+    json_t *parsed = json_loadb(ours, len, JSON_REJECT_DUPLICATES, &jerr);
+    CHECK_MSG(parsed != NULL, "reply is not JSON: %s at %d", jerr.text, jerr.position);
+    json_t *want = jansson_prediction("mdl_0123abcd", t, y, N);
+    CHECK(json_equal(parsed, want));
+    /* -0.0 keeps its sign, reals stay reals */
+    const json_t *x0 = json_object_get(json_object_get(parsed, "y"), "x");
+    CHECK(json_is_real(json_array_get(x0, 4)) && signbit(json_real_value(json_array_get(x0, 4))));
+    CHECK(json_is_real(json_array_get(x0, 5)));
+    json_decref(parsed);
+    json_decref(want);
     free(ours);
-    free(theirs);
+}
+
+/* One value: reads back bit for bit, fits, is no longer than %.17g. */
+static int test_dtoa_one(double v)
+{
+    char s[DTOA_BUF + 8], ref[40];
+    memset(s, 'X', sizeof s);
+    int n = dtoa_shortest(v, s);
+    double back = strtod(s, NULL);
+    int r = snprintf(ref, sizeof ref, "%.17g", v);
+    return n > 0 && n < DTOA_BUF && (size_t)n == strlen(s) && memcmp(&back, &v, sizeof v) == 0 &&
+           n <= r + 2; /* + ".0" */
+}
+
+TEST(dtoa_reads_back_exactly)
+{
+    uint64_t x = 0x9E3779B97F4A7C15ull;
+    long bad = 0, tried = 0;
+    for (long i = 0; i < 400000; i++) {
+        uint64_t r = test_xorshift(&x);
+        double v;
+        if (i & 1) {
+            memcpy(&v, &r, sizeof v); /* any bit pattern: subnormals, huge, tiny */
+        } else {
+            double u = (double)(r >> 11) / 9007199254740992.0;
+            v = u * pow(10.0, (double)((int)(test_xorshift(&x) % 40) - 20));
+        }
+        if (!isfinite(v)) continue;
+        tried++;
+        if (!test_dtoa_one(v) && bad++ < 3) {
+            char s[DTOA_BUF];
+            dtoa_shortest(v, s);
+            CHECK_MSG(0, "%.17g written as %s", v, s);
+        }
+    }
+    CHECK(bad == 0 && tried > 300000);
+    const double edge[] = {DBL_MAX, -DBL_MAX, DBL_MIN, 5e-324, 2.2250738585072009e-308,
+                           9007199254740993.0, 0.1, 1.0 / 3.0, 1e-300, 1e300, 4.35};
+    for (size_t i = 0; i < sizeof edge / sizeof edge[0]; i++) CHECK(test_dtoa_one(edge[i]));
+}
+
+TEST(dtoa_layout)
+{
+    static const struct {
+        double v;
+        const char *text;
+    } cases[] = {
+        {0.0, "0.0"},          {-0.0, "-0.0"},         {1.0, "1.0"},
+        {100.0, "100.0"},      {-2.5, "-2.5"},         {0.1, "0.1"},
+        {123.456, "123.456"},  {0.0001, "0.0001"},     {0.000123, "0.000123"},
+        {1e-5, "1e-5"},        {1.5e-7, "1.5e-7"},     {1e16, "10000000000000000.0"},
+        {1e17, "1e17"},        {1e21, "1e21"},         {5e-324, "5e-324"},
+        {DBL_MAX, "1.7976931348623157e308"},           {1.0 / 3.0, "0.3333333333333333"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        char s[DTOA_BUF];
+        dtoa_shortest(cases[i].v, s);
+        CHECK_MSG(strcmp(s, cases[i].text) == 0, "%.17g: got %s, want %s", cases[i].v, s,
+                  cases[i].text);
+    }
 }
