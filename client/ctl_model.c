@@ -509,9 +509,13 @@ static int ctl_model_export_run(ctl *c, const ctl_args *a)
     if (rc || (rc = ctl_cmd_call(c, "GET", path, NULL, &res))) return rc;
     rc = ctl_model_write(c, out, res.body, res.len);
     if (!rc && strcmp(out, "-") != 0) {
-        if (c->json)
-            printf("{\"id\":\"%s\",\"file\":\"%s\",\"bytes\":%zu}\n", a->pos[0], out, res.len);
-        else
+        if (c->json) { /* through jansson: a name or path may need escaping */
+            json_t *doc = json_pack("{s:s, s:s, s:I}", "id", a->pos[0], "file", out, "bytes",
+                                    (json_int_t)res.len);
+            if (doc) json_dumpf(doc, stdout, JSON_COMPACT);
+            json_decref(doc);
+            putchar('\n');
+        } else
             printf("exported %s to %s (%zu bytes)\n", a->pos[0], out, res.len);
     }
     ctl_response_free(&res);

@@ -177,7 +177,7 @@ static dtoa_fp dtoa_cached_power(int e, int *K)
 static void dtoa_round(char *buf, int len, uint64_t delta, uint64_t rest, uint64_t ten_kappa,
                        uint64_t wp_w)
 {
-    while (rest < wp_w && delta - rest >= ten_kappa &&
+    while (len > 0 && rest < wp_w && delta - rest >= ten_kappa &&
            (rest + ten_kappa < wp_w || wp_w - rest > rest + ten_kappa - wp_w)) {
         buf[len - 1]--;
         rest += ten_kappa;
@@ -239,9 +239,10 @@ static int dtoa_layout(const char *d, int n, int K, char *out)
             out[len++] = '.';
             out[len++] = '0';
         } else if (e10 >= 0) { /* the point falls inside the digits */
-            memcpy(out, d, (size_t)(e10 + 1));
-            out[e10 + 1] = '.';
-            memcpy(out + e10 + 2, d + e10 + 1, (size_t)(n - e10 - 1));
+            size_t whole = (size_t)e10 + 1;
+            memcpy(out, d, whole);
+            out[whole] = '.';
+            memcpy(out + whole + 1, d + whole, (size_t)n - whole);
             len = n + 1;
         } else { /* 0.000ddd */
             out[0] = '0';
@@ -294,7 +295,8 @@ int dtoa_shortest(double v, char *buf)
     dtoa_fp W = dtoa_mul(w, c), Wp = dtoa_mul(hi, c), Wm = dtoa_mul(lo, c);
     Wm.f++; /* one unit inwards on both sides: the text must not leave v's interval */
     Wp.f--;
-    char digits[24];
+    char digits[24] = "0";
     int n = dtoa_digits(W, Wp, Wp.f - Wm.f, digits, &K);
+    if (n == 0) n = 1; /* not reached for a nonzero double; keeps the layout defined */
     return sign + dtoa_layout(digits, n, K, buf + sign);
 }

@@ -231,7 +231,7 @@ static void render_put_array(render_buf *b, const double *v, size_t n, size_t *n
             p += dtoa_shortest(v[k], p);
         } else {
             (*nonfinite)++;
-            memcpy(p, "null", 4);
+            memcpy(p, "null", 5); /* the NUL fits: each entry has DTOA_BUF bytes */
             p += 4;
         }
     }

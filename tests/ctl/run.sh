@@ -142,6 +142,9 @@ expect 0 "$C" compare ctl-tiny --json && jcheck 'set(d["metrics"]) >= {"x", "the
 
 expect 0 "$C" export ctl-tiny -o "$TMP/tiny.pndmodel" && [ -s "$TMP/tiny.pndmodel" ] && [ ! -e "$TMP/tiny.pndmodel.part" ] \
     && grep -q "^exported ctl-tiny to " "$TMP/out" && ok export_file || bad export_file "$(cat "$TMP/out")"
+expect 0 "$C" export ctl-tiny --json -o "$TMP/quote\"d.pndmodel" && cmp -s "$TMP/tiny.pndmodel" "$TMP/quote\"d.pndmodel" \
+    && jcheck "d['id'] == 'ctl-tiny' and d['file'] == '$TMP/quote\"d.pndmodel' and d['bytes'] > 0" \
+    && ok export_json_escapes || bad export_json_escapes "$(cat "$TMP/out")"
 "$C" export ctl-tiny -o - > "$TMP/stdout.pndmodel" 2> "$TMP/err" && cmp -s "$TMP/tiny.pndmodel" "$TMP/stdout.pndmodel" \
     && ok export_stdout || bad export_stdout "differs"
 expect 0 "$C" import "$TMP/tiny.pndmodel" --name ctl-imported && grep -q "^status *succeeded" "$TMP/out" \
