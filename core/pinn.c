@@ -708,6 +708,8 @@ static pinn_status pinn_ckpt_decode(pinn_trainer *t, const unsigned char *p, siz
     }
     uint32_t window = bytebuf_get_u32(&r), phase = bytebuf_get_u32(&r);
     int64_t epoch = bytebuf_get_i64(&r);
+    /* phase == PINN_N_PHASES is a window whose phases have all run: a resume
+    ** from it skips the phase loop and stores the window (pinn_train). */
     if (window >= (uint32_t)t->cfg.windows || phase > PINN_N_PHASES || epoch < 0 ||
         (phase < PINN_N_PHASES && epoch > pinn_phase_epochs(&t->cfg, (int)phase))) {
         pinn_err(t, "checkpoint position (window %u, phase %u, epoch %lld) is out of range",

@@ -88,7 +88,9 @@ int metrics_write_sample(FILE *out, const char *name, const char *type, const ch
 {
     int rc = 0;
     if (help) rc |= fprintf(out, "# HELP %s %s\n# TYPE %s %s\n", name, help, name, type) < 0;
-    if (isfinite(value) && value == (double)(long long)value)
+    /* Integers print as integers; the range check first, because converting
+    ** a double outside long long's range is undefined behaviour. */
+    if (fabs(value) < 9.2e18 && value == (double)(long long)value)
         rc |= fprintf(out, "%s%s%s%s %lld\n", name, *labels ? "{" : "", labels, *labels ? "}" : "",
                       (long long)value) < 0;
     else
