@@ -119,13 +119,21 @@ static int ode_eval(ode_stepper *s, double t, const double *y, double *dydt)
     return s->io.f(t, y, dydt, s->io.ctx);
 }
 
+/* v / sc, except that 0 / 0 is 0: with atol = 0 a component that is exactly
+** zero has a zero scale, and its zero error must not become a NaN (solve_ivp
+** produces one there and the step size collapses). */
+static inline double ode_ratio(double v, double sc)
+{
+    return v == 0.0 ? 0.0 : v / sc;
+}
+
 /* RMS norm of v / (atol + rtol |ref|). */
 static double ode_scaled_norm(const ode_stepper *s, const double *v, const double *ref)
 {
     double sum = 0.0;
     for (size_t i = 0; i < s->n; i++) {
         double sc = s->atol[i] + s->opt.rtol * fabs(ref[i]);
-        double q = v[i] / sc;
+        double q = ode_ratio(v[i], sc);
         sum += q * q;
     }
     return sqrt(sum / (double)s->n);
@@ -170,8 +178,12 @@ static double ode_error_norm(ode_stepper *s, const double *y_new, double h)
     double e5 = 0.0, e3 = 0.0;
     for (size_t i = 0; i < n; i++) {
         double sc = s->atol[i] + s->opt.rtol * ode_max(fabs(s->y[i]), fabs(y_new[i]));
-        e5 += (s->err[i] / sc) * (s->err[i] / sc);
-        if (s->tab->e3) e3 += (s->err3[i] / sc) * (s->err3[i] / sc);
+        double q5 = ode_ratio(s->err[i], sc);
+        e5 += q5 * q5;
+        if (s->tab->e3) {
+            double q3 = ode_ratio(s->err3[i], sc);
+            e3 += q3 * q3;
+        }
     }
     if (!s->tab->e3) return fabs(h) * sqrt(e5 / (double)n);
     /* DOP853: err = |h| e5^2 / sqrt((e5^2 + 0.01 e3^2) n) */
@@ -186,7 +198,9 @@ static int ode_initial_step(ode_stepper *s, double *h_out)
     double *f0 = ode_k(s, 0), *y1 = s->y_tmp, *f1 = ode_k(s, 1);
     double span = s->t_bound - s->t;
     double d0 = ode_scaled_norm(s, s->y, s->y), d1 = ode_scaled_norm(s, f0, s->y);
-    double h0 = (d0 < 1e-5 || d1 < 1e-5) ? 1e-6 : 0.01 * d0 / d1;
+    /* d1 is infinite when a component with a zero scale (atol 0, value 0)
+    ** starts to move: the heuristic has nothing to go on, start small. */
+    double h0 = (d0 < 1e-5 || d1 < 1e-5 || !isfinite(d1)) ? 1e-6 : 0.01 * d0 / d1;
     h0 = fmin(h0, span);
     for (size_t i = 0; i < n; i++) y1[i] = s->y[i] + h0 * f0[i];
     if (ode_eval(s, s->t + h0, y1, f1)) return -1;
@@ -198,6 +212,7 @@ static int ode_initial_step(ode_stepper *s, double *h_out)
     else
         h1 = pow(0.01 / fmax(d1, d2), 1.0 / (s->tab->error_order + 1));
     *h_out = fmin(fmin(100.0 * h0, h1), span);
+    if (!(*h_out > 0.0)) *h_out = h0; /* d2 infinite, as d1 above */
     return 0;
 }
 

@@ -779,6 +779,31 @@ TEST(ode_per_component_atol)
     CHECK(sv.nfev == ss.nfev && sv.naccept == ss.naccept && sv.nreject == ss.nreject);
 }
 
+/* Pure relative tolerance (atol = 0) with components that are exactly zero:
+** their zero scale must not turn into NaN errors (0 / 0) or a zero first
+** step. The rest state stays exactly at rest; a start with x = v = omega = 0
+** integrates and agrees with an atol > 0 run. */
+TEST(ode_atol_zero_with_zero_components)
+{
+    static const ode_method methods[] = {ODE_DOPRI5, ODE_RKF45, ODE_DOP853};
+    pendulum_params p;
+    pendulum_params_default(&p);
+    double zero = 0.0, tiny = 1e-14, t_end = 10.0;
+    for (size_t k = 0; k < 3; k++) {
+        const double rest[4] = {0.0, 0.0, 0.0, 0.0}, y0[4] = {0.0, 0.5, 0.0, 0.0};
+        double y[4], yr[4];
+        ode_options o = opts(methods[k], 1e-9, &zero);
+        CHECK(ode_solve(pendulum_cb, &p, 4, 0.0, rest, t_end, &t_end, 1, y, &o, NULL) == ODE_SUCCESS);
+        CHECK(y[0] == 0.0 && y[1] == 0.0 && y[2] == 0.0 && y[3] == 0.0);
+        CHECK_MSG(ode_solve(pendulum_cb, &p, 4, 0.0, y0, t_end, &t_end, 1, y, &o, NULL) ==
+                      ODE_SUCCESS, "%s", ode_method_name(methods[k]));
+        ode_options r = opts(ODE_DOP853, 1e-12, &tiny);
+        CHECK(ode_solve(pendulum_cb, &p, 4, 0.0, y0, t_end, &t_end, 1, yr, &r, NULL) == ODE_SUCCESS);
+        for (int i = 0; i < 4; i++) CHECK_MSG(fabs(y[i] - yr[i]) < 1e-5, "%s component %d: %g vs %g",
+                                              ode_method_name(methods[k]), i, y[i], yr[i]);
+    }
+}
+
 /* ---- 8. output grid does not steer the steps -------------------------- */
 
 TEST(ode_output_grid_independent)
