@@ -512,9 +512,15 @@ static int ctl_model_export_run(ctl *c, const ctl_args *a)
         if (c->json) { /* through jansson: a name or path may need escaping */
             json_t *doc = json_pack("{s:s, s:s, s:I}", "id", a->pos[0], "file", out, "bytes",
                                     (json_int_t)res.len);
-            if (doc) json_dumpf(doc, stdout, JSON_COMPACT);
-            json_decref(doc);
-            putchar('\n');
+            if (doc) {
+                json_dumpf(doc, stdout, JSON_COMPACT);
+                putchar('\n');
+                json_decref(doc);
+            } else { /* jansson refuses strings that are not UTF-8, as JSON does */
+                fprintf(stderr, "pendulumctl %s: wrote %s, but its name is not UTF-8 and cannot "
+                        "be printed as JSON\n", c->cmd, out);
+                rc = 1;
+            }
         } else
             printf("exported %s to %s (%zu bytes)\n", a->pos[0], out, res.len);
     }

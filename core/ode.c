@@ -188,7 +188,8 @@ static double ode_error_norm(ode_stepper *s, const double *y_new, double h)
     if (!s->tab->e3) return fabs(h) * sqrt(e5 / (double)n);
     /* DOP853: err = |h| e5^2 / sqrt((e5^2 + 0.01 e3^2) n) */
     double denom = e5 + 0.01 * e3;
-    return denom > 0.0 ? fabs(h) * e5 / sqrt(denom * (double)n) : 0.0;
+    if (!(denom > 0.0)) return denom == 0.0 ? 0.0 : NAN; /* a NaN must reject the step */
+    return fabs(h) * e5 / sqrt(denom * (double)n);
 }
 
 /* Hairer's starting step (Solving ODEs I, II.4), as in solve_ivp. */
@@ -351,7 +352,10 @@ static ode_status ode_stepper_try(ode_stepper *s)
         double h = t_new - s->t;
         if (ode_rk_stages(s, s->t, s->y, h, y_new)) return ODE_RHS_FAILED;
         double err = ode_error_norm(s, y_new, h);
-        nonfinite = !isfinite(err) || !ode_all_finite(y_new, n);
+        /* f(t + h, y_new) too: rkf45 and dop853 give that stage no error
+        ** weight, and the next step would start from it. */
+        nonfinite = !isfinite(err) || !ode_all_finite(y_new, n) ||
+                    !ode_all_finite(ode_k(s, s->tab->stages), n);
         if (!nonfinite && err < 1.0) {
             double factor = err == 0.0 ? ODE_MAX_FACTOR
                                        : ode_min(ODE_MAX_FACTOR, ODE_SAFETY * pow(err, s->error_exponent));

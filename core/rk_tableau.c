@@ -15,7 +15,9 @@
 ** cost per step beside f fell by about half; per evaluation the solver now
 ** matches GSL's hand-unrolled steppers. Summation order is unchanged
 ** (stage order, from 0.0), so results are bit-identical to the generic
-** loops; only the additions of exact zeros are gone.
+** loops while every stage is finite; only the additions of exact zeros are
+** gone (a NaN in a stage with a zero weight no longer reaches the sum, so
+** ode.c checks the stage rows it relies on itself).
 */
 #include "rk_tableau.h"
 

@@ -13,6 +13,7 @@
 #include "http.h"
 
 #include <arpa/inet.h>
+#include <ctype.h>
 #include <microhttpd.h>
 #include <netdb.h>
 #include <netinet/in.h>
@@ -434,19 +435,21 @@ int http_parse_listen(const char *listen, char *host, size_t hostsize, int *port
     }
     host[hl] = '\0';
     char *end;
+    if (!isdigit((unsigned char)colon[1])) return -1; /* strtol would take "+1" and " 1" */
     long p = strtol(colon + 1, &end, 10);
-    if (*end || p < 0 || p > 65535 || colon[1] == '\0') return -1;
+    if (*end || p < 0 || p > 65535) return -1;
     *port = (int)p;
     return 0;
 }
 
-http_server *http_start(const http_config *cfg, char *err, size_t errsize)
+/* The socket address of a --listen value (*ai to be freed), or NULL with a
+** message in err. */
+static struct addrinfo *http_listen_addr(const char *listen, int *port, char *err, size_t errsize)
 {
     char host[128];
-    int port;
     struct addrinfo hints = {0}, *ai = NULL;
-    if (http_parse_listen(cfg->listen, host, sizeof host, &port)) {
-        snprintf(err, errsize, "--listen must be HOST:PORT, got '%s'", cfg->listen);
+    if (http_parse_listen(listen, host, sizeof host, port)) {
+        snprintf(err, errsize, "--listen must be HOST:PORT or [IPV6]:PORT, got '%s'", listen);
         return NULL;
     }
     hints.ai_flags = AI_NUMERICHOST;
@@ -455,6 +458,23 @@ http_server *http_start(const http_config *cfg, char *err, size_t errsize)
         snprintf(err, errsize, "--listen: '%s' is not a numeric IP address", host);
         return NULL;
     }
+    return ai;
+}
+
+int http_check_listen(const char *listen, char *err, size_t errsize)
+{
+    int port;
+    struct addrinfo *ai = http_listen_addr(listen, &port, err, errsize);
+    if (!ai) return -1;
+    freeaddrinfo(ai);
+    return 0;
+}
+
+http_server *http_start(const http_config *cfg, char *err, size_t errsize)
+{
+    int port;
+    struct addrinfo *ai = http_listen_addr(cfg->listen, &port, err, errsize);
+    if (!ai) return NULL;
     http_server *s = calloc(1, sizeof *s);
     if (!s || (cfg->token && !(s->token = strdup(cfg->token)))) {
         snprintf(err, errsize, "out of memory");

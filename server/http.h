@@ -97,6 +97,9 @@ void http_stop(http_server *s);
 
 /* Parse "HOST:PORT" (also "[V6]:PORT"); 0 on success. */
 int http_parse_listen(const char *listen, char *host, size_t hostsize, int *port);
+/* 0 when http_start would accept listen as its address (parsed, numeric
+** host), else -1 with a message for the user in err. */
+int http_check_listen(const char *listen, char *err, size_t errsize);
 
 /* ---- for handlers ---- */
 

@@ -279,11 +279,9 @@ static int serve_parse_args(int argc, char **argv, serve_config *c)
     }
     /* Checked here, before anything is created on disk: a typo in --listen
     ** should not leave a new database folder behind. */
-    char host[128];
-    int port;
-    if (http_parse_listen(c->listen, host, sizeof host, &port)) {
-        fprintf(stderr, "pendulumd serve: --listen must be HOST:PORT or [IPV6]:PORT, got '%s'\n",
-                c->listen);
+    char err[300];
+    if (http_check_listen(c->listen, err, sizeof err)) {
+        fprintf(stderr, "pendulumd serve: %s\n", err);
         return -1;
     }
     return 0;

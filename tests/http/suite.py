@@ -275,10 +275,11 @@ def test_durability():
     check("newer database refused", p.returncode == 1 and b"newer" in p.stderr, (p.returncode, p.stderr[-300:]))
     # A bad --listen is a usage error found before anything is created on disk.
     fresh = os.path.join(os.path.dirname(d.db), "not-created", "x.db")
-    p = subprocess.run([BIN, "serve", "--listen", "localhost", "--db", fresh], capture_output=True, timeout=30)
-    check("bad --listen: exit 2, named, no folder created",
-          p.returncode == 2 and b"--listen" in p.stderr and not os.path.exists(os.path.dirname(fresh)),
-          (p.returncode, p.stderr[-300:]))
+    for bad in ("localhost", "localhost:18089", "127.0.0.1:+1", "127.0.0.1:", "[::1]8080"):
+        p = subprocess.run([BIN, "serve", "--listen", bad, "--db", fresh], capture_output=True, timeout=30)
+        check("bad --listen %s: exit 2, named, no folder created" % bad,
+              p.returncode == 2 and b"--listen" in p.stderr and not os.path.exists(os.path.dirname(fresh)),
+              (p.returncode, p.stderr[-300:]))
 
 
 def test_concurrency():

@@ -779,6 +779,44 @@ TEST(ode_per_component_atol)
     CHECK(sv.nfev == ss.nfev && sv.naccept == ss.naccept && sv.nreject == ss.nreject);
 }
 
+/* y'' = -y whose right-hand side returns NaN once, on evaluation ctx->bad:
+** the step that met it must be rejected and the solve must recover. */
+typedef struct {
+    long calls, bad;
+} nan_once;
+
+static int harmonic_nan_once(double t, const double *y, double *dydt, void *ctx)
+{
+    nan_once *c = ctx;
+    (void)t;
+    dydt[0] = y[1];
+    dydt[1] = -y[0];
+    if (++c->calls == c->bad) dydt[0] = dydt[1] = NAN;
+    return 0;
+}
+
+TEST(ode_recovers_from_one_nan_evaluation)
+{
+    static const ode_method methods[] = {ODE_DOPRI5, ODE_RKF45, ODE_DOP853};
+    const double y0[2] = {1.0, 0.0};
+    double atol = 1e-9, t_end = 5.0;
+    for (size_t m = 0; m < 3; m++) {
+        /* every stage position of the first steps (evaluations 1 and 2 are
+        ** f(t0, y0) and the first-step heuristic's probe) */
+        for (long bad = 3; bad <= 30; bad++) {
+            nan_once c = {0, bad};
+            double y[2];
+            ode_stats st;
+            ode_options o = opts(methods[m], 1e-6, &atol);
+            ode_status s = ode_solve(harmonic_nan_once, &c, 2, 0.0, y0, t_end, &t_end, 1, y, &o, &st);
+            CHECK_MSG(s == ODE_SUCCESS && fabs(y[0] - cos(t_end)) < 1e-4 && st.nreject >= 1,
+                      "%s, NaN at evaluation %ld: %s, y %g (want %g), %ld rejected",
+                      ode_method_name(methods[m]), bad, ode_status_name(s), y[0], cos(t_end),
+                      st.nreject);
+        }
+    }
+}
+
 /* Pure relative tolerance (atol = 0) with components that are exactly zero:
 ** their zero scale must not turn into NaN errors (0 / 0) or a zero first
 ** step. The rest state stays exactly at rest; a start with x = v = omega = 0
