@@ -517,8 +517,10 @@ static int ctl_model_export_run(ctl *c, const ctl_args *a)
                 putchar('\n');
                 json_decref(doc);
             } else { /* jansson refuses strings that are not UTF-8, as JSON does */
-                fprintf(stderr, "pendulumctl %s: wrote %s, but its name is not UTF-8 and cannot "
-                        "be printed as JSON\n", c->cmd, out);
+                fprintf(stderr,
+                        "pendulumctl %s: wrote %s, but its name is not UTF-8 and cannot "
+                        "be printed as JSON\n",
+                        c->cmd, out);
                 rc = 1;
             }
         } else

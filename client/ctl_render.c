@@ -106,8 +106,7 @@ void ctl_render_problem(FILE *out, long status, const char *body, size_t len)
     }
     size_t i;
     json_t *e;
-    json_array_foreach(json_object_get(doc, "errors"), i, e)
-    {
+    json_array_foreach(json_object_get(doc, "errors"), i, e) {
         const char *field = json_string_value(json_object_get(e, "field"));
         const char *msg = json_string_value(json_object_get(e, "message"));
         size_t n = field ? strlen(field) : 0;
@@ -256,8 +255,7 @@ void ctl_render_sim_list(FILE *out, const json_t *items)
     json_t *s;
     ctl_table t;
     if (ctl_table_init(&t, 8, head)) return;
-    json_array_foreach(items, i, s)
-    {
+    json_array_foreach(items, i, s) {
         const json_t *spec = json_object_get(s, "spec");
         row[0] = ctl_get(s, "id", c[0]);
         row[1] = ctl_get(s, "created_at", c[1]);
@@ -284,8 +282,7 @@ void ctl_render_model_list(FILE *out, const json_t *items)
     json_t *m;
     ctl_table t;
     if (ctl_table_init(&t, 6, head)) return;
-    json_array_foreach(items, i, m)
-    {
+    json_array_foreach(items, i, m) {
         row[0] = ctl_get(m, "id", c[0]);
         row[1] = ctl_get(m, "name", c[1]);
         row[2] = ctl_get(m, "status", c[2]);

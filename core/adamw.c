@@ -12,7 +12,7 @@
 ** without errno for sqrt so that it vectorises; sqrt and division are
 ** correctly rounded in every clone, so the results are the same bits. */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
-#define ADAMW_KERNEL                                                                          \
+#define ADAMW_KERNEL                                                                               \
     __attribute__((target_clones("avx512f", "avx2", "default"), optimize("O3", "no-math-errno")))
 #else
 #define ADAMW_KERNEL

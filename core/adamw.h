@@ -23,9 +23,9 @@ typedef struct adamw_params {
 
 typedef struct adamw {
     size_t n;
-    long step;   /* steps taken (t in the bias corrections) */
-    double *m;   /* owned, n first moments */
-    double *v;   /* owned, n second moments */
+    long step; /* steps taken (t in the bias corrections) */
+    double *m; /* owned, n first moments */
+    double *v; /* owned, n second moments */
 } adamw;
 
 /* PyTorch's defaults: lr 1e-3, betas (0.9, 0.999), eps 1e-8, weight decay 0.01. */

@@ -16,7 +16,7 @@
 typedef struct bytebuf {
     unsigned char *p; /* owned, len bytes used of cap */
     size_t len, cap;
-    int oom;          /* an allocation failed: contents are incomplete */
+    int oom; /* an allocation failed: contents are incomplete */
 } bytebuf;
 
 void bytebuf_init(bytebuf *b);
@@ -35,7 +35,7 @@ void bytebuf_f64s(bytebuf *b, const double *v, size_t n);
 typedef struct bytebuf_reader {
     const unsigned char *p; /* borrowed */
     size_t len, pos;
-    int overrun;            /* a read went past the end */
+    int overrun; /* a read went past the end */
 } bytebuf_reader;
 
 void bytebuf_reader_init(bytebuf_reader *r, const unsigned char *p, size_t len);

@@ -18,15 +18,15 @@
 struct lbfgs {
     size_t n;
     lbfgs_options o;
-    double f;          /* loss at the current point */
-    double *g;         /* its gradient */
-    double *d;         /* search direction */
-    double *xt;        /* trial point */
+    double f;   /* loss at the current point */
+    double *g;  /* its gradient */
+    double *d;  /* search direction */
+    double *xt; /* trial point */
     double *pool[LBFGS_POOL];
-    double *S, *Y;     /* m x n ring buffers of s = x_{k+1} - x_k, y = g_{k+1} - g_k */
-    double *rho;       /* 1 / y's per pair */
-    double *alpha;     /* two-loop scratch, m */
-    int count, head;   /* stored pairs, index of the next slot */
+    double *S, *Y;   /* m x n ring buffers of s = x_{k+1} - x_k, y = g_{k+1} - g_k */
+    double *rho;     /* 1 / y's per pair */
+    double *alpha;   /* two-loop scratch, m */
+    int count, head; /* stored pairs, index of the next slot */
     long iter, evals;
     double last_t;
 };
@@ -84,11 +84,26 @@ void lbfgs_free(lbfgs *s)
     free(s);
 }
 
-double lbfgs_f(const lbfgs *s) { return s->f; }
-const double *lbfgs_g(const lbfgs *s) { return s->g; }
-long lbfgs_iterations(const lbfgs *s) { return s->iter; }
-long lbfgs_evaluations(const lbfgs *s) { return s->evals; }
-double lbfgs_last_step(const lbfgs *s) { return s->last_t; }
+double lbfgs_f(const lbfgs *s)
+{
+    return s->f;
+}
+const double *lbfgs_g(const lbfgs *s)
+{
+    return s->g;
+}
+long lbfgs_iterations(const lbfgs *s)
+{
+    return s->iter;
+}
+long lbfgs_evaluations(const lbfgs *s)
+{
+    return s->evals;
+}
+double lbfgs_last_step(const lbfgs *s)
+{
+    return s->last_t;
+}
 
 static int lbfgs_finite(const double *v, size_t n)
 {
@@ -224,8 +239,8 @@ static int lbfgs_line_search(lbfgs *s, const double *x, double t, double gtd, lb
     while (!done && ls < s->o.max_ls) {
         if (fabs(br[1].t - br[0].t) * d_norm < tol) break;
         double bmax = fmax(br[0].t, br[1].t), bmin = fmin(br[0].t, br[1].t);
-        double tn = lbfgs_cubic(br[0].t, br[0].f, br[0].gtd, br[1].t, br[1].f, br[1].gtd, bmin,
-                                bmax);
+        double tn =
+            lbfgs_cubic(br[0].t, br[0].f, br[0].gtd, br[1].t, br[1].f, br[1].gtd, bmin, bmax);
         double eps = 0.1 * (bmax - bmin);
         if (fmin(bmax - tn, tn - bmin) < eps) {
             if (insuf || tn >= bmax || tn <= bmin) {

@@ -25,20 +25,20 @@
 typedef int (*lbfgs_fn)(const double *x, double *f, double *g, void *ctx);
 
 typedef struct lbfgs_options {
-    int m;              /* history pairs, >= 1 (default 100) */
-    double c1, c2;      /* Wolfe constants, 0 < c1 < c2 < 1 (1e-4, 0.9) */
-    int max_ls;         /* evaluations per line search (25) */
-    double tol_grad;    /* converged when max |g| <= tol_grad (0: never) */
-    double tol_change;  /* converged when max |step| or |f change| <= tol_change (0: never);
-                           also the zoom's bracket-width floor (1e-14 when 0) */
+    int m;             /* history pairs, >= 1 (default 100) */
+    double c1, c2;     /* Wolfe constants, 0 < c1 < c2 < 1 (1e-4, 0.9) */
+    int max_ls;        /* evaluations per line search (25) */
+    double tol_grad;   /* converged when max |g| <= tol_grad (0: never) */
+    double tol_change; /* converged when max |step| or |f change| <= tol_change (0: never);
+                          also the zoom's bracket-width floor (1e-14 when 0) */
 } lbfgs_options;
 
 typedef enum {
-    LBFGS_OK = 0,        /* an iteration was taken, f decreased */
-    LBFGS_CONVERGED,     /* a tolerance was met (x is the last iterate) */
-    LBFGS_STALLED,       /* no decrease even along steepest descent: x unchanged */
-    LBFGS_NONFINITE,     /* the loss or gradient became NaN/Inf at the start point */
-    LBFGS_ABORTED        /* the callback returned non-zero */
+    LBFGS_OK = 0,    /* an iteration was taken, f decreased */
+    LBFGS_CONVERGED, /* a tolerance was met (x is the last iterate) */
+    LBFGS_STALLED,   /* no decrease even along steepest descent: x unchanged */
+    LBFGS_NONFINITE, /* the loss or gradient became NaN/Inf at the start point */
+    LBFGS_ABORTED    /* the callback returned non-zero */
 } lbfgs_status;
 
 typedef struct lbfgs lbfgs;
@@ -58,11 +58,11 @@ lbfgs_status lbfgs_begin(lbfgs *s, const double *x, lbfgs_fn fn, void *ctx);
 ** steepest descent on the next call before reporting LBFGS_STALLED. */
 lbfgs_status lbfgs_iterate(lbfgs *s, double *x, lbfgs_fn fn, void *ctx);
 
-double lbfgs_f(const lbfgs *s);          /* loss at the current point */
-const double *lbfgs_g(const lbfgs *s);   /* its gradient (n values) */
+double lbfgs_f(const lbfgs *s);        /* loss at the current point */
+const double *lbfgs_g(const lbfgs *s); /* its gradient (n values) */
 long lbfgs_iterations(const lbfgs *s);
 long lbfgs_evaluations(const lbfgs *s);
-double lbfgs_last_step(const lbfgs *s);  /* t of the last line search */
+double lbfgs_last_step(const lbfgs *s); /* t of the last line search */
 
 /* The complete state (history included) for checkpoints, and back. Load
 ** needs a state made by lbfgs_new with the same n and m; returns 0, or -1

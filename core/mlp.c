@@ -173,8 +173,8 @@ static inline double mlp_tanh1(double x)
     ** the relative error near 1 ulp where e / (e + 2) loses a few bits.
     ** Both are computed and one selected, so the loop stays branch-free. */
     double z = ax * ax;
-    double num = (-9.64399179425052238628e-1 * z - 9.92877231001918586564e1) * z -
-                 1.61468768441708447952e3;
+    double num =
+        (-9.64399179425052238628e-1 * z - 9.92877231001918586564e1) * z - 1.61468768441708447952e3;
     double den = ((z + 1.12811678491632931402e2) * z + 2.23548839060100448583e3) * z +
                  4.84406305325125486048e3;
     double small = ax + ax * z * (num / den);
@@ -243,10 +243,10 @@ MLP_KERNEL static double mlp_k_rowsum(const double *g, size_t n)
 
 struct mlp_work {
     size_t max_d, max_c;
-    size_t n_d, n_c;                  /* shape of the last forward */
-    const double *x;                  /* its input (borrowed until backward) */
-    double *act[MLP_MAX_LAYERS];      /* output of layer l: sizes[l+1] x cols */
-    double *g[2];                     /* backprop ping-pong: max width x cols */
+    size_t n_d, n_c;             /* shape of the last forward */
+    const double *x;             /* its input (borrowed until backward) */
+    double *act[MLP_MAX_LAYERS]; /* output of layer l: sizes[l+1] x cols */
+    double *g[2];                /* backprop ping-pong: max width x cols */
 };
 
 mlp_work *mlp_work_new(const mlp *net, size_t max_d, size_t max_c)
@@ -317,8 +317,10 @@ const double *mlp_forward(const mlp *net, mlp_work *w, const double *x, size_t n
         mlp_product(W, rows, k, in, cols, z);
         int hidden = l + 1 < net->n_layers;
         if (cols == 1) { /* one primal column: the rows are contiguous */
-            if (hidden) mlp_k_tanh_bias_column(z, b, (size_t)rows);
-            else for (int i = 0; i < rows; i++) z[i] += b[i];
+            if (hidden)
+                mlp_k_tanh_bias_column(z, b, (size_t)rows);
+            else
+                for (int i = 0; i < rows; i++) z[i] += b[i];
             in = z;
             continue;
         }
@@ -349,8 +351,8 @@ void mlp_backward(const mlp *net, mlp_work *w, const double *g_out, double *grad
         const double *in = l > 0 ? w->act[l - 1] : w->x;
         if (l == L - 1)
             for (int i = 0; i < rows; i++) gb[i] = mlp_k_rowsum(gz + (size_t)i * cols, prim);
-        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasTrans, rows, k, (int)cols, 1.0, gz,
-                    (int)cols, in, (int)cols, 0.0, gW, k);
+        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasTrans, rows, k, (int)cols, 1.0, gz, (int)cols,
+                    in, (int)cols, 0.0, gW, k);
         if (l == 0) break;
         /* Gradient w.r.t. this layer's input [a | da], then through its tanh. */
         double *gin = w->g[l & 1];

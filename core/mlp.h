@@ -33,10 +33,10 @@
 #define MLP_MAX_LAYERS 16 /* weight layers (hidden layers + 1) */
 
 typedef struct mlp {
-    int n_layers;                     /* weight layers = hidden layers + 1, 1..MLP_MAX_LAYERS */
-    int sizes[MLP_MAX_LAYERS + 1];    /* sizes[0] = n_in, ..., sizes[n_layers] = n_out */
-    size_t n_params;                  /* length of params */
-    double *params;                   /* owned; W_0, b_0, W_1, b_1, ... */
+    int n_layers;                  /* weight layers = hidden layers + 1, 1..MLP_MAX_LAYERS */
+    int sizes[MLP_MAX_LAYERS + 1]; /* sizes[0] = n_in, ..., sizes[n_layers] = n_out */
+    size_t n_params;               /* length of params */
+    double *params;                /* owned; W_0, b_0, W_1, b_1, ... */
 } mlp;
 
 /* A small seeded generator (xoshiro256**, seeded through splitmix64). Its

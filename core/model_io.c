@@ -34,13 +34,13 @@
 #include "bytebuf.h"
 #include "msg.h"
 
-#define MODEL_HEADER 24u
+#define MODEL_HEADER  24u
 #define MODEL_TRAILER 4u
 
 const char *model_status_name(model_status s)
 {
-    static const char *const names[] = {"ok",           "truncated",    "bad_magic", "bad_version",
-                                        "bad_checksum", "bad_format",   "no_memory"};
+    static const char *const names[] = {"ok",           "truncated",  "bad_magic", "bad_version",
+                                        "bad_checksum", "bad_format", "no_memory"};
     return (unsigned)s < sizeof names / sizeof *names ? names[s] : "?";
 }
 
@@ -122,7 +122,8 @@ static int model_finite(const double *v, size_t n)
 /* Parse the (checksummed) payload into *m. */
 static model_status model_parse(bytebuf_reader *r, pinn_model *m, char *err, size_t es)
 {
-#define FORMAT(...) return model_fail(err, es, MODEL_EFORMAT, "model file is malformed: " __VA_ARGS__)
+#define FORMAT(...)                                                                                \
+    return model_fail(err, es, MODEL_EFORMAT, "model file is malformed: " __VA_ARGS__)
     double pv[10];
     bytebuf_get_f64s(r, pv, 10);
     for (int i = 0; i < 10; i++) *pendulum_param_ref(&m->params, i) = pv[i];
@@ -179,14 +180,16 @@ static model_status model_parse(bytebuf_reader *r, pinn_model *m, char *err, siz
         for (int c = 0; c < PENDULUM_DIM; c++)
             if (!(pw->s_y[c] > 0)) FORMAT("window %u has state scale %g", w, pw->s_y[c]);
         uint64_t np = bytebuf_get_u64(r);
-        if (np != n_params) FORMAT("window %u has %llu parameters, the architecture %zu", w,
-                                   (unsigned long long)np, n_params);
+        if (np != n_params)
+            FORMAT("window %u has %llu parameters, the architecture %zu", w, (unsigned long long)np,
+                   n_params);
         if (mlp_init(&pw->net, (int)hidden + 1, sizes) != 0)
             return model_fail(err, es, MODEL_ENOMEM, "out of memory loading a model");
         if (bytebuf_get_f64s(r, pw->net.params, n_params) != 0) FORMAT("window %u is cut short", w);
         if (!model_finite(pw->net.params, n_params)) FORMAT("window %u has a non-finite weight", w);
     }
-    if (bytebuf_remaining(r) != 0) FORMAT("%zu unexpected bytes after the last window", bytebuf_remaining(r));
+    if (bytebuf_remaining(r) != 0)
+        FORMAT("%zu unexpected bytes after the last window", bytebuf_remaining(r));
     return MODEL_OK;
 #undef FORMAT
 }
@@ -197,8 +200,7 @@ model_status model_load(const unsigned char *buf, size_t len, pinn_model **out, 
     *out = NULL;
     if (err && err_size) err[0] = '\0';
     size_t ml = len < 8 ? len : 8;
-    if (!buf || len == 0)
-        return model_fail(err, err_size, MODEL_ETRUNCATED, "model file is empty");
+    if (!buf || len == 0) return model_fail(err, err_size, MODEL_ETRUNCATED, "model file is empty");
     if (memcmp(buf, MODEL_MAGIC, ml) != 0)
         return model_fail(err, err_size, MODEL_EMAGIC,
                           "not a pendulumd model file (bad magic number)");
@@ -225,15 +227,14 @@ model_status model_load(const unsigned char *buf, size_t len, pinn_model **out, 
                           len - (size_t)want);
     size_t body = MODEL_HEADER + (size_t)payload;
     const unsigned char *c = buf + body;
-    uint32_t stored = (uint32_t)c[0] | (uint32_t)c[1] << 8 | (uint32_t)c[2] << 16 |
-                      (uint32_t)c[3] << 24;
+    uint32_t stored =
+        (uint32_t)c[0] | (uint32_t)c[1] << 8 | (uint32_t)c[2] << 16 | (uint32_t)c[3] << 24;
     uint32_t actual = model_crc32(0, buf, body);
     if (stored != actual)
         return model_fail(err, err_size, MODEL_ECHECKSUM,
                           "model file is corrupted: checksum %08x, expected %08x", actual, stored);
     if (flags != 0)
-        return model_fail(err, err_size, MODEL_EFORMAT, "model file has unknown flags %08x",
-                          flags);
+        return model_fail(err, err_size, MODEL_EFORMAT, "model file has unknown flags %08x", flags);
     pinn_model *m = calloc(1, sizeof *m);
     if (!m) return model_fail(err, err_size, MODEL_ENOMEM, "out of memory loading a model");
     bytebuf_reader_init(&r, buf + MODEL_HEADER, (size_t)payload);

@@ -24,16 +24,16 @@
 
 #include "pinn.h"
 
-#define MODEL_MAGIC "PNDMODEL"
+#define MODEL_MAGIC   "PNDMODEL"
 #define MODEL_VERSION 1u
 
 typedef enum {
     MODEL_OK = 0,
-    MODEL_ETRUNCATED,  /* shorter than its header says, or than any model */
-    MODEL_EMAGIC,      /* not a model file */
-    MODEL_EVERSION,    /* a version this build cannot read */
-    MODEL_ECHECKSUM,   /* CRC mismatch: corrupted */
-    MODEL_EFORMAT,     /* checksum fine but contents inconsistent or out of range */
+    MODEL_ETRUNCATED, /* shorter than its header says, or than any model */
+    MODEL_EMAGIC,     /* not a model file */
+    MODEL_EVERSION,   /* a version this build cannot read */
+    MODEL_ECHECKSUM,  /* CRC mismatch: corrupted */
+    MODEL_EFORMAT,    /* checksum fine but contents inconsistent or out of range */
     MODEL_ENOMEM
 } model_status;
 

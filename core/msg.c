@@ -104,14 +104,16 @@ void msg_vformat(char *buf, size_t size, const char *fmt, va_list ap)
         switch (*f) {
         case 's': msg_puts(&o, va_arg(ap, const char *)); break;
         case 'd':
-            msg_puti(&o, lng >= 2 ? va_arg(ap, long long) : lng ? va_arg(ap, long) : va_arg(ap, int));
+            msg_puti(&o, lng >= 2 ? va_arg(ap, long long)
+                         : lng    ? va_arg(ap, long)
+                                  : va_arg(ap, int));
             break;
         case 'u':
         case 'x': {
-            unsigned long long v = sz ? va_arg(ap, size_t)
-                                 : lng >= 2 ? va_arg(ap, unsigned long long)
-                                 : lng ? va_arg(ap, unsigned long)
-                                       : va_arg(ap, unsigned);
+            unsigned long long v = sz         ? va_arg(ap, size_t)
+                                   : lng >= 2 ? va_arg(ap, unsigned long long)
+                                   : lng      ? va_arg(ap, unsigned long)
+                                              : va_arg(ap, unsigned);
             msg_putu(&o, v, *f == 'x' ? 16 : 10, width);
             break;
         }

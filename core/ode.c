@@ -19,9 +19,9 @@
 
 #include "rk_tableau.h"
 
-#define ODE_SAFETY 0.9
-#define ODE_MIN_FACTOR 0.2
-#define ODE_MAX_FACTOR 10.0
+#define ODE_SAFETY            0.9
+#define ODE_MIN_FACTOR        0.2
+#define ODE_MAX_FACTOR        10.0
 #define ODE_DEFAULT_MAX_STEPS 10000000L
 
 struct ode_stepper {
@@ -30,11 +30,11 @@ struct ode_stepper {
     ode_options opt;
     double t, t_old, t_bound, h_abs, h_prev;
     double error_exponent;
-    double *mem;                   /* the one workspace block the arrays live in */
+    double *mem;                       /* the one workspace block the arrays live in */
     double *y, *y_old, *y_new, *y_tmp; /* y, y_old and y_new rotate on acceptance */
-    double *atol;                  /* n absolute tolerances (a scalar expanded) */
-    double *dense;                  /* dop853: 7 rows of n, built lazily */
-    double *err, *err3;            /* error sums of the last trial step */
+    double *atol;                      /* n absolute tolerances (a scalar expanded) */
+    double *dense;                     /* dop853: 7 rows of n, built lazily */
+    double *err, *err3;                /* error sums of the last trial step */
     rk_step_io io;
     int stepped, dense_ready, done;
     ode_status failed; /* sticky: a failed stepper stays failed */
@@ -98,8 +98,14 @@ const char *ode_status_name(ode_status s)
 
 /* fmax and fmin without the libm call GCC emits for them (their NaN rules
 ** cost a call; every operand here is a number). */
-static inline double ode_max(double a, double b) { return a > b ? a : b; }
-static inline double ode_min(double a, double b) { return a < b ? a : b; }
+static inline double ode_max(double a, double b)
+{
+    return a > b ? a : b;
+}
+static inline double ode_min(double a, double b)
+{
+    return a < b ? a : b;
+}
 
 static double ode_atol(const ode_options *o, size_t i)
 {
@@ -301,11 +307,26 @@ void ode_stepper_free(ode_stepper *s)
     free(s);
 }
 
-int ode_stepper_done(const ode_stepper *s) { return s->done; }
-double ode_stepper_t(const ode_stepper *s) { return s->t; }
-double ode_stepper_t_old(const ode_stepper *s) { return s->t_old; }
-const double *ode_stepper_y(const ode_stepper *s) { return s->y; }
-const ode_stats *ode_stepper_stats(const ode_stepper *s) { return &s->stats; }
+int ode_stepper_done(const ode_stepper *s)
+{
+    return s->done;
+}
+double ode_stepper_t(const ode_stepper *s)
+{
+    return s->t;
+}
+double ode_stepper_t_old(const ode_stepper *s)
+{
+    return s->t_old;
+}
+const double *ode_stepper_y(const ode_stepper *s)
+{
+    return s->y;
+}
+const ode_stats *ode_stepper_stats(const ode_stepper *s)
+{
+    return &s->stats;
+}
 
 /* Make the trial step just computed (in y_new) current: the three state
 ** arrays rotate instead of being copied, because at a few components a copy
@@ -357,15 +378,17 @@ static ode_status ode_stepper_try(ode_stepper *s)
         nonfinite = !isfinite(err) || !ode_all_finite(y_new, n) ||
                     !ode_all_finite(ode_k(s, s->tab->stages), n);
         if (!nonfinite && err < 1.0) {
-            double factor = err == 0.0 ? ODE_MAX_FACTOR
-                                       : ode_min(ODE_MAX_FACTOR, ODE_SAFETY * pow(err, s->error_exponent));
+            double factor = err == 0.0
+                                ? ODE_MAX_FACTOR
+                                : ode_min(ODE_MAX_FACTOR, ODE_SAFETY * pow(err, s->error_exponent));
             if (rejected) factor = ode_min(1.0, factor);
             s->h_abs = h * factor;
             ode_accept(s, t_new, h);
             return ODE_SUCCESS;
         }
-        double shrink = nonfinite ? ODE_MIN_FACTOR
-                                  : ode_max(ODE_MIN_FACTOR, ODE_SAFETY * pow(err, s->error_exponent));
+        double shrink = nonfinite
+                            ? ODE_MIN_FACTOR
+                            : ode_max(ODE_MIN_FACTOR, ODE_SAFETY * pow(err, s->error_exponent));
         h_abs = h * shrink;
         rejected = 1;
         s->stats.nreject++;
@@ -430,7 +453,8 @@ static int ode_dense_dop853_build(ode_stepper *s)
         s->dense[2 * n + i] = 2.0 * dy - h * (f_new[i] + f_old[i]);
         for (int r = 0; r < 4; r++) {
             double acc = 0.0;
-            for (int j = 0; j < rows; j++) acc += tb->d[(size_t)r * RK_MAX_STAGES + j] * ode_k(s, j)[i];
+            for (int j = 0; j < rows; j++)
+                acc += tb->d[(size_t)r * RK_MAX_STAGES + j] * ode_k(s, j)[i];
             s->dense[(size_t)(3 + r) * n + i] = h * acc;
         }
     }
@@ -520,8 +544,7 @@ fill:
 }
 
 ode_status ode_solve_fixed(ode_method m, ode_rhs_fn f, void *ctx, size_t n, double t0,
-                           const double *y0, double h, long nsteps, double *y_end,
-                           ode_stats *stats)
+                           const double *y0, double h, long nsteps, double *y_end, ode_stats *stats)
 {
     double atol = 1.0;
     ode_options opt;
@@ -535,8 +558,10 @@ ode_status ode_solve_fixed(ode_method m, ode_rhs_fn f, void *ctx, size_t n, doub
     st = ODE_SUCCESS;
     for (long i = 0; i < nsteps && st == ODE_SUCCESS; i++) {
         if (i > 0) ode_fsal(s);
-        if (ode_rk_stages(s, s->t, s->y, h, s->y_new)) st = ODE_RHS_FAILED;
-        else ode_accept(s, t0 + h * (double)(i + 1), h);
+        if (ode_rk_stages(s, s->t, s->y, h, s->y_new))
+            st = ODE_RHS_FAILED;
+        else
+            ode_accept(s, t0 + h * (double)(i + 1), h);
     }
     memcpy(y_end, s->y, n * sizeof *y_end);
     if (stats) *stats = s->stats;

@@ -28,29 +28,29 @@ typedef int (*ode_rhs_fn)(double t, const double *y, double *dydt, void *ctx);
 typedef enum { ODE_DOPRI5 = 0, ODE_RKF45 = 1, ODE_DOP853 = 2 } ode_method;
 
 typedef enum {
-    ODE_SUCCESS = 0,      /* reached the end of the span */
-    ODE_STEP_LIMIT,       /* max_steps step attempts used up */
-    ODE_STEP_UNDERFLOW,   /* the step size fell below 10 ulp of t */
-    ODE_NONFINITE,        /* the state became NaN/Inf and shrinking did not help */
-    ODE_RHS_FAILED,       /* the callback returned non-zero */
-    ODE_BAD_INPUT,        /* invalid arguments (see ode_solve) */
+    ODE_SUCCESS = 0,    /* reached the end of the span */
+    ODE_STEP_LIMIT,     /* max_steps step attempts used up */
+    ODE_STEP_UNDERFLOW, /* the step size fell below 10 ulp of t */
+    ODE_NONFINITE,      /* the state became NaN/Inf and shrinking did not help */
+    ODE_RHS_FAILED,     /* the callback returned non-zero */
+    ODE_BAD_INPUT,      /* invalid arguments (see ode_solve) */
     ODE_NO_MEMORY
 } ode_status;
 
 typedef struct ode_options {
     ode_method method;
-    double rtol;         /* relative tolerance; values below 100 eps are raised to it */
-    const double *atol;  /* absolute tolerance: n_atol == 1 (scalar) or n values */
+    double rtol;        /* relative tolerance; values below 100 eps are raised to it */
+    const double *atol; /* absolute tolerance: n_atol == 1 (scalar) or n values */
     size_t n_atol;
-    double first_step;   /* initial step; 0 selects it automatically */
-    double max_step;     /* largest step; 0 means unbounded */
-    long max_steps;      /* most step attempts (accepted + rejected); 0 means 1e7 */
+    double first_step; /* initial step; 0 selects it automatically */
+    double max_step;   /* largest step; 0 means unbounded */
+    long max_steps;    /* most step attempts (accepted + rejected); 0 means 1e7 */
 } ode_options;
 
 typedef struct ode_stats {
-    long nfev;     /* right-hand side evaluations */
-    long naccept;  /* accepted steps */
-    long nreject;  /* rejected steps */
+    long nfev;    /* right-hand side evaluations */
+    long naccept; /* accepted steps */
+    long nreject; /* rejected steps */
 } ode_stats;
 
 /* solve_ivp's defaults: dopri5, rtol 1e-3, atol 1e-6 (the caller's
@@ -80,8 +80,8 @@ void ode_stepper_free(ode_stepper *s);
 ** A failure is final: later calls return the same status. */
 ode_status ode_stepper_step(ode_stepper *s);
 int ode_stepper_done(const ode_stepper *s);
-double ode_stepper_t(const ode_stepper *s);      /* end of the last step */
-double ode_stepper_t_old(const ode_stepper *s);  /* start of the last step */
+double ode_stepper_t(const ode_stepper *s);     /* end of the last step */
+double ode_stepper_t_old(const ode_stepper *s); /* start of the last step */
 /* The state at ode_stepper_t: owned by the stepper, valid until its next step. */
 const double *ode_stepper_y(const ode_stepper *s);
 const ode_stats *ode_stepper_stats(const ode_stepper *s);

@@ -10,8 +10,8 @@
 #include <stddef.h>
 
 const char *const pendulum_state_names[PENDULUM_DIM] = {"x", "theta", "v", "omega"};
-const char *const pendulum_param_names[10] = {"M", "m", "l", "k1", "k2", "g",
-                                              "c_x", "c_theta", "F0", "Omega"};
+const char *const pendulum_param_names[10] = {"M", "m",   "l",       "k1", "k2",
+                                              "g", "c_x", "c_theta", "F0", "Omega"};
 
 void pendulum_params_default(pendulum_params *p)
 {
@@ -29,8 +29,8 @@ void pendulum_params_default(pendulum_params *p)
 
 double *pendulum_param_ref(pendulum_params *p, int i)
 {
-    double *fields[10] = {&p->M, &p->m, &p->l, &p->k1, &p->k2, &p->g,
-                          &p->c_x, &p->c_theta, &p->F0, &p->Omega};
+    double *fields[10] = {&p->M, &p->m,   &p->l,       &p->k1, &p->k2,
+                          &p->g, &p->c_x, &p->c_theta, &p->F0, &p->Omega};
     return (i >= 0 && i < 10) ? fields[i] : NULL;
 }
 
@@ -91,8 +91,8 @@ void pendulum_jacobian(const pendulum_params *p, double t, const double *y, doub
     double dR2[4] = {0.0, -p->g * k.c, 0.0, -p->c_theta / (m * l)};
     double dD[4] = {0.0, 2.0 * m * k.s * k.c, 0.0, 0.0};
     double dc[4] = {0.0, -k.s, 0.0, 0.0};
-    double na = k.R1 - m * k.c * k.R2;                 /* numerator of x'' */
-    double nb = (p->M + m) * k.R2 - k.c * k.R1;        /* numerator of l theta'' */
+    double na = k.R1 - m * k.c * k.R2;          /* numerator of x'' */
+    double nb = (p->M + m) * k.R2 - k.c * k.R1; /* numerator of l theta'' */
     for (int j = 0; j < 4; j++) {
         double dna = dR1[j] - m * (dc[j] * k.R2 + k.c * dR2[j]);
         double dnb = (p->M + m) * dR2[j] - (dc[j] * k.R1 + k.c * dR1[j]);

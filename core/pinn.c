@@ -128,10 +128,10 @@ int pinn_config_preset(const char *name, pinn_config *cfg)
 
 const char *pinn_config_validate(const pinn_config *c, const char **why)
 {
-#define BAD(field, text)                                                                      \
-    do {                                                                                      \
-        if (why) *why = text;                                                                 \
-        return field;                                                                         \
+#define BAD(field, text)                                                                           \
+    do {                                                                                           \
+        if (why) *why = text;                                                                      \
+        return field;                                                                              \
     } while (0)
     static const char *const pos = "must be a finite number greater than 0";
     static const char *const nonneg = "must be a finite number greater than or equal to 0";
@@ -191,21 +191,21 @@ static int pinn_features(const pendulum_params *p, int h, double *freq)
 /* ================================================================ 2. evaluator */
 
 typedef struct pinn_eval {
-    pinn_batch b;          /* shallow copy; pointers borrowed */
-    double sc[D];          /* residual divisors */
-    double yhat0[D];       /* z-scored anchor */
+    pinn_batch b;    /* shallow copy; pointers borrowed */
+    double sc[D];    /* residual divisors */
+    double yhat0[D]; /* z-scored anchor */
     double tau0;
     int n_in;
-    size_t max_d, max_c;   /* data columns (incl. IC), colloc columns */
+    size_t max_d, max_c; /* data columns (incl. IC), colloc columns */
     mlp_work *work;
-    double *xd;            /* cached inputs of the data columns + IC column: n_in x (n_data + 1) */
-    double *x;             /* batch input: n_in x cols */
-    double *yh;            /* transformed output [yhat | dyhat]: 4 x cols */
-    double *gy;            /* dL/d yh (unweighted per term, see below) */
-    double *gd, *gp, *gi;  /* per-term output gradients: data, physics, IC (4 x cols each) */
-    double *gout;          /* weighted, chained through the hard-IC transform: 4 x cols */
+    double *xd;           /* cached inputs of the data columns + IC column: n_in x (n_data + 1) */
+    double *x;            /* batch input: n_in x cols */
+    double *yh;           /* transformed output [yhat | dyhat]: 4 x cols */
+    double *gy;           /* dL/d yh (unweighted per term, see below) */
+    double *gd, *gp, *gi; /* per-term output gradients: data, physics, IC (4 x cols each) */
+    double *gout;         /* weighted, chained through the hard-IC transform: 4 x cols */
     /* shape of the last forward */
-    size_t nd, nc;         /* data columns used (incl. IC), colloc */
+    size_t nd, nc; /* data columns used (incl. IC), colloc */
     int use_data, use_ic;
     pinn_losses L;
 } pinn_eval;
@@ -357,7 +357,8 @@ static void pinn_forward(pinn_eval *e, const mlp *net, const double *t_c, size_t
         double s = 0.0, w = 2.0 / (double)(D * nc);
         for (size_t k = 0; k < nc; k++) {
             double y[D], f[D], J[D * D], r[D];
-            for (int c = 0; c < D; c++) y[c] = b->mu_y[c] + b->s_y[c] * e->yh[(size_t)c * cols + nd + k];
+            for (int c = 0; c < D; c++)
+                y[c] = b->mu_y[c] + b->s_y[c] * e->yh[(size_t)c * cols + nd + k];
             pendulum_rhs(b->params, t_c[k], y, f);
             pendulum_jacobian(b->params, t_c[k], y, J);
             for (int c = 0; c < D; c++) {
@@ -383,7 +384,8 @@ static void pinn_backward(pinn_eval *e, const mlp *net, double lam_d, double lam
 {
     size_t nd = e->nd, nc = e->nc, cols = nd + 2 * nc;
     double *go = e->gout;
-    for (size_t i = 0; i < D * cols; i++) go[i] = lam_d * e->gd[i] + lam_p * e->gp[i] + lam_i * e->gi[i];
+    for (size_t i = 0; i < D * cols; i++)
+        go[i] = lam_d * e->gd[i] + lam_p * e->gp[i] + lam_i * e->gi[i];
     if (e->b.hard_ic) {
         /* g_N = g gy (+ g_dyhat on colloc), g_dN = g g_dyhat, with g = tau - tau0 */
         for (int c = 0; c < D; c++) {
@@ -423,10 +425,10 @@ int pinn_loss_eval(const mlp *net, const pinn_batch *b, pinn_losses *out, double
 
 /* One window's share of the reference data, its anchor and normalisation. */
 typedef struct pinn_win {
-    size_t k0, nd;                  /* first data index, samples (shares edges) */
+    size_t k0, nd; /* first data index, samples (shares edges) */
     double t_start, t_end, t0, y0[D];
     double mu_t, s_t, mu_y[D], s_y[D], sc[D];
-    double *t, *y;                  /* owned copies: nd times, 4 x nd states */
+    double *t, *y; /* owned copies: nd times, 4 x nd states */
 } pinn_win;
 
 static void pinn_win_free(pinn_win *w)
@@ -510,14 +512,14 @@ typedef struct pinn_trainer {
     int window, phase;
     long epoch;
     mlp_rng rng;
-    double lam_p;                   /* effective lambda_physics */
+    double lam_p; /* effective lambda_physics */
     mlp net;
     adamw opt;
-    lbfgs *lb;                      /* lbfgs phase only */
-    double *lb_x;                   /* its iterate */
-    double *lb_tc;                  /* its fixed collocation */
+    lbfgs *lb;     /* lbfgs phase only */
+    double *lb_x;  /* its iterate */
+    double *lb_tc; /* its fixed collocation */
     int lb_active;
-    double *done;                   /* finished windows' parameters, W x n_params */
+    double *done; /* finished windows' parameters, W x n_params */
     pinn_losses last;
     double last_lr;
     /* per-window scratch */
@@ -551,9 +553,9 @@ static double pinn_now(void)
 
 static long pinn_phase_epochs(const pinn_config *c, int phase)
 {
-    return phase == PINN_PRETRAIN ? c->pretrain_epochs
-         : phase == PINN_PHYSICS  ? c->physics_epochs
-                                  : c->lbfgs_iterations;
+    return phase == PINN_PRETRAIN  ? c->pretrain_epochs
+           : phase == PINN_PHYSICS ? c->physics_epochs
+                                   : c->lbfgs_iterations;
 }
 
 static void pinn_progress_fill(const pinn_trainer *t, pinn_progress *p)
@@ -606,11 +608,12 @@ static uint64_t pinn_config_hash(const pinn_config *c)
 {
     bytebuf b;
     bytebuf_init(&b);
-    int64_t ints[] = {c->hidden_layers, c->width, c->time_features, c->pretrain_epochs,
-                      c->physics_epochs, c->lbfgs_iterations, c->n_collocation, c->hard_ic,
-                      c->windows, c->residual_scaling, c->grad_balance, c->lbfgs_history};
-    double reals[] = {c->lr, c->physics_lr, c->lr_decay, c->weight_decay, c->beta1, c->beta2,
-                      c->adam_eps, c->lambda_data, c->lambda_physics, c->lambda_ic};
+    int64_t ints[] = {c->hidden_layers,    c->width,          c->time_features,
+                      c->pretrain_epochs,  c->physics_epochs, c->lbfgs_iterations,
+                      c->n_collocation,    c->hard_ic,        c->windows,
+                      c->residual_scaling, c->grad_balance,   c->lbfgs_history};
+    double reals[] = {c->lr,    c->physics_lr, c->lr_decay,    c->weight_decay,   c->beta1,
+                      c->beta2, c->adam_eps,   c->lambda_data, c->lambda_physics, c->lambda_ic};
     for (size_t i = 0; i < sizeof ints / sizeof *ints; i++) bytebuf_i64(&b, ints[i]);
     bytebuf_f64s(&b, reals, sizeof reals / sizeof *reals);
     bytebuf_u64(&b, c->seed);
@@ -621,7 +624,7 @@ static uint64_t pinn_config_hash(const pinn_config *c)
 
 /* ---- checkpoint: "PNDCKPT1" | u32 version | hashes | state | u32 CRC-32 */
 
-#define PINN_CKPT_MAGIC "PNDCKPT1"
+#define PINN_CKPT_MAGIC   "PNDCKPT1"
 #define PINN_CKPT_VERSION 1u
 
 static unsigned char *pinn_ckpt_encode(const pinn_trainer *t, size_t *len)
@@ -712,8 +715,8 @@ static pinn_status pinn_ckpt_decode(pinn_trainer *t, const unsigned char *p, siz
     ** from it skips the phase loop and stores the window (pinn_train). */
     if (window >= (uint32_t)t->cfg.windows || phase > PINN_N_PHASES || epoch < 0 ||
         (phase < PINN_N_PHASES && epoch > pinn_phase_epochs(&t->cfg, (int)phase))) {
-        pinn_err(t, "checkpoint position (window %u, phase %u, epoch %lld) is out of range",
-                 window, phase, (long long)epoch);
+        pinn_err(t, "checkpoint position (window %u, phase %u, epoch %lld) is out of range", window,
+                 phase, (long long)epoch);
         return PINN_EBADRESUME;
     }
     t->window = (int)window;
@@ -870,7 +873,8 @@ static pinn_status pinn_adam_epoch(pinn_trainer *t, long total)
     const pinn_config *c = &t->cfg;
     int physics = t->phase == PINN_PHYSICS;
     double base = physics ? c->physics_lr : c->lr;
-    double lr = c->lr_decay == 1.0 ? base : base * pow(c->lr_decay, (double)t->epoch / (double)total);
+    double lr =
+        c->lr_decay == 1.0 ? base : base * pow(c->lr_decay, (double)t->epoch / (double)total);
     double ld = physics ? c->lambda_data : 1.0, li = physics && pinn_use_ic(t) ? c->lambda_ic : 0.0;
     size_t nc = physics && c->lambda_physics > 0 ? (size_t)c->n_collocation : 0;
     if (nc) pinn_sample_colloc(t, t->tc);

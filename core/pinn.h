@@ -45,7 +45,7 @@
 #include "mlp.h"
 #include "pendulum.h"
 
-#define PINN_MAX_FREQ 16   /* time-feature frequencies (2 modes x harmonics) */
+#define PINN_MAX_FREQ    16 /* time-feature frequencies (2 modes x harmonics) */
 #define PINN_MAX_WINDOWS 64
 
 typedef enum { PINN_PRETRAIN = 0, PINN_PHYSICS = 1, PINN_LBFGS = 2, PINN_N_PHASES = 3 } pinn_phase;
@@ -55,11 +55,11 @@ const char *pinn_phase_name(pinn_phase p);
 
 typedef enum {
     PINN_OK = 0,
-    PINN_CANCELLED,   /* the cancel flag was set, or a hook returned non-zero */
-    PINN_EINVAL,      /* bad data or config (see the error message) */
+    PINN_CANCELLED, /* the cancel flag was set, or a hook returned non-zero */
+    PINN_EINVAL,    /* bad data or config (see the error message) */
     PINN_ENOMEM,
-    PINN_EDIVERGED,   /* the loss became NaN / Inf */
-    PINN_EBADRESUME   /* the resume buffer is corrupt or from another data/config */
+    PINN_EDIVERGED, /* the loss became NaN / Inf */
+    PINN_EBADRESUME /* the resume buffer is corrupt or from another data/config */
 } pinn_status;
 
 /* "ok", "cancelled", "invalid", "no_memory", "diverged", "bad_resume". */
@@ -69,37 +69,37 @@ const char *pinn_status_name(pinn_status s);
 ** spec (network.* and training.* in issue 3). */
 typedef struct pinn_config {
     /* network.* */
-    int hidden_layers;        /* >= 1, hidden layers + 1 <= MLP_MAX_LAYERS */
-    int width;                /* units per hidden layer, >= 1 */
-    int time_features;        /* harmonics per normal mode: inputs tau plus sin/cos(k w_m t),
-                                 k = 1..time_features, m = both modes; 0 = tau only */
+    int hidden_layers; /* >= 1, hidden layers + 1 <= MLP_MAX_LAYERS */
+    int width;         /* units per hidden layer, >= 1 */
+    int time_features; /* harmonics per normal mode: inputs tau plus sin/cos(k w_m t),
+                          k = 1..time_features, m = both modes; 0 = tau only */
     /* training.* */
-    long pretrain_epochs;     /* AdamW epochs on L_data, >= 0 */
-    long physics_epochs;      /* AdamW epochs on the total, >= 0 */
-    long lbfgs_iterations;    /* L-BFGS iterations on the total, >= 0 */
-    double lr;                /* AdamW learning rate of the pretrain phase, > 0 */
-    double physics_lr;        /* AdamW learning rate of the physics phase, > 0 */
-    double lr_decay;          /* lr at the end of each AdamW phase / lr at its start,
-                                 exponential in between; 1 = constant, (0, 1] */
-    double weight_decay;      /* AdamW decoupled weight decay, >= 0 */
-    double beta1, beta2;      /* AdamW moments, [0, 1) */
-    double adam_eps;          /* AdamW epsilon, > 0 */
-    double lambda_data;       /* >= 0 */
-    double lambda_physics;    /* >= 0 */
-    double lambda_ic;         /* >= 0 (ignored with hard_ic) */
-    int n_collocation;        /* collocation points per window, >= 1 */
-    int hard_ic;              /* 0/1: output transform that satisfies the IC exactly */
-    int windows;              /* time windows, 1..PINN_MAX_WINDOWS */
-    int residual_scaling;     /* 0/1: physics residual scaled per component by the RMS
-                                 of f over the reference data instead of s_y */
-    int grad_balance;         /* 0/1: in the physics phase, rescale lambda_physics so that
-                                 its gradient norm matches the data term's (moving average) */
-    int lbfgs_history;        /* L-BFGS memory m, 1..1000 */
-    uint64_t seed;            /* initialisation and collocation sampling */
-    int threads;              /* informational: the caller sets the BLAS thread count */
-    long progress_every;      /* progress hook every K epochs/iterations (0: phase ends only) */
-    long checkpoint_every;    /* checkpoint hook every K epochs/iterations (0: never,
-                                 except on cancellation) */
+    long pretrain_epochs;  /* AdamW epochs on L_data, >= 0 */
+    long physics_epochs;   /* AdamW epochs on the total, >= 0 */
+    long lbfgs_iterations; /* L-BFGS iterations on the total, >= 0 */
+    double lr;             /* AdamW learning rate of the pretrain phase, > 0 */
+    double physics_lr;     /* AdamW learning rate of the physics phase, > 0 */
+    double lr_decay;       /* lr at the end of each AdamW phase / lr at its start,
+                              exponential in between; 1 = constant, (0, 1] */
+    double weight_decay;   /* AdamW decoupled weight decay, >= 0 */
+    double beta1, beta2;   /* AdamW moments, [0, 1) */
+    double adam_eps;       /* AdamW epsilon, > 0 */
+    double lambda_data;    /* >= 0 */
+    double lambda_physics; /* >= 0 */
+    double lambda_ic;      /* >= 0 (ignored with hard_ic) */
+    int n_collocation;     /* collocation points per window, >= 1 */
+    int hard_ic;           /* 0/1: output transform that satisfies the IC exactly */
+    int windows;           /* time windows, 1..PINN_MAX_WINDOWS */
+    int residual_scaling;  /* 0/1: physics residual scaled per component by the RMS
+                              of f over the reference data instead of s_y */
+    int grad_balance;      /* 0/1: in the physics phase, rescale lambda_physics so that
+                              its gradient norm matches the data term's (moving average) */
+    int lbfgs_history;     /* L-BFGS memory m, 1..1000 */
+    uint64_t seed;         /* initialisation and collocation sampling */
+    int threads;           /* informational: the caller sets the BLAS thread count */
+    long progress_every;   /* progress hook every K epochs/iterations (0: phase ends only) */
+    long checkpoint_every; /* checkpoint hook every K epochs/iterations (0: never,
+                              except on cancellation) */
 } pinn_config;
 
 /* Names of the presets: "paper", "accurate"; NULL-terminated. */
@@ -118,32 +118,32 @@ const char *pinn_config_validate(const pinn_config *cfg, const char **why);
 /* The reference trajectory to train on (sim_result's layout). Borrowed:
 ** pinn_train copies what it keeps. */
 typedef struct pinn_data {
-    pendulum_params params;    /* the physics of the residual */
-    double t0, t1;             /* span: collocation in [t0, t1], IC at t0 */
-    double y0[PENDULUM_DIM];   /* initial state at t0 */
-    size_t n;                  /* samples, >= 2 */
-    const double *t;           /* n increasing times in [t0, t1] */
-    const double *y;           /* 4 columns of n: y[c * n + k] */
+    pendulum_params params;  /* the physics of the residual */
+    double t0, t1;           /* span: collocation in [t0, t1], IC at t0 */
+    double y0[PENDULUM_DIM]; /* initial state at t0 */
+    size_t n;                /* samples, >= 2 */
+    const double *t;         /* n increasing times in [t0, t1] */
+    const double *y;         /* 4 columns of n: y[c * n + k] */
 } pinn_data;
 
 /* One time window of a model: a network and its normalisation. */
 typedef struct pinn_window {
-    double t_start, t_end;            /* the window's span */
-    double t0, y0[PENDULUM_DIM];      /* anchor: the IC (hard or soft) of this window */
-    double mu_t, s_t;                 /* time normalisation */
+    double t_start, t_end;                        /* the window's span */
+    double t0, y0[PENDULUM_DIM];                  /* anchor: the IC (hard or soft) of this window */
+    double mu_t, s_t;                             /* time normalisation */
     double mu_y[PENDULUM_DIM], s_y[PENDULUM_DIM]; /* state normalisation */
-    mlp net;                          /* n_in = 1 + 2 n_freq inputs, 4 outputs */
+    mlp net;                                      /* n_in = 1 + 2 n_freq inputs, 4 outputs */
 } pinn_window;
 
 /* A trained model: a list of windows sharing architecture and features. */
 typedef struct pinn_model {
-    pendulum_params params;           /* the physics it was trained on */
+    pendulum_params params; /* the physics it was trained on */
     int hidden_layers, width;
     int hard_ic;
-    int n_freq;                       /* time-feature frequencies */
-    double freq[PINN_MAX_FREQ];       /* rad/s; inputs sin/cos(freq[j] (t - window t0)) */
+    int n_freq;                 /* time-feature frequencies */
+    double freq[PINN_MAX_FREQ]; /* rad/s; inputs sin/cos(freq[j] (t - window t0)) */
     int n_windows;
-    pinn_window *windows;             /* owned, n_windows, increasing t_start */
+    pinn_window *windows; /* owned, n_windows, increasing t_start */
 } pinn_model;
 
 /* Free a model from pinn_train or model_load (NULL is fine). */
@@ -164,7 +164,7 @@ typedef struct pinn_metrics {
     double mae[PENDULUM_DIM];
     double rmse[PENDULUM_DIM];
     double max_abs[PENDULUM_DIM];
-    double rel_l2[PENDULUM_DIM];      /* ||y - y_ref||_2 / ||y_ref||_2 (0/0 counts as 0) */
+    double rel_l2[PENDULUM_DIM]; /* ||y - y_ref||_2 / ||y_ref||_2 (0/0 counts as 0) */
 } pinn_metrics;
 
 /* Metrics of y against y_ref (both 4 columns of n). */
@@ -178,39 +178,39 @@ int pinn_evaluate(const pinn_model *m, const double *t, const double *y_ref, siz
 /* What the progress and checkpoint hooks see. */
 typedef struct pinn_progress {
     pinn_phase phase;
-    int window, n_windows;            /* current window (0-based) and count */
-    long epoch;                       /* epochs / iterations done in this phase and window
-                                         (epochs_total once L-BFGS has stopped early) */
-    long epochs_total;                /* planned for this phase */
-    double loss;                      /* weighted total of the last evaluation */
+    int window, n_windows; /* current window (0-based) and count */
+    long epoch;            /* epochs / iterations done in this phase and window
+                              (epochs_total once L-BFGS has stopped early) */
+    long epochs_total;     /* planned for this phase */
+    double loss;           /* weighted total of the last evaluation */
     double loss_data, loss_physics, loss_ic;
-    double lambda_physics;            /* effective (changes with grad_balance) */
-    double lr;                        /* current AdamW lr (the last step length for lbfgs) */
+    double lambda_physics; /* effective (changes with grad_balance) */
+    double lr;             /* current AdamW lr (the last step length for lbfgs) */
 } pinn_progress;
 
 /* Return 0 to continue; non-zero stops training with PINN_CANCELLED. */
 typedef int (*pinn_progress_fn)(const pinn_progress *p, void *ctx);
 /* A complete training state (resumable with pinn_train). The buffer is
 ** borrowed for the duration of the call. Return 0, or non-zero to stop. */
-typedef int (*pinn_checkpoint_fn)(const unsigned char *state, size_t len,
-                                  const pinn_progress *p, void *ctx);
+typedef int (*pinn_checkpoint_fn)(const unsigned char *state, size_t len, const pinn_progress *p,
+                                  void *ctx);
 
 typedef struct pinn_hooks {
-    pinn_progress_fn progress;        /* may be NULL */
+    pinn_progress_fn progress; /* may be NULL */
     void *progress_ctx;
-    pinn_checkpoint_fn checkpoint;    /* may be NULL */
+    pinn_checkpoint_fn checkpoint; /* may be NULL */
     void *checkpoint_ctx;
-    const atomic_int *cancel;         /* may be NULL; non-zero stops at the next epoch,
-                                         after one last checkpoint hook call */
+    const atomic_int *cancel; /* may be NULL; non-zero stops at the next epoch,
+                                 after one last checkpoint hook call */
 } pinn_hooks;
 
 /* Per-phase figures of one pinn_train call (summed over windows; after a
 ** resume only the work done in this call). */
 typedef struct pinn_report {
-    long epochs[PINN_N_PHASES];       /* epochs (lbfgs: iterations) run */
-    double seconds[PINN_N_PHASES];    /* wall time (CLOCK_MONOTONIC) */
-    long evaluations[PINN_N_PHASES];  /* loss+gradient evaluations */
-    pinn_progress last;               /* the state when training ended */
+    long epochs[PINN_N_PHASES];      /* epochs (lbfgs: iterations) run */
+    double seconds[PINN_N_PHASES];   /* wall time (CLOCK_MONOTONIC) */
+    long evaluations[PINN_N_PHASES]; /* loss+gradient evaluations */
+    pinn_progress last;              /* the state when training ended */
 } pinn_report;
 
 /* Train. hooks may be NULL. resume (resume_len bytes, may be NULL) is a
@@ -239,16 +239,16 @@ typedef struct pinn_batch {
     const pendulum_params *params;
     double mu_t, s_t;
     double mu_y[PENDULUM_DIM], s_y[PENDULUM_DIM];
-    double r_scale[PENDULUM_DIM];  /* physics residual divisors; 0 entries mean s_y */
-    double t0, y0[PENDULUM_DIM];   /* IC (and hard-IC anchor) */
+    double r_scale[PENDULUM_DIM]; /* physics residual divisors; 0 entries mean s_y */
+    double t0, y0[PENDULUM_DIM];  /* IC (and hard-IC anchor) */
     int hard_ic;
-    int n_freq;                    /* time features: net inputs are 1 + 2 n_freq */
-    const double *freq;            /* n_freq angular frequencies (rad/s) */
+    int n_freq;         /* time features: net inputs are 1 + 2 n_freq */
+    const double *freq; /* n_freq angular frequencies (rad/s) */
     size_t n_data;
-    const double *t_data;          /* n_data times */
-    const double *y_data;          /* 4 columns of n_data, physical units */
+    const double *t_data; /* n_data times */
+    const double *y_data; /* 4 columns of n_data, physical units */
     size_t n_colloc;
-    const double *t_colloc;        /* n_colloc times */
+    const double *t_colloc;                        /* n_colloc times */
     double lambda_data, lambda_physics, lambda_ic; /* lambda_ic ignored with hard_ic */
 } pinn_batch;
 

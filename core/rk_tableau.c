@@ -62,6 +62,9 @@ RK_INLINE int rk_step_template(rk_step_io *io, double t, const double *y, double
     return 0;
 }
 
+/* The tables below keep their published row layout. */
+/* clang-format off */
+
 /* ---- Dormand-Prince 5(4) ---------------------------------------------- */
 
 static const double dopri5_c[] = {0.0, 1.0 / 5, 3.0 / 10, 4.0 / 5, 8.0 / 9, 1.0, 1.0};
@@ -248,3 +251,5 @@ const rk_tableau rk_dop853 = {
     .c = dop853_c, .a = &dop853_a[0][0], .b = &dop853_a[12][0], .e = dop853_e5, .e3 = dop853_e3,
     .dense = RK_DENSE_DOP853, .extra = 3, .d = &dop853_d[0][0],
 };
+
+/* clang-format on */

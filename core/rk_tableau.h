@@ -26,11 +26,11 @@ typedef enum { RK_DENSE_HERMITE3, RK_DENSE_POLY, RK_DENSE_DOP853 } rk_dense_kind
 /* What one trial step reads and writes (see rk_step_fn). */
 typedef struct rk_step_io {
     int (*f)(double t, const double *y, double *dydt, void *ctx); /* the system */
-    void *ctx;             /* passed to f */
-    size_t n;              /* components */
-    long nfev;             /* incremented once per evaluation of f */
+    void *ctx;                                                    /* passed to f */
+    size_t n;                                                     /* components */
+    long nfev;                /* incremented once per evaluation of f */
     double *k[RK_MAX_STAGES]; /* stage rows of n; k[0] = f(t, y) on entry */
-    double *y_tmp;         /* n scratch values */
+    double *y_tmp;            /* n scratch values */
 } rk_step_io;
 
 /* One trial step of size h from (t, y): computes k_1..k_{s-1}, y_new =
@@ -41,21 +41,21 @@ typedef int (*rk_step_fn)(rk_step_io *io, double t, const double *y, double h, d
                           double *err, double *err3);
 
 typedef struct rk_tableau {
-    rk_step_fn step;       /* the stages with these coefficients compiled in */
+    rk_step_fn step; /* the stages with these coefficients compiled in */
     const char *name;
-    int stages;            /* s: stages per step, k_0..k_{s-1}; k_s = f(t+h, y_new) */
-    int order;             /* order of the propagated solution */
-    int error_order;       /* order of the embedded error estimator */
-    const double *c;       /* s+1+extra nodes (c[s] = 1) */
-    const double *a;       /* rows of RK_MAX_STAGES coefficients, one per stage */
-    const double *b;       /* s weights */
-    const double *e;       /* s+1 error weights (5th-order estimate for dop853) */
-    const double *e3;      /* dop853 only: s+1 3rd-order error weights, else NULL */
+    int stages;       /* s: stages per step, k_0..k_{s-1}; k_s = f(t+h, y_new) */
+    int order;        /* order of the propagated solution */
+    int error_order;  /* order of the embedded error estimator */
+    const double *c;  /* s+1+extra nodes (c[s] = 1) */
+    const double *a;  /* rows of RK_MAX_STAGES coefficients, one per stage */
+    const double *b;  /* s weights */
+    const double *e;  /* s+1 error weights (5th-order estimate for dop853) */
+    const double *e3; /* dop853 only: s+1 3rd-order error weights, else NULL */
     rk_dense_kind dense;
-    int dense_degree;      /* RK_DENSE_POLY: degree of the interpolant in theta */
-    const double *p;       /* RK_DENSE_POLY: (s+1) x dense_degree coefficients */
-    int extra;             /* RK_DENSE_DOP853: extra stages for dense output (3) */
-    const double *d;       /* RK_DENSE_DOP853: 4 rows of RK_MAX_STAGES */
+    int dense_degree; /* RK_DENSE_POLY: degree of the interpolant in theta */
+    const double *p;  /* RK_DENSE_POLY: (s+1) x dense_degree coefficients */
+    int extra;        /* RK_DENSE_DOP853: extra stages for dense output (3) */
+    const double *d;  /* RK_DENSE_DOP853: 4 rows of RK_MAX_STAGES */
 } rk_tableau;
 
 extern const rk_tableau rk_dopri5; /* Dormand-Prince 5(4), FSAL, 4th-order dense output */

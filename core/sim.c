@@ -87,8 +87,8 @@ int sim_run(const sim_spec *s, sim_result *r)
     opt.max_step = s->max_step;
     opt.max_steps = s->max_steps;
     pendulum_params p = s->params;
-    r->status = ode_solve(sim_rhs, &p, PENDULUM_DIM, s->t0, s->y0, s->t1, r->t, n, r->y, &opt,
-                          &r->stats);
+    r->status =
+        ode_solve(sim_rhs, &p, PENDULUM_DIM, s->t0, s->y0, s->t1, r->t, n, r->y, &opt, &r->stats);
     sim_energy(s, r);
     return 0;
 }

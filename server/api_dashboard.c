@@ -20,11 +20,11 @@
 #define API_DASHBOARD_PREFIX "client/dashboard/"
 
 /* The page loads only its own files; uPlot sets element styles. */
-#define API_DASHBOARD_CSP                                                                   \
-    "default-src 'none'; script-src 'self'; style-src 'self' 'unsafe-inline'; "            \
-    "img-src 'self' data:; connect-src 'self'; font-src 'self'; base-uri 'none'; "         \
+#define API_DASHBOARD_CSP                                                                          \
+    "default-src 'none'; script-src 'self'; style-src 'self' 'unsafe-inline'; "                    \
+    "img-src 'self' data:; connect-src 'self'; font-src 'self'; base-uri 'none'; "                 \
     "form-action 'none'; frame-ancestors 'none'"
-_Static_assert(sizeof API_DASHBOARD_CSP <= sizeof ((http_response *)0)->header_value[0],
+_Static_assert(sizeof API_DASHBOARD_CSP <= sizeof((http_response *)0)->header_value[0],
                "the CSP must fit a response header");
 
 const char *api_dashboard_content_type(const char *name)
@@ -32,10 +32,14 @@ const char *api_dashboard_content_type(const char *name)
     static const struct {
         const char *ext, *type;
     } types[] = {
-        {".html", "text/html; charset=utf-8"}, {".js", "text/javascript; charset=utf-8"},
-        {".css", "text/css; charset=utf-8"},   {".json", "application/json"},
-        {".svg", "image/svg+xml"},             {".png", "image/png"},
-        {".ico", "image/x-icon"},              {".map", "application/json"},
+        {".html", "text/html; charset=utf-8"},
+        {".js", "text/javascript; charset=utf-8"},
+        {".css", "text/css; charset=utf-8"},
+        {".json", "application/json"},
+        {".svg", "image/svg+xml"},
+        {".png", "image/png"},
+        {".ico", "image/x-icon"},
+        {".map", "application/json"},
     };
     const char *dot = strrchr(name, '.');
     for (size_t i = 0; dot && i < sizeof types / sizeof types[0]; i++)
@@ -74,7 +78,8 @@ static void api_dashboard_send(http_request *req, http_response *res, const char
     http_set_header(res, "ETag", etag);
     http_set_header(res, "Cache-Control", "no-cache");
     http_set_header(res, "X-Content-Type-Options", "nosniff");
-    if (!fresh && strstr(name, ".html")) http_set_header(res, "Content-Security-Policy", API_DASHBOARD_CSP);
+    if (!fresh && strstr(name, ".html"))
+        http_set_header(res, "Content-Security-Policy", API_DASHBOARD_CSP);
 }
 
 void api_dashboard_index(http_request *req, http_response *res)

@@ -466,8 +466,10 @@ void api_models_predict(http_request *req, http_response *res)
         size_t nonfinite = 0, len = 0;
         char *text = render_prediction_text(id, p.t, y, p.n, &len, &nonfinite);
         metrics_add_nonfinite(app->metrics, (long)nonfinite);
-        if (text) http_reply_body(res, 200, "application/json", text, len);
-        else http_problem(res, 500, "out of memory writing the prediction", NULL);
+        if (text)
+            http_reply_body(res, 200, "application/json", text, len);
+        else
+            http_problem(res, 500, "out of memory writing the prediction", NULL);
     }
     free(y);
     spec_predict_free(&p);

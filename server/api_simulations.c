@@ -312,9 +312,9 @@ void api_simulations_list(http_request *req, http_response *res)
 static void api_simulations_forget_models(serve_app *app, store *s, const char *sim_id)
 {
     int cap = 64, n = 0;
-    char (*ids)[STORE_ID_MAX] = NULL;
+    char(*ids)[STORE_ID_MAX] = NULL;
     for (;;) {
-        char (*grown)[STORE_ID_MAX] = realloc(ids, (size_t)cap * sizeof *ids);
+        char(*grown)[STORE_ID_MAX] = realloc(ids, (size_t)cap * sizeof *ids);
         if (!grown || store_sim_models(s, sim_id, grown, cap, &n) != STORE_OK) {
             ids = grown ? grown : ids;
             n = 0;

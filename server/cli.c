@@ -198,7 +198,8 @@ int cli_simulate(int argc, char **argv)
     int rc = cli_write_result(&spec, &res, a.csv);
     if (rc || fflush(stdout)) fprintf(stderr, "pendulumd simulate: error writing the result\n");
     if (res.status != ODE_SUCCESS)
-        fprintf(stderr, "pendulumd simulate: solver stopped early: %s\n", ode_status_name(res.status));
+        fprintf(stderr, "pendulumd simulate: solver stopped early: %s\n",
+                ode_status_name(res.status));
     int status = (rc || res.status != ODE_SUCCESS) ? 1 : 0;
     sim_result_free(&res);
     sim_spec_free(&spec);
@@ -409,8 +410,7 @@ static json_t *cli_train_report(const spec_training *spec, const cli_train_args 
 }
 
 /* Train, evaluate and save; returns the exit status. */
-static int cli_train_run(const cli_train_args *a, const spec_training *spec,
-                         const atomic_int *stop)
+static int cli_train_run(const cli_train_args *a, const spec_training *spec, const atomic_int *stop)
 {
     sim_result ref, fine;
     unsigned char *resume = NULL, *blob = NULL;
@@ -420,25 +420,27 @@ static int cli_train_run(const cli_train_args *a, const spec_training *spec,
     pinn_report rep;
     pinn_metrics met;
     int status = 1;
-    if (a->resume_path && cli_slurp("train", a->resume_path, (char **)&resume, &resume_len)) return 2;
+    if (a->resume_path && cli_slurp("train", a->resume_path, (char **)&resume, &resume_len))
+        return 2;
     if (cli_train_reference(&spec->simulation, &ref, &fine)) {
         free(resume);
         return 1;
     }
     const sim_spec *s = &spec->simulation;
     pinn_data data = {s->params, s->t0, s->t1, {s->y0[0], s->y0[1], s->y0[2], s->y0[3]},
-                      ref.n, ref.t, ref.y};
-    cli_train_watch watch = {0.0, 0.0, cli_now(), cli_now(), 0, -1, -1, resume != NULL,
-                             a->checkpoint_path, stop};
+                      ref.n,     ref.t, ref.y};
+    cli_train_watch watch = {0.0, 0.0, cli_now(),      cli_now(),          0,
+                             -1,  -1,  resume != NULL, a->checkpoint_path, stop};
     pinn_config cfg = spec->config;
     /* The hook decides by time; the trainer offers a state every 100 epochs. */
     if (a->checkpoint_path && cfg.checkpoint_every == 0) cfg.checkpoint_every = 100;
     pinn_hooks hooks = {cli_train_progress, &watch, cli_train_checkpoint, &watch, stop};
-    pinn_status st = pinn_train(&data, &cfg, &hooks, resume, resume_len, &model, &rep,
-                                why, sizeof why);
+    pinn_status st =
+        pinn_train(&data, &cfg, &hooks, resume, resume_len, &model, &rep, why, sizeof why);
     if (st != PINN_OK) {
         fprintf(stderr, "pendulumd train: training %s: %s\n",
-                st == PINN_CANCELLED ? "interrupted" : "failed", why[0] ? why : pinn_status_name(st));
+                st == PINN_CANCELLED ? "interrupted" : "failed",
+                why[0] ? why : pinn_status_name(st));
     } else if (pinn_evaluate(model, fine.t, fine.y, fine.n, &met) ||
                model_save(model, &blob, &blob_len) != MODEL_OK) {
         fprintf(stderr, "pendulumd train: out of memory\n");
@@ -528,9 +530,11 @@ int cli_predict(int argc, char **argv)
             return 0;
         } else if (!strcmp(arg, "--model") && val) {
             model_path = argv[++i];
-        } else if (!strcmp(arg, "--format") && val && (!strcmp(val, "json") || !strcmp(val, "csv"))) {
+        } else if (!strcmp(arg, "--format") && val &&
+                   (!strcmp(val, "json") || !strcmp(val, "csv"))) {
             csv = !strcmp(argv[++i], "csv");
-        } else if (!strcmp(arg, "--max-points") && val && !cli_parse_count(val, 1, 100000000L, &n)) {
+        } else if (!strcmp(arg, "--max-points") && val &&
+                   !cli_parse_count(val, 1, 100000000L, &n)) {
             lim.max_points = (size_t)n;
             i++;
         } else {
@@ -549,8 +553,10 @@ int cli_predict(int argc, char **argv)
     spec_status st = root ? spec_parse_predict(root, &lim, &req, &err) : SPEC_MALFORMED;
     json_decref(root);
     int status = 2;
-    if (st == SPEC_OK) status = cli_predict_output(m, &req, csv) ? 1 : 0;
-    else if (root) cli_report_errors("predict", &err);
+    if (st == SPEC_OK)
+        status = cli_predict_output(m, &req, csv) ? 1 : 0;
+    else if (root)
+        cli_report_errors("predict", &err);
     if (st == SPEC_OK || root) spec_predict_free(&req);
     pinn_model_free(m);
     return status;

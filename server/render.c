@@ -38,11 +38,13 @@ json_t *render_sim_spec(const sim_spec *s)
     for (int i = 0; i < PENDULUM_DIM; i++)
         json_object_set_new(y0, pendulum_state_names[i], json_real(s->y0[i]));
     json_t *spec = json_pack("{s:o, s:o, s:[f,f], s:s, s:f, s:o}", "params", params, "y0", y0,
-                             "t_span", s->t0, s->t1, "method", ode_method_name(s->method),
-                             "rtol", s->rtol, "atol", render_array(s->atol, PENDULUM_DIM, NULL));
+                             "t_span", s->t0, s->t1, "method", ode_method_name(s->method), "rtol",
+                             s->rtol, "atol", render_array(s->atol, PENDULUM_DIM, NULL));
     if (!spec) return NULL;
-    if (s->t_eval) json_object_set_new(spec, "t_eval", render_array(s->t_eval, s->n_points, NULL));
-    else json_object_set_new(spec, "n_points", json_integer((json_int_t)s->n_points));
+    if (s->t_eval)
+        json_object_set_new(spec, "t_eval", render_array(s->t_eval, s->n_points, NULL));
+    else
+        json_object_set_new(spec, "n_points", json_integer((json_int_t)s->n_points));
     if (s->first_step > 0) json_object_set_new(spec, "first_step", json_real(s->first_step));
     if (s->max_step > 0) json_object_set_new(spec, "max_step", json_real(s->max_step));
     if (s->max_steps > 0) json_object_set_new(spec, "max_steps", json_integer(s->max_steps));
@@ -78,9 +80,10 @@ json_t *render_sim_result(const sim_spec *s, const sim_result *r, int with_array
         json_object_set_new(energy, "values", render_array(r->energy, r->n, &nonfinite));
     }
     json_object_set_new(doc, "energy", energy);
-    json_object_set_new(doc, "stats", json_pack("{s:I, s:I, s:I}", "nfev", (json_int_t)r->stats.nfev,
-                                                 "naccept", (json_int_t)r->stats.naccept,
-                                                 "nreject", (json_int_t)r->stats.nreject));
+    json_object_set_new(doc, "stats",
+                        json_pack("{s:I, s:I, s:I}", "nfev", (json_int_t)r->stats.nfev, "naccept",
+                                  (json_int_t)r->stats.naccept, "nreject",
+                                  (json_int_t)r->stats.nreject));
     json_object_set_new(doc, "spec", render_sim_spec(s));
     json_object_set_new(doc, "nonfinite", json_integer((json_int_t)nonfinite));
     return doc;
@@ -99,7 +102,8 @@ int render_trajectory_csv(const double *t, const double *y, const double *energy
     for (size_t k = 0; k < n; k++) {
         int bad = render_csv_cell(out, t[k], ",");
         for (int c = 0; c < PENDULUM_DIM; c++)
-            bad |= render_csv_cell(out, y[(size_t)c * n + k], c + 1 < PENDULUM_DIM || energy ? "," : "\n");
+            bad |= render_csv_cell(out, y[(size_t)c * n + k],
+                                   c + 1 < PENDULUM_DIM || energy ? "," : "\n");
         if (energy) bad |= render_csv_cell(out, energy[k], "\n");
         if (bad) return -1;
     }
@@ -132,7 +136,8 @@ json_t *render_pinn_timing(const pinn_report *r)
     for (int p = 0; doc && p < PINN_N_PHASES; p++) {
         double sec = r->seconds[p];
         json_t *ph = json_object();
-        json_object_set_new(ph, p == PINN_LBFGS ? "iterations" : "epochs", json_integer(r->epochs[p]));
+        json_object_set_new(ph, p == PINN_LBFGS ? "iterations" : "epochs",
+                            json_integer(r->epochs[p]));
         json_object_set_new(ph, "seconds", json_real(sec));
         json_object_set_new(ph, p == PINN_LBFGS ? "iterations_per_s" : "epochs_per_s",
                             render_real(sec > 0 ? (double)r->epochs[p] / sec : 0.0, NULL));
@@ -170,13 +175,12 @@ json_t *render_model_normalisation(const pinn_model *m)
     json_t *list = json_array();
     for (int w = 0; list && w < m->n_windows; w++) {
         const pinn_window *win = &m->windows[w];
-        json_array_append_new(list, json_pack("{s:o, s:o, s:o, s:o, s:o, s:o}", "t_start",
-                                              render_real(win->t_start, NULL), "t_end",
-                                              render_real(win->t_end, NULL), "mu_t",
-                                              render_real(win->mu_t, NULL), "s_t",
-                                              render_real(win->s_t, NULL), "mu_y",
-                                              render_components(win->mu_y, NULL), "s_y",
-                                              render_components(win->s_y, NULL)));
+        json_array_append_new(
+            list, json_pack("{s:o, s:o, s:o, s:o, s:o, s:o}", "t_start",
+                            render_real(win->t_start, NULL), "t_end", render_real(win->t_end, NULL),
+                            "mu_t", render_real(win->mu_t, NULL), "s_t",
+                            render_real(win->s_t, NULL), "mu_y", render_components(win->mu_y, NULL),
+                            "s_y", render_components(win->s_y, NULL)));
     }
     return list;
 }
@@ -246,7 +250,8 @@ char *render_prediction_text(const char *model_id, const double *t, const double
     render_buf b = {0};
     char head[256];
     *nonfinite = 0;
-    int hl = snprintf(head, sizeof head, "{\"model_id\":\"%s\",\"n_points\":%zu,\"t\":", model_id, n);
+    int hl =
+        snprintf(head, sizeof head, "{\"model_id\":\"%s\",\"n_points\":%zu,\"t\":", model_id, n);
     render_put(&b, head, (size_t)hl);
     render_put_array(&b, t, n, nonfinite);
     render_put(&b, ",\"y\":{", 6);

@@ -68,7 +68,6 @@ char *render_prediction_text(const char *model_id, const double *t, const double
 
 /* ---- daemon requests ---- */
 
-
 /* {"x": v[0], "theta": v[1], "v": v[2], "omega": v[3]} (nulls counted). */
 json_t *render_components(const double *v, size_t *nonfinite);
 

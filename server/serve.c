@@ -226,11 +226,21 @@ static int serve_set(serve_config *c, const char *name, const char *val)
     return ok ? 0 : -1;
 }
 
-static const char *const serve_env_names[] = {
-    "listen",       "db",         "workers",          "blas-threads",
-    "max-body",     "max-points", "api-token-file",   "log-level",
-    "conn-timeout", "max-conns",  "max-conns-per-ip", "checkpoint-interval",
-    "db-pool",      "max-steps",  NULL};
+static const char *const serve_env_names[] = {"listen",
+                                              "db",
+                                              "workers",
+                                              "blas-threads",
+                                              "max-body",
+                                              "max-points",
+                                              "api-token-file",
+                                              "log-level",
+                                              "conn-timeout",
+                                              "max-conns",
+                                              "max-conns-per-ip",
+                                              "checkpoint-interval",
+                                              "db-pool",
+                                              "max-steps",
+                                              NULL};
 
 /* PENDULUMD_<NAME with - as _, upper case> for each setting that has one. */
 static int serve_from_env(serve_config *c)

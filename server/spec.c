@@ -63,8 +63,10 @@ static char *spec_quote_nonfinite(const char *buf, size_t len, size_t *out_len)
         char ch = buf[i];
         if (in_string) {
             out[o++] = ch;
-            if (ch == '\\' && i + 1 < len) out[o++] = buf[++i];
-            else if (ch == '"') in_string = 0;
+            if (ch == '\\' && i + 1 < len)
+                out[o++] = buf[++i];
+            else if (ch == '"')
+                in_string = 0;
             continue;
         }
         if (ch == '"') in_string = 1;
@@ -100,8 +102,8 @@ json_t *spec_load(const char *buf, size_t len, spec_errors *err)
     json_t *root = json_loadb(quoted, qlen, JSON_REJECT_DUPLICATES, &jerr);
     free(quoted);
     if (!root)
-        spec_errors_add(err, "", "malformed JSON at line %d, column %d: %s", jerr.line,
-                        jerr.column, jerr.text);
+        spec_errors_add(err, "", "malformed JSON at line %d, column %d: %s", jerr.line, jerr.column,
+                        jerr.text);
     return root;
 }
 
@@ -178,12 +180,15 @@ static int spec_number_array(const json_t *v, const char *field, size_t want, si
     char item[SPEC_FIELD_MAX];
     size_t n = json_array_size(v);
     if (!json_is_array(v) || (want && n != want)) {
-        if (want) spec_errors_add(err, field, "%s must be an array of %zu numbers", field, want);
-        else spec_errors_add(err, field, "%s must be an array of numbers", field);
+        if (want)
+            spec_errors_add(err, field, "%s must be an array of %zu numbers", field, want);
+        else
+            spec_errors_add(err, field, "%s must be an array of numbers", field);
         return -1;
     }
     if (n == 0 || n > max) {
-        spec_errors_add(err, field, "%s must have between 1 and %zu values, got %zu", field, max, n);
+        spec_errors_add(err, field, "%s must have between 1 and %zu values, got %zu", field, max,
+                        n);
         return -1;
     }
     int bad = 0;
@@ -198,7 +203,7 @@ static int spec_number_array(const json_t *v, const char *field, size_t want, si
 
 static int spec_parse_params(const json_t *v, pendulum_params *p, spec_errors *err)
 {
-    static const char *const keys[] = {"M", "m", "l", "k1", "k2", "g",
+    static const char *const keys[] = {"M",   "m",       "l",  "k1",    "k2", "g",
                                        "c_x", "c_theta", "F0", "Omega", NULL};
     char field[SPEC_FIELD_MAX];
     const char *why = NULL;
@@ -228,7 +233,8 @@ static int spec_parse_y0(const json_t *v, double *y0, spec_errors *err)
     char field[SPEC_FIELD_MAX];
     if (json_is_array(v)) return spec_number_array(v, "y0", PENDULUM_DIM, PENDULUM_DIM, y0, err);
     if (!json_is_object(v)) {
-        spec_errors_add(err, "y0", "y0 must be an object {x, theta, v, omega} or an array of 4 numbers");
+        spec_errors_add(err, "y0",
+                        "y0 must be an object {x, theta, v, omega} or an array of 4 numbers");
         return -1;
     }
     int bad = spec_known_keys(v, "y0", keys, err);
@@ -250,8 +256,10 @@ static int spec_parse_span(const json_t *v, sim_spec *s, spec_errors *err)
     double span[2];
     if (spec_number_array(v, "t_span", 2, 2, span, err)) return -1;
     if (!(span[1] > span[0])) {
-        spec_errors_add(err, "t_span", "t_span must be increasing: t_span[1] (%g) must be greater "
-                        "than t_span[0] (%g)", span[1], span[0]);
+        spec_errors_add(err, "t_span",
+                        "t_span must be increasing: t_span[1] (%g) must be greater "
+                        "than t_span[0] (%g)",
+                        span[1], span[0]);
         return -1;
     }
     if (!isfinite(span[1] - span[0])) { /* t1 - t0 overflows: no output time is computable */
@@ -264,8 +272,7 @@ static int spec_parse_span(const json_t *v, sim_spec *s, spec_errors *err)
     return 0;
 }
 
-static int spec_parse_t_eval(const json_t *v, const spec_limits *lim, sim_spec *s,
-                             spec_errors *err)
+static int spec_parse_t_eval(const json_t *v, const spec_limits *lim, sim_spec *s, spec_errors *err)
 {
     size_t n = json_array_size(v);
     if (json_is_array(v) && n > lim->max_points) {
@@ -281,8 +288,10 @@ static int spec_parse_t_eval(const json_t *v, const spec_limits *lim, sim_spec *
     if (spec_number_array(v, "t_eval", 0, lim->max_points, s->t_eval, err)) return -1;
     for (size_t k = 1; k < n; k++) {
         if (!(s->t_eval[k] > s->t_eval[k - 1])) {
-            spec_errors_add(err, "t_eval", "t_eval must be strictly increasing, but t_eval[%zu] "
-                            "(%g) <= t_eval[%zu] (%g)", k, s->t_eval[k], k - 1, s->t_eval[k - 1]);
+            spec_errors_add(err, "t_eval",
+                            "t_eval must be strictly increasing, but t_eval[%zu] "
+                            "(%g) <= t_eval[%zu] (%g)",
+                            k, s->t_eval[k], k - 1, s->t_eval[k - 1]);
             return -1;
         }
     }
@@ -301,8 +310,10 @@ static int spec_parse_times(const json_t *root, const spec_limits *lim, sim_spec
     }
     if (te) return spec_parse_t_eval(te, lim, s, err);
     if (!np && s->n_points > lim->max_points) { /* the default must obey the limit too */
-        spec_errors_add(err, "n_points", "n_points defaults to %zu, more than the limit of %zu: "
-                        "give n_points or t_eval", s->n_points, lim->max_points);
+        spec_errors_add(err, "n_points",
+                        "n_points defaults to %zu, more than the limit of %zu: "
+                        "give n_points or t_eval",
+                        s->n_points, lim->max_points);
         return -1;
     }
     if (!np) return 0;
@@ -352,8 +363,10 @@ static int spec_parse_solver(const json_t *root, const spec_limits *lim, sim_spe
     int bad = 0;
     if ((v = json_object_get(root, "method"))) {
         if (!json_is_string(v) || ode_method_parse(json_string_value(v), &s->method)) {
-            spec_errors_add(err, "method", "method must be one of \"dopri5\", \"rkf45\", "
-                            "\"dop853\"%s%s%s", json_is_string(v) ? ", got \"" : "",
+            spec_errors_add(err, "method",
+                            "method must be one of \"dopri5\", \"rkf45\", "
+                            "\"dop853\"%s%s%s",
+                            json_is_string(v) ? ", got \"" : "",
                             json_is_string(v) ? json_string_value(v) : "",
                             json_is_string(v) ? "\"" : "");
             bad = 1;
@@ -364,7 +377,8 @@ static int spec_parse_solver(const json_t *root, const spec_limits *lim, sim_spe
         if (spec_number(v, "rtol", &r, err)) {
             bad = 1;
         } else if (r < 100.0 * DBL_EPSILON || r >= 1.0) {
-            spec_errors_add(err, "rtol", "rtol must be in [%.3g, 1), got %g", 100.0 * DBL_EPSILON, r);
+            spec_errors_add(err, "rtol", "rtol must be in [%.3g, 1), got %g", 100.0 * DBL_EPSILON,
+                            r);
             bad = 1;
         } else {
             s->rtol = r;
@@ -419,9 +433,9 @@ spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, si
         spec_limits_default(&defaults);
         lim = &defaults;
     }
-    static const char *const keys[] = {"params", "y0", "t_span", "n_points", "t_eval", "method",
-                                       "rtol", "atol", "first_step", "max_step", "max_steps",
-                                       "request_id", NULL};
+    static const char *const keys[] = {
+        "params", "y0",         "t_span",   "n_points",  "t_eval",     "method", "rtol",
+        "atol",   "first_step", "max_step", "max_steps", "request_id", NULL};
     const json_t *v;
     int bad = 0;
     sim_spec_default(out);
@@ -431,10 +445,14 @@ spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, si
     }
     bad |= spec_known_keys(root, "", keys, err);
     if ((v = json_object_get(root, "params"))) bad |= spec_parse_params(v, &out->params, err);
-    if ((v = json_object_get(root, "y0"))) bad |= spec_parse_y0(v, out->y0, err);
-    else spec_errors_add(err, "y0", "y0 is required"), bad = -1;
-    if ((v = json_object_get(root, "t_span"))) bad |= spec_parse_span(v, out, err);
-    else spec_errors_add(err, "t_span", "t_span is required"), bad = -1;
+    if ((v = json_object_get(root, "y0")))
+        bad |= spec_parse_y0(v, out->y0, err);
+    else
+        spec_errors_add(err, "y0", "y0 is required"), bad = -1;
+    if ((v = json_object_get(root, "t_span")))
+        bad |= spec_parse_span(v, out, err);
+    else
+        spec_errors_add(err, "t_span", "t_span is required"), bad = -1;
     bad |= spec_parse_times(root, lim, out, err);
     bad |= spec_parse_solver(root, lim, out, err);
     bad |= spec_parse_request_id(root, request_id, err);
@@ -456,7 +474,10 @@ typedef struct {
     double max; /* 0: no cap beyond pinn_config_validate */
 } spec_field;
 
-#define SPEC_F(sec, field, kind, max) {sec, #field, kind, offsetof(pinn_config, field), max}
+#define SPEC_F(sec, field, kind, max)                                                              \
+    {                                                                                              \
+        sec, #field, kind, offsetof(pinn_config, field), max                                       \
+    }
 static const spec_field spec_training_fields[] = {
     SPEC_F("network", hidden_layers, SPEC_INT, MLP_MAX_LAYERS - 1),
     SPEC_F("network", width, SPEC_INT, SPEC_MAX_WIDTH),
@@ -525,8 +546,10 @@ static int spec_set_field(const spec_field *f, const json_t *v, pinn_config *cfg
         if (spec_count(v, field, f->kind == SPEC_INT ? -2147483647L : -SPEC_MAX_EPOCHS,
                        f->max > 0 ? (long)f->max : 2147483647L, &n, err))
             return -1;
-        if (f->kind == SPEC_INT) *(int *)(void *)p = (int)n;
-        else *(long *)(void *)p = n;
+        if (f->kind == SPEC_INT)
+            *(int *)(void *)p = (int)n;
+        else
+            *(long *)(void *)p = n;
         return 0;
     }
     return -1;
@@ -597,20 +620,24 @@ static int spec_parse_source(const json_t *root, const spec_limits *lim, int all
     const json_t *sim = json_object_get(root, "simulation");
     int has_id = json_object_get(root, "simulation_id") != NULL;
     if (has_id && !allow_id) {
-        spec_errors_add(err, "simulation_id", "simulation_id is only accepted by the daemon; "
+        spec_errors_add(err, "simulation_id",
+                        "simulation_id is only accepted by the daemon; "
                         "give the simulation spec inline as \"simulation\"");
         return -1;
     }
     if (!sim && !has_id) {
-        spec_errors_add(err, "simulation", allow_id ? "simulation (a spec) or simulation_id is "
-                        "required" : "simulation is required");
+        spec_errors_add(err, "simulation",
+                        allow_id ? "simulation (a spec) or simulation_id is "
+                                   "required"
+                                 : "simulation is required");
         return -1;
     }
     if (sim && has_id) {
         spec_errors_add(err, "simulation_id", "give either simulation or simulation_id, not both");
         return -1;
     }
-    if (has_id) return spec_parse_string(root, "simulation_id", SPEC_ID_MAX, out->simulation_id, err);
+    if (has_id)
+        return spec_parse_string(root, "simulation_id", SPEC_ID_MAX, out->simulation_id, err);
     int from = err->n;
     out->has_simulation = 1;
     if (spec_parse_simulation(sim, lim, &out->simulation, NULL, err) == SPEC_OK) {
@@ -652,28 +679,29 @@ static int spec_check_training_memory(const spec_training *t, spec_errors *err)
     /* weights of every window, and for the one in training: gradient, two
     ** AdamW moments, the L-BFGS history (2 m vectors) and a few work vectors */
     double params = per_window * (c->windows + 6.0 + 2.0 * c->lbfgs_history);
-    double columns = (t->has_simulation ? (double)t->simulation.n_points : 0.0) + 1.0 +
-                     2.0 * c->n_collocation;
+    double columns =
+        (t->has_simulation ? (double)t->simulation.n_points : 0.0) + 1.0 + 2.0 * c->n_collocation;
     double activations = columns * w * (layers + 1) * 4.0;
     double bytes = 8.0 * (params + activations);
     if (bytes <= SPEC_MAX_TRAIN_BYTES) return 0;
-    spec_errors_add(err, "network.width", "the training would need about %.1f GiB of memory, more "
+    spec_errors_add(err, "network.width",
+                    "the training would need about %.1f GiB of memory, more "
                     "than the %.0f GiB a job may use: reduce network.width, network.hidden_layers, "
                     "training.windows, training.n_collocation or training.lbfgs_history",
                     bytes / 1073741824.0, SPEC_MAX_TRAIN_BYTES / 1073741824.0);
     return -1;
 }
 
-spec_status spec_parse_training(const json_t *root, const spec_limits *lim,
-                                int allow_simulation_id, spec_training *out, spec_errors *err)
+spec_status spec_parse_training(const json_t *root, const spec_limits *lim, int allow_simulation_id,
+                                spec_training *out, spec_errors *err)
 {
     spec_limits defaults;
     if (!lim) {
         spec_limits_default(&defaults);
         lim = &defaults;
     }
-    static const char *const keys[] = {"simulation", "simulation_id", "preset", "network",
-                                       "training", "name", "request_id", NULL};
+    static const char *const keys[] = {"simulation", "simulation_id", "preset",     "network",
+                                       "training",   "name",          "request_id", NULL};
     const char *why = NULL;
     int bad = 0;
     memset(out, 0, sizeof *out);
@@ -741,7 +769,8 @@ json_t *spec_training_to_json(const spec_training *t)
     json_object_set_new(doc, "preset", json_string(t->preset));
     json_object_set_new(doc, "network", net);
     json_object_set_new(doc, "training", tr);
-    if (t->simulation_id[0]) json_object_set_new(doc, "simulation_id", json_string(t->simulation_id));
+    if (t->simulation_id[0])
+        json_object_set_new(doc, "simulation_id", json_string(t->simulation_id));
     if (t->name[0]) json_object_set_new(doc, "name", json_string(t->name));
     return doc;
 }
@@ -780,8 +809,9 @@ spec_status spec_parse_predict(const json_t *root, const spec_limits *lim, spec_
         return SPEC_OK;
     }
     if (!span || !np) {
-        spec_errors_add(err, span ? "n_points" : "t", span ? "n_points is required with t_span"
-                        : "t (an array of times) or t_span with n_points is required");
+        spec_errors_add(err, span ? "n_points" : "t",
+                        span ? "n_points is required with t_span"
+                             : "t (an array of times) or t_span with n_points is required");
         return SPEC_INVALID;
     }
     sim_spec grid;
@@ -817,7 +847,8 @@ spec_status spec_parse_page(const char *limit, const char *cursor, int *out_limi
     if (limit) {
         long n = strtol(limit, &end, 10);
         if (!*limit || *end || n < 1 || n > SPEC_PAGE_MAX) {
-            spec_errors_add(err, "limit", "limit must be a whole number between 1 and %d, got '%.40s'",
+            spec_errors_add(err, "limit",
+                            "limit must be a whole number between 1 and %d, got '%.40s'",
                             SPEC_PAGE_MAX, limit);
             bad = 1;
         } else {
@@ -828,8 +859,10 @@ spec_status spec_parse_page(const char *limit, const char *cursor, int *out_limi
         /* "c" + decimal position: opaque to clients, cheap to check here. */
         long long p = cursor[0] == 'c' && cursor[1] ? strtoll(cursor + 1, &end, 10) : -1;
         if (p <= 0 || *end) {
-            spec_errors_add(err, "cursor", "cursor must be a next_cursor value returned by a "
-                            "previous page, got '%.40s'", cursor);
+            spec_errors_add(err, "cursor",
+                            "cursor must be a next_cursor value returned by a "
+                            "previous page, got '%.40s'",
+                            cursor);
             bad = 1;
         } else {
             *before = p;
@@ -848,16 +881,19 @@ spec_status spec_parse_sim_view(const char *format, const char *fields, const ch
 {
     int csv = 0, summary = 0, bad = 0;
     if (format) {
-        if (!strcmp(format, "csv")) csv = 1;
+        if (!strcmp(format, "csv"))
+            csv = 1;
         else if (strcmp(format, "json") != 0) {
-            spec_errors_add(err, "format", "format must be \"json\" or \"csv\", got '%.40s'", format);
+            spec_errors_add(err, "format", "format must be \"json\" or \"csv\", got '%.40s'",
+                            format);
             bad = 1;
         }
     } else if (accept && strstr(accept, "text/csv")) {
         csv = 1;
     }
     if (fields) {
-        if (!strcmp(fields, "summary")) summary = 1;
+        if (!strcmp(fields, "summary"))
+            summary = 1;
         else if (strcmp(fields, "all") != 0) {
             spec_errors_add(err, "fields", "fields must be \"all\" or \"summary\", got '%.40s'",
                             fields);
@@ -876,7 +912,8 @@ spec_status spec_parse_flag(const char *name, const char *value, int *out, spec_
 {
     *out = 0;
     if (!value) return SPEC_OK;
-    if (!strcmp(value, "true") || !strcmp(value, "1")) *out = 1;
+    if (!strcmp(value, "true") || !strcmp(value, "1"))
+        *out = 1;
     else if (strcmp(value, "false") != 0 && strcmp(value, "0") != 0) {
         spec_errors_add(err, name, "%s must be true or false, got '%.40s'", name, value);
         return SPEC_INVALID;
@@ -884,8 +921,8 @@ spec_status spec_parse_flag(const char *name, const char *value, int *out, spec_
     return SPEC_OK;
 }
 
-const char *const spec_model_states[] = {"queued", "running", "succeeded", "failed", "cancelled",
-                                         NULL};
+const char *const spec_model_states[] = {"queued", "running",   "succeeded",
+                                         "failed", "cancelled", NULL};
 
 spec_status spec_parse_model_status(const char *value, const char **out, spec_errors *err)
 {
@@ -897,8 +934,10 @@ spec_status spec_parse_model_status(const char *value, const char **out, spec_er
             return SPEC_OK;
         }
     }
-    spec_errors_add(err, "status", "status must be one of queued, running, succeeded, failed, "
-                    "cancelled, got '%.40s'", value);
+    spec_errors_add(err, "status",
+                    "status must be one of queued, running, succeeded, failed, "
+                    "cancelled, got '%.40s'",
+                    value);
     return SPEC_INVALID;
 }
 
@@ -914,7 +953,8 @@ spec_status spec_parse_model_name(const char *value, char *name, spec_errors *er
                 c == '.' || c == '_' || c == '-');
     }
     if (bad) {
-        spec_errors_add(err, "name", "name must be 1 to 64 characters of A-Z a-z 0-9 . _ - and "
+        spec_errors_add(err, "name",
+                        "name must be 1 to 64 characters of A-Z a-z 0-9 . _ - and "
                         "must not start with \"mdl_\"");
         return SPEC_INVALID;
     }
@@ -929,8 +969,10 @@ spec_status spec_parse_compare(const char *value, const spec_limits *lim, size_t
     if (!value) return SPEC_OK;
     long v = strtol(value, &end, 10);
     if (!*value || *end || v < 2 || (size_t)v > lim->max_points) {
-        spec_errors_add(err, "n_points", "n_points must be a whole number between 2 and %zu, got "
-                        "'%.40s'", lim->max_points, value);
+        spec_errors_add(err, "n_points",
+                        "n_points must be a whole number between 2 and %zu, got "
+                        "'%.40s'",
+                        lim->max_points, value);
         return SPEC_INVALID;
     }
     *n = (size_t)v;
@@ -955,8 +997,10 @@ static int spec_oip_input(const json_t *in, const spec_limits *lim, double **t, 
         spec_number(json_array_get(shape, 0), "inputs[0].shape[0]", &d0, err) ||
         (ns == 2 && spec_number(json_array_get(shape, 1), "inputs[0].shape[1]", &d1, err)) ||
         d0 < 1 || d0 != floor(d0) || d0 > (double)lim->max_points || d1 != 1) {
-        spec_errors_add(err, "inputs[0].shape", "inputs[0].shape must be [N] or [N, 1] with "
-                        "1 <= N <= %zu", lim->max_points);
+        spec_errors_add(err, "inputs[0].shape",
+                        "inputs[0].shape must be [N] or [N, 1] with "
+                        "1 <= N <= %zu",
+                        lim->max_points);
         return -1;
     }
     size_t want = (size_t)d0, nd = json_array_size(data);
@@ -982,8 +1026,8 @@ static int spec_oip_input(const json_t *in, const spec_limits *lim, double **t, 
     return 0;
 }
 
-spec_status spec_parse_oip_infer(const json_t *root, const spec_limits *lim, double **t,
-                                 size_t *n, char *id, spec_errors *err)
+spec_status spec_parse_oip_infer(const json_t *root, const spec_limits *lim, double **t, size_t *n,
+                                 char *id, spec_errors *err)
 {
     static const char *const keys[] = {"id", "inputs", "outputs", "parameters", NULL};
     const json_t *inputs = json_object_get(root, "inputs"), *outputs, *v;

@@ -16,9 +16,9 @@
 #include "pinn.h"
 #include "sim.h"
 
-#define SPEC_MAX_ERRORS 16
-#define SPEC_FIELD_MAX 64
-#define SPEC_MESSAGE_MAX 200
+#define SPEC_MAX_ERRORS     16
+#define SPEC_FIELD_MAX      64
+#define SPEC_MESSAGE_MAX    200
 #define SPEC_REQUEST_ID_MAX 128
 
 typedef struct spec_error {
@@ -34,8 +34,8 @@ typedef enum {
 
 typedef struct spec_errors {
     spec_error e[SPEC_MAX_ERRORS];
-    int n;          /* errors recorded (at most SPEC_MAX_ERRORS) */
-    int truncated;  /* more errors were found than recorded */
+    int n;         /* errors recorded (at most SPEC_MAX_ERRORS) */
+    int truncated; /* more errors were found than recorded */
 } spec_errors;
 
 typedef struct spec_limits {
@@ -64,34 +64,34 @@ spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, si
 /* ---- training specs ---- */
 
 #define SPEC_NAME_MAX 64 /* model names: see spec_parse_model_name */
-#define SPEC_ID_MAX 64
+#define SPEC_ID_MAX   64
 
 /* The body of `pendulumd train` and POST /v1/models:
 **   {"simulation": {...} | "simulation_id": "...", "preset": "accurate",
 **    "network": {...}, "training": {...}, "name": "...", "request_id": "..."}
 ** network.* and training.* override the preset's pinn_config fields by name. */
 typedef struct spec_training {
-    int has_simulation;               /* an inline "simulation" spec was given */
-    sim_spec simulation;              /* valid when has_simulation (sim_spec_free it) */
+    int has_simulation;                  /* an inline "simulation" spec was given */
+    sim_spec simulation;                 /* valid when has_simulation (sim_spec_free it) */
     char simulation_id[SPEC_ID_MAX + 1]; /* "" unless given */
-    char preset[32];                  /* the preset the config started from */
-    pinn_config config;               /* preset + overrides, validated */
-    char name[SPEC_NAME_MAX + 1];     /* "" unless given */
+    char preset[32];                     /* the preset the config started from */
+    pinn_config config;                  /* preset + overrides, validated */
+    char name[SPEC_NAME_MAX + 1];        /* "" unless given */
     char request_id[SPEC_REQUEST_ID_MAX + 1];
 } spec_training;
 
 /* Largest training a client may ask for: epochs and iterations per phase,
 ** network width, collocation points. */
-#define SPEC_MAX_EPOCHS 10000000L
-#define SPEC_MAX_WIDTH 4096
+#define SPEC_MAX_EPOCHS      10000000L
+#define SPEC_MAX_WIDTH       4096
 #define SPEC_MAX_COLLOCATION 1000000
 
 /* Validate `root` as a training spec. allow_simulation_id: the daemon
 ** accepts a stored simulation's id in place of the inline spec; the command
 ** line does not. Exactly one of the two must be present. Free with
 ** spec_training_free, also on error. */
-spec_status spec_parse_training(const json_t *root, const spec_limits *lim,
-                                int allow_simulation_id, spec_training *out, spec_errors *err);
+spec_status spec_parse_training(const json_t *root, const spec_limits *lim, int allow_simulation_id,
+                                spec_training *out, spec_errors *err);
 void spec_training_free(spec_training *t);
 
 /* The training spec as understood (preset expanded), for storage and echo. */
@@ -118,13 +118,12 @@ void spec_errors_add(spec_errors *err, const char *field, const char *fmt, ...)
 /* "field: message" lines joined by "; " into buf (for logs and the CLI). */
 void spec_errors_format(const spec_errors *err, char *buf, size_t size);
 
-
 /* ---- daemon requests ---- */
 /* Query parameters and bodies of the HTTP API (server/api_*.c). Query
 ** values arrive as strings (NULL when absent); errors name the parameter. */
 
 #define SPEC_PAGE_DEFAULT 20
-#define SPEC_PAGE_MAX 100
+#define SPEC_PAGE_MAX     100
 
 /* ?limit=N&cursor=C of a list: limit in [1, SPEC_PAGE_MAX] (default
 ** SPEC_PAGE_DEFAULT); cursor is the opaque next_cursor of the previous page
@@ -170,7 +169,7 @@ spec_status spec_parse_compare(const char *value, const spec_limits *lim, size_t
 ** shape. *t (n values, malloc'd: free it) and id (at least
 ** SPEC_REQUEST_ID_MAX + 1 bytes, "" when absent) are filled. Errors name
 ** the field ("inputs[0].shape"). */
-spec_status spec_parse_oip_infer(const json_t *root, const spec_limits *lim, double **t,
-                                 size_t *n, char *id, spec_errors *err);
+spec_status spec_parse_oip_infer(const json_t *root, const spec_limits *lim, double **t, size_t *n,
+                                 char *id, spec_errors *err);
 
 #endif

@@ -1,8 +1,9 @@
 #!/bin/sh
 # lint.sh: cppcheck and clang-tidy over core/ and server/, and a layering
 # check (core/ must not include I/O, JSON, SQL or thread headers). Exit 1 on
-# any finding. Formatting is checked with clang-format --dry-run as advice
-# only: `make format` applies it.
+# any finding, including code that .clang-format would lay out differently
+# (`make format` applies it; tables that keep a published layout are fenced
+# with clang-format off/on).
 set -u
 cd "$(dirname "$0")/.."
 sh tools/deps.sh cppcheck clang-tidy clang-format
@@ -23,9 +24,10 @@ for f in core/*.c server/*.c client/*.c; do
     clang-tidy -quiet "$f" -- $cflags -Iclient 2>/dev/null || { echo "clang-tidy: $f"; status=1; }
 done
 
-echo "== clang-format (advice)"
-n=$(for f in core/*.[ch] server/*.[ch] client/*.[ch]; do clang-format --dry-run "$f" 2>&1; done | grep -c "warning:" || true)
-echo "clang-format: $n lines differ from .clang-format (run make format)"
+echo "== clang-format"
+for f in core/*.[ch] server/*.[ch] client/*.[ch] tests/unit/*.[ch]; do
+    clang-format --dry-run --Werror "$f" > /dev/null 2>&1 || { echo "clang-format: $f differs (run make format)"; status=1; }
+done
 
 [ $status -eq 0 ] && echo "lint: clean" || echo "lint: FAILED"
 exit $status

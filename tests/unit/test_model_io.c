@@ -84,8 +84,7 @@ TEST(model_io_round_trip)
     CHECK(pinn_predict(m, t, 5, y1, d1) == 0 && pinn_predict(back, t, 5, y2, d2) == 0);
     int pred_same = memcmp(y1, y2, sizeof y1) == 0 && memcmp(d1, d2, sizeof d1) == 0;
     int fields = back->n_windows == 2 && back->hard_ic == 1 && back->n_freq == 2 &&
-                 back->freq[1] == 4.4 && back->windows[1].s_y[3] == 3.5 &&
-                 back->params.g == 9.81;
+                 back->freq[1] == 4.4 && back->windows[1].s_y[3] == 3.5 && back->params.g == 9.81;
     free(a);
     free(b);
     pinn_model_free(m);
@@ -107,8 +106,7 @@ TEST(model_io_truncated)
     for (size_t n = 0; n < la; n++) {
         model_status st = model_load(a, n, &back, err, sizeof err);
         int says = strstr(err, "truncated") || strstr(err, "empty");
-        if (st != MODEL_ETRUNCATED || back != NULL || !says)
-            bad = (int)n;
+        if (st != MODEL_ETRUNCATED || back != NULL || !says) bad = (int)n;
     }
     free(a);
     CHECK_MSG(bad < 0, "prefix of %d bytes not reported as truncated", bad);
@@ -182,11 +180,11 @@ TEST(model_io_inconsistent_contents)
         size_t off;
         unsigned char val;
         const char *says;
-    } cases[] = {{off_width, 6, "parameters"},   /* width 6: parameter count no longer fits */
-                 {off_nout, 3, "outputs"},       /* 3 outputs */
-                 {off_nw, 0, "windows"},         /* 0 windows */
-                 {off_nw, 200, "windows"},       /* 200 windows */
-                 {24 + 7, 0xff, "parameter"}};   /* M = NaN-ish: invalid physics */
+    } cases[] = {{off_width, 6, "parameters"}, /* width 6: parameter count no longer fits */
+                 {off_nout, 3, "outputs"},     /* 3 outputs */
+                 {off_nw, 0, "windows"},       /* 0 windows */
+                 {off_nw, 200, "windows"},     /* 200 windows */
+                 {24 + 7, 0xff, "parameter"}}; /* M = NaN-ish: invalid physics */
     int bad = -1;
     for (int k = 0; k < 5; k++) {
         memcpy(b, a, la);

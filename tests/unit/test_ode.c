@@ -144,15 +144,16 @@ static double kepler_order(ode_method m, double e, double n0, int count, int *us
         long nsteps = lround(n0 * pow(2.0, 0.25 * i));
         ode_stats st;
         hs[i] = T / (double)nsteps;
-        if (ode_solve_fixed(m, kepler_rhs, NULL, 4, 0.0, y0, hs[i], nsteps, y, &st) != ODE_SUCCESS ||
+        if (ode_solve_fixed(m, kepler_rhs, NULL, 4, 0.0, y0, hs[i], nsteps, y, &st) !=
+                ODE_SUCCESS ||
             st.naccept != nsteps || st.nreject != 0)
             return NAN;
         kepler_exact(e, hs[i] * (double)nsteps, exact);
         errs[i] = max_abs_diff(y, exact, 4);
     }
     double p = fitted_order(hs, errs, count, used);
-    printf("    order %s e=%.1f: observed %.3f (nominal %d) from %d points\n", ode_method_name(m), e,
-           p, ode_method_order(m), *used);
+    printf("    order %s e=%.1f: observed %.3f (nominal %d) from %d points\n", ode_method_name(m),
+           e, p, ode_method_order(m), *used);
     return p;
 }
 
@@ -279,7 +280,8 @@ TEST(ode_pendulum_small_amplitude_vs_normal_modes)
     ** solves (M l) lam^2 - (K l + (M+m) g) lam + K g = 0, and the second row
     ** (g - lam l) phi2 = lam phi1 gives the shape phi = (g - lam l, lam). */
     double K = p.k1 + p.k2, a = p.M * p.l, b = -(K * p.l + (p.M + p.m) * p.g), c = K * p.g;
-    double disc = sqrt(b * b - 4.0 * a * c), lam[2] = {(-b - disc) / (2 * a), (-b + disc) / (2 * a)};
+    double disc = sqrt(b * b - 4.0 * a * c),
+           lam[2] = {(-b - disc) / (2 * a), (-b + disc) / (2 * a)};
     double phi[2][2], wm[2];
     for (int j = 0; j < 2; j++) {
         wm[j] = sqrt(lam[j]);
@@ -303,8 +305,8 @@ TEST(ode_pendulum_small_amplitude_vs_normal_modes)
         double t = r.t[k], ex[4];
         for (int i = 0; i < 2; i++) {
             ex[i] = c0 * phi[0][i] * cos(wm[0] * t) + c1 * phi[1][i] * cos(wm[1] * t);
-            ex[2 + i] = -c0 * phi[0][i] * wm[0] * sin(wm[0] * t) -
-                        c1 * phi[1][i] * wm[1] * sin(wm[1] * t);
+            ex[2 + i] =
+                -c0 * phi[0][i] * wm[0] * sin(wm[0] * t) - c1 * phi[1][i] * wm[1] * sin(wm[1] * t);
         }
         for (int i = 0; i < 4; i++) err = fmax(err, fabs(r.y[(size_t)i * r.n + k] - ex[i]));
     }
@@ -357,7 +359,8 @@ TEST(ode_arenstorf_orbit)
 /* ---- 5. energy --------------------------------------------------------- */
 
 static const double standard_cases[5][4] = {
-    {0.05, 0.05, 0, 0}, {0.10, -0.20, 0, 0}, {0, 0.5, 0.5, 0}, {0.30, 1.00, 0, 0}, {0.50, 2.00, 0, 0},
+    {0.05, 0.05, 0, 0}, {0.10, -0.20, 0, 0}, {0, 0.5, 0.5, 0},
+    {0.30, 1.00, 0, 0}, {0.50, 2.00, 0, 0},
 };
 
 TEST(ode_energy_conserved_undamped)
@@ -470,8 +473,10 @@ TEST(ode_dense_output)
             for (int q = 1; q <= PER + 1; q++) {
                 double t = q <= PER ? ta + (tb - ta) * q / (PER + 1) : tb;
                 CHECK(t > ta && (np == 0 || t > times[np - 1]));
-                if (q <= PER) CHECK(ode_stepper_dense(s, t, yd) == ODE_SUCCESS);
-                else memcpy(yd, y, sizeof yd);
+                if (q <= PER)
+                    CHECK(ode_stepper_dense(s, t, yd) == ODE_SUCCESS);
+                else
+                    memcpy(yd, y, sizeof yd);
                 times[np] = t;
                 is_end[np] = q > PER;
                 for (int i = 0; i < 4; i++) vals[i * MAXP + np] = yd[i];
@@ -489,8 +494,10 @@ TEST(ode_dense_output)
             for (int i = 0; i < 4; i++) {
                 double r = ref[i * np + k]; /* columns of np, see ode_solve */
                 double d = fabs(vals[i * MAXP + k] - r) / fmax(fabs(r), 1.0);
-                if (is_end[k]) glob_err = fmax(glob_err, d);
-                else in_err = fmax(in_err, d);
+                if (is_end[k])
+                    glob_err = fmax(glob_err, d);
+                else
+                    in_err = fmax(in_err, d);
             }
         }
         printf("    dense %s: endpoints reproduced to %.1e; error at step ends %.2e, interior "
@@ -673,7 +680,8 @@ TEST(ode_status_bad_input)
     CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, good, 3, y, &o, NULL) == ODE_SUCCESS);
     CHECK(ode_solve(harmonic_rhs, &w, 2, 1.0, y0, 1.0, NULL, 0, NULL, &o, NULL) == ODE_BAD_INPUT);
     CHECK(ode_solve(harmonic_rhs, &w, 2, 1.0, y0, 0.0, NULL, 0, NULL, &o, NULL) == ODE_BAD_INPUT);
-    CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, decreasing, 3, y, &o, NULL) == ODE_BAD_INPUT);
+    CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, decreasing, 3, y, &o, NULL) ==
+          ODE_BAD_INPUT);
     CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, repeated, 3, y, &o, NULL) == ODE_BAD_INPUT);
     CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, below, 3, y, &o, NULL) == ODE_BAD_INPUT);
     CHECK(ode_solve(harmonic_rhs, &w, 2, 0.0, y0, 1.0, above, 3, y, &o, NULL) == ODE_BAD_INPUT);
@@ -725,8 +733,10 @@ TEST(ode_max_step_respected)
             }
             ode_stepper_free(s);
             CHECK(st == ODE_SUCCESS);
-            if (pass) CHECK_MSG(hmax <= 0.05 * (1.0 + 1e-12), "largest step %.17g", hmax);
-            else CHECK(hmax > 0.2); /* without the cap the steps are much longer */
+            if (pass)
+                CHECK_MSG(hmax <= 0.05 * (1.0 + 1e-12), "largest step %.17g", hmax);
+            else
+                CHECK(hmax > 0.2); /* without the cap the steps are much longer */
         }
     }
 }
@@ -808,7 +818,8 @@ TEST(ode_recovers_from_one_nan_evaluation)
             double y[2];
             ode_stats st;
             ode_options o = opts(methods[m], 1e-6, &atol);
-            ode_status s = ode_solve(harmonic_nan_once, &c, 2, 0.0, y0, t_end, &t_end, 1, y, &o, &st);
+            ode_status s =
+                ode_solve(harmonic_nan_once, &c, 2, 0.0, y0, t_end, &t_end, 1, y, &o, &st);
             CHECK_MSG(s == ODE_SUCCESS && fabs(y[0] - cos(t_end)) < 1e-4 && st.nreject >= 1,
                       "%s, NaN at evaluation %ld: %s, y %g (want %g), %ld rejected",
                       ode_method_name(methods[m]), bad, ode_status_name(s), y[0], cos(t_end),
@@ -831,14 +842,18 @@ TEST(ode_atol_zero_with_zero_components)
         const double rest[4] = {0.0, 0.0, 0.0, 0.0}, y0[4] = {0.0, 0.5, 0.0, 0.0};
         double y[4], yr[4];
         ode_options o = opts(methods[k], 1e-9, &zero);
-        CHECK(ode_solve(pendulum_cb, &p, 4, 0.0, rest, t_end, &t_end, 1, y, &o, NULL) == ODE_SUCCESS);
+        CHECK(ode_solve(pendulum_cb, &p, 4, 0.0, rest, t_end, &t_end, 1, y, &o, NULL) ==
+              ODE_SUCCESS);
         CHECK(y[0] == 0.0 && y[1] == 0.0 && y[2] == 0.0 && y[3] == 0.0);
         CHECK_MSG(ode_solve(pendulum_cb, &p, 4, 0.0, y0, t_end, &t_end, 1, y, &o, NULL) ==
-                      ODE_SUCCESS, "%s", ode_method_name(methods[k]));
+                      ODE_SUCCESS,
+                  "%s", ode_method_name(methods[k]));
         ode_options r = opts(ODE_DOP853, 1e-12, &tiny);
-        CHECK(ode_solve(pendulum_cb, &p, 4, 0.0, y0, t_end, &t_end, 1, yr, &r, NULL) == ODE_SUCCESS);
-        for (int i = 0; i < 4; i++) CHECK_MSG(fabs(y[i] - yr[i]) < 1e-5, "%s component %d: %g vs %g",
-                                              ode_method_name(methods[k]), i, y[i], yr[i]);
+        CHECK(ode_solve(pendulum_cb, &p, 4, 0.0, y0, t_end, &t_end, 1, yr, &r, NULL) ==
+              ODE_SUCCESS);
+        for (int i = 0; i < 4; i++)
+            CHECK_MSG(fabs(y[i] - yr[i]) < 1e-5, "%s component %d: %g vs %g",
+                      ode_method_name(methods[k]), i, y[i], yr[i]);
     }
 }
 

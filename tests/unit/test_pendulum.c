@@ -65,7 +65,8 @@ TEST(pendulum_jacobian_matches_finite_differences)
                 double fd = (fp[i] - fm[i]) / (2.0 * h);
                 /* relative to the entry, floored by the column's scale so
                 ** that structural zeros compare absolutely */
-                double rel = fabs(J[i * 4 + j] - fd) / fmax(fabs(J[i * 4 + j]), 1e-3 * fmax(colmax, 1.0));
+                double rel =
+                    fabs(J[i * 4 + j] - fd) / fmax(fabs(J[i * 4 + j]), 1e-3 * fmax(colmax, 1.0));
                 worst = fmax(worst, rel);
                 CHECK_MSG(rel < 1e-7, "J[%d][%d] = %.12g, finite difference %.12g at trial %d", i,
                           j, J[i * 4 + j], fd, trial);

@@ -131,10 +131,22 @@ static void grad_check_all(int n_freq, int hard_ic)
     CHECK_MSG(worst < 1e-6, "residual scaling: rel err %.3g", worst);
 }
 
-TEST(pinn_grad_plain) { grad_check_all(0, 0); }
-TEST(pinn_grad_time_features) { grad_check_all(4, 0); }
-TEST(pinn_grad_hard_ic) { grad_check_all(0, 1); }
-TEST(pinn_grad_features_and_hard_ic) { grad_check_all(4, 1); }
+TEST(pinn_grad_plain)
+{
+    grad_check_all(0, 0);
+}
+TEST(pinn_grad_time_features)
+{
+    grad_check_all(4, 0);
+}
+TEST(pinn_grad_hard_ic)
+{
+    grad_check_all(0, 1);
+}
+TEST(pinn_grad_features_and_hard_ic)
+{
+    grad_check_all(4, 1);
+}
 
 TEST(pinn_loss_terms_by_hand)
 {
@@ -226,7 +238,7 @@ typedef struct {
     pinn_progress at[64];
     int n;
     atomic_int cancel;
-    long cancel_at_call;   /* progress call number that raises the flag (-1: never) */
+    long cancel_at_call; /* progress call number that raises the flag (-1: never) */
     long progress_calls;
 } hook_log;
 
@@ -338,8 +350,8 @@ TEST(pinn_resume_is_bit_identical)
     /* the model inside a checkpoint: windows so far */
     pinn_model *pm = NULL;
     char perr[200];
-    pinn_status s6 = pinn_checkpoint_model(&rd.d, &c, h.buf[h.n - 1], h.len[h.n - 1], &pm, perr,
-                                           sizeof perr);
+    pinn_status s6 =
+        pinn_checkpoint_model(&rd.d, &c, h.buf[h.n - 1], h.len[h.n - 1], &pm, perr, sizeof perr);
     int pm_ok = s6 == PINN_OK && pm && pm->n_windows == h.at[h.n - 1].window + 1;
     pinn_model_free(pm);
     /* a corrupted checkpoint is refused */
@@ -428,7 +440,8 @@ TEST(pinn_train_reduces_loss_and_predicts)
     double tt[2] = {0.9995, 1.0005}, yy[8], dmid[4], tm = 1.0, ym[4];
     CHECK(pinn_predict(m, tt, 2, yy, NULL) == 0 && pinn_predict(m, &tm, 1, ym, dmid) == 0);
     double derr = 0.0;
-    for (int i = 0; i < 4; i++) derr = fmax(derr, fabs((yy[2 * i + 1] - yy[2 * i]) / 1e-3 - dmid[i]));
+    for (int i = 0; i < 4; i++)
+        derr = fmax(derr, fabs((yy[2 * i + 1] - yy[2 * i]) / 1e-3 - dmid[i]));
     pinn_metrics mt;
     CHECK(pinn_evaluate(m, rd.d.t, rd.d.y, n, &mt) == 0);
     free(y);

@@ -36,7 +36,10 @@ static void parse(const char *body, parsed *out)
     json_decref(root);
 }
 
-static void done(parsed *p) { sim_spec_free(&p->spec); }
+static void done(parsed *p)
+{
+    sim_spec_free(&p->spec);
+}
 
 /* Index of the error for `field` whose message contains `text`, or -1. */
 static int find_error(const parsed *p, const char *field, const char *text)
@@ -54,24 +57,24 @@ static void dump(const parsed *p)
 
 /* The body is refused with `status`, and one error names `field` with a
 ** message containing `text`. */
-#define CHECK_REFUSED(body, st, fld, text)                                                    \
-    do {                                                                                      \
-        parsed p_;                                                                            \
-        parse(body, &p_);                                                                     \
-        int ok_ = p_.status == (st) && find_error(&p_, fld, text) >= 0;                       \
-        if (!ok_) dump(&p_);                                                                  \
-        done(&p_);                                                                            \
-        CHECK_MSG(ok_, "%s: expected status %d with %s: \"%s\", got status %d", body, (int)(st), \
-                  fld, text, (int)p_.status);                                                 \
+#define CHECK_REFUSED(body, st, fld, text)                                                         \
+    do {                                                                                           \
+        parsed p_;                                                                                 \
+        parse(body, &p_);                                                                          \
+        int ok_ = p_.status == (st) && find_error(&p_, fld, text) >= 0;                            \
+        if (!ok_) dump(&p_);                                                                       \
+        done(&p_);                                                                                 \
+        CHECK_MSG(ok_, "%s: expected status %d with %s: \"%s\", got status %d", body, (int)(st),   \
+                  fld, text, (int)p_.status);                                                      \
     } while (0)
 
-#define CHECK_ACCEPTED(body)                                                                  \
-    do {                                                                                      \
-        parsed p_;                                                                            \
-        parse(body, &p_);                                                                     \
-        if (p_.status != SPEC_OK) dump(&p_);                                                  \
-        done(&p_);                                                                            \
-        CHECK_MSG(p_.status == SPEC_OK, "%s: refused", body);                                 \
+#define CHECK_ACCEPTED(body)                                                                       \
+    do {                                                                                           \
+        parsed p_;                                                                                 \
+        parse(body, &p_);                                                                          \
+        if (p_.status != SPEC_OK) dump(&p_);                                                       \
+        done(&p_);                                                                                 \
+        CHECK_MSG(p_.status == SPEC_OK, "%s: refused", body);                                      \
     } while (0)
 
 TEST(spec_minimal_accepted)
@@ -81,7 +84,8 @@ TEST(spec_minimal_accepted)
 
 TEST(spec_malformed_json)
 {
-    CHECK_REFUSED("{\"y0\": [0, 0, 0, 0], \"t_span\": [0, 1]", SPEC_MALFORMED, "", "malformed JSON");
+    CHECK_REFUSED("{\"y0\": [0, 0, 0, 0], \"t_span\": [0, 1]", SPEC_MALFORMED, "",
+                  "malformed JSON");
     CHECK_REFUSED("", SPEC_MALFORMED, "", "malformed JSON");
     CHECK_REFUSED("{\"y0\": [0, 0, 0, 0],}", SPEC_MALFORMED, "", "line 1");
     CHECK_REFUSED("[1, 2", SPEC_MALFORMED, "", "malformed JSON");
@@ -169,7 +173,8 @@ TEST(spec_y0_missing_component)
                   SPEC_INVALID, "y0.w", "unknown field y0.w");
     CHECK_REFUSED("{\"y0\": \"rest\", \"t_span\": [0, 10]}", SPEC_INVALID, "y0",
                   "must be an object");
-    CHECK_ACCEPTED("{\"y0\": {\"x\": 0, \"theta\": 0.1, \"v\": 0, \"omega\": 0}, \"t_span\": [0, 10]}");
+    CHECK_ACCEPTED(
+        "{\"y0\": {\"x\": 0, \"theta\": 0.1, \"v\": 0, \"omega\": 0}, \"t_span\": [0, 10]}");
 }
 
 TEST(spec_y0_wrong_length)
@@ -243,7 +248,8 @@ TEST(spec_n_points_range)
     CHECK_REFUSED("{" BASE ", \"n_points\": 1001.5}", SPEC_INVALID, "n_points",
                   "n_points must be a whole number, got 1001.5");
     CHECK_REFUSED("{" BASE ", \"n_points\": -5}", SPEC_INVALID, "n_points", "between 1 and");
-    CHECK_REFUSED("{" BASE ", \"n_points\": \"many\"}", SPEC_INVALID, "n_points", "must be a number");
+    CHECK_REFUSED("{" BASE ", \"n_points\": \"many\"}", SPEC_INVALID, "n_points",
+                  "must be a number");
     /* a limit the caller tightens is the one enforced */
     json_t *root = json_loads("{" BASE ", \"n_points\": 51}", 0, NULL);
     CHECK(root);
@@ -278,10 +284,10 @@ TEST(spec_integers_where_reals_expected)
     parse("{\"y0\": [1.0, 0.0, 0.0, 0.0], \"t_span\": [0.0, 10.0], \"rtol\": 1e-3, "
           "\"params\": {\"M\": 2.0, \"k1\": 3.0, \"g\": 10.0}, \"atol\": 0.0, \"max_step\": 1.0}",
           &b);
-    int same = a.status == SPEC_OK && b.status == SPEC_OK &&
-               a.spec.params.M == 2.0 && b.spec.params.M == 2.0 && a.spec.params.k1 == 3.0 &&
-               a.spec.params.g == 10.0 && a.spec.y0[0] == 1.0 && a.spec.t1 == 10.0 &&
-               a.spec.max_step == 1.0 && a.spec.atol[3] == 0.0 &&
+    int same = a.status == SPEC_OK && b.status == SPEC_OK && a.spec.params.M == 2.0 &&
+               b.spec.params.M == 2.0 && a.spec.params.k1 == 3.0 && a.spec.params.g == 10.0 &&
+               a.spec.y0[0] == 1.0 && a.spec.t1 == 10.0 && a.spec.max_step == 1.0 &&
+               a.spec.atol[3] == 0.0 &&
                memcmp(&a.spec.params, &b.spec.params, sizeof a.spec.params) == 0 &&
                memcmp(a.spec.y0, b.spec.y0, sizeof a.spec.y0) == 0 && a.spec.t0 == b.spec.t0 &&
                a.spec.t1 == b.spec.t1 && a.spec.rtol == b.spec.rtol;
@@ -300,9 +306,11 @@ TEST(spec_t_eval_not_increasing)
 {
     CHECK_REFUSED("{" BASE ", \"t_eval\": [0, 2, 1]}", SPEC_INVALID, "t_eval",
                   "strictly increasing, but t_eval[2] (1) <= t_eval[1] (2)");
-    CHECK_REFUSED("{" BASE ", \"t_eval\": [0, 1, 1]}", SPEC_INVALID, "t_eval", "strictly increasing");
+    CHECK_REFUSED("{" BASE ", \"t_eval\": [0, 1, 1]}", SPEC_INVALID, "t_eval",
+                  "strictly increasing");
     CHECK_REFUSED("{" BASE ", \"t_eval\": []}", SPEC_INVALID, "t_eval", "between 1 and");
-    CHECK_REFUSED("{" BASE ", \"t_eval\": [0, \"x\"]}", SPEC_INVALID, "t_eval[1]", "must be a number");
+    CHECK_REFUSED("{" BASE ", \"t_eval\": [0, \"x\"]}", SPEC_INVALID, "t_eval[1]",
+                  "must be a number");
 }
 
 TEST(spec_t_eval_outside_span)
@@ -433,8 +441,8 @@ TEST(spec_full_round_trip)
          s->n_points == d.n_points && s->t_eval == NULL && s->method == d.method &&
          s->rtol == d.rtol && s->atol[2] == d.atol[2] && s->first_step == 0.0 &&
          s->max_step == 0.0 && s->max_steps == 10000000L /* the limit is the default */ &&
-         p.request_id[0] == '\0' &&
-         s->y0[0] == 0.1 && s->y0[1] == 0.2 && s->t0 == 0.0 && s->t1 == 10.0;
+         p.request_id[0] == '\0' && s->y0[0] == 0.1 && s->y0[1] == 0.2 && s->t0 == 0.0 &&
+         s->t1 == 10.0;
     done(&p);
     CHECK(ok);
 }

@@ -61,7 +61,8 @@ TEST(training_preset_and_overrides)
     CHECK(t.config.lr == 0.002 && t.config.hard_ic == 1 && t.config.seed == 7);
     CHECK(t.config.pretrain_epochs == 10 && t.config.physics_epochs == paper.physics_epochs);
     json_t *echo = spec_training_to_json(&t);
-    CHECK(echo && json_integer_value(json_object_get(json_object_get(echo, "network"), "width")) == 64);
+    CHECK(echo &&
+          json_integer_value(json_object_get(json_object_get(echo, "network"), "width")) == 64);
     json_decref(echo);
     spec_training_free(&t);
 }
@@ -78,13 +79,18 @@ TEST(training_default_preset_is_accurate)
 TEST(training_refuses_bad_fields)
 {
     CHECK(train_refused(with_sim(",\"preset\":\"fast\""), 0, "preset", "preset must be one of"));
-    CHECK(train_refused(with_sim(",\"network\":{\"depth\":3}"), 0, "network.depth", "unknown field"));
-    CHECK(train_refused(with_sim(",\"training\":{\"lr\":\"big\"}"), 0, "training.lr", "must be a number"));
+    CHECK(
+        train_refused(with_sim(",\"network\":{\"depth\":3}"), 0, "network.depth", "unknown field"));
+    CHECK(train_refused(with_sim(",\"training\":{\"lr\":\"big\"}"), 0, "training.lr",
+                        "must be a number"));
     CHECK(train_refused(with_sim(",\"training\":{\"lr\":-1}"), 0, "training.lr", "greater than 0"));
     CHECK(train_refused(with_sim(",\"training\":{\"lr\":NaN}"), 0, "training.lr", "got NaN"));
-    CHECK(train_refused(with_sim(",\"training\":{\"hard_ic\":1}"), 0, "training.hard_ic", "true or false"));
-    CHECK(train_refused(with_sim(",\"network\":{\"width\":100000}"), 0, "network.width", "between"));
-    CHECK(train_refused(with_sim(",\"network\":{\"width\":2.5}"), 0, "network.width", "whole number"));
+    CHECK(train_refused(with_sim(",\"training\":{\"hard_ic\":1}"), 0, "training.hard_ic",
+                        "true or false"));
+    CHECK(
+        train_refused(with_sim(",\"network\":{\"width\":100000}"), 0, "network.width", "between"));
+    CHECK(train_refused(with_sim(",\"network\":{\"width\":2.5}"), 0, "network.width",
+                        "whole number"));
     CHECK(train_refused(with_sim(",\"training\":{\"pretrain_epochs\":1e9}"), 0,
                         "training.pretrain_epochs", "between"));
     CHECK(train_refused(with_sim(",\"training\":{\"beta1\":1.5}"), 0, "training.beta1", "[0, 1)"));
@@ -96,13 +102,15 @@ TEST(training_refuses_bad_fields)
     CHECK(train_refused(with_sim(",\"network\":{\"width\":4096,\"hidden_layers\":15}"), 0,
                         "network.width", "GiB of memory"));
     CHECK(train_refused(with_sim(",\"training\":{\"n_collocation\":1000000},"
-                                 "\"network\":{\"width\":1024}"), 0, "network.width", "GiB"));
+                                 "\"network\":{\"width\":1024}"),
+                        0, "network.width", "GiB"));
 }
 
 TEST(training_simulation_source)
 {
     CHECK(train_refused("{\"preset\":\"paper\"}", 0, "simulation", "simulation is required"));
-    CHECK(train_refused("{\"simulation_id\":\"abc\"}", 0, "simulation_id", "only accepted by the daemon"));
+    CHECK(train_refused("{\"simulation_id\":\"abc\"}", 0, "simulation_id",
+                        "only accepted by the daemon"));
     snprintf(body, sizeof body, "{\"simulation\":%s,\"simulation_id\":\"abc\"}", SIM);
     CHECK(train_refused(body, 1, "simulation_id", "not both"));
     CHECK(train_refused("{\"simulation\":{\"y0\":[0,1,0,0],\"t_span\":[10,0]}}", 0,
