@@ -93,10 +93,7 @@ int ctl_cmd_path(ctl *c, char *buf, size_t len, const char *prefix, const char *
     return ctl_cmd_usage_error(c, "id too long: '%.40s...'", id);
 }
 
-int ctl_cmd_is_simulation(const char *id)
-{
-    return !strncmp(id, "sim_", 4);
-}
+int ctl_cmd_is_simulation(const char *id) { return !strncmp(id, "sim_", 4); }
 
 /* GET path and print it with --json as it came, else with render. */
 static int ctl_cmd_show(ctl *c, const char *path, void (*render)(FILE *, const json_t *))

@@ -139,10 +139,7 @@ int ctl_http_request(ctl_http *h, const char *method, const char *path, const ch
     return -1;
 }
 
-char *ctl_http_escape(ctl_http *h, const char *s)
-{
-    return curl_easy_escape(h->curl, s, 0);
-}
+char *ctl_http_escape(ctl_http *h, const char *s) { return curl_easy_escape(h->curl, s, 0); }
 
 int ctl_response_is_json(const ctl_response *res)
 {

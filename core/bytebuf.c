@@ -8,10 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-void bytebuf_init(bytebuf *b)
-{
-    memset(b, 0, sizeof *b);
-}
+void bytebuf_init(bytebuf *b) { memset(b, 0, sizeof *b); }
 
 void bytebuf_free(bytebuf *b)
 {
@@ -71,10 +68,7 @@ void bytebuf_u32(bytebuf *b, uint32_t v)
     bytebuf_put(b, x, 4);
 }
 
-void bytebuf_i64(bytebuf *b, int64_t v)
-{
-    bytebuf_u64(b, (uint64_t)v);
-}
+void bytebuf_i64(bytebuf *b, int64_t v) { bytebuf_u64(b, (uint64_t)v); }
 
 void bytebuf_f64(bytebuf *b, double v)
 {
@@ -97,10 +91,7 @@ void bytebuf_reader_init(bytebuf_reader *r, const unsigned char *p, size_t len)
     r->overrun = 0;
 }
 
-size_t bytebuf_remaining(const bytebuf_reader *r)
-{
-    return r->len - r->pos;
-}
+size_t bytebuf_remaining(const bytebuf_reader *r) { return r->len - r->pos; }
 
 int bytebuf_get(bytebuf_reader *r, void *out, size_t n)
 {
@@ -132,10 +123,7 @@ uint32_t bytebuf_get_u32(bytebuf_reader *r)
     return v;
 }
 
-int64_t bytebuf_get_i64(bytebuf_reader *r)
-{
-    return (int64_t)bytebuf_get_u64(r);
-}
+int64_t bytebuf_get_i64(bytebuf_reader *r) { return (int64_t)bytebuf_get_u64(r); }
 
 double bytebuf_get_f64(bytebuf_reader *r)
 {

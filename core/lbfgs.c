@@ -84,26 +84,11 @@ void lbfgs_free(lbfgs *s)
     free(s);
 }
 
-double lbfgs_f(const lbfgs *s)
-{
-    return s->f;
-}
-const double *lbfgs_g(const lbfgs *s)
-{
-    return s->g;
-}
-long lbfgs_iterations(const lbfgs *s)
-{
-    return s->iter;
-}
-long lbfgs_evaluations(const lbfgs *s)
-{
-    return s->evals;
-}
-double lbfgs_last_step(const lbfgs *s)
-{
-    return s->last_t;
-}
+double lbfgs_f(const lbfgs *s) { return s->f; }
+const double *lbfgs_g(const lbfgs *s) { return s->g; }
+long lbfgs_iterations(const lbfgs *s) { return s->iter; }
+long lbfgs_evaluations(const lbfgs *s) { return s->evals; }
+double lbfgs_last_step(const lbfgs *s) { return s->last_t; }
 
 static int lbfgs_finite(const double *v, size_t n)
 {

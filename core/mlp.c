@@ -49,10 +49,7 @@ void mlp_rng_seed(mlp_rng *r, uint64_t seed)
     for (int i = 0; i < 4; i++) r->s[i] = mlp_splitmix64(&seed);
 }
 
-static uint64_t mlp_rotl(uint64_t x, int k)
-{
-    return (x << k) | (x >> (64 - k));
-}
+static uint64_t mlp_rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
 
 uint64_t mlp_rng_next(mlp_rng *r)
 {
@@ -68,10 +65,7 @@ uint64_t mlp_rng_next(mlp_rng *r)
     return result;
 }
 
-double mlp_rng_uniform(mlp_rng *r)
-{
-    return (double)(mlp_rng_next(r) >> 11) * 0x1.0p-53;
-}
+double mlp_rng_uniform(mlp_rng *r) { return (double)(mlp_rng_next(r) >> 11) * 0x1.0p-53; }
 
 /* ---------------------------------------------------------------- shape */
 

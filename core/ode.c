@@ -98,14 +98,8 @@ const char *ode_status_name(ode_status s)
 
 /* fmax and fmin without the libm call GCC emits for them (their NaN rules
 ** cost a call; every operand here is a number). */
-static inline double ode_max(double a, double b)
-{
-    return a > b ? a : b;
-}
-static inline double ode_min(double a, double b)
-{
-    return a < b ? a : b;
-}
+static inline double ode_max(double a, double b) { return a > b ? a : b; }
+static inline double ode_min(double a, double b) { return a < b ? a : b; }
 
 static double ode_atol(const ode_options *o, size_t i)
 {
@@ -128,10 +122,7 @@ static int ode_eval(ode_stepper *s, double t, const double *y, double *dydt)
 /* v / sc, except that 0 / 0 is 0: with atol = 0 a component that is exactly
 ** zero has a zero scale, and its zero error must not become a NaN (solve_ivp
 ** produces one there and the step size collapses). */
-static inline double ode_ratio(double v, double sc)
-{
-    return v == 0.0 ? 0.0 : v / sc;
-}
+static inline double ode_ratio(double v, double sc) { return v == 0.0 ? 0.0 : v / sc; }
 
 /* RMS norm of v / (atol + rtol |ref|). */
 static double ode_scaled_norm(const ode_stepper *s, const double *v, const double *ref)
@@ -146,10 +137,7 @@ static double ode_scaled_norm(const ode_stepper *s, const double *v, const doubl
 }
 
 /* Row i of the stage array. */
-static double *ode_k(const ode_stepper *s, int i)
-{
-    return s->io.k[i];
-}
+static double *ode_k(const ode_stepper *s, int i) { return s->io.k[i]; }
 
 /* out = y + h * sum_{j < nrow} w[j] k_j, each component summed in stage
 ** order, the increment before y: the generic form of rk_tableau.c's
@@ -307,26 +295,11 @@ void ode_stepper_free(ode_stepper *s)
     free(s);
 }
 
-int ode_stepper_done(const ode_stepper *s)
-{
-    return s->done;
-}
-double ode_stepper_t(const ode_stepper *s)
-{
-    return s->t;
-}
-double ode_stepper_t_old(const ode_stepper *s)
-{
-    return s->t_old;
-}
-const double *ode_stepper_y(const ode_stepper *s)
-{
-    return s->y;
-}
-const ode_stats *ode_stepper_stats(const ode_stepper *s)
-{
-    return &s->stats;
-}
+int ode_stepper_done(const ode_stepper *s) { return s->done; }
+double ode_stepper_t(const ode_stepper *s) { return s->t; }
+double ode_stepper_t_old(const ode_stepper *s) { return s->t_old; }
+const double *ode_stepper_y(const ode_stepper *s) { return s->y; }
+const ode_stats *ode_stepper_stats(const ode_stepper *s) { return &s->stats; }
 
 /* Make the trial step just computed (in y_new) current: the three state
 ** arrays rotate instead of being copied, because at a few components a copy

@@ -855,10 +855,7 @@ static void pinn_sample_colloc(pinn_trainer *t, double *tc)
     for (size_t k = 0; k < n; k++) tc[k] = a + ((double)k + mlp_rng_uniform(&t->rng)) * h;
 }
 
-static int pinn_use_ic(const pinn_trainer *t)
-{
-    return !t->cfg.hard_ic && t->cfg.lambda_ic > 0;
-}
+static int pinn_use_ic(const pinn_trainer *t) { return !t->cfg.hard_ic && t->cfg.lambda_ic > 0; }
 
 static double pinn_norm2(const double *v, size_t n)
 {
@@ -1122,10 +1119,7 @@ void pinn_model_free(pinn_model *m)
     free(m);
 }
 
-int pinn_model_n_inputs(const pinn_model *m)
-{
-    return 1 + 2 * m->n_freq;
-}
+int pinn_model_n_inputs(const pinn_model *m) { return 1 + 2 * m->n_freq; }
 
 static pinn_model *pinn_model_build(const pinn_trainer *t, int n_windows)
 {

@@ -38,10 +38,7 @@ void sim_spec_times(const sim_spec *s, double *t)
     if (n > 1) t[n - 1] = s->t1; /* exact end point, free of rounding */
 }
 
-double sim_rel_drift(double e, double e0)
-{
-    return fabs(e - e0) / fmax(fabs(e0), DBL_MIN);
-}
+double sim_rel_drift(double e, double e0) { return fabs(e - e0) / fmax(fabs(e0), DBL_MIN); }
 
 static int sim_rhs(double t, const double *y, double *dydt, void *ctx)
 {

@@ -29,10 +29,7 @@ static json_t *api_json_or_null(const char *text)
     return v ? v : json_null();
 }
 
-static json_t *api_str_or_null(const char *s)
-{
-    return s && *s ? json_string(s) : json_null();
-}
+static json_t *api_str_or_null(const char *s) { return s && *s ? json_string(s) : json_null(); }
 
 /* Total epochs planned by a stored training spec (for a queued job). */
 static json_int_t api_planned_epochs(const json_t *spec)

@@ -138,10 +138,7 @@ cache_entry *cache_insert(cache *c, const char *id, pinn_model *m, unsigned long
     return e;
 }
 
-const pinn_model *cache_model(const cache_entry *e)
-{
-    return e->m;
-}
+const pinn_model *cache_model(const cache_entry *e) { return e->m; }
 
 void cache_release(cache *c, cache_entry *e)
 {

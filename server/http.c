@@ -515,10 +515,7 @@ void http_drain(http_server *s)
     if (s && s->d && s->quiesced == MHD_INVALID_SOCKET) s->quiesced = MHD_quiesce_daemon(s->d);
 }
 
-int http_inflight(http_server *s)
-{
-    return atomic_load(&s->inflight);
-}
+int http_inflight(http_server *s) { return atomic_load(&s->inflight); }
 
 void http_stop(http_server *s)
 {

@@ -77,10 +77,7 @@ static double jobs_since(const struct timespec *a)
 
 /* ---- progress documents ------------------------------------------------------ */
 
-static json_t *jobs_num_or_null(double v)
-{
-    return isfinite(v) ? json_real(v) : json_null();
-}
+static json_t *jobs_num_or_null(double v) { return isfinite(v) ? json_real(v) : json_null(); }
 
 static char *jobs_progress_json(const jobs_run *r)
 {

@@ -739,10 +739,7 @@ spec_status spec_parse_training(const json_t *root, const spec_limits *lim, int 
     return SPEC_OK;
 }
 
-void spec_training_free(spec_training *t)
-{
-    sim_spec_free(&t->simulation);
-}
+void spec_training_free(spec_training *t) { sim_spec_free(&t->simulation); }
 
 json_t *spec_training_to_json(const spec_training *t)
 {

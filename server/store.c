@@ -165,10 +165,7 @@ struct store {
 
 /* ---- connection ---------------------------------------------------------- */
 
-const char *store_errmsg(const store *s)
-{
-    return s->err;
-}
+const char *store_errmsg(const store *s) { return s->err; }
 
 static store_rc store_fail(store *s, int rc)
 {
@@ -263,10 +260,7 @@ static store_rc store_exec(store *s, sqlite3_stmt *st)
     return r;
 }
 
-static store_rc store_begin(store *s)
-{
-    return store_exec(s, store_stmt(s, ST_BEGIN));
-}
+static store_rc store_begin(store *s) { return store_exec(s, store_stmt(s, ST_BEGIN)); }
 
 static store_rc store_end(store *s, store_rc r)
 {

@@ -518,10 +518,7 @@ TEST(ode_dense_output)
 
 /* Evaluations per step attempt: the stages after the first, plus
 ** f(t + h, y_new), which becomes the next step's first stage (FSAL). */
-static long evals_per_attempt(ode_method m)
-{
-    return m == ODE_DOP853 ? 12 : 6;
-}
+static long evals_per_attempt(ode_method m) { return m == ODE_DOP853 ? 12 : 6; }
 
 TEST(ode_stats_nfev_relation)
 {

@@ -131,22 +131,10 @@ static void grad_check_all(int n_freq, int hard_ic)
     CHECK_MSG(worst < 1e-6, "residual scaling: rel err %.3g", worst);
 }
 
-TEST(pinn_grad_plain)
-{
-    grad_check_all(0, 0);
-}
-TEST(pinn_grad_time_features)
-{
-    grad_check_all(4, 0);
-}
-TEST(pinn_grad_hard_ic)
-{
-    grad_check_all(0, 1);
-}
-TEST(pinn_grad_features_and_hard_ic)
-{
-    grad_check_all(4, 1);
-}
+TEST(pinn_grad_plain) { grad_check_all(0, 0); }
+TEST(pinn_grad_time_features) { grad_check_all(4, 0); }
+TEST(pinn_grad_hard_ic) { grad_check_all(0, 1); }
+TEST(pinn_grad_features_and_hard_ic) { grad_check_all(4, 1); }
 
 TEST(pinn_loss_terms_by_hand)
 {

@@ -36,10 +36,7 @@ static void parse(const char *body, parsed *out)
     json_decref(root);
 }
 
-static void done(parsed *p)
-{
-    sim_spec_free(&p->spec);
-}
+static void done(parsed *p) { sim_spec_free(&p->spec); }
 
 /* Index of the error for `field` whose message contains `text`, or -1. */
 static int find_error(const parsed *p, const char *field, const char *text)
@@ -77,10 +74,7 @@ static void dump(const parsed *p)
         CHECK_MSG(p_.status == SPEC_OK, "%s: refused", body);                                      \
     } while (0)
 
-TEST(spec_minimal_accepted)
-{
-    CHECK_ACCEPTED("{" BASE "}");
-}
+TEST(spec_minimal_accepted) { CHECK_ACCEPTED("{" BASE "}"); }
 
 TEST(spec_malformed_json)
 {

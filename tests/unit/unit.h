@@ -20,10 +20,7 @@ int unit_failures(void);
 
 #define TEST(name)                                                                                 \
     static void name(void);                                                                        \
-    __attribute__((constructor)) static void name##_register(void)                                 \
-    {                                                                                              \
-        unit_register(#name, name);                                                                \
-    }                                                                                              \
+    __attribute__((constructor)) static void name##_register(void) { unit_register(#name, name); } \
     static void name(void)
 
 #define CHECK(cond)                                                                                \

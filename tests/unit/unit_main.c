@@ -45,10 +45,7 @@ void unit_fail(const char *file, int line, const char *fmt, ...)
     fputc('\n', stdout);
 }
 
-int unit_failures(void)
-{
-    return registry.current_failures;
-}
+int unit_failures(void) { return registry.current_failures; }
 
 int main(int argc, char **argv)
 {
