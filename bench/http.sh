@@ -16,7 +16,7 @@
 # ...): each round's ratio pairs runs seconds apart, and the table shows
 # medians over the rounds, the check the median of the paired ratios.
 # Environment: BENCH_HTTP_SECONDS (default 5), BENCH_HTTP_CONNS (default 2, one per core),
-# BENCH_HTTP_ROUNDS (default 3), BENCH_BLAS_THREADS (the daemon's --blas-threads, default 1).
+# BENCH_HTTP_ROUNDS (default 5), BENCH_BLAS_THREADS (the daemon's --blas-threads, default 1).
 set -u
 [ $# -eq 1 ] || { echo "usage: sh bench/http.sh BUILD_DIR" >&2; exit 2; }
 BUILD=$(cd "$1" && pwd) || exit 1
@@ -25,7 +25,7 @@ sh tools/deps.sh wrk curl || exit 1
 PY=/usr/bin/python3
 SECS=${BENCH_HTTP_SECONDS:-5}
 CONNS=${BENCH_HTTP_CONNS:-2}
-ROUNDS=${BENCH_HTTP_ROUNDS:-3}
+ROUNDS=${BENCH_HTTP_ROUNDS:-5}
 BLAS=${BENCH_BLAS_THREADS:-1}
 TMP=$(mktemp -d)
 PID=""
