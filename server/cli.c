@@ -13,6 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "jtext.h"
 #include "model_io.h"
 #include "render.h"
 #include "spec.h"
@@ -165,11 +166,13 @@ static int cli_load_spec(const cli_simulate_args *a, sim_spec *spec)
     return st == SPEC_OK ? 0 : -1;
 }
 
-/* Print a JSON document on stdout with a newline. */
+/* Print a JSON document on stdout with a newline (jtext.h, as the daemon). */
 static int cli_print_json(json_t *doc)
 {
-    int rc = doc ? json_dumpf(doc, stdout, RENDER_JSON_FLAGS) : -1;
-    if (rc == 0 && fputc('\n', stdout) == EOF) rc = -1;
+    size_t len = 0;
+    char *text = jtext_dumps(doc, &len);
+    int rc = text && fwrite(text, 1, len, stdout) == len && fputc('\n', stdout) != EOF ? 0 : -1;
+    free(text);
     json_decref(doc);
     return rc;
 }

@@ -12,6 +12,8 @@
 */
 #include "http.h"
 
+#include "jtext.h"
+
 #include <arpa/inet.h>
 #include <ctype.h>
 #include <microhttpd.h>
@@ -80,13 +82,8 @@ void http_reply_body(http_response *res, int status, const char *content_type, c
     res->len = len;
 }
 
-/* Document as text, or NULL. */
-static char *http_dump(json_t *doc, size_t *len)
-{
-    char *s = doc ? json_dumps(doc, JSON_COMPACT | JSON_REAL_PRECISION(17)) : NULL;
-    if (s) *len = strlen(s);
-    return s;
-}
+/* Document as text (jtext.h: reals written short), or NULL. */
+static char *http_dump(json_t *doc, size_t *len) { return jtext_dumps(doc, len); }
 
 static void http_reply_oom(http_response *res)
 {

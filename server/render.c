@@ -4,6 +4,7 @@
 #include "render.h"
 
 #include "dtoa.h"
+#include "jtext.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -187,45 +188,11 @@ json_t *render_model_normalisation(const pinn_model *m)
 
 /* ---- direct text for the prediction reply ---- */
 
-typedef struct {
-    char *p;
-    size_t len, cap;
-    int failed;
-} render_buf;
-
-/* Room for n more bytes and the NUL at the end of b; NULL (and b failed)
-** when memory ran out. */
-static char *render_reserve(render_buf *b, size_t n)
-{
-    if (b->failed) return NULL;
-    if (b->len + n + 1 > b->cap) {
-        size_t cap = b->cap ? b->cap : 256;
-        while (cap < b->len + n + 1) cap *= 2;
-        char *p = realloc(b->p, cap);
-        if (!p) {
-            b->failed = 1;
-            return NULL;
-        }
-        b->p = p;
-        b->cap = cap;
-    }
-    return b->p + b->len;
-}
-
-static void render_put(render_buf *b, const char *s, size_t n)
-{
-    char *at = render_reserve(b, n);
-    if (!at) return;
-    memcpy(at, s, n);
-    b->len += n;
-    b->p[b->len] = '\0';
-}
-
 /* [v0,v1,...]: each real as the shortest text that reads back to it
 ** (dtoa.h), null when not finite. Room for the whole array is made once. */
-static void render_put_array(render_buf *b, const double *v, size_t n, size_t *nonfinite)
+static void render_put_array(jtext_buf *b, const double *v, size_t n, size_t *nonfinite)
 {
-    char *at = render_reserve(b, 2 + n * DTOA_BUF);
+    char *at = jtext_reserve(b, 2 + n * DTOA_BUF);
     if (!at) return;
     char *p = at;
     *p++ = '[';
@@ -241,34 +208,28 @@ static void render_put_array(render_buf *b, const double *v, size_t n, size_t *n
     }
     *p++ = ']';
     b->len += (size_t)(p - at);
-    b->p[b->len] = '\0';
 }
 
 char *render_prediction_text(const char *model_id, const double *t, const double *y, size_t n,
                              size_t *len, size_t *nonfinite)
 {
-    render_buf b = {0};
+    jtext_buf b = {0};
     char head[256];
     *nonfinite = 0;
     int hl =
         snprintf(head, sizeof head, "{\"model_id\":\"%s\",\"n_points\":%zu,\"t\":", model_id, n);
-    render_put(&b, head, (size_t)hl);
+    jtext_put(&b, head, (size_t)hl);
     render_put_array(&b, t, n, nonfinite);
-    render_put(&b, ",\"y\":{", 6);
+    jtext_put(&b, ",\"y\":{", 6);
     for (int c = 0; c < PENDULUM_DIM; c++) {
         const char *name = pendulum_state_names[c];
-        render_put(&b, c ? ",\"" : "\"", c ? 2 : 1);
-        render_put(&b, name, strlen(name));
-        render_put(&b, "\":", 2);
+        jtext_put(&b, c ? ",\"" : "\"", c ? 2 : 1);
+        jtext_put(&b, name, strlen(name));
+        jtext_put(&b, "\":", 2);
         render_put_array(&b, y + (size_t)c * n, n, nonfinite);
     }
     char tail[64];
     int tl = snprintf(tail, sizeof tail, "},\"nonfinite\":%zu}", *nonfinite);
-    render_put(&b, tail, (size_t)tl);
-    if (b.failed) {
-        free(b.p);
-        return NULL;
-    }
-    *len = b.len;
-    return b.p;
+    jtext_put(&b, tail, (size_t)tl);
+    return jtext_finish(&b, len);
 }

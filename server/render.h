@@ -4,8 +4,8 @@
 ** Trajectories are columnar (one array per state component, as NumPy and
 ** pandas users expect). A non-finite number cannot be written in JSON, so
 ** it becomes null and is counted in the document's "nonfinite" field:
-** never silently dropped. Reals are written with 17 significant digits, so
-** a float64 survives the round trip exactly.
+** never silently dropped. The documents are written out by jtext.h, whose
+** reals are the shortest text that reads back to the same float64.
 */
 #ifndef RENDER_H
 #define RENDER_H

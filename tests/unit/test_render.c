@@ -16,6 +16,7 @@
 #include <string.h>
 
 #include "dtoa.h"
+#include "jtext.h"
 #include "render.h"
 #include "unit.h"
 
@@ -138,4 +139,45 @@ TEST(dtoa_layout)
         CHECK_MSG(strcmp(s, cases[i].text) == 0, "%.17g: got %s, want %s", cases[i].v, s,
                   cases[i].text);
     }
+}
+
+/* A document without reals is written byte for byte as jansson writes it
+** (escapes, key order, integers, nesting); with reals it parses back equal. */
+TEST(jtext_matches_jansson)
+{
+    json_t *doc = json_pack("{s:s, s:s, s:I, s:I, s:b, s:b, s:n, s:[], s:{}, s:[i, [s, {s:s}]]}",
+                            "plain", "abc", "escapes", "q\" b\\ /\b\f\n\r\t\x01\x0b\x1f\x7f", "big",
+                            (json_int_t)9007199254740993LL, "neg", (json_int_t)-42, "t", 1, "f", 0,
+                            "nothing", "empty_array", "empty_object", "nested", 7,
+                            "\xc3\xa9t\xc3\xa9 \xe2\x82\xac", "k\"ey", "v");
+    CHECK(doc != NULL);
+    json_object_set_new(doc, "unicode \xf0\x9f\x99\x82", json_string("\xe6\x97\xa5"));
+    size_t len = 0;
+    char *ours = jtext_dumps(doc, &len);
+    char *theirs = json_dumps(doc, RENDER_JSON_FLAGS);
+    CHECK(ours && theirs && len == strlen(ours));
+    CHECK_MSG(strcmp(ours, theirs) == 0, "ours %s\njansson %s", ours, theirs);
+    free(ours);
+    free(theirs);
+    /* reals: shortest text, same values */
+    json_object_set_new(doc, "reals",
+                        json_pack("[f, f, f, f, f]", 0.1, -0.0, 1e300, 5e-324, 1.0 / 3.0));
+    ours = jtext_dumps(doc, &len);
+    CHECK(ours != NULL);
+    CHECK(strstr(ours, "[0.1,-0.0,1e300,5e-324,0.3333333333333333]") != NULL);
+    json_error_t jerr;
+    json_t *back = json_loadb(ours, len, JSON_REJECT_DUPLICATES, &jerr);
+    CHECK_MSG(back && json_equal(back, doc), "does not parse back equal: %s", jerr.text);
+    json_decref(back);
+    free(ours);
+    /* too deep is refused, not a stack overflow */
+    json_t *deep = json_array(), *cur = deep;
+    for (int i = 0; i < JTEXT_MAX_DEPTH + 5; i++) {
+        json_t *next = json_array();
+        json_array_append_new(cur, next);
+        cur = next;
+    }
+    CHECK(jtext_dumps(deep, NULL) == NULL);
+    json_decref(deep);
+    json_decref(doc);
 }
