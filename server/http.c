@@ -82,9 +82,6 @@ void http_reply_body(http_response *res, int status, const char *content_type, c
     res->len = len;
 }
 
-/* Document as text (jtext.h: reals written short), or NULL. */
-static char *http_dump(json_t *doc, size_t *len) { return jtext_dumps(doc, len); }
-
 static void http_reply_oom(http_response *res)
 {
     static const char oom[] = "{\"type\":\"about:blank\",\"title\":\"Internal Server Error\","
@@ -96,7 +93,7 @@ static void http_reply_oom(http_response *res)
 void http_reply_json(http_response *res, int status, json_t *doc)
 {
     size_t len = 0;
-    char *s = http_dump(doc, &len);
+    char *s = jtext_dumps(doc, &len);
     json_decref(doc);
     if (!s) {
         http_reply_oom(res);
@@ -140,7 +137,7 @@ void http_problem(http_response *res, int status, const char *detail, const spec
         if (errs->truncated) json_object_set_new(doc, "errors_truncated", json_true());
     }
     size_t len = 0;
-    char *s = http_dump(doc, &len);
+    char *s = jtext_dumps(doc, &len);
     json_decref(doc);
     if (!s) {
         http_reply_oom(res);

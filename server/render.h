@@ -57,10 +57,8 @@ json_t *render_trajectory(const double *t, const double *y, size_t n);
 
 /* The prediction reply {"model_id", "n_points", "t", "y": {columns},
 ** "nonfinite"} written straight to text, without building a json_t per
-** number (the hot path of small predictions): the same document as jansson
-** would write with RENDER_JSON_FLAGS, except that each number is the
-** shortest text that reads back to it (dtoa.h) instead of "%.17g", which
-** is three times faster and shorter on the wire. model_id must need no
+** number (the hot path of small predictions): byte for byte what
+** jtext_dumps writes for that document. model_id must need no
 ** JSON escaping (ids do not). Returns a malloc'd NUL-terminated string
 ** (*len bytes) or NULL when memory ran out; *nonfinite counts nulls. */
 char *render_prediction_text(const char *model_id, const double *t, const double *y, size_t n,

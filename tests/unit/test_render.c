@@ -4,7 +4,8 @@
 **
 ** The reply must be the document jansson builds for the same content: it
 ** is parsed back with jansson and compared value for value (json_equal
-** compares reals exactly). dtoa_shortest must read back to the very same
+** compares reals exactly), and be byte for byte what the general writer,
+** jtext_dumps, makes of that document. dtoa_shortest must read back to the very same
 ** double for every finite input (random bit patterns, random magnitudes,
 ** the edge cases), in %g's layout, and be no longer than "%.17g".
 */
@@ -60,6 +61,10 @@ TEST(render_prediction_text_is_the_jansson_document)
     CHECK_MSG(parsed != NULL, "reply is not JSON: %s at %d", jerr.text, jerr.position);
     json_t *want = jansson_prediction("mdl_0123abcd", t, y, N);
     CHECK(json_equal(parsed, want));
+    char *via_tree = jtext_dumps(want, NULL); /* the general writer, byte for byte */
+    CHECK_MSG(via_tree && strcmp(ours, via_tree) == 0,
+              "differs from jtext_dumps of the same document");
+    free(via_tree);
     /* -0.0 keeps its sign, reals stay reals */
     const json_t *x0 = json_object_get(json_object_get(parsed, "y"), "x");
     CHECK(json_is_real(json_array_get(x0, 4)) && signbit(json_real_value(json_array_get(x0, 4))));
