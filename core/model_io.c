@@ -32,6 +32,7 @@
 #include <string.h>
 
 #include "bytebuf.h"
+#include "crc32.h"
 #include "msg.h"
 
 #define MODEL_HEADER  24u
@@ -46,13 +47,7 @@ const char *model_status_name(model_status s)
 
 uint32_t model_crc32(uint32_t crc, const void *data, size_t n)
 {
-    const unsigned char *p = data;
-    crc = ~crc;
-    for (size_t i = 0; i < n; i++) {
-        crc ^= p[i];
-        for (int k = 0; k < 8; k++) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
-    }
-    return ~crc;
+    return crc32_update(crc, data, n);
 }
 
 static void model_put_window(bytebuf *b, const pinn_window *w)
