@@ -10,7 +10,7 @@
 #                                          the default settings
 #   POST /v1/simulations case 5, 1001 pts  RK45 + SQLite insert + render
 # and prints requests/s and p50/p99 latency for each, then checks the
-# targets of issue 4 (printed MISSED when missed; not a failure).
+# daemon's load targets (README, "Performance"; printed MISSED when missed, not a failure).
 # The 10-point target is a ratio to /healthz on a shared, noisy machine, so
 # the two are measured in alternating rounds (healthz, predict, healthz,
 # ...): each round's ratio pairs runs seconds apart, and the table shows

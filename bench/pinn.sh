@@ -1,5 +1,5 @@
 #!/bin/sh
-# bench/pinn.sh BUILD_DIR: the PINN section of `make bench` (issue 3 §5).
+# bench/pinn.sh BUILD_DIR: the PINN section of `make bench` (trainer speed against PyTorch).
 #
 # Standalone: builds bench/pinn/pinn_bench.c against BUILD_DIR/core/*.o with
 # OpenBLAS (it needs -lopenblas, which bench/run.sh's generic build lacks),

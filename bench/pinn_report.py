@@ -3,7 +3,7 @@
 
 Joins pinn_bench's and pinn_torch.py's JSON (both medians per epoch) into epochs/s per phase,
 the ratios ours / PyTorch, the achieved GFLOP/s of our epochs against the measured DGEMM rate
-on the same GEMM shapes, and PASS/MISSED per target of issue 3 section 5:
+on the same GEMM shapes, and PASS/MISSED per trainer target (docs/PINN.md, "Results"):
   physics >= 5x PyTorch paper-style, physics >= 60% of the DGEMM bound, data >= 2x PyTorch.
 """
 import json

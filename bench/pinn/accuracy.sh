@@ -1,5 +1,5 @@
 #!/bin/sh
-# bench/pinn/accuracy.sh BUILD_DIR [CASE...]: the accuracy table of issue 3 §4.
+# bench/pinn/accuracy.sh BUILD_DIR [CASE...]: the accuracy table of docs/PINN.md.
 #
 # Builds bench/pinn/pinn_accuracy.c against BUILD_DIR/core/*.o, then trains on
 # the standard cases of data/cases.json (or only the named ones):
