@@ -234,11 +234,16 @@ static void jobs_finish(jobs_run *r, const char *state, const char *error,
 {
     char q[600];
     const logger *lg = r->slot->owner->cfg.log;
-    store_rc rc =
-        store_job_finish(r->s, r->job->id, state, error, weights, wlen, norm, figures, timings);
+    store_job_outcome o = {.state = state,
+                           .error = error,
+                           .weights = weights,
+                           .weights_len = wlen,
+                           .normalisation = norm,
+                           .metrics = figures,
+                           .timings = timings};
+    store_rc rc = store_job_finish(r->s, r->job->id, &o);
     for (int tries = 0; rc == STORE_BUSY && tries < 10; tries++)
-        rc =
-            store_job_finish(r->s, r->job->id, state, error, weights, wlen, norm, figures, timings);
+        rc = store_job_finish(r->s, r->job->id, &o);
     log_event(lg, rc == STORE_OK ? LOG_INFO : LOG_ERROR, "job_state",
               "job=%s model=%s state=%s epoch=%ld%s%s stored=%d", r->job->id, r->job->model_id,
               state, r->global, error ? " error=" : "", error ? log_quote(q, sizeof q, error) : "",

@@ -1,16 +1,38 @@
 /*
 ** store.c: SQLite storage for the daemon (see store.h).
 **
-** Statements are prepared once per connection, on first use, and kept in a
-** table indexed by an enum, so that a request never pays for parsing SQL.
-** Writes that must see a consistent state (delete with its reference check)
-** run in BEGIN IMMEDIATE transactions: a deferred transaction that later
-** tries to write can fail with SQLITE_BUSY without the busy handler ever
-** running, which is exactly the "database is locked" error clients must
-** never see.
+** Tuned for many small reads from the request threads beside one writer
+** at a time (a worker or a request), on a database that stays small apart
+** from its BLOBs:
+**
+** - Statements are prepared once per connection, on first use, and kept in
+**   a table indexed by an enum, so that a request never pays for parsing
+**   SQL. Each SELECT names its result columns in an enum next to its column
+**   list, and the column count is asserted when it is prepared.
+** - Lists page on seq (the rowid) with "seq < ?" and a LIMIT one past the
+**   page, so a page costs its own rows whatever the table's size.
+** - Trajectories are written once and read whole: one row per simulation,
+**   one little-endian float64 BLOB per component (core/bytebuf), no rows
+**   per point.
+** - WAL lets readers go on while a worker writes; synchronous = NORMAL can
+**   lose the last commits on power loss (never consistency) so that a
+**   commit does not wait on fsync.
+** - Writes that must see a consistent state (delete with its reference
+**   check, claim) run in BEGIN IMMEDIATE transactions: a deferred
+**   transaction that later tries to write can fail with SQLITE_BUSY without
+**   the busy handler ever running, which is exactly the "database is
+**   locked" error clients must never see.
+**
+** Every sqlite3_bind_* result goes into one accumulator (store_q): the
+** first failure is kept, later binds are skipped, and the step that would
+** run the statement reports it instead (store_step). No statement keeps a
+** binding or an open read past the call that used it (store_done), so a
+** finished SELECT never holds back a WAL checkpoint and no statement points
+** into the caller's memory afterwards.
 */
 #include "store.h"
 
+#include <assert.h>
 #include <errno.h>
 #include <math.h>
 #include <pthread.h>
@@ -23,6 +45,7 @@
 #include <sys/time.h>
 #include <time.h>
 
+#include "bytebuf.h"
 #include "embed.h"
 
 #define STORE_BUSY_MS 10000
@@ -33,7 +56,6 @@ enum {
     ST_SIM_GET,
     ST_SIM_GET_SUMMARY,
     ST_SIM_LIST,
-    ST_SIM_LIST_BEFORE,
     ST_SIM_DELETE,
     ST_SIM_MODELS,
     ST_SIM_MODEL_COUNT,
@@ -54,7 +76,6 @@ enum {
     ST_MODEL_DELETE,
     ST_JOB_CANCEL_QUEUED,
     ST_JOB_CANCEL_FLAG,
-    ST_JOB_STATE_OF_MODEL,
     ST_MODEL_SET_STATUS,
     ST_JOB_REQUEUE_ALL,
     ST_MODEL_REQUEUE_ALL,
@@ -73,88 +94,197 @@ enum {
     ST__N
 };
 
+/* ---- result columns, one enum per SELECT ----------------------------------- */
+
+/* Every one-value SELECT (an id, a count, a flag, the schema version). */
+enum { VALUE_COL, VALUE_COL__N };
+
+/* ST_SIM_GET_SUMMARY and ST_SIM_LIST read SIM_COLS; ST_SIM_GET adds the
+** arrays after them. */
 #define SIM_COLS                                                                                   \
     "seq, id, created_at, coalesce(request_id, ''), spec, status, n_points, stats, "               \
     "energy, seconds"
+#define SIM_ARRAY_COLS ", t, x, theta, v, omega, energy_values"
+enum {
+    SIM_COL_SEQ,
+    SIM_COL_ID,
+    SIM_COL_CREATED_AT,
+    SIM_COL_REQUEST_ID,
+    SIM_COL_SPEC,
+    SIM_COL_STATUS,
+    SIM_COL_N_POINTS,
+    SIM_COL_STATS,
+    SIM_COL_ENERGY,
+    SIM_COL_SECONDS,
+    SIM_COL__SUMMARY,
+    SIM_COL_T = SIM_COL__SUMMARY,
+    SIM_COL_X, /* x, theta, v, omega: the 4 columns of store_sim.y, in order */
+    SIM_COL_THETA,
+    SIM_COL_V,
+    SIM_COL_OMEGA,
+    SIM_COL_ENERGY_VALUES,
+    SIM_COL__N
+};
 
+/* ST_MODEL_GET and ST_MODEL_LIST read MODEL_COLS; ST_MODEL_GET_W adds the
+** weights after them. */
 #define MODEL_COLS                                                                                 \
     "m.seq, m.id, coalesce(m.name, ''), m.created_at, m.updated_at,"                               \
     " coalesce(m.request_id, ''), coalesce(m.simulation_id, ''), m.status, m.spec,"                \
     " m.normalisation, m.metrics, m.timings, m.error, coalesce(j.id, ''), coalesce(j.state, ''),"  \
     " j.progress, j.losses, coalesce(j.cancel, 0), coalesce(j.attempts, 0),"                       \
     " coalesce(j.started_at, ''), coalesce(j.finished_at, ''), coalesce(j.checkpoint_epoch, -1)"
+#define MODEL_FROM          " FROM models m LEFT JOIN jobs j ON j.model_id = m.id"
+#define MODEL_BY_ID_OR_NAME " WHERE m.id = ?1 OR m.name = ?1 ORDER BY m.id = ?1 DESC LIMIT 1"
+enum {
+    MODEL_COL_SEQ,
+    MODEL_COL_ID,
+    MODEL_COL_NAME,
+    MODEL_COL_CREATED_AT,
+    MODEL_COL_UPDATED_AT,
+    MODEL_COL_REQUEST_ID,
+    MODEL_COL_SIMULATION_ID,
+    MODEL_COL_STATUS,
+    MODEL_COL_SPEC,
+    MODEL_COL_NORMALISATION,
+    MODEL_COL_METRICS,
+    MODEL_COL_TIMINGS,
+    MODEL_COL_ERROR,
+    MODEL_COL_JOB_ID,
+    MODEL_COL_JOB_STATE,
+    MODEL_COL_PROGRESS,
+    MODEL_COL_LOSSES,
+    MODEL_COL_CANCEL,
+    MODEL_COL_ATTEMPTS,
+    MODEL_COL_STARTED_AT,
+    MODEL_COL_FINISHED_AT,
+    MODEL_COL_CHECKPOINT_EPOCH,
+    MODEL_COL__SUMMARY,
+    MODEL_COL_WEIGHTS = MODEL_COL__SUMMARY,
+    MODEL_COL__N
+};
 
-static const char *const store_sql[ST__N] = {
-    [ST_SIM_INSERT] = "INSERT INTO simulations (id, created_at, request_id, spec, status, n_points,"
-                      " stats, energy, seconds, t, x, theta, v, omega, energy_values)"
-                      " VALUES (?1, ?2, nullif(?3, ''), ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12,"
-                      " ?13, ?14, ?15)",
-    [ST_SIM_BY_REQUEST] = "SELECT id FROM simulations WHERE request_id = ?1",
-    [ST_SIM_GET] = "SELECT " SIM_COLS ", t, x, theta, v, omega, energy_values"
-                   " FROM simulations WHERE id = ?1",
-    [ST_SIM_GET_SUMMARY] = "SELECT " SIM_COLS " FROM simulations WHERE id = ?1",
-    [ST_SIM_LIST] = "SELECT " SIM_COLS " FROM simulations ORDER BY seq DESC LIMIT ?1",
-    [ST_SIM_LIST_BEFORE] = "SELECT " SIM_COLS " FROM simulations WHERE seq < ?2"
-                           " ORDER BY seq DESC LIMIT ?1",
-    [ST_SIM_DELETE] = "DELETE FROM simulations WHERE id = ?1",
-    [ST_SIM_MODELS] = "SELECT id FROM models WHERE simulation_id = ?1 ORDER BY seq LIMIT ?2",
-    [ST_SIM_MODEL_COUNT] = "SELECT count(*) FROM models WHERE simulation_id = ?1",
-    [ST_SIM_DELETE_MODELS] = "DELETE FROM models WHERE simulation_id = ?1",
-    [ST_USER_VERSION] = "PRAGMA user_version",
-    [ST_BEGIN] = "BEGIN IMMEDIATE",
-    [ST_COMMIT] = "COMMIT",
-    [ST_ROLLBACK] = "ROLLBACK",
-    [ST_COUNT_SIMS] = "SELECT count(*) FROM simulations",
-    [ST_COUNT_MODELS] = "SELECT count(*) FROM models",
-    [ST_MODEL_INSERT] = "INSERT INTO models (id, name, created_at, updated_at, request_id,"
-                        " simulation_id, spec, status) VALUES (?1, nullif(?2, ''), ?3, ?3,"
-                        " nullif(?4, ''), nullif(?5, ''), ?6, 'queued')",
-    [ST_MODEL_IMPORT] = "INSERT INTO models (id, name, created_at, updated_at, request_id, spec,"
-                        " status, normalisation, weights) VALUES (?1, nullif(?2, ''), ?3, ?3,"
-                        " nullif(?4, ''), ?5, 'succeeded', ?6, ?7)",
-    [ST_JOB_INSERT] =
-        "INSERT INTO jobs (id, model_id, state, created_at) VALUES (?1, ?2, 'queued', ?3)",
-    [ST_MODEL_BY_REQUEST] = "SELECT id FROM models WHERE request_id = ?1",
-    [ST_MODEL_GET] = "SELECT " MODEL_COLS " FROM models m LEFT JOIN jobs j ON j.model_id = m.id"
-                     " WHERE m.id = ?1 OR m.name = ?1 ORDER BY m.id = ?1 DESC LIMIT 1",
-    [ST_MODEL_GET_W] = "SELECT " MODEL_COLS ", m.weights FROM models m LEFT JOIN jobs j ON"
-                       " j.model_id = m.id WHERE m.id = ?1 OR m.name = ?1 ORDER BY m.id = ?1 DESC"
-                       " LIMIT 1",
-    [ST_MODEL_LIST] = "SELECT " MODEL_COLS " FROM models m LEFT JOIN jobs j ON j.model_id = m.id"
-                      " WHERE (?2 IS NULL OR m.status = ?2) AND (?3 = 0 OR m.seq < ?3)"
-                      " ORDER BY m.seq DESC LIMIT ?1",
-    [ST_MODEL_DELETE] = "DELETE FROM models WHERE id = ?1",
-    [ST_JOB_CANCEL_QUEUED] = "UPDATE jobs SET state = 'cancelled', cancel = 1, finished_at = ?2"
-                             " WHERE model_id = ?1 AND state = 'queued'",
-    [ST_JOB_CANCEL_FLAG] = "UPDATE jobs SET cancel = 1 WHERE model_id = ?1 AND state = 'running'",
-    [ST_JOB_STATE_OF_MODEL] = "SELECT state FROM jobs WHERE model_id = ?1",
-    [ST_MODEL_SET_STATUS] = "UPDATE models SET status = ?2, updated_at = ?3 WHERE id = ?1",
-    [ST_JOB_REQUEUE_ALL] = "UPDATE jobs SET state = 'queued' WHERE state = 'running'",
-    [ST_MODEL_REQUEUE_ALL] = "UPDATE models SET status = 'queued' WHERE status = 'running'",
-    [ST_JOB_NEXT] =
-        "SELECT j.id, j.model_id, m.spec, j.checkpoint, coalesce(j.checkpoint_epoch, -1),"
-        " j.attempts FROM jobs j JOIN models m ON m.id = j.model_id"
-        " WHERE j.state = 'queued' ORDER BY j.seq LIMIT 1",
-    [ST_JOB_START] = "UPDATE jobs SET state = 'running', attempts = attempts + 1,"
-                     " started_at = coalesce(started_at, ?2) WHERE id = ?1",
-    [ST_MODEL_STATUS_BY_JOB] = "UPDATE models SET status = ?2, updated_at = ?3"
-                               " WHERE id = (SELECT model_id FROM jobs WHERE id = ?1)",
-    [ST_JOB_PROGRESS] = "UPDATE jobs SET progress = ?2, losses = ?3 WHERE id = ?1",
-    [ST_JOB_CHECKPOINT] = "UPDATE jobs SET checkpoint = ?2, checkpoint_epoch = ?3,"
-                          " checkpoint_at = ?4 WHERE id = ?1",
-    [ST_JOB_REQUEUE] = "UPDATE jobs SET state = 'queued' WHERE id = ?1 AND state = 'running'",
-    [ST_JOB_FINISH] = "UPDATE jobs SET state = ?2, error = ?3, finished_at = ?4, checkpoint = NULL"
-                      " WHERE id = ?1",
-    [ST_MODEL_FINISH] = "UPDATE models SET status = ?2, error = ?3, updated_at = ?4, weights = ?5,"
-                        " normalisation = ?6, metrics = ?7, timings = ?8"
-                        " WHERE id = (SELECT model_id FROM jobs WHERE id = ?1)",
-    [ST_JOB_CANCEL_REQ] = "SELECT cancel FROM jobs WHERE id = ?1",
-    [ST_JOB_COUNTS] = "SELECT state, count(*) FROM jobs GROUP BY state",
-    [ST_HISTORY_ADD] =
-        "INSERT OR REPLACE INTO history (model_id, win, phase, epoch, loss, loss_data,"
-        " loss_physics, loss_ic, lr) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
-    [ST_HISTORY_GET] = "SELECT win, phase, epoch, loss, loss_data, loss_physics, loss_ic, lr"
-                       " FROM history WHERE model_id = ?1 ORDER BY win, phase, epoch",
+/* ST_JOB_NEXT: the oldest queued job with its model's spec. */
+#define NEXT_COLS                                                                                  \
+    "j.id, j.model_id, m.spec, j.checkpoint, coalesce(j.checkpoint_epoch, -1), j.attempts"
+enum {
+    NEXT_COL_ID,
+    NEXT_COL_MODEL_ID,
+    NEXT_COL_SPEC,
+    NEXT_COL_CHECKPOINT,
+    NEXT_COL_CHECKPOINT_EPOCH,
+    NEXT_COL_ATTEMPTS,
+    NEXT_COL__N
+};
+
+/* ST_JOB_COUNTS: jobs per state. */
+#define COUNTS_COLS "state, count(*)"
+enum { COUNTS_COL_STATE, COUNTS_COL_COUNT, COUNTS_COL__N };
+
+/* ST_HISTORY_GET: one history row. */
+#define HIST_COLS "win, phase, epoch, loss, loss_data, loss_physics, loss_ic, lr"
+enum {
+    HIST_COL_WIN,
+    HIST_COL_PHASE,
+    HIST_COL_EPOCH,
+    HIST_COL_LOSS,
+    HIST_COL_LOSS_DATA,
+    HIST_COL_LOSS_PHYSICS,
+    HIST_COL_LOSS_IC,
+    HIST_COL_LR,
+    HIST_COL__N
+};
+/* loss .. lr: the reals of a row, bound (?5 .. ?9) and read in this order */
+#define HIST_N_REALS (HIST_COL__N - HIST_COL_LOSS)
+
+/* ---- statements ------------------------------------------------------------- */
+
+/* Lists bind ?1 = page size + 1 and ?2 = the seq to stay below (store_list). */
+static const struct {
+    const char *sql;
+    int cols; /* result columns: the SELECT's enum size, 0 for the rest */
+} store_sql[ST__N] = {
+    [ST_SIM_INSERT] = {"INSERT INTO simulations (id, created_at, request_id, spec, status,"
+                       " n_points, stats, energy, seconds, t, x, theta, v, omega, energy_values)"
+                       " VALUES (?1, ?2, nullif(?3, ''), ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12,"
+                       " ?13, ?14, ?15)",
+                       0},
+    [ST_SIM_BY_REQUEST] = {"SELECT id FROM simulations WHERE request_id = ?1", VALUE_COL__N},
+    [ST_SIM_GET] = {"SELECT " SIM_COLS SIM_ARRAY_COLS " FROM simulations WHERE id = ?1",
+                    SIM_COL__N},
+    [ST_SIM_GET_SUMMARY] = {"SELECT " SIM_COLS " FROM simulations WHERE id = ?1", SIM_COL__SUMMARY},
+    [ST_SIM_LIST] = {"SELECT " SIM_COLS " FROM simulations WHERE seq < ?2"
+                     " ORDER BY seq DESC LIMIT ?1",
+                     SIM_COL__SUMMARY},
+    [ST_SIM_DELETE] = {"DELETE FROM simulations WHERE id = ?1", 0},
+    [ST_SIM_MODELS] = {"SELECT id FROM models WHERE simulation_id = ?1 ORDER BY seq LIMIT ?2",
+                       VALUE_COL__N},
+    [ST_SIM_MODEL_COUNT] = {"SELECT count(*) FROM models WHERE simulation_id = ?1", VALUE_COL__N},
+    [ST_SIM_DELETE_MODELS] = {"DELETE FROM models WHERE simulation_id = ?1", 0},
+    [ST_USER_VERSION] = {"PRAGMA user_version", VALUE_COL__N},
+    [ST_BEGIN] = {"BEGIN IMMEDIATE", 0},
+    [ST_COMMIT] = {"COMMIT", 0},
+    [ST_ROLLBACK] = {"ROLLBACK", 0},
+    [ST_COUNT_SIMS] = {"SELECT count(*) FROM simulations", VALUE_COL__N},
+    [ST_COUNT_MODELS] = {"SELECT count(*) FROM models", VALUE_COL__N},
+    [ST_MODEL_INSERT] = {"INSERT INTO models (id, name, created_at, updated_at, request_id,"
+                         " simulation_id, spec, status) VALUES (?1, nullif(?2, ''), ?3, ?3,"
+                         " nullif(?4, ''), nullif(?5, ''), ?6, 'queued')",
+                         0},
+    [ST_MODEL_IMPORT] = {"INSERT INTO models (id, name, created_at, updated_at, request_id, spec,"
+                         " status, normalisation, weights) VALUES (?1, nullif(?2, ''), ?3, ?3,"
+                         " nullif(?4, ''), ?5, 'succeeded', ?6, ?7)",
+                         0},
+    [ST_JOB_INSERT] = {"INSERT INTO jobs (id, model_id, state, created_at)"
+                       " VALUES (?1, ?2, 'queued', ?3)",
+                       0},
+    [ST_MODEL_BY_REQUEST] = {"SELECT id FROM models WHERE request_id = ?1", VALUE_COL__N},
+    [ST_MODEL_GET] = {"SELECT " MODEL_COLS MODEL_FROM MODEL_BY_ID_OR_NAME, MODEL_COL__SUMMARY},
+    [ST_MODEL_GET_W] = {"SELECT " MODEL_COLS ", m.weights" MODEL_FROM MODEL_BY_ID_OR_NAME,
+                        MODEL_COL__N},
+    [ST_MODEL_LIST] = {"SELECT " MODEL_COLS MODEL_FROM
+                       " WHERE m.seq < ?2 AND (?3 IS NULL OR m.status = ?3)"
+                       " ORDER BY m.seq DESC LIMIT ?1",
+                       MODEL_COL__SUMMARY},
+    [ST_MODEL_DELETE] = {"DELETE FROM models WHERE id = ?1", 0},
+    [ST_JOB_CANCEL_QUEUED] = {"UPDATE jobs SET state = 'cancelled', cancel = 1, finished_at = ?2"
+                              " WHERE model_id = ?1 AND state = 'queued'",
+                              0},
+    [ST_JOB_CANCEL_FLAG] = {"UPDATE jobs SET cancel = 1 WHERE model_id = ?1 AND state = 'running'",
+                            0},
+    [ST_MODEL_SET_STATUS] = {"UPDATE models SET status = ?2, updated_at = ?3 WHERE id = ?1", 0},
+    [ST_JOB_REQUEUE_ALL] = {"UPDATE jobs SET state = 'queued' WHERE state = 'running'", 0},
+    [ST_MODEL_REQUEUE_ALL] = {"UPDATE models SET status = 'queued' WHERE status = 'running'", 0},
+    [ST_JOB_NEXT] = {"SELECT " NEXT_COLS " FROM jobs j JOIN models m ON m.id = j.model_id"
+                     " WHERE j.state = 'queued' ORDER BY j.seq LIMIT 1",
+                     NEXT_COL__N},
+    [ST_JOB_START] = {"UPDATE jobs SET state = 'running', attempts = attempts + 1,"
+                      " started_at = coalesce(started_at, ?2) WHERE id = ?1",
+                      0},
+    [ST_MODEL_STATUS_BY_JOB] = {"UPDATE models SET status = ?2, updated_at = ?3"
+                                " WHERE id = (SELECT model_id FROM jobs WHERE id = ?1)",
+                                0},
+    [ST_JOB_PROGRESS] = {"UPDATE jobs SET progress = ?2, losses = ?3 WHERE id = ?1", 0},
+    [ST_JOB_CHECKPOINT] = {"UPDATE jobs SET checkpoint = ?2, checkpoint_epoch = ?3,"
+                           " checkpoint_at = ?4 WHERE id = ?1",
+                           0},
+    [ST_JOB_REQUEUE] = {"UPDATE jobs SET state = 'queued' WHERE id = ?1 AND state = 'running'", 0},
+    [ST_JOB_FINISH] = {"UPDATE jobs SET state = ?2, error = ?3, finished_at = ?4,"
+                       " checkpoint = NULL WHERE id = ?1",
+                       0},
+    [ST_MODEL_FINISH] = {"UPDATE models SET status = ?2, error = ?3, updated_at = ?4,"
+                         " weights = ?5, normalisation = ?6, metrics = ?7, timings = ?8"
+                         " WHERE id = (SELECT model_id FROM jobs WHERE id = ?1)",
+                         0},
+    [ST_JOB_CANCEL_REQ] = {"SELECT cancel FROM jobs WHERE id = ?1", VALUE_COL__N},
+    [ST_JOB_COUNTS] = {"SELECT " COUNTS_COLS " FROM jobs GROUP BY state", COUNTS_COL__N},
+    [ST_HISTORY_ADD] = {"INSERT OR REPLACE INTO history (model_id, win, phase, epoch, loss,"
+                        " loss_data, loss_physics, loss_ic, lr)"
+                        " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9)",
+                        0},
+    [ST_HISTORY_GET] = {"SELECT " HIST_COLS " FROM history WHERE model_id = ?1"
+                        " ORDER BY win, phase, epoch",
+                        HIST_COL__N},
 };
 
 struct store {
@@ -167,13 +297,19 @@ struct store {
 
 const char *store_errmsg(const store *s) { return s->err; }
 
-static store_rc store_fail(store *s, int rc)
+/* The store_rc of an SQLite result code (extended codes are on:
+** SQLITE_BUSY_SNAPSHOT, _RECOVERY, ... count as their primary code). */
+static store_rc store_code(int rc)
 {
-    snprintf(s->err, sizeof s->err, "%s", sqlite3_errmsg(s->db));
-    /* extended result codes are on: SQLITE_BUSY_SNAPSHOT, _RECOVERY, ... */
-    if ((rc & 0xff) == SQLITE_BUSY || (rc & 0xff) == SQLITE_LOCKED) return STORE_BUSY;
-    if ((rc & 0xff) == SQLITE_CONSTRAINT) return STORE_CONFLICT;
-    return STORE_ERROR;
+    switch (rc & 0xff) {
+    case SQLITE_OK:
+    case SQLITE_ROW:
+    case SQLITE_DONE: return STORE_OK;
+    case SQLITE_BUSY:
+    case SQLITE_LOCKED: return STORE_BUSY;
+    case SQLITE_CONSTRAINT: return STORE_CONFLICT;
+    default: return STORE_ERROR;
+    }
 }
 
 /* mkdir -p of the folder holding path. */
@@ -208,14 +344,13 @@ store *store_open(const char *path, char *err, size_t errsize)
     }
     int rc = sqlite3_open_v2(
         path, &s->db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_NOMUTEX, NULL);
-    if (rc == SQLITE_OK) {
-        sqlite3_busy_timeout(s->db, STORE_BUSY_MS);
-        sqlite3_extended_result_codes(s->db, 1);
+    if (rc == SQLITE_OK) rc = sqlite3_busy_timeout(s->db, STORE_BUSY_MS);
+    if (rc == SQLITE_OK) rc = sqlite3_extended_result_codes(s->db, 1);
+    if (rc == SQLITE_OK)
         rc = sqlite3_exec(s->db,
                           "PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL;"
                           " PRAGMA foreign_keys = ON;",
                           NULL, NULL, NULL);
-    }
     if (rc != SQLITE_OK) {
         snprintf(err, errsize, "cannot open %s: %s", path,
                  s->db ? sqlite3_errmsg(s->db) : sqlite3_errstr(rc));
@@ -229,53 +364,291 @@ store *store_open(const char *path, char *err, size_t errsize)
 void store_close(store *s)
 {
     if (!s) return;
-    for (int i = 0; i < ST__N; i++) sqlite3_finalize(s->st[i]);
-    sqlite3_close(s->db);
+    /* finalize returns the statement's last step error, already reported */
+    for (int i = 0; i < ST__N; i++) (void)sqlite3_finalize(s->st[i]);
+    int rc = sqlite3_close(s->db); /* SQLITE_BUSY only while a statement is open */
+    assert(rc == SQLITE_OK);
+    (void)rc;
     free(s);
 }
 
-/* The prepared statement k, reset and unbound, or NULL (s->err says why). */
-static sqlite3_stmt *store_stmt(store *s, int k)
+int store_limit_length(store *s, int bytes)
 {
-    if (!s->st[k]) {
-        int rc =
-            sqlite3_prepare_v3(s->db, store_sql[k], -1, SQLITE_PREPARE_PERSISTENT, &s->st[k], NULL);
-        if (rc != SQLITE_OK) {
-            snprintf(s->err, sizeof s->err, "prepare: %s", sqlite3_errmsg(s->db));
-            return NULL;
-        }
-    }
-    sqlite3_reset(s->st[k]);
-    sqlite3_clear_bindings(s->st[k]);
-    return s->st[k];
+    return sqlite3_limit(s->db, SQLITE_LIMIT_LENGTH, bytes);
 }
 
-/* Run a statement that returns no rows. */
-static store_rc store_exec(store *s, sqlite3_stmt *st)
+/* ---- statements in use: the bind accumulator ------------------------------- */
+
+/* A statement being bound and run. rc keeps the first failing bind (param
+** says which); later binds are skipped and store_step reports it. */
+typedef struct store_q {
+    sqlite3_stmt *st; /* NULL when it could not be prepared (s->err says why) */
+    int rc, param;
+} store_q;
+
+/* Statement k, reset and unbound, ready for its binds. */
+static store_q store_query(store *s, int k)
 {
-    if (!st) return STORE_ERROR;
-    int rc = sqlite3_step(st);
-    store_rc r = (rc == SQLITE_DONE || rc == SQLITE_ROW) ? STORE_OK : store_fail(s, rc);
-    sqlite3_reset(st);
+    store_q q = {NULL, SQLITE_OK, 0};
+    assert(k >= 0 && k < ST__N);
+    if (!s->st[k]) {
+        int rc = sqlite3_prepare_v3(s->db, store_sql[k].sql, -1, SQLITE_PREPARE_PERSISTENT,
+                                    &s->st[k], NULL);
+        if (rc != SQLITE_OK) {
+            snprintf(s->err, sizeof s->err, "prepare: %s", sqlite3_errmsg(s->db));
+            q.rc = rc;
+            return q;
+        }
+        assert(sqlite3_column_count(s->st[k]) == store_sql[k].cols);
+    }
+    q.st = s->st[k];
+    return q;
+}
+
+/* Whether binds should go on: prepared, and no bind has failed yet. */
+static int store_q_ok(const store_q *q) { return q->st && q->rc == SQLITE_OK; }
+
+/* Record the result of binding parameter param (the first failure stays). */
+static void store_q_bound(store_q *q, int param, int rc)
+{
+    if (q->rc != SQLITE_OK || rc == SQLITE_OK) return;
+    q->rc = rc;
+    q->param = param;
+}
+
+/* The binds. Pointers are bound SQLITE_STATIC: they must outlive the step,
+** which they do, since every statement runs inside the call that binds it
+** and store_done clears the bindings. A NULL text or BLOB binds NULL. */
+
+static void store_bind_text(store_q *q, int i, const char *v)
+{
+    if (store_q_ok(q)) store_q_bound(q, i, sqlite3_bind_text(q->st, i, v, -1, SQLITE_STATIC));
+}
+
+static void store_bind_int64(store_q *q, int i, int64_t v)
+{
+    if (store_q_ok(q)) store_q_bound(q, i, sqlite3_bind_int64(q->st, i, (sqlite3_int64)v));
+}
+
+static void store_bind_double(store_q *q, int i, double v)
+{
+    if (store_q_ok(q)) store_q_bound(q, i, sqlite3_bind_double(q->st, i, v));
+}
+
+/* A finite double, or NULL (a history loss that overflowed). */
+static void store_bind_real_or_null(store_q *q, int i, double v)
+{
+    if (isfinite(v))
+        store_bind_double(q, i, v);
+    else if (store_q_ok(q))
+        store_q_bound(q, i, sqlite3_bind_null(q->st, i));
+}
+
+static void store_bind_blob(store_q *q, int i, const void *p, size_t len)
+{
+    if (store_q_ok(q))
+        store_q_bound(q, i, sqlite3_bind_blob64(q->st, i, p, (sqlite3_uint64)len, SQLITE_STATIC));
+}
+
+/* n doubles as one little-endian BLOB (core/bytebuf); SQLite owns the
+** encoded copy (freed when the bindings are cleared, or by a failing bind).
+** n = 0 binds an empty BLOB, not NULL. */
+static void store_bind_doubles(store_q *q, int i, const double *v, size_t n)
+{
+    bytebuf b;
+    size_t len;
+    if (!store_q_ok(q)) return;
+    bytebuf_init(&b);
+    bytebuf_f64s(&b, v, n);
+    unsigned char *p = bytebuf_take(&b, &len);
+    if (p)
+        store_q_bound(q, i, sqlite3_bind_blob64(q->st, i, p, (sqlite3_uint64)len, free));
+    else
+        store_q_bound(q, i, n ? SQLITE_NOMEM : sqlite3_bind_zeroblob(q->st, i, 0));
+}
+
+/* Step q's statement: SQLITE_ROW, SQLITE_DONE, or an error code with s->err
+** filled in. A failed bind (or prepare) is that error, and nothing runs. */
+static int store_step(store *s, const store_q *q)
+{
+    if (!q->st) return q->rc; /* s->err was written by store_query */
+    if (q->rc != SQLITE_OK) {
+        snprintf(s->err, sizeof s->err, "cannot bind parameter %d of \"%.40s...\": %s", q->param,
+                 sqlite3_sql(q->st), sqlite3_errstr(q->rc));
+        return q->rc;
+    }
+    int rc = sqlite3_step(q->st);
+    if (rc != SQLITE_ROW && rc != SQLITE_DONE)
+        snprintf(s->err, sizeof s->err, "%s", sqlite3_errmsg(s->db));
+    return rc;
+}
+
+/* End the use of q: close its read and drop its bindings (and the BLOB
+** copies they own). sqlite3_reset returns the last step's error, which
+** store_step has reported already; clear_bindings cannot fail. */
+static void store_done(const store_q *q)
+{
+    if (!q->st) return;
+    (void)sqlite3_reset(q->st);
+    (void)sqlite3_clear_bindings(q->st);
+}
+
+/* Run a statement that returns no rows (or whose rows do not matter). */
+static store_rc store_run(store *s, const store_q *q)
+{
+    store_rc r = store_code(store_step(s, q));
+    store_done(q);
     return r;
 }
 
-static store_rc store_begin(store *s) { return store_exec(s, store_stmt(s, ST_BEGIN)); }
+/* Step a one-row query: STORE_OK on its row (read it, then store_done),
+** STORE_NOT_FOUND when empty. */
+static store_rc store_row(store *s, const store_q *q)
+{
+    int rc = store_step(s, q);
+    return rc == SQLITE_DONE ? STORE_NOT_FOUND : store_code(rc);
+}
 
+/* Run statement k with ?1 = id. */
+static store_rc store_run_id(store *s, int k, const char *id)
+{
+    store_q q = store_query(s, k);
+    store_bind_text(&q, 1, id);
+    return store_run(s, &q);
+}
+
+/* The value of a one-value SELECT whose parameters are bound. */
+static store_rc store_value(store *s, const store_q *q, int64_t *v)
+{
+    store_rc r = store_row(s, q);
+    if (r == STORE_OK) *v = sqlite3_column_int64(q->st, VALUE_COL);
+    store_done(q);
+    return r;
+}
+
+static store_rc store_begin(store *s)
+{
+    store_q q = store_query(s, ST_BEGIN);
+    return store_run(s, &q);
+}
+
+/* Commit when r is STORE_OK, else roll back; returns r or the failure of
+** the commit (or of the rollback: the connection is then unusable). */
 static store_rc store_end(store *s, store_rc r)
 {
     if (r == STORE_OK) {
-        r = store_exec(s, store_stmt(s, ST_COMMIT));
+        store_q q = store_query(s, ST_COMMIT);
+        r = store_run(s, &q);
         if (r == STORE_OK) return r;
     }
-    if (!sqlite3_get_autocommit(s->db)) store_exec(s, store_stmt(s, ST_ROLLBACK));
+    if (!sqlite3_get_autocommit(s->db)) { /* a failed COMMIT may have rolled back already */
+        store_q q = store_query(s, ST_ROLLBACK);
+        if (store_run(s, &q) != STORE_OK) r = STORE_ERROR;
+    }
     return r;
+}
+
+/* ---- reading columns ---------------------------------------------------------- */
+
+static char *store_text_dup(sqlite3_stmt *st, int col)
+{
+    const unsigned char *t = sqlite3_column_text(st, col);
+    return strdup(t ? (const char *)t : "");
+}
+
+/* The text into *out (free()), NULL when the column is NULL; -1 when
+** memory ran out. */
+static int store_text_or_null(sqlite3_stmt *st, int col, char **out)
+{
+    *out = sqlite3_column_type(st, col) == SQLITE_NULL ? NULL : store_text_dup(st, col);
+    return sqlite3_column_type(st, col) != SQLITE_NULL && !*out ? -1 : 0;
+}
+
+static void store_copy_text(sqlite3_stmt *st, int col, char *dst, size_t size)
+{
+    const unsigned char *t = sqlite3_column_text(st, col);
+    snprintf(dst, size, "%s", t ? (const char *)t : "");
+}
+
+/* A copy of a BLOB column into *out (free()), NULL when it is NULL or
+** empty; *len its size. Returns -1 when memory ran out. */
+static int store_blob_dup(sqlite3_stmt *st, int col, unsigned char **out, size_t *len)
+{
+    const void *b = sqlite3_column_blob(st, col); /* before _bytes, as SQLite asks */
+    size_t n = (size_t)sqlite3_column_bytes(st, col);
+    *out = NULL;
+    *len = 0;
+    if (!b || !n) return 0;
+    if (!(*out = malloc(n))) return -1;
+    memcpy(*out, b, n);
+    *len = n;
+    return 0;
+}
+
+/* A BLOB column as exactly n doubles into out (core/bytebuf); -1 when its
+** size is not n * 8. */
+static int store_column_doubles(sqlite3_stmt *st, int col, double *out, size_t n)
+{
+    const unsigned char *b = sqlite3_column_blob(st, col);
+    size_t len = (size_t)sqlite3_column_bytes(st, col);
+    bytebuf_reader rd;
+    if (n > SIZE_MAX / 8 || len != n * 8 || (n && !b)) return -1;
+    bytebuf_reader_init(&rd, b, len);
+    return bytebuf_get_f64s(&rd, out, n);
+}
+
+static double store_real_or_nan(sqlite3_stmt *st, int col)
+{
+    return sqlite3_column_type(st, col) == SQLITE_NULL ? (double)NAN
+                                                       : sqlite3_column_double(st, col);
+}
+
+/* How a list reads its items: each is size bytes in the caller's array,
+** read (0, or -1 when memory ran out) and freed by these. */
+typedef struct store_lister {
+    size_t size;
+    int (*read)(sqlite3_stmt *st, void *item);
+    void (*free_item)(void *item);
+} store_lister;
+
+/* Up to limit items with seq < before (0: no bound), newest first, into
+** out[limit]; the caller has bound any parameters past ?2. */
+static store_rc store_list(store *s, store_q *q, const store_lister *l, int64_t before, int limit,
+                           void *out, int *count, int *more)
+{
+    unsigned char *items = out;
+    int rc, n = 0;
+    assert(limit >= 0);
+    *count = *more = 0;
+    store_bind_int64(q, 1, (int64_t)limit + 1); /* one more tells whether a next page exists */
+    store_bind_int64(q, 2, before > 0 ? before : INT64_MAX);
+    while ((rc = store_step(s, q)) == SQLITE_ROW) {
+        if (n == limit) {
+            *more = 1;
+            break;
+        }
+        void *item = items + (size_t)n * l->size;
+        if (l->read(q->st, item)) {
+            l->free_item(item);
+            snprintf(s->err, sizeof s->err, "out of memory (or a corrupt row) reading a list");
+            rc = SQLITE_NOMEM;
+            break;
+        }
+        n++;
+    }
+    store_done(q);
+    store_rc r = store_code(rc);
+    if (r != STORE_OK) {
+        while (n > 0) l->free_item(items + (size_t)--n * l->size);
+        return r;
+    }
+    *count = n;
+    return STORE_OK;
 }
 
 /* ---- migrations ------------------------------------------------------------ */
 
-/* The embedded migration number n ("migrations/NNNN_name.sql"), or NULL. */
-static const embed_file *store_migration(int n)
+const embed_file *store_migration(int n)
 {
     char prefix[32];
     snprintf(prefix, sizeof prefix, "migrations/%04d_", n);
@@ -297,19 +670,40 @@ int store_latest_version(void)
 
 static int store_user_version(store *s, int *v)
 {
-    sqlite3_stmt *st = store_stmt(s, ST_USER_VERSION);
-    if (!st || sqlite3_step(st) != SQLITE_ROW) return -1;
-    *v = sqlite3_column_int(st, 0);
-    sqlite3_reset(st);
+    int64_t x = 0;
+    store_q q = store_query(s, ST_USER_VERSION);
+    if (store_value(s, &q, &x) != STORE_OK) return -1;
+    *v = (int)x;
+    return 0;
+}
+
+/* Inside the transaction of store_migrate: migrations v+1 .. latest, then
+** the version. Returns 0, or -1 with err filled. */
+static int store_apply_migrations(store *s, int v, int latest, char *err, size_t errsize)
+{
+    char *msg = NULL, sql[64];
+    for (int n = v + 1; n <= latest; n++) {
+        const embed_file *f = store_migration(n);
+        assert(f); /* store_latest_version counted it */
+        if (sqlite3_exec(s->db, (const char *)f->data, NULL, NULL, &msg) != SQLITE_OK) {
+            snprintf(err, errsize, "migration %s failed: %s", f->name, msg ? msg : "?");
+            sqlite3_free(msg);
+            return -1;
+        }
+    }
+    snprintf(sql, sizeof sql, "PRAGMA user_version = %d", latest);
+    if (sqlite3_exec(s->db, sql, NULL, NULL, NULL) != SQLITE_OK) {
+        snprintf(err, errsize, "cannot record the schema version: %s", sqlite3_errmsg(s->db));
+        return -1;
+    }
     return 0;
 }
 
 int store_migrate(store *s, int *from, int *to, char *err, size_t errsize)
 {
     int latest = store_latest_version(), v = 0;
-    char *msg = NULL, sql[64];
     if (store_begin(s) != STORE_OK || store_user_version(s, &v)) {
-        snprintf(err, errsize, "cannot read the schema version: %s", sqlite3_errmsg(s->db));
+        snprintf(err, errsize, "cannot read the schema version: %s", s->err);
         store_end(s, STORE_ERROR);
         return -1;
     }
@@ -324,19 +718,12 @@ int store_migrate(store *s, int *from, int *to, char *err, size_t errsize)
         store_end(s, STORE_ERROR);
         return -1;
     }
-    for (int n = v + 1; n <= latest; n++) {
-        const embed_file *f = store_migration(n);
-        if (sqlite3_exec(s->db, (const char *)f->data, NULL, NULL, &msg) != SQLITE_OK) {
-            snprintf(err, errsize, "migration %s failed: %s", f->name, msg ? msg : "?");
-            sqlite3_free(msg);
-            store_end(s, STORE_ERROR);
-            return -1;
-        }
-    }
-    snprintf(sql, sizeof sql, "PRAGMA user_version = %d", latest);
-    if (sqlite3_exec(s->db, sql, NULL, NULL, NULL) != SQLITE_OK || store_end(s, STORE_OK)) {
-        snprintf(err, errsize, "cannot commit the migrations: %s", sqlite3_errmsg(s->db));
+    if (store_apply_migrations(s, v, latest, err, errsize)) {
         store_end(s, STORE_ERROR);
+        return -1;
+    }
+    if (store_end(s, STORE_OK) != STORE_OK) {
+        snprintf(err, errsize, "cannot commit the migrations: %s", s->err);
         return -1;
     }
     if (to) *to = latest;
@@ -383,67 +770,14 @@ void store_now(char *buf)
     snprintf(buf + n, STORE_TIME_MAX - n, ".%03dZ", (int)(tv.tv_usec / 1000) % 1000);
 }
 
-/* ---- float64 arrays as little-endian BLOBs --------------------------------- */
-
-static unsigned char *store_pack(const double *v, size_t n)
-{
-    unsigned char *b = malloc(n ? n * 8 : 1);
-    for (size_t i = 0; b && i < n; i++) {
-        uint64_t u;
-        memcpy(&u, &v[i], 8);
-        for (int k = 0; k < 8; k++) b[i * 8 + (size_t)k] = (unsigned char)(u >> (8 * k));
-    }
-    return b;
-}
-
-/* Column col as n doubles into out; -1 when its size is not n * 8. */
-static int store_unpack(sqlite3_stmt *st, int col, double *out, size_t n)
-{
-    const unsigned char *b = sqlite3_column_blob(st, col);
-    if ((size_t)sqlite3_column_bytes(st, col) != n * 8 || (n && !b)) return -1;
-    for (size_t i = 0; i < n; i++) {
-        uint64_t u = 0;
-        for (int k = 0; k < 8; k++) u |= (uint64_t)b[i * 8 + (size_t)k] << (8 * k);
-        memcpy(&out[i], &u, 8);
-    }
-    return 0;
-}
-
-static int store_bind_doubles(sqlite3_stmt *st, int idx, const double *v, size_t n)
-{
-    unsigned char *b = store_pack(v, n);
-    if (!b) return SQLITE_NOMEM;
-    return sqlite3_bind_blob64(st, idx, b, (sqlite3_uint64)n * 8, free);
-}
-
-static char *store_text_dup(sqlite3_stmt *st, int col)
-{
-    const unsigned char *t = sqlite3_column_text(st, col);
-    return strdup(t ? (const char *)t : "");
-}
-
-static void store_copy_text(sqlite3_stmt *st, int col, char *dst, size_t size)
-{
-    const unsigned char *t = sqlite3_column_text(st, col);
-    snprintf(dst, size, "%s", t ? (const char *)t : "");
-}
-
-/* Step a one-row query: STORE_OK on its row, STORE_NOT_FOUND when empty. */
-static store_rc store_step_row(store *s, sqlite3_stmt *st)
-{
-    int rc = sqlite3_step(st);
-    return rc == SQLITE_ROW ? STORE_OK : rc == SQLITE_DONE ? STORE_NOT_FOUND : store_fail(s, rc);
-}
-
 /* The id column of the row whose request_id is request_id (statement k). */
 static store_rc store_id_by_request(store *s, int k, const char *request_id, char *id)
 {
-    sqlite3_stmt *st = store_stmt(s, k);
-    if (!st) return STORE_ERROR;
-    sqlite3_bind_text(st, 1, request_id, -1, SQLITE_STATIC);
-    store_rc r = store_step_row(s, st);
-    if (r == STORE_OK) store_copy_text(st, 0, id, STORE_ID_MAX);
-    sqlite3_reset(st);
+    store_q q = store_query(s, k);
+    store_bind_text(&q, 1, request_id);
+    store_rc r = store_row(s, &q);
+    if (r == STORE_OK) store_copy_text(q.st, VALUE_COL, id, STORE_ID_MAX);
+    store_done(&q);
     return r;
 }
 
@@ -458,6 +792,7 @@ struct store_pool {
 
 store_pool *store_pool_open(const char *path, int n, char *err, size_t errsize)
 {
+    assert(n > 0);
     store_pool *p = calloc(1, sizeof *p);
     if (!p || !(p->all = calloc((size_t)n, sizeof(store *))) ||
         !(p->free_list = calloc((size_t)n, sizeof(store *)))) {
@@ -466,8 +801,13 @@ store_pool *store_pool_open(const char *path, int n, char *err, size_t errsize)
         free(p);
         return NULL;
     }
-    pthread_mutex_init(&p->mu, NULL);
-    pthread_cond_init(&p->cv, NULL);
+    if (pthread_mutex_init(&p->mu, NULL) || pthread_cond_init(&p->cv, NULL)) {
+        snprintf(err, errsize, "cannot create the pool's lock");
+        free(p->all);
+        free(p->free_list);
+        free(p);
+        return NULL;
+    }
     for (int i = 0; i < n; i++) {
         if (!(p->all[i] = store_open(path, err, errsize))) {
             store_pool_close(p);
@@ -482,6 +822,7 @@ store_pool *store_pool_open(const char *path, int n, char *err, size_t errsize)
 void store_pool_close(store_pool *p)
 {
     if (!p) return;
+    assert(p->free_n == p->n); /* every connection given back */
     for (int i = 0; i < p->n; i++) store_close(p->all[i]);
     pthread_mutex_destroy(&p->mu);
     pthread_cond_destroy(&p->cv);
@@ -502,6 +843,7 @@ store *store_pool_get(store_pool *p)
 void store_pool_put(store_pool *p, store *s)
 {
     pthread_mutex_lock(&p->mu);
+    assert(p->free_n < p->n);
     p->free_list[p->free_n++] = s;
     pthread_cond_signal(&p->cv);
     pthread_mutex_unlock(&p->mu);
@@ -522,29 +864,23 @@ void store_sim_free(store_sim *r)
 
 store_rc store_sim_insert(store *s, store_sim *r)
 {
-    sqlite3_stmt *st = store_stmt(s, ST_SIM_INSERT);
-    if (!st) return STORE_ERROR;
+    size_t n = r->n;
     store_new_id("sim", r->id);
     store_now(r->created_at);
-    size_t n = r->n;
-    int rc = sqlite3_bind_text(st, 1, r->id, -1, SQLITE_TRANSIENT);
-    rc |= sqlite3_bind_text(st, 2, r->created_at, -1, SQLITE_TRANSIENT);
-    rc |= sqlite3_bind_text(st, 3, r->request_id, -1, SQLITE_TRANSIENT);
-    rc |= sqlite3_bind_text(st, 4, r->spec_json, -1, SQLITE_TRANSIENT);
-    rc |= sqlite3_bind_int(st, 5, r->status);
-    rc |= sqlite3_bind_int64(st, 6, (sqlite3_int64)n);
-    rc |= sqlite3_bind_text(st, 7, r->stats_json, -1, SQLITE_TRANSIENT);
-    rc |= store_bind_doubles(st, 8, r->energy, 3);
-    rc |= sqlite3_bind_double(st, 9, r->seconds);
-    rc |= store_bind_doubles(st, 10, r->t, n);
-    for (int c = 0; c < 4; c++) rc |= store_bind_doubles(st, 11 + c, r->y + (size_t)c * n, n);
-    rc |= store_bind_doubles(st, 15, r->e, n);
-    if (rc != SQLITE_OK) {
-        snprintf(s->err, sizeof s->err, "cannot bind the simulation: out of memory");
-        return STORE_ERROR;
-    }
-    store_rc res = store_exec(s, st);
-    sqlite3_clear_bindings(st); /* release the BLOB copies now */
+    store_q q = store_query(s, ST_SIM_INSERT);
+    store_bind_text(&q, 1, r->id);
+    store_bind_text(&q, 2, r->created_at);
+    store_bind_text(&q, 3, r->request_id);
+    store_bind_text(&q, 4, r->spec_json);
+    store_bind_int64(&q, 5, r->status);
+    store_bind_int64(&q, 6, (int64_t)n);
+    store_bind_text(&q, 7, r->stats_json);
+    store_bind_doubles(&q, 8, r->energy, 3);
+    store_bind_double(&q, 9, r->seconds);
+    store_bind_doubles(&q, 10, r->t, n);
+    for (int c = 0; c < 4; c++) store_bind_doubles(&q, 11 + c, r->y + (size_t)c * n, n);
+    store_bind_doubles(&q, 15, r->e, n);
+    store_rc res = store_run(s, &q);
     if (res == STORE_CONFLICT && r->request_id[0])
         return store_sim_by_request(s, r->request_id, r->id) == STORE_OK ? STORE_CONFLICT
                                                                          : STORE_ERROR;
@@ -557,155 +893,109 @@ store_rc store_sim_by_request(store *s, const char *request_id, char *id)
     return store_id_by_request(s, ST_SIM_BY_REQUEST, request_id, id);
 }
 
-/* The SIM_COLS of the current row into *out (arrays untouched). */
+/* The SIM_COLS of the current row into *out (arrays NULL); -1 when memory
+** ran out or the energy BLOB is not 3 doubles. */
 static int store_sim_row(sqlite3_stmt *st, store_sim *out)
 {
-    out->seq = sqlite3_column_int64(st, 0);
-    store_copy_text(st, 1, out->id, sizeof out->id);
-    store_copy_text(st, 2, out->created_at, sizeof out->created_at);
-    store_copy_text(st, 3, out->request_id, sizeof out->request_id);
-    out->spec_json = store_text_dup(st, 4);
-    out->status = sqlite3_column_int(st, 5);
-    out->n = (size_t)sqlite3_column_int64(st, 6);
-    out->stats_json = store_text_dup(st, 7);
-    out->seconds = sqlite3_column_double(st, 9);
+    memset(out, 0, sizeof *out);
+    out->seq = sqlite3_column_int64(st, SIM_COL_SEQ);
+    store_copy_text(st, SIM_COL_ID, out->id, sizeof out->id);
+    store_copy_text(st, SIM_COL_CREATED_AT, out->created_at, sizeof out->created_at);
+    store_copy_text(st, SIM_COL_REQUEST_ID, out->request_id, sizeof out->request_id);
+    out->spec_json = store_text_dup(st, SIM_COL_SPEC);
+    out->status = sqlite3_column_int(st, SIM_COL_STATUS);
+    out->n = (size_t)sqlite3_column_int64(st, SIM_COL_N_POINTS);
+    out->stats_json = store_text_dup(st, SIM_COL_STATS);
+    out->seconds = sqlite3_column_double(st, SIM_COL_SECONDS);
     if (!out->spec_json || !out->stats_json) return -1;
-    return store_unpack(st, 8, out->energy, 3);
+    return store_column_doubles(st, SIM_COL_ENERGY, out->energy, 3);
 }
 
+/* The arrays of a ST_SIM_GET row (out->n points) into new t, y, e. */
 static int store_sim_arrays(sqlite3_stmt *st, store_sim *out)
 {
     size_t n = out->n;
+    if (n > SIZE_MAX / (4 * sizeof(double))) return -1;
     out->t = malloc((n ? n : 1) * sizeof(double));
     out->y = malloc((n ? 4 * n : 1) * sizeof(double));
     out->e = malloc((n ? n : 1) * sizeof(double));
-    if (!out->t || !out->y || !out->e || store_unpack(st, 10, out->t, n)) return -1;
+    if (!out->t || !out->y || !out->e || store_column_doubles(st, SIM_COL_T, out->t, n)) return -1;
     for (int c = 0; c < 4; c++)
-        if (store_unpack(st, 11 + c, out->y + (size_t)c * n, n)) return -1;
-    return store_unpack(st, 15, out->e, n);
+        if (store_column_doubles(st, SIM_COL_X + c, out->y + (size_t)c * n, n)) return -1;
+    return store_column_doubles(st, SIM_COL_ENERGY_VALUES, out->e, n);
 }
 
 store_rc store_sim_get(store *s, const char *id, int with_arrays, store_sim *out)
 {
-    sqlite3_stmt *st = store_stmt(s, with_arrays ? ST_SIM_GET : ST_SIM_GET_SUMMARY);
+    store_q q = store_query(s, with_arrays ? ST_SIM_GET : ST_SIM_GET_SUMMARY);
     memset(out, 0, sizeof *out);
-    if (!st) return STORE_ERROR;
-    sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
-    store_rc r = store_step_row(s, st);
-    if (r == STORE_OK && (store_sim_row(st, out) || (with_arrays && store_sim_arrays(st, out)))) {
+    store_bind_text(&q, 1, id);
+    store_rc r = store_row(s, &q);
+    if (r == STORE_OK &&
+        (store_sim_row(q.st, out) || (with_arrays && store_sim_arrays(q.st, out)))) {
         snprintf(s->err, sizeof s->err, "simulation %s: corrupt row or out of memory", id);
         store_sim_free(out);
         r = STORE_ERROR;
     }
-    sqlite3_reset(st);
+    store_done(&q);
     return r;
 }
+
+static int store_sim_item(sqlite3_stmt *st, void *item) { return store_sim_row(st, item); }
+static void store_sim_item_free(void *item) { store_sim_free(item); }
 
 store_rc store_sim_list(store *s, int64_t before, int limit, store_sim *out, int *count, int *more)
 {
-    sqlite3_stmt *st = store_stmt(s, before > 0 ? ST_SIM_LIST_BEFORE : ST_SIM_LIST);
-    int rc, n = 0;
-    *count = 0;
-    *more = 0;
-    if (!st) return STORE_ERROR;
-    sqlite3_bind_int(st, 1, limit + 1); /* one more tells whether there is a next page */
-    if (before > 0) sqlite3_bind_int64(st, 2, before);
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
-        if (n == limit) {
-            *more = 1;
-            break;
-        }
-        memset(&out[n], 0, sizeof out[n]);
-        if (store_sim_row(st, &out[n])) {
-            store_sim_free(&out[n]);
-            rc = SQLITE_NOMEM;
-            break;
-        }
-        n++;
-    }
-    store_rc r = (rc == SQLITE_ROW || rc == SQLITE_DONE) ? STORE_OK : store_fail(s, rc);
-    sqlite3_reset(st);
-    if (r != STORE_OK) {
-        for (int i = 0; i < n; i++) store_sim_free(&out[i]);
-        return r;
-    }
-    *count = n;
-    return STORE_OK;
-}
-
-static store_rc store_count_by_id(store *s, int k, const char *id, int64_t *n)
-{
-    sqlite3_stmt *st = store_stmt(s, k);
-    if (!st) return STORE_ERROR;
-    if (id) sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
-    int rc = sqlite3_step(st);
-    store_rc r = rc == SQLITE_ROW ? STORE_OK : store_fail(s, rc);
-    if (r == STORE_OK) *n = sqlite3_column_int64(st, 0);
-    sqlite3_reset(st);
-    return r;
+    static const store_lister sims = {sizeof(store_sim), store_sim_item, store_sim_item_free};
+    store_q q = store_query(s, ST_SIM_LIST);
+    return store_list(s, &q, &sims, before, limit, out, count, more);
 }
 
 store_rc store_sim_delete(store *s, const char *id, int cascade)
 {
     int64_t refs = 0;
-    sqlite3_stmt *st;
     store_rc r = store_begin(s);
     if (r != STORE_OK) return r;
-    r = store_count_by_id(s, ST_SIM_MODEL_COUNT, id, &refs);
-    if (r == STORE_OK && refs > 0) {
-        if (!cascade) {
-            snprintf(s->err, sizeof s->err, "%lld model(s) reference simulation %s",
-                     (long long)refs, id);
-            r = STORE_CONFLICT;
-        } else if ((st = store_stmt(s, ST_SIM_DELETE_MODELS))) {
-            sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
-            r = store_exec(s, st);
-        } else {
-            r = STORE_ERROR;
-        }
+    store_q q = store_query(s, ST_SIM_MODEL_COUNT);
+    store_bind_text(&q, 1, id);
+    r = store_value(s, &q, &refs);
+    if (r == STORE_OK && refs > 0 && !cascade) {
+        snprintf(s->err, sizeof s->err, "%lld model(s) reference simulation %s", (long long)refs,
+                 id);
+        r = STORE_CONFLICT;
     }
-    if (r == STORE_OK && (st = store_stmt(s, ST_SIM_DELETE))) {
-        sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
-        r = store_exec(s, st);
-        if (r == STORE_OK && sqlite3_changes(s->db) == 0) r = STORE_NOT_FOUND;
-    } else if (r == STORE_OK) {
-        r = STORE_ERROR;
-    }
-    if (r == STORE_NOT_FOUND || r == STORE_CONFLICT) {
-        store_end(s, STORE_ERROR); /* roll back; keep the reason */
-        return r;
-    }
+    /* the models' jobs and history go with them (ON DELETE CASCADE) */
+    if (r == STORE_OK && refs > 0) r = store_run_id(s, ST_SIM_DELETE_MODELS, id);
+    if (r == STORE_OK) r = store_run_id(s, ST_SIM_DELETE, id);
+    if (r == STORE_OK && sqlite3_changes(s->db) == 0) r = STORE_NOT_FOUND;
     return store_end(s, r);
 }
 
 store_rc store_sim_models(store *s, const char *sim_id, char (*ids)[STORE_ID_MAX], int max,
                           int *count)
 {
-    sqlite3_stmt *st = store_stmt(s, ST_SIM_MODELS);
     int rc, n = 0;
-    if (!st) return STORE_ERROR;
-    sqlite3_bind_text(st, 1, sim_id, -1, SQLITE_STATIC);
-    sqlite3_bind_int(st, 2, max);
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW && n < max)
-        store_copy_text(st, 0, ids[n++], STORE_ID_MAX);
-    store_rc r = (rc == SQLITE_ROW || rc == SQLITE_DONE) ? STORE_OK : store_fail(s, rc);
-    sqlite3_reset(st);
+    assert(max >= 0);
+    store_q q = store_query(s, ST_SIM_MODELS);
+    store_bind_text(&q, 1, sim_id);
+    store_bind_int64(&q, 2, max);
+    while ((rc = store_step(s, &q)) == SQLITE_ROW) {
+        assert(n < max); /* LIMIT ?2 */
+        store_copy_text(q.st, VALUE_COL, ids[n++], STORE_ID_MAX);
+    }
+    store_done(&q);
     *count = n;
-    return r;
+    return store_code(rc);
 }
 
 store_rc store_count(store *s, const char *table, int64_t *n)
 {
-    int k = !strcmp(table, "models") ? ST_COUNT_MODELS : ST_COUNT_SIMS;
-    return store_count_by_id(s, k, NULL, n);
+    assert(!strcmp(table, "models") || !strcmp(table, "simulations"));
+    store_q q = store_query(s, !strcmp(table, "models") ? ST_COUNT_MODELS : ST_COUNT_SIMS);
+    return store_value(s, &q, n);
 }
 
 /* ---- models and jobs ------------------------------------------------------- */
-
-static char *store_text_or_null(sqlite3_stmt *st, int col)
-{
-    return sqlite3_column_type(st, col) == SQLITE_NULL ? NULL : store_text_dup(st, col);
-}
 
 void store_model_free(store_model *m)
 {
@@ -722,45 +1012,46 @@ void store_model_free(store_model *m)
     m->weights = NULL;
 }
 
+/* The MODEL_COLS of the current row (and with_weights, the weights after
+** them) into *m; -1 when memory ran out. */
 static int store_model_row(sqlite3_stmt *st, store_model *m, int with_weights)
 {
     memset(m, 0, sizeof *m);
-    m->seq = sqlite3_column_int64(st, 0);
-    store_copy_text(st, 1, m->id, sizeof m->id);
-    store_copy_text(st, 2, m->name, sizeof m->name);
-    store_copy_text(st, 3, m->created_at, sizeof m->created_at);
-    store_copy_text(st, 4, m->updated_at, sizeof m->updated_at);
-    store_copy_text(st, 5, m->request_id, sizeof m->request_id);
-    store_copy_text(st, 6, m->simulation_id, sizeof m->simulation_id);
-    store_copy_text(st, 7, m->status, sizeof m->status);
-    m->spec_json = store_text_dup(st, 8);
-    m->normalisation = store_text_or_null(st, 9);
-    m->metrics = store_text_or_null(st, 10);
-    m->timings = store_text_or_null(st, 11);
-    m->error = store_text_or_null(st, 12);
-    store_copy_text(st, 13, m->job_id, sizeof m->job_id);
-    store_copy_text(st, 14, m->job_state, sizeof m->job_state);
-    m->progress = store_text_or_null(st, 15);
-    m->losses = store_text_or_null(st, 16);
-    m->cancel = sqlite3_column_int(st, 17);
-    m->attempts = sqlite3_column_int(st, 18);
-    store_copy_text(st, 19, m->started_at, sizeof m->started_at);
-    store_copy_text(st, 20, m->finished_at, sizeof m->finished_at);
-    m->checkpoint_epoch = sqlite3_column_int64(st, 21);
-    if (with_weights && sqlite3_column_type(st, 22) != SQLITE_NULL) {
-        size_t n = (size_t)sqlite3_column_bytes(st, 22);
-        const void *b = sqlite3_column_blob(st, 22);
-        if (!(m->weights = malloc(n ? n : 1))) return -1;
-        if (n) memcpy(m->weights, b, n);
-        m->weights_len = n;
-    }
-    return m->spec_json ? 0 : -1;
+    m->seq = sqlite3_column_int64(st, MODEL_COL_SEQ);
+    m->cancel = sqlite3_column_int(st, MODEL_COL_CANCEL);
+    m->attempts = sqlite3_column_int(st, MODEL_COL_ATTEMPTS);
+    m->checkpoint_epoch = sqlite3_column_int64(st, MODEL_COL_CHECKPOINT_EPOCH);
+    store_copy_text(st, MODEL_COL_ID, m->id, sizeof m->id);
+    store_copy_text(st, MODEL_COL_NAME, m->name, sizeof m->name);
+    store_copy_text(st, MODEL_COL_CREATED_AT, m->created_at, sizeof m->created_at);
+    store_copy_text(st, MODEL_COL_UPDATED_AT, m->updated_at, sizeof m->updated_at);
+    store_copy_text(st, MODEL_COL_REQUEST_ID, m->request_id, sizeof m->request_id);
+    store_copy_text(st, MODEL_COL_SIMULATION_ID, m->simulation_id, sizeof m->simulation_id);
+    store_copy_text(st, MODEL_COL_STATUS, m->status, sizeof m->status);
+    store_copy_text(st, MODEL_COL_JOB_ID, m->job_id, sizeof m->job_id);
+    store_copy_text(st, MODEL_COL_JOB_STATE, m->job_state, sizeof m->job_state);
+    store_copy_text(st, MODEL_COL_STARTED_AT, m->started_at, sizeof m->started_at);
+    store_copy_text(st, MODEL_COL_FINISHED_AT, m->finished_at, sizeof m->finished_at);
+    const struct {
+        int col;
+        char **dst;
+    } optional[] = {{MODEL_COL_NORMALISATION, &m->normalisation},
+                    {MODEL_COL_METRICS, &m->metrics},
+                    {MODEL_COL_TIMINGS, &m->timings},
+                    {MODEL_COL_ERROR, &m->error},
+                    {MODEL_COL_PROGRESS, &m->progress},
+                    {MODEL_COL_LOSSES, &m->losses}};
+    if (!(m->spec_json = store_text_dup(st, MODEL_COL_SPEC))) return -1;
+    for (size_t i = 0; i < sizeof optional / sizeof optional[0]; i++)
+        if (store_text_or_null(st, optional[i].col, optional[i].dst)) return -1;
+    if (with_weights && store_blob_dup(st, MODEL_COL_WEIGHTS, &m->weights, &m->weights_len))
+        return -1;
+    return 0;
 }
 
 /* Replay check shared by create and import: inside the transaction. */
 static store_rc store_model_replay(store *s, store_model *m, int *replay)
 {
-    *replay = 0;
     if (!m->request_id[0]) return STORE_OK;
     store_rc r = store_id_by_request(s, ST_MODEL_BY_REQUEST, m->request_id, m->id);
     if (r == STORE_OK) {
@@ -770,125 +1061,98 @@ static store_rc store_model_replay(store *s, store_model *m, int *replay)
     return r == STORE_NOT_FOUND ? STORE_OK : r;
 }
 
-/* The common start of inserting a new model row (create and import): the
-** replay check, a fresh id and timestamps, the status, and columns 1-4 (id,
-** name, created_at, request_id) bound on statement `which`. NULL with *r
-** set when the insert must not go on. Inside the caller's transaction. */
-static sqlite3_stmt *store_model_start(store *s, store_model *m, int *replay, int which,
-                                       const char *status, store_rc *r)
+/* The common start of inserting a new model row (create and import):
+** BEGIN IMMEDIATE, the replay check, a fresh id and timestamps, the status,
+** and parameters 1-4 (id, name, created_at, request_id) bound on statement
+** `which` into *q. Anything but STORE_OK means the insert must not go on
+** (*q is then inert: its binds are skipped); either way the caller ends
+** with store_end. */
+static store_rc store_model_start(store *s, store_model *m, int *replay, int which,
+                                  const char *status, store_q *q)
 {
-    *r = store_model_replay(s, m, replay);
-    if (*r != STORE_OK) return NULL;
-    sqlite3_stmt *st = store_stmt(s, which);
-    if (!st) {
-        *r = STORE_ERROR;
-        return NULL;
-    }
+    store_q inert = {NULL, SQLITE_OK, 0};
+    *q = inert;
+    *replay = 0;
+    store_rc r = store_begin(s);
+    if (r == STORE_OK) r = store_model_replay(s, m, replay);
+    if (r != STORE_OK) return r;
     store_new_id("mdl", m->id);
     store_now(m->created_at);
     snprintf(m->updated_at, sizeof m->updated_at, "%s", m->created_at);
     snprintf(m->status, sizeof m->status, "%s", status);
-    sqlite3_bind_text(st, 1, m->id, -1, SQLITE_STATIC);
-    sqlite3_bind_text(st, 2, m->name, -1, SQLITE_STATIC);
-    sqlite3_bind_text(st, 3, m->created_at, -1, SQLITE_STATIC);
-    sqlite3_bind_text(st, 4, m->request_id, -1, SQLITE_STATIC);
-    return st;
+    *q = store_query(s, which);
+    store_bind_text(q, 1, m->id);
+    store_bind_text(q, 2, m->name);
+    store_bind_text(q, 3, m->created_at);
+    store_bind_text(q, 4, m->request_id);
+    return STORE_OK;
+}
+
+/* The queued job of the model just inserted (job_id, job_state filled in). */
+static store_rc store_job_insert(store *s, store_model *m)
+{
+    store_new_id("job", m->job_id);
+    snprintf(m->job_state, sizeof m->job_state, "queued");
+    store_q q = store_query(s, ST_JOB_INSERT);
+    store_bind_text(&q, 1, m->job_id);
+    store_bind_text(&q, 2, m->id);
+    store_bind_text(&q, 3, m->created_at);
+    return store_run(s, &q);
 }
 
 store_rc store_model_create(store *s, store_model *m, int *replay)
 {
-    store_rc r = store_begin(s);
-    if (r != STORE_OK) return r;
-    sqlite3_stmt *st = store_model_start(s, m, replay, ST_MODEL_INSERT, "queued", &r);
-    if (st) {
-        sqlite3_bind_text(st, 5, m->simulation_id, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 6, m->spec_json, -1, SQLITE_STATIC);
-        r = store_exec(s, st);
-    }
-    if (r == STORE_OK && (st = store_stmt(s, ST_JOB_INSERT))) {
-        store_new_id("job", m->job_id);
-        snprintf(m->job_state, sizeof m->job_state, "queued");
-        sqlite3_bind_text(st, 1, m->job_id, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 2, m->id, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 3, m->created_at, -1, SQLITE_STATIC);
-        r = store_exec(s, st);
-    }
+    store_q q;
+    store_rc r = store_model_start(s, m, replay, ST_MODEL_INSERT, "queued", &q);
+    store_bind_text(&q, 5, m->simulation_id);
+    store_bind_text(&q, 6, m->spec_json);
+    if (r == STORE_OK) r = store_run(s, &q);
+    if (r == STORE_OK) r = store_job_insert(s, m);
     return store_end(s, r);
 }
 
 store_rc store_model_import(store *s, store_model *m, int *replay)
 {
-    store_rc r = store_begin(s);
-    if (r != STORE_OK) return r;
-    sqlite3_stmt *st = store_model_start(s, m, replay, ST_MODEL_IMPORT, "succeeded", &r);
-    if (st) {
-        sqlite3_bind_text(st, 5, m->spec_json, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 6, m->normalisation, -1, SQLITE_STATIC);
-        sqlite3_bind_blob64(st, 7, m->weights, (sqlite3_uint64)m->weights_len, SQLITE_STATIC);
-        r = store_exec(s, st);
-    }
+    store_q q;
+    store_rc r = store_model_start(s, m, replay, ST_MODEL_IMPORT, "succeeded", &q);
+    store_bind_text(&q, 5, m->spec_json);
+    store_bind_text(&q, 6, m->normalisation);
+    store_bind_blob(&q, 7, m->weights, m->weights_len);
+    if (r == STORE_OK) r = store_run(s, &q);
     return store_end(s, r);
 }
 
 store_rc store_model_get(store *s, const char *id_or_name, int with_weights, store_model *out)
 {
-    sqlite3_stmt *st = store_stmt(s, with_weights ? ST_MODEL_GET_W : ST_MODEL_GET);
+    store_q q = store_query(s, with_weights ? ST_MODEL_GET_W : ST_MODEL_GET);
     memset(out, 0, sizeof *out);
-    if (!st) return STORE_ERROR;
-    sqlite3_bind_text(st, 1, id_or_name, -1, SQLITE_STATIC);
-    store_rc r = store_step_row(s, st);
-    if (r == STORE_OK && store_model_row(st, out, with_weights)) {
+    store_bind_text(&q, 1, id_or_name);
+    store_rc r = store_row(s, &q);
+    if (r == STORE_OK && store_model_row(q.st, out, with_weights)) {
         store_model_free(out);
         snprintf(s->err, sizeof s->err, "out of memory reading model %s", id_or_name);
         r = STORE_ERROR;
     }
-    sqlite3_reset(st);
+    store_done(&q);
     return r;
 }
+
+static int store_model_item(sqlite3_stmt *st, void *item) { return store_model_row(st, item, 0); }
+static void store_model_item_free(void *item) { store_model_free(item); }
 
 store_rc store_model_list(store *s, const char *status, int64_t before, int limit, store_model *out,
                           int *count, int *more)
 {
-    sqlite3_stmt *st = store_stmt(s, ST_MODEL_LIST);
-    int rc, n = 0;
-    *count = *more = 0;
-    if (!st) return STORE_ERROR;
-    sqlite3_bind_int(st, 1, limit + 1);
-    if (status) sqlite3_bind_text(st, 2, status, -1, SQLITE_STATIC);
-    sqlite3_bind_int64(st, 3, before);
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
-        if (n == limit) {
-            *more = 1;
-            break;
-        }
-        if (store_model_row(st, &out[n], 0)) {
-            store_model_free(&out[n]);
-            rc = SQLITE_NOMEM;
-            break;
-        }
-        n++;
-    }
-    store_rc r = (rc == SQLITE_ROW || rc == SQLITE_DONE) ? STORE_OK : store_fail(s, rc);
-    sqlite3_reset(st);
-    if (r != STORE_OK) {
-        for (int i = 0; i < n; i++) store_model_free(&out[i]);
-        return r;
-    }
-    *count = n;
-    return STORE_OK;
-}
-
-static store_rc store_exec_id(store *s, int k, const char *id)
-{
-    sqlite3_stmt *st = store_stmt(s, k);
-    if (!st) return STORE_ERROR;
-    sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
-    return store_exec(s, st);
+    static const store_lister models = {sizeof(store_model), store_model_item,
+                                        store_model_item_free};
+    store_q q = store_query(s, ST_MODEL_LIST);
+    store_bind_text(&q, 3, status);
+    return store_list(s, &q, &models, before, limit, out, count, more);
 }
 
 store_rc store_model_delete(store *s, const char *id)
 {
-    store_rc r = store_exec_id(s, ST_MODEL_DELETE, id);
+    store_rc r = store_run_id(s, ST_MODEL_DELETE, id);
     if (r == STORE_OK && sqlite3_changes(s->db) == 0) r = STORE_NOT_FOUND;
     return r;
 }
@@ -897,32 +1161,30 @@ store_rc store_model_delete(store *s, const char *id)
 static store_rc store_set_model_status(store *s, const char *id, int by_job, const char *status)
 {
     char now[STORE_TIME_MAX];
-    sqlite3_stmt *st = store_stmt(s, by_job ? ST_MODEL_STATUS_BY_JOB : ST_MODEL_SET_STATUS);
-    if (!st) return STORE_ERROR;
     store_now(now);
-    sqlite3_bind_text(st, 1, id, -1, SQLITE_STATIC);
-    sqlite3_bind_text(st, 2, status, -1, SQLITE_STATIC);
-    sqlite3_bind_text(st, 3, now, -1, SQLITE_TRANSIENT);
-    return store_exec(s, st);
+    store_q q = store_query(s, by_job ? ST_MODEL_STATUS_BY_JOB : ST_MODEL_SET_STATUS);
+    store_bind_text(&q, 1, id);
+    store_bind_text(&q, 2, status);
+    store_bind_text(&q, 3, now);
+    return store_run(s, &q);
 }
 
 store_rc store_job_cancel(store *s, const char *model_id, int *now)
 {
     char ts[STORE_TIME_MAX];
-    store_rc r = store_begin(s);
-    sqlite3_stmt *st;
     *now = 0;
+    store_rc r = store_begin(s);
     if (r != STORE_OK) return r;
-    if (!(st = store_stmt(s, ST_JOB_CANCEL_QUEUED))) return store_end(s, STORE_ERROR);
     store_now(ts);
-    sqlite3_bind_text(st, 1, model_id, -1, SQLITE_STATIC);
-    sqlite3_bind_text(st, 2, ts, -1, SQLITE_TRANSIENT);
-    r = store_exec(s, st);
+    store_q q = store_query(s, ST_JOB_CANCEL_QUEUED);
+    store_bind_text(&q, 1, model_id);
+    store_bind_text(&q, 2, ts);
+    r = store_run(s, &q);
     if (r == STORE_OK && sqlite3_changes(s->db) == 1) {
         *now = 1;
         r = store_set_model_status(s, model_id, 0, "cancelled");
     } else if (r == STORE_OK) {
-        r = store_exec_id(s, ST_JOB_CANCEL_FLAG, model_id);
+        r = store_run_id(s, ST_JOB_CANCEL_FLAG, model_id);
         if (r == STORE_OK && sqlite3_changes(s->db) == 0) {
             snprintf(s->err, sizeof s->err, "the job has already ended");
             r = STORE_CONFLICT;
@@ -933,12 +1195,19 @@ store_rc store_job_cancel(store *s, const char *model_id, int *now)
 
 store_rc store_job_requeue_running(store *s, int *n)
 {
+    *n = 0;
     store_rc r = store_begin(s);
     if (r != STORE_OK) return r;
-    r = store_exec(s, store_stmt(s, ST_JOB_REQUEUE_ALL));
-    *n = r == STORE_OK ? sqlite3_changes(s->db) : 0;
-    if (r == STORE_OK) r = store_exec(s, store_stmt(s, ST_MODEL_REQUEUE_ALL));
-    return store_end(s, r);
+    store_q q = store_query(s, ST_JOB_REQUEUE_ALL);
+    r = store_run(s, &q);
+    if (r == STORE_OK) {
+        *n = sqlite3_changes(s->db);
+        q = store_query(s, ST_MODEL_REQUEUE_ALL);
+        r = store_run(s, &q);
+    }
+    r = store_end(s, r);
+    if (r != STORE_OK) *n = 0;
+    return r;
 }
 
 void store_job_free(store_job *j)
@@ -949,34 +1218,37 @@ void store_job_free(store_job *j)
     j->checkpoint = NULL;
 }
 
+/* The ST_JOB_NEXT row into *out; -1 when memory ran out. */
+static int store_job_row(sqlite3_stmt *st, store_job *out)
+{
+    store_copy_text(st, NEXT_COL_ID, out->id, sizeof out->id);
+    store_copy_text(st, NEXT_COL_MODEL_ID, out->model_id, sizeof out->model_id);
+    out->spec_json = store_text_dup(st, NEXT_COL_SPEC);
+    out->checkpoint_epoch = sqlite3_column_int64(st, NEXT_COL_CHECKPOINT_EPOCH);
+    out->attempts = sqlite3_column_int(st, NEXT_COL_ATTEMPTS) + 1; /* this start counts */
+    if (store_blob_dup(st, NEXT_COL_CHECKPOINT, &out->checkpoint, &out->checkpoint_len)) return -1;
+    return out->spec_json ? 0 : -1;
+}
+
 store_rc store_job_claim(store *s, store_job *out)
 {
     char now[STORE_TIME_MAX];
     memset(out, 0, sizeof *out);
     store_rc r = store_begin(s);
     if (r != STORE_OK) return r;
-    sqlite3_stmt *st = store_stmt(s, ST_JOB_NEXT);
-    r = st ? store_step_row(s, st) : STORE_ERROR;
-    if (r == STORE_OK) {
-        store_copy_text(st, 0, out->id, sizeof out->id);
-        store_copy_text(st, 1, out->model_id, sizeof out->model_id);
-        out->spec_json = store_text_dup(st, 2);
-        size_t n = (size_t)sqlite3_column_bytes(st, 3);
-        if (sqlite3_column_type(st, 3) != SQLITE_NULL && n) {
-            out->checkpoint = malloc(n);
-            if (out->checkpoint) memcpy(out->checkpoint, sqlite3_column_blob(st, 3), n);
-            out->checkpoint_len = n;
-        }
-        out->checkpoint_epoch = sqlite3_column_int64(st, 4);
-        out->attempts = sqlite3_column_int(st, 5) + 1;
-        if (!out->spec_json || (n && !out->checkpoint)) r = STORE_ERROR;
+    store_q q = store_query(s, ST_JOB_NEXT);
+    r = store_row(s, &q);
+    if (r == STORE_OK && store_job_row(q.st, out)) {
+        snprintf(s->err, sizeof s->err, "out of memory reading the next job");
+        r = STORE_ERROR;
     }
-    if (st) sqlite3_reset(st);
-    if (r == STORE_OK && (st = store_stmt(s, ST_JOB_START))) {
+    store_done(&q);
+    if (r == STORE_OK) {
         store_now(now);
-        sqlite3_bind_text(st, 1, out->id, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 2, now, -1, SQLITE_STATIC);
-        r = store_exec(s, st);
+        q = store_query(s, ST_JOB_START);
+        store_bind_text(&q, 1, out->id);
+        store_bind_text(&q, 2, now);
+        r = store_run(s, &q);
     }
     if (r == STORE_OK) r = store_set_model_status(s, out->id, 1, "running");
     r = store_end(s, r);
@@ -986,169 +1258,152 @@ store_rc store_job_claim(store *s, store_job *out)
 
 store_rc store_job_progress(store *s, const char *job_id, const char *progress, const char *losses)
 {
-    sqlite3_stmt *st = store_stmt(s, ST_JOB_PROGRESS);
-    if (!st) return STORE_ERROR;
-    sqlite3_bind_text(st, 1, job_id, -1, SQLITE_STATIC);
-    sqlite3_bind_text(st, 2, progress, -1, SQLITE_STATIC);
-    sqlite3_bind_text(st, 3, losses, -1, SQLITE_STATIC);
-    return store_exec(s, st);
+    store_q q = store_query(s, ST_JOB_PROGRESS);
+    store_bind_text(&q, 1, job_id);
+    store_bind_text(&q, 2, progress);
+    store_bind_text(&q, 3, losses);
+    return store_run(s, &q);
 }
 
 store_rc store_job_checkpoint(store *s, const char *job_id, const unsigned char *buf, size_t len,
                               long long epoch)
 {
     char now[STORE_TIME_MAX];
-    sqlite3_stmt *st = store_stmt(s, ST_JOB_CHECKPOINT);
-    if (!st) return STORE_ERROR;
     store_now(now);
-    sqlite3_bind_text(st, 1, job_id, -1, SQLITE_STATIC);
-    sqlite3_bind_blob64(st, 2, buf, (sqlite3_uint64)len, SQLITE_STATIC);
-    sqlite3_bind_int64(st, 3, epoch);
-    sqlite3_bind_text(st, 4, now, -1, SQLITE_STATIC);
-    return store_exec(s, st);
+    store_q q = store_query(s, ST_JOB_CHECKPOINT);
+    store_bind_text(&q, 1, job_id);
+    store_bind_blob(&q, 2, buf, len);
+    store_bind_int64(&q, 3, epoch);
+    store_bind_text(&q, 4, now);
+    return store_run(s, &q);
 }
 
 store_rc store_job_requeue(store *s, const char *job_id)
 {
     store_rc r = store_begin(s);
     if (r != STORE_OK) return r;
-    r = store_exec_id(s, ST_JOB_REQUEUE, job_id);
+    r = store_run_id(s, ST_JOB_REQUEUE, job_id);
     if (r == STORE_OK) r = store_set_model_status(s, job_id, 1, "queued");
     return store_end(s, r);
 }
 
-store_rc store_job_finish(store *s, const char *job_id, const char *state, const char *error,
-                          const unsigned char *weights, size_t weights_len,
-                          const char *normalisation, const char *figures, const char *timings)
+/* Parameters 1-4 of ST_JOB_FINISH and ST_MODEL_FINISH alike. */
+static void store_bind_end(store_q *q, const char *job_id, const store_job_outcome *o,
+                           const char *now)
+{
+    store_bind_text(q, 1, job_id);
+    store_bind_text(q, 2, o->state);
+    store_bind_text(q, 3, o->error);
+    store_bind_text(q, 4, now);
+}
+
+store_rc store_job_finish(store *s, const char *job_id, const store_job_outcome *o)
 {
     char now[STORE_TIME_MAX];
+    assert(o->state && (!strcmp(o->state, "succeeded") || !strcmp(o->state, "failed") ||
+                        !strcmp(o->state, "cancelled")));
     store_rc r = store_begin(s);
     if (r != STORE_OK) return r;
     store_now(now);
-    sqlite3_stmt *st = store_stmt(s, ST_JOB_FINISH);
-    if (!st) return store_end(s, STORE_ERROR);
-    sqlite3_bind_text(st, 1, job_id, -1, SQLITE_STATIC);
-    sqlite3_bind_text(st, 2, state, -1, SQLITE_STATIC);
-    sqlite3_bind_text(st, 3, error, -1, SQLITE_STATIC);
-    sqlite3_bind_text(st, 4, now, -1, SQLITE_STATIC);
-    r = store_exec(s, st);
-    if (r == STORE_OK && (st = store_stmt(s, ST_MODEL_FINISH))) {
-        sqlite3_bind_text(st, 1, job_id, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 2, state, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 3, error, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 4, now, -1, SQLITE_STATIC);
-        if (weights)
-            sqlite3_bind_blob64(st, 5, weights, (sqlite3_uint64)weights_len, SQLITE_STATIC);
-        sqlite3_bind_text(st, 6, normalisation, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 7, figures, -1, SQLITE_STATIC);
-        sqlite3_bind_text(st, 8, timings, -1, SQLITE_STATIC);
-        r = store_exec(s, st);
-    } else if (r == STORE_OK) {
-        r = STORE_ERROR;
+    store_q q = store_query(s, ST_JOB_FINISH);
+    store_bind_end(&q, job_id, o, now);
+    r = store_run(s, &q);
+    if (r == STORE_OK) {
+        q = store_query(s, ST_MODEL_FINISH);
+        store_bind_end(&q, job_id, o, now);
+        store_bind_blob(&q, 5, o->weights, o->weights_len);
+        store_bind_text(&q, 6, o->normalisation);
+        store_bind_text(&q, 7, o->metrics);
+        store_bind_text(&q, 8, o->timings);
+        r = store_run(s, &q);
     }
     return store_end(s, r);
 }
 
 store_rc store_job_cancel_requested(store *s, const char *job_id, int *cancel)
 {
-    sqlite3_stmt *st = store_stmt(s, ST_JOB_CANCEL_REQ);
-    if (!st) return STORE_ERROR;
-    sqlite3_bind_text(st, 1, job_id, -1, SQLITE_STATIC);
-    store_rc r = store_step_row(s, st);
-    *cancel = r == STORE_OK ? sqlite3_column_int(st, 0) : 0;
-    sqlite3_reset(st);
+    int64_t v = 0;
+    store_q q = store_query(s, ST_JOB_CANCEL_REQ);
+    store_bind_text(&q, 1, job_id);
+    store_rc r = store_value(s, &q, &v);
+    *cancel = v != 0;
     return r;
 }
 
 store_rc store_job_counts(store *s, const char *const *names, long long *counts, int n)
 {
-    sqlite3_stmt *st = store_stmt(s, ST_JOB_COUNTS);
     int rc;
     for (int i = 0; i < n; i++) counts[i] = 0;
-    if (!st) return STORE_ERROR;
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
-        const char *state = (const char *)sqlite3_column_text(st, 0);
+    store_q q = store_query(s, ST_JOB_COUNTS);
+    while ((rc = store_step(s, &q)) == SQLITE_ROW) {
+        const char *state = (const char *)sqlite3_column_text(q.st, COUNTS_COL_STATE);
         for (int i = 0; i < n && state; i++)
-            if (!strcmp(state, names[i])) counts[i] = sqlite3_column_int64(st, 1);
+            if (!strcmp(state, names[i])) counts[i] = sqlite3_column_int64(q.st, COUNTS_COL_COUNT);
     }
-    store_rc r = rc == SQLITE_DONE ? STORE_OK : store_fail(s, rc);
-    sqlite3_reset(st);
-    return r;
+    store_done(&q);
+    return store_code(rc);
 }
 
 /* ---- history --------------------------------------------------------------------- */
 
-static void store_bind_real_or_null(sqlite3_stmt *st, int idx, double v)
-{
-    if (v == v && v - v == 0.0)
-        sqlite3_bind_double(st, idx, v); /* finite */
-    else
-        sqlite3_bind_null(st, idx);
-}
-
-static double store_real_or_nan(sqlite3_stmt *st, int col)
-{
-    return sqlite3_column_type(st, col) == SQLITE_NULL ? (double)NAN
-                                                       : sqlite3_column_double(st, col);
-}
-
 store_rc store_history_add(store *s, const char *model_id, const store_history_row *rows, int n)
 {
+    assert(n >= 0);
     store_rc r = store_begin(s);
     if (r != STORE_OK) return r;
     for (int i = 0; i < n && r == STORE_OK; i++) {
-        sqlite3_stmt *st = store_stmt(s, ST_HISTORY_ADD);
-        if (!st) {
-            r = STORE_ERROR;
-            break;
-        }
-        sqlite3_bind_text(st, 1, model_id, -1, SQLITE_STATIC);
-        sqlite3_bind_int(st, 2, rows[i].window);
-        sqlite3_bind_int(st, 3, rows[i].phase);
-        sqlite3_bind_int64(st, 4, rows[i].epoch);
-        store_bind_real_or_null(st, 5, rows[i].loss);
-        store_bind_real_or_null(st, 6, rows[i].loss_data);
-        store_bind_real_or_null(st, 7, rows[i].loss_physics);
-        store_bind_real_or_null(st, 8, rows[i].loss_ic);
-        store_bind_real_or_null(st, 9, rows[i].lr);
-        r = store_exec(s, st);
+        const store_history_row *h = &rows[i];
+        store_q q = store_query(s, ST_HISTORY_ADD);
+        store_bind_text(&q, 1, model_id);
+        store_bind_int64(&q, 2, h->window);
+        store_bind_int64(&q, 3, h->phase);
+        store_bind_int64(&q, 4, h->epoch);
+        const double real[HIST_N_REALS] = {h->loss, h->loss_data, h->loss_physics, h->loss_ic,
+                                           h->lr};
+        for (int k = 0; k < HIST_N_REALS; k++) store_bind_real_or_null(&q, 5 + k, real[k]);
+        r = store_run(s, &q);
     }
     return store_end(s, r);
 }
 
+/* The current ST_HISTORY_GET row. */
+static void store_history_row_read(sqlite3_stmt *st, store_history_row *h)
+{
+    h->window = sqlite3_column_int(st, HIST_COL_WIN);
+    h->phase = sqlite3_column_int(st, HIST_COL_PHASE);
+    h->epoch = sqlite3_column_int64(st, HIST_COL_EPOCH);
+    double *real[HIST_N_REALS] = {&h->loss, &h->loss_data, &h->loss_physics, &h->loss_ic, &h->lr};
+    for (int k = 0; k < HIST_N_REALS; k++) *real[k] = store_real_or_nan(st, HIST_COL_LOSS + k);
+}
+
 store_rc store_history_get(store *s, const char *model_id, store_history_row **rows, size_t *n)
 {
-    sqlite3_stmt *st = store_stmt(s, ST_HISTORY_GET);
     size_t cap = 256, k = 0;
     int rc;
     *rows = NULL;
     *n = 0;
-    if (!st) return STORE_ERROR;
     store_history_row *v = malloc(cap * sizeof *v);
-    if (!v) return STORE_ERROR;
-    sqlite3_bind_text(st, 1, model_id, -1, SQLITE_STATIC);
-    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+    if (!v) {
+        snprintf(s->err, sizeof s->err, "out of memory reading the history");
+        return STORE_ERROR;
+    }
+    store_q q = store_query(s, ST_HISTORY_GET);
+    store_bind_text(&q, 1, model_id);
+    while ((rc = store_step(s, &q)) == SQLITE_ROW) {
         if (k == cap) {
             store_history_row *nv = realloc(v, 2 * cap * sizeof *v);
             if (!nv) {
+                snprintf(s->err, sizeof s->err, "out of memory reading the history");
                 rc = SQLITE_NOMEM;
                 break;
             }
             v = nv;
             cap *= 2;
         }
-        v[k].window = sqlite3_column_int(st, 0);
-        v[k].phase = sqlite3_column_int(st, 1);
-        v[k].epoch = sqlite3_column_int64(st, 2);
-        v[k].loss = store_real_or_nan(st, 3);
-        v[k].loss_data = store_real_or_nan(st, 4);
-        v[k].loss_physics = store_real_or_nan(st, 5);
-        v[k].loss_ic = store_real_or_nan(st, 6);
-        v[k].lr = store_real_or_nan(st, 7);
-        k++;
+        store_history_row_read(q.st, &v[k++]);
     }
-    store_rc r = rc == SQLITE_DONE ? STORE_OK : store_fail(s, rc);
-    sqlite3_reset(st);
+    store_done(&q);
+    store_rc r = store_code(rc);
     if (r != STORE_OK) {
         free(v);
         return r;

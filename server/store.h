@@ -16,7 +16,12 @@
 ** specs, stats, metrics and progress as JSON text. Functions return a
 ** store_rc; STORE_BUSY means SQLite stayed locked past the busy timeout
 ** (HTTP 503, never a crash); STORE_ERROR carries a message in the store
-** (store_errmsg).
+** (store_errmsg), a failed bind included ("cannot bind parameter N ...").
+**
+** Ownership, for every function below: pointers passed in are borrowed for
+** the call only (nothing keeps them); strings and arrays marked "owned" in
+** a struct that a function fills are malloc'd for the caller, who releases
+** them with the struct's _free function. Lengths are in bytes unless said.
 */
 #ifndef STORE_H
 #define STORE_H
@@ -24,6 +29,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "embed.h"
 #include "spec.h"
 
 #define STORE_ID_MAX   160 /* ids are "sim_" + 20 hex digits; room for any path segment */
@@ -40,37 +46,56 @@ typedef enum {
 typedef struct store store;
 
 /* Open a connection to the database file at path (created if missing; its
-** folder too). Returns NULL with the reason in err. */
+** folder too). Returns the connection (store_close it), or NULL with the
+** reason in err[errsize]. The schema is not touched: see store_migrate. */
 store *store_open(const char *path, char *err, size_t errsize);
-void store_close(store *s); /* finalizes the statements; NULL is a no-op */
+/* Finalize the statements and close; NULL is a no-op. */
+void store_close(store *s);
 
-/* Last error message of this connection (static until the next call). */
+/* Last error message of this connection: owned by s, valid until its next
+** call. Meaningful only after a function returned STORE_BUSY or _ERROR. */
 const char *store_errmsg(const store *s);
+
+/* Cap the size of any one string or BLOB on this connection (SQLite's
+** SQLITE_LIMIT_LENGTH, 1e9 bytes unless lowered) and return the cap it
+** had; a negative bytes only reads it. A bind past the cap makes the
+** function that binds it return STORE_ERROR. The daemon keeps the default;
+** tests lower it to make a bind fail for real. */
+int store_limit_length(store *s, int bytes);
 
 /* Highest migration number compiled into the binary. */
 int store_latest_version(void);
 
-/* Bring the schema up to date. *from and *to (may be NULL) receive the
-** versions before and after. Returns 0, or -1 with err filled (including
-** "database is newer than this binary"). */
+/* Migration n (1 .. store_latest_version()) as compiled in (its name and
+** NUL-terminated SQL, static storage), or NULL when there is none. */
+const embed_file *store_migration(int n);
+
+/* Bring the schema up to date in one transaction. *from and *to (may be
+** NULL) receive the versions before and after. Returns 0, or -1 with
+** err[errsize] filled (including "newer than this binary", when the
+** database's version is past store_latest_version: it is left untouched). */
 int store_migrate(store *s, int *from, int *to, char *err, size_t errsize);
 
-/* 0 when the database answers and its schema is at store_latest_version. */
+/* 0 when the database answers and its schema is at store_latest_version,
+** else -1. */
 int store_ping(store *s);
 
 /* A new random id "PREFIX_" + 20 hex digits into id[STORE_ID_MAX]. */
 void store_new_id(const char *prefix, char *id);
-/* The current UTC time as RFC 3339 with milliseconds. */
+/* The current UTC time as RFC 3339 with milliseconds into buf[STORE_TIME_MAX]. */
 void store_now(char *buf);
 
 /* ---- pool of connections for the request threads ---- */
 
 typedef struct store_pool store_pool;
 
-/* n connections to path, migrated already by the caller. NULL + err. */
+/* n (> 0) connections to path, migrated already by the caller. Returns the
+** pool (store_pool_close it), or NULL with err[errsize] filled. */
 store_pool *store_pool_open(const char *path, int n, char *err, size_t errsize);
+/* Close every connection; all must have been given back. NULL is a no-op. */
 void store_pool_close(store_pool *p);
-/* Borrow a connection (waits while all are out) and give it back. */
+/* Borrow a connection (waits while all are out) and give it back. The
+** connection stays the pool's; use it from this thread until the put. */
 store *store_pool_get(store_pool *p);
 void store_pool_put(store_pool *p, store *s);
 
@@ -90,34 +115,42 @@ typedef struct store_sim {
     double *t, *y, *e; /* owned; NULL in summaries. y holds 4 columns of n */
 } store_sim;
 
-void store_sim_free(store_sim *r); /* frees the owned members, not r */
+/* Frees the owned members (and sets them NULL), not r itself. */
+void store_sim_free(store_sim *r);
 
-/* Insert r (id and created_at are filled in here). When r->request_id is
-** set and already used, nothing is inserted, STORE_CONFLICT is returned and
-** r->id receives the existing simulation's id. */
+/* Insert r: its strings and arrays (n points) are read, not kept; id,
+** created_at and seq are filled in here. When r->request_id is set and
+** already used, nothing is inserted, STORE_CONFLICT is returned and r->id
+** receives the existing simulation's id. */
 store_rc store_sim_insert(store *s, store_sim *r);
 
-/* The id of the simulation created with this request id. */
+/* The id of the simulation created with this request id into
+** id[STORE_ID_MAX]; STORE_NOT_FOUND when none was. */
 store_rc store_sim_by_request(store *s, const char *request_id, char *id);
 
-/* Load one simulation; with_arrays = 0 leaves t, y, e NULL. */
+/* Load one simulation into *out (cleared first; on STORE_OK the caller
+** store_sim_frees it); with_arrays = 0 leaves t, y, e NULL.
+** STORE_NOT_FOUND when there is no such id; STORE_ERROR on a corrupt row. */
 store_rc store_sim_get(store *s, const char *id, int with_arrays, store_sim *out);
 
-/* Up to limit summaries with seq < before (0: from the newest), newest
-** first, into out[limit]. *count receives how many; *more whether older
-** ones exist. Free each with store_sim_free. */
+/* Up to limit (>= 0) summaries with seq < before (0: from the newest),
+** newest first, into out[limit]. *count receives how many; *more whether
+** older ones exist. On STORE_OK free each with store_sim_free; on failure
+** nothing is left to free and *count is 0. */
 store_rc store_sim_list(store *s, int64_t before, int limit, store_sim *out, int *count, int *more);
 
-/* Delete a simulation. Models trained on it block the delete
-** (STORE_CONFLICT) unless cascade, which deletes them (their jobs and
-** history go with them). */
+/* Delete a simulation, in one transaction. Models trained on it block the
+** delete (STORE_CONFLICT, nothing deleted) unless cascade, which deletes
+** them (their jobs and history go with them). STORE_NOT_FOUND when there
+** is no such id. */
 store_rc store_sim_delete(store *s, const char *id, int cascade);
 
-/* Ids of the models that reference simulation sim_id, into ids[max]. */
+/* Ids of the first max (>= 0) models that reference simulation sim_id,
+** oldest first, into ids[max]; *count receives how many. */
 store_rc store_sim_models(store *s, const char *sim_id, char (*ids)[STORE_ID_MAX], int max,
                           int *count);
 
-/* Number of rows in a table (for /metrics): "simulations", "models". */
+/* Number of rows in a table (for /metrics): "simulations" or "models". */
 store_rc store_count(store *s, const char *table, int64_t *n);
 
 /* ---- models and their training jobs ---- */
@@ -147,33 +180,44 @@ typedef struct store_model {
     long long checkpoint_epoch; /* -1 when no checkpoint */
 } store_model;
 
+/* Frees the owned members (and sets them NULL), not m itself. */
 void store_model_free(store_model *m);
 
 /* Insert a queued model (id, name, request_id, simulation_id, spec_json
-** from *m; id and created_at filled in here) and its queued job (job_id
-** filled in). STORE_CONFLICT: *replay = 1 when the request_id was used
-** before (m->id receives that model's id), 0 when the name is taken. */
+** read from *m, not kept; id, created_at, updated_at and status filled in
+** here) and its queued job (job_id and job_state filled in), in one
+** transaction. STORE_CONFLICT: *replay = 1 when the request_id was used
+** before (m->id receives that model's id), 0 when the name is taken or
+** simulation_id names no simulation. */
 store_rc store_model_create(store *s, store_model *m, int *replay);
 
-/* Insert a succeeded model without a job (an imported file). */
+/* Insert a succeeded model without a job (an imported file: name,
+** request_id, spec_json, normalisation and weights read from *m); the
+** rest as store_model_create. */
 store_rc store_model_import(store *s, store_model *m, int *replay);
 
-/* By id or by name; with_weights loads the model file too. */
+/* By id, else by name, into *out (cleared first; on STORE_OK the caller
+** store_model_frees it); with_weights loads the model file too (NULL when
+** the model has none). STORE_NOT_FOUND when neither matches. */
 store_rc store_model_get(store *s, const char *id_or_name, int with_weights, store_model *out);
 
-/* Newest first, optionally only one status (NULL: all); see store_sim_list. */
+/* Newest first, optionally only one status (NULL: all), without weights;
+** paging, out and freeing as store_sim_list (store_model_free each). */
 store_rc store_model_list(store *s, const char *status, int64_t before, int limit, store_model *out,
                           int *count, int *more);
 
-/* Delete a model (its job and history go with it). */
+/* Delete a model (its job and history go with it). STORE_NOT_FOUND when
+** there is no such id. */
 store_rc store_model_delete(store *s, const char *id);
 
-/* Cancel: a queued job becomes cancelled at once (*now = 1); a running one
-** gets its cancel flag (*now = 0) for the worker to act on. STORE_CONFLICT
-** when the job already ended. */
+/* Cancel the job of model model_id: a queued job becomes cancelled at once,
+** with its model (*now = 1); a running one gets its cancel flag (*now = 0)
+** for the worker to act on. STORE_CONFLICT when the job already ended or
+** there is none. */
 store_rc store_job_cancel(store *s, const char *model_id, int *now);
 
-/* At start-up: jobs left running by a crash go back to the queue. */
+/* At start-up: jobs left running by a crash go back to the queue, with
+** their models; *n receives how many (0 on failure). */
 store_rc store_job_requeue_running(store *s, int *n);
 
 /* A job taken by a worker. */
@@ -182,36 +226,52 @@ typedef struct store_job {
     char *spec_json;           /* owned */
     unsigned char *checkpoint; /* owned, NULL when starting fresh */
     size_t checkpoint_len;
-    long long checkpoint_epoch;
-    int attempts;
+    long long checkpoint_epoch; /* -1 when no checkpoint was ever saved */
+    int attempts;               /* starts so far, this one included */
 } store_job;
 
+/* Frees the owned members (and sets them NULL), not j itself. */
 void store_job_free(store_job *j);
 
-/* Take the oldest queued job and mark it (and its model) running.
-** STORE_NOT_FOUND when the queue is empty. */
+/* Take the oldest queued job into *out (cleared first; on STORE_OK the
+** caller store_job_frees it) and mark it (and its model) running, in one
+** transaction. STORE_NOT_FOUND when the queue is empty. */
 store_rc store_job_claim(store *s, store_job *out);
 
-/* Latest progress and loss terms (JSON) of a running job. */
+/* Latest progress and loss terms (JSON; NULL stores NULL) of a running
+** job. An unknown job_id changes nothing and is not an error. */
 store_rc store_job_progress(store *s, const char *job_id, const char *progress, const char *losses);
 
-/* Save a checkpoint (the whole training state) and the epoch it is at. */
+/* Save a checkpoint (buf[len], the whole training state) and the epoch it
+** is at, replacing the previous one. STORE_ERROR when SQLite cannot hold
+** len bytes (see store_limit_length); the previous checkpoint then stays. */
 store_rc store_job_checkpoint(store *s, const char *job_id, const unsigned char *buf, size_t len,
                               long long epoch);
 
-/* Put a running job back in the queue (shutdown; its checkpoint stays). */
+/* Put a running job back in the queue with its model (shutdown; its
+** checkpoint stays). A job that is not running is left as it is. */
 store_rc store_job_requeue(store *s, const char *job_id);
 
-/* End a job in state (succeeded, failed, cancelled) with its model. The
-** strings and weights may be NULL. The checkpoint is dropped. */
-store_rc store_job_finish(store *s, const char *job_id, const char *state, const char *error,
-                          const unsigned char *weights, size_t weights_len,
-                          const char *normalisation, const char *metrics, const char *timings);
+/* How a job ended, for store_job_finish. Every pointer is borrowed and
+** may be NULL (stored as NULL) except state. */
+typedef struct store_job_outcome {
+    const char *state;            /* "succeeded", "failed" or "cancelled" */
+    const char *error;            /* why it failed */
+    const unsigned char *weights; /* the model file (core/model_io.h), weights_len bytes */
+    size_t weights_len;
+    const char *normalisation, *metrics, *timings; /* JSON documents */
+} store_job_outcome;
 
-/* Whether cancellation was requested for this job (polled by workers). */
+/* End job job_id and its model as *o says, in one transaction; the
+** checkpoint is dropped. An unknown job_id changes nothing. */
+store_rc store_job_finish(store *s, const char *job_id, const store_job_outcome *o);
+
+/* Whether cancellation was requested for this job (polled by workers) into
+** *cancel (0 when the job is gone: STORE_NOT_FOUND). */
 store_rc store_job_cancel_requested(store *s, const char *job_id, int *cancel);
 
-/* Jobs per state: counts[i] for names[i] (the 5 states). */
+/* Jobs per state: counts[i] for names[i], i < n (0 for a state without
+** jobs). */
 store_rc store_job_counts(store *s, const char *const *names, long long *counts, int n);
 
 /* ---- training history ---- */
@@ -222,10 +282,13 @@ typedef struct store_history_row {
     double loss, loss_data, loss_physics, loss_ic, lr; /* NaN when not finite */
 } store_history_row;
 
-/* Append rows (a retried epoch replaces its row). */
+/* Append rows[n] (n >= 0) of model model_id, in one transaction (a retried
+** epoch replaces its row). Non-finite values are stored as NULL and read
+** back as NaN. */
 store_rc store_history_add(store *s, const char *model_id, const store_history_row *rows, int n);
 
-/* All rows of a model in training order into a new array (*rows, free()). */
+/* All rows of a model in training order into a new array *rows (free() it;
+** NULL on failure) of *n rows. */
 store_rc store_history_get(store *s, const char *model_id, store_history_row **rows, size_t *n);
 
 #endif
