@@ -6,7 +6,13 @@
 ** polls every epoch) and its live epochs/s. Everything else a worker
 ** learns goes to the database from the pinn hooks: progress and history
 ** rows at most once a second, checkpoints every checkpoint_s seconds and
-** one last time when training stops early.
+** one last time when training stops early. The JSON it stores (progress,
+** losses, normalisation, metrics, timings) is written by jtext, as every
+** document the daemon emits.
+**
+** One job runs as jobs_run_one: jobs_prepare (spec and RK45 reference),
+** jobs_train (pinn_train with the hooks, on a jobs_train_ctx), then
+** jobs_conclude (succeeded, back in the queue, cancelled or failed).
 */
 #include "jobs.h"
 
@@ -20,6 +26,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "jtext.h"
 #include "metrics.h"
 #include "model_io.h"
 #include "pinn.h"
@@ -53,7 +60,7 @@ struct jobs {
 };
 
 /* State of one training run, seen by the hooks. */
-typedef struct jobs_run {
+typedef struct jobs_train_ctx {
     jobs_slot *slot;
     store *s;
     const store_job *job;
@@ -61,12 +68,12 @@ typedef struct jobs_run {
     long per_window, total;
     long global; /* epochs done over all phases and windows */
     pinn_progress last;
-    struct timespec t_flush, t_ckpt, t_rate;
+    struct timespec t_start, t_flush, t_ckpt, t_rate; /* t_start: for wall_seconds */
     long rate_epoch;
     double epochs_per_s;
     store_history_row hist[JOBS_HISTORY_MAX];
     int nhist;
-} jobs_run;
+} jobs_train_ctx;
 
 static double jobs_since(const struct timespec *a)
 {
@@ -77,9 +84,18 @@ static double jobs_since(const struct timespec *a)
 
 /* ---- progress documents ------------------------------------------------------ */
 
+/* The text of doc through jtext (jtext.h), doc released; NULL when doc is
+** NULL or memory ran out. */
+static char *jobs_dump(json_t *doc)
+{
+    char *s = jtext_dumps(doc, NULL);
+    json_decref(doc);
+    return s;
+}
+
 static json_t *jobs_num_or_null(double v) { return isfinite(v) ? json_real(v) : json_null(); }
 
-static char *jobs_progress_json(const jobs_run *r)
+static char *jobs_progress_json(const jobs_train_ctx *r)
 {
     const pinn_progress *p = &r->last;
     double fraction = r->total > 0 ? (double)r->global / (double)r->total : 1.0;
@@ -92,9 +108,7 @@ static char *jobs_progress_json(const jobs_run *r)
                   (json_int_t)p->epochs_total, "fraction", fraction > 1 ? 1.0 : fraction,
                   "epochs_per_s", jobs_num_or_null(r->epochs_per_s > 0 ? r->epochs_per_s : NAN),
                   "eta_s", jobs_num_or_null(eta));
-    char *s = doc ? json_dumps(doc, RENDER_JSON_FLAGS) : NULL;
-    json_decref(doc);
-    return s;
+    return jobs_dump(doc);
 }
 
 static char *jobs_losses_json(const pinn_progress *p)
@@ -104,13 +118,11 @@ static char *jobs_losses_json(const pinn_progress *p)
                   jobs_num_or_null(p->loss_data), "physics", jobs_num_or_null(p->loss_physics),
                   "ic", jobs_num_or_null(p->loss_ic), "lambda_physics",
                   jobs_num_or_null(p->lambda_physics), "lr", jobs_num_or_null(p->lr));
-    char *s = doc ? json_dumps(doc, RENDER_JSON_FLAGS) : NULL;
-    json_decref(doc);
-    return s;
+    return jobs_dump(doc);
 }
 
 /* Write progress, losses and the buffered history rows. */
-static void jobs_flush(jobs_run *r)
+static void jobs_flush(jobs_train_ctx *r)
 {
     char *prog = jobs_progress_json(r), *loss = jobs_losses_json(&r->last);
     store_rc rc = store_job_progress(r->s, r->job->id, prog, loss);
@@ -130,7 +142,7 @@ static void jobs_flush(jobs_run *r)
 
 /* Cancellation requested through the database (a request thread that ran
 ** before this worker registered the job in its slot). */
-static void jobs_poll_cancel(jobs_run *r)
+static void jobs_poll_cancel(jobs_train_ctx *r)
 {
     int cancel = 0;
     if (store_job_cancel_requested(r->s, r->job->id, &cancel) == STORE_OK && cancel) {
@@ -142,7 +154,7 @@ static void jobs_poll_cancel(jobs_run *r)
     }
 }
 
-static void jobs_track(jobs_run *r, const pinn_progress *p)
+static void jobs_track(jobs_train_ctx *r, const pinn_progress *p)
 {
     r->last = *p;
     r->global = (long)p->window * r->per_window + p->epoch;
@@ -161,7 +173,7 @@ static void jobs_track(jobs_run *r, const pinn_progress *p)
 
 static int jobs_on_progress(const pinn_progress *p, void *ctx)
 {
-    jobs_run *r = ctx;
+    jobs_train_ctx *r = ctx;
     jobs_track(r, p);
     if (r->nhist < JOBS_HISTORY_MAX) {
         store_history_row *h = &r->hist[r->nhist++];
@@ -184,7 +196,7 @@ static int jobs_on_progress(const pinn_progress *p, void *ctx)
 static int jobs_on_checkpoint(const unsigned char *state, size_t len, const pinn_progress *p,
                               void *ctx)
 {
-    jobs_run *r = ctx;
+    jobs_train_ctx *r = ctx;
     jobs *j = r->slot->owner;
     int final = atomic_load(&r->slot->cancel) != 0;
     jobs_track(r, p);
@@ -204,13 +216,6 @@ static int jobs_on_checkpoint(const unsigned char *state, size_t len, const pinn
 
 /* ---- outcome documents ---------------------------------------------------------- */
 
-static char *jobs_dump(json_t *doc)
-{
-    char *s = doc ? json_dumps(doc, RENDER_JSON_FLAGS) : NULL;
-    json_decref(doc);
-    return s;
-}
-
 /* The same documents as the report of `pendulumd train` (render.c). */
 static char *jobs_metrics_json(const pinn_metrics *m, size_t n)
 {
@@ -228,29 +233,28 @@ static char *jobs_timings_json(const pinn_report *rep, double wall)
 
 /* ---- one job ----------------------------------------------------------------------- */
 
-static void jobs_finish(jobs_run *r, const char *state, const char *error,
-                        const unsigned char *weights, size_t wlen, const char *norm,
-                        const char *figures, const char *timings)
+/* Record the end of the job (retrying while the database is busy). */
+static void jobs_finish(jobs_train_ctx *r, const store_job_outcome *o)
 {
     char q[600];
     const logger *lg = r->slot->owner->cfg.log;
-    store_job_outcome o = {.state = state,
-                           .error = error,
-                           .weights = weights,
-                           .weights_len = wlen,
-                           .normalisation = norm,
-                           .metrics = figures,
-                           .timings = timings};
-    store_rc rc = store_job_finish(r->s, r->job->id, &o);
+    store_rc rc = store_job_finish(r->s, r->job->id, o);
     for (int tries = 0; rc == STORE_BUSY && tries < 10; tries++)
-        rc = store_job_finish(r->s, r->job->id, &o);
+        rc = store_job_finish(r->s, r->job->id, o);
     log_event(lg, rc == STORE_OK ? LOG_INFO : LOG_ERROR, "job_state",
               "job=%s model=%s state=%s epoch=%ld%s%s stored=%d", r->job->id, r->job->model_id,
-              state, r->global, error ? " error=" : "", error ? log_quote(q, sizeof q, error) : "",
-              rc == STORE_OK);
+              o->state, r->global, o->error ? " error=" : "",
+              o->error ? log_quote(q, sizeof q, o->error) : "", rc == STORE_OK);
 }
 
-static void jobs_succeed(jobs_run *r, const pinn_model *model, const sim_result *ref,
+/* End the job without a model: "failed" with its reason, or "cancelled". */
+static void jobs_end(jobs_train_ctx *r, const char *state, const char *error)
+{
+    store_job_outcome o = {.state = state, .error = error};
+    jobs_finish(r, &o);
+}
+
+static void jobs_succeed(jobs_train_ctx *r, const pinn_model *model, const sim_result *ref,
                          const pinn_report *rep, double wall)
 {
     unsigned char *buf = NULL;
@@ -258,8 +262,7 @@ static void jobs_succeed(jobs_run *r, const pinn_model *model, const sim_result 
     pinn_metrics m;
     if (model_save(model, &buf, &len) != MODEL_OK ||
         pinn_evaluate(model, ref->t, ref->y, ref->n, &m)) {
-        jobs_finish(r, "failed", "out of memory saving the trained model", NULL, 0, NULL, NULL,
-                    NULL);
+        jobs_end(r, "failed", "out of memory saving the trained model");
         free(buf);
         return;
     }
@@ -269,7 +272,13 @@ static void jobs_succeed(jobs_run *r, const pinn_model *model, const sim_result 
     r->last.phase = rep->last.phase;
     r->epochs_per_s = 0;
     jobs_flush(r);
-    jobs_finish(r, "succeeded", NULL, buf, len, norm, met, tim);
+    store_job_outcome o = {.state = "succeeded",
+                           .weights = buf,
+                           .weights_len = len,
+                           .normalisation = norm,
+                           .metrics = met,
+                           .timings = tim};
+    jobs_finish(r, &o);
     free(buf);
     free(norm);
     free(met);
@@ -286,6 +295,7 @@ static int jobs_prepare(const jobs *j, const store_job *job, spec_training *t, s
     json_t *root = spec_load(job->spec_json, strlen(job->spec_json), &err);
     spec_limits lim = j->cfg.limits;
     lim.max_points = SIZE_MAX / 64; /* stored specs were checked when accepted */
+    memset(t, 0, sizeof *t);        /* spec_training_free must be safe on any failure */
     memset(ref, 0, sizeof *ref);
     if (!root || spec_parse_training(root, &lim, 0, t, &err) != SPEC_OK) {
         json_decref(root);
@@ -306,7 +316,7 @@ static int jobs_prepare(const jobs *j, const store_job *job, spec_training *t, s
     return 0;
 }
 
-static void jobs_plan(jobs_run *r, const pinn_config *cfg)
+static void jobs_plan(jobs_train_ctx *r, const pinn_config *cfg)
 {
     r->per_phase[PINN_PRETRAIN] = cfg->pretrain_epochs;
     r->per_phase[PINN_PHYSICS] = cfg->physics_epochs;
@@ -317,80 +327,109 @@ static void jobs_plan(jobs_run *r, const pinn_config *cfg)
     r->rate_epoch = r->global;
 }
 
-static void jobs_run_one(jobs_slot *slot, store *s, const store_job *job)
-{
-    jobs *j = slot->owner;
-    jobs_run r;
-    spec_training t;
-    sim_result ref;
-    pinn_model *model = NULL;
+/* What pinn_train gave back. */
+typedef struct jobs_trained {
+    pinn_status st;
+    pinn_model *model; /* owned, when st is PINN_OK */
     pinn_report rep;
-    char why[1024] = "";
-    struct timespec t0;
-    memset(&r, 0, sizeof r);
-    memset(&rep, 0, sizeof rep);
-    r.slot = slot;
-    r.s = s;
-    r.job = job;
-    clock_gettime(CLOCK_MONOTONIC, &t0);
-    r.t_flush = r.t_ckpt = r.t_rate = t0;
-    log_event(j->cfg.log, LOG_INFO, "job_state",
-              "job=%s model=%s state=running attempt=%d "
-              "resume_epoch=%lld",
-              job->id, job->model_id, job->attempts, job->checkpoint ? job->checkpoint_epoch : 0LL);
-    if (jobs_prepare(j, job, &t, &ref, why, sizeof why)) {
-        jobs_finish(&r, "failed", why, NULL, 0, NULL, NULL, NULL);
-        spec_training_free(&t);
-        sim_result_free(&ref);
-        return;
-    }
-    pinn_config cfg = t.config;
+    char why[1024]; /* the reason when st is not PINN_OK */
+} jobs_trained;
+
+/* A context for job, run by slot on connection s; the clocks start now. */
+static void jobs_ctx_init(jobs_train_ctx *r, jobs_slot *slot, store *s, const store_job *job)
+{
+    memset(r, 0, sizeof *r);
+    r->slot = slot;
+    r->s = s;
+    r->job = job;
+    clock_gettime(CLOCK_MONOTONIC, &r->t_start);
+    r->t_flush = r->t_ckpt = r->t_rate = r->t_start;
+}
+
+/* Train on the reference with the spec's configuration and the worker's
+** settings, resuming from the job's checkpoint (from scratch when it
+** cannot be used). */
+static void jobs_train(jobs_train_ctx *r, const spec_training *t, const sim_result *ref,
+                       jobs_trained *out)
+{
+    const jobs *j = r->slot->owner;
+    const store_job *job = r->job;
+    pinn_config cfg = t->config;
     cfg.threads = j->cfg.blas_threads;
     cfg.progress_every = JOBS_EVERY;
     cfg.checkpoint_every = JOBS_EVERY;
-    jobs_plan(&r, &cfg);
-    pinn_data data = {.params = t.simulation.params,
-                      .t0 = t.simulation.t0,
-                      .t1 = t.simulation.t1,
-                      .n = ref.n,
-                      .t = ref.t,
-                      .y = ref.y};
-    memcpy(data.y0, t.simulation.y0, sizeof data.y0);
+    jobs_plan(r, &cfg);
+    pinn_data data = {.params = t->simulation.params,
+                      .t0 = t->simulation.t0,
+                      .t1 = t->simulation.t1,
+                      .n = ref->n,
+                      .t = ref->t,
+                      .y = ref->y};
+    memcpy(data.y0, t->simulation.y0, sizeof data.y0);
     pinn_hooks hooks = {.progress = jobs_on_progress,
-                        .progress_ctx = &r,
+                        .progress_ctx = r,
                         .checkpoint = jobs_on_checkpoint,
-                        .checkpoint_ctx = &r,
-                        .cancel = &slot->cancel};
-    jobs_poll_cancel(&r);
-    pinn_status st = pinn_train(&data, &cfg, &hooks, job->checkpoint, job->checkpoint_len, &model,
-                                &rep, why, sizeof why);
-    if (st == PINN_EBADRESUME && job->checkpoint) {
+                        .checkpoint_ctx = r,
+                        .cancel = &r->slot->cancel};
+    jobs_poll_cancel(r);
+    out->st = pinn_train(&data, &cfg, &hooks, job->checkpoint, job->checkpoint_len, &out->model,
+                         &out->rep, out->why, sizeof out->why);
+    if (out->st == PINN_EBADRESUME && job->checkpoint) {
         log_event(j->cfg.log, LOG_WARN, "job_checkpoint_unusable", "job=%s action=restart",
                   job->id);
-        r.global = r.rate_epoch = 0;
-        st = pinn_train(&data, &cfg, &hooks, NULL, 0, &model, &rep, why, sizeof why);
+        r->global = r->rate_epoch = 0;
+        out->st = pinn_train(&data, &cfg, &hooks, NULL, 0, &out->model, &out->rep, out->why,
+                             sizeof out->why);
     }
+}
+
+/* Record how training ended: succeeded with its model, back in the queue
+** (stopped by the shutdown), cancelled by the user, or failed. */
+static void jobs_conclude(jobs_train_ctx *r, const sim_result *ref, const jobs_trained *res)
+{
+    jobs *j = r->slot->owner;
     pthread_mutex_lock(&j->mu);
-    int user_cancel = slot->user_cancel, stopping = j->stop;
+    int user_cancel = r->slot->user_cancel, stopping = j->stop;
     pthread_mutex_unlock(&j->mu);
-    if (r.nhist) jobs_flush(&r);
-    if (st == PINN_OK) {
-        jobs_succeed(&r, model, &ref, &rep, jobs_since(&t0));
-    } else if (st == PINN_CANCELLED && stopping && !user_cancel) {
-        store_rc rc = store_job_requeue(s, job->id);
+    if (r->nhist) jobs_flush(r);
+    if (res->st == PINN_OK) {
+        jobs_succeed(r, res->model, ref, &res->rep, jobs_since(&r->t_start));
+    } else if (res->st == PINN_CANCELLED && stopping && !user_cancel) {
+        store_rc rc = store_job_requeue(r->s, r->job->id);
         log_event(j->cfg.log, LOG_INFO, "job_state",
                   "job=%s model=%s state=queued reason=shutdown "
                   "epoch=%ld stored=%d",
-                  job->id, job->model_id, r.global, rc == STORE_OK);
-    } else if (st == PINN_CANCELLED) {
-        jobs_finish(&r, "cancelled", NULL, NULL, 0, NULL, NULL, NULL);
+                  r->job->id, r->job->model_id, r->global, rc == STORE_OK);
+    } else if (res->st == PINN_CANCELLED) {
+        jobs_end(r, "cancelled", NULL);
     } else {
         char msg[1200];
-        snprintf(msg, sizeof msg, "training %s%s%.1100s", pinn_status_name(st), why[0] ? ": " : "",
-                 why);
-        jobs_finish(&r, "failed", msg, NULL, 0, NULL, NULL, NULL);
+        snprintf(msg, sizeof msg, "training %s%s%.1100s", pinn_status_name(res->st),
+                 res->why[0] ? ": " : "", res->why);
+        jobs_end(r, "failed", msg);
     }
-    pinn_model_free(model);
+}
+
+/* Run a claimed job to its end (or back to the queue at shutdown). */
+static void jobs_run_one(jobs_slot *slot, store *s, const store_job *job)
+{
+    jobs_train_ctx r;
+    spec_training t;
+    sim_result ref;
+    jobs_trained res;
+    memset(&res, 0, sizeof res);
+    jobs_ctx_init(&r, slot, s, job);
+    log_event(slot->owner->cfg.log, LOG_INFO, "job_state",
+              "job=%s model=%s state=running attempt=%d "
+              "resume_epoch=%lld",
+              job->id, job->model_id, job->attempts, job->checkpoint ? job->checkpoint_epoch : 0LL);
+    if (jobs_prepare(slot->owner, job, &t, &ref, res.why, sizeof res.why)) {
+        jobs_end(&r, "failed", res.why);
+    } else {
+        jobs_train(&r, &t, &ref, &res);
+        jobs_conclude(&r, &ref, &res);
+    }
+    pinn_model_free(res.model);
     spec_training_free(&t);
     sim_result_free(&ref);
 }
