@@ -1,4 +1,4 @@
-"""suite.py BUILD_DIR: end-to-end tests of `pendulumd serve` (issue 4).
+"""suite.py BUILD_DIR: end-to-end tests of `pendulumd serve`, the HTTP/JSON API daemon.
 
 Every section starts its own daemon(s) on free loopback ports with a
 database in a temporary folder, so sections are independent. Results are
