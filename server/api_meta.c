@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "api.h"
 #include "cache.h"
 #include "embed.h"
 #include "jobs.h"
@@ -19,14 +20,10 @@ void api_meta_healthz(http_request *req, http_response *res)
     http_reply_json(res, 200, json_pack("{s:s}", "status", "ok"));
 }
 
-int api_meta_ready(void *ctx)
+int api_meta_ready(http_request *req)
 {
-    serve_app *app = ctx;
-    if (atomic_load(&app->draining)) return 0;
-    store *s = store_pool_get(app->pool);
-    int ok = store_ping(s) == 0;
-    store_pool_put(app->pool, s);
-    return ok;
+    serve_app *app = req->app;
+    return !atomic_load(&app->draining) && store_ping(api_db(req)) == 0;
 }
 
 void api_meta_readyz(http_request *req, http_response *res)
@@ -36,7 +33,7 @@ void api_meta_readyz(http_request *req, http_response *res)
         http_problem(res, 503, "the daemon is shutting down", NULL);
         return;
     }
-    if (!api_meta_ready(app)) {
+    if (!api_meta_ready(req)) {
         http_problem(res, 503, "the database is not reachable or its schema is not current", NULL);
         return;
     }
@@ -46,14 +43,14 @@ void api_meta_readyz(http_request *req, http_response *res)
 }
 
 /* Gauges read from the database at scrape time. */
-static int api_meta_store_gauges(serve_app *app, FILE *f)
+static int api_meta_store_gauges(http_request *req, FILE *f)
 {
+    serve_app *app = req->app;
     int64_t sims = 0, models = 0;
-    store *s = store_pool_get(app->pool);
+    store *s = api_db(req);
     int rc = store_count(s, "simulations", &sims) != STORE_OK ||
              store_count(s, "models", &models) != STORE_OK;
     if (!rc) rc = jobs_write_metrics(app->jobs, s, f);
-    store_pool_put(app->pool, s);
     rc |= metrics_write_sample(f, "pendulumd_simulations", "gauge", "Stored simulations.", "",
                                (double)sims);
     rc |= metrics_write_sample(f, "pendulumd_models", "gauge", "Models in the registry.", "",
@@ -75,7 +72,7 @@ void api_meta_metrics(http_request *req, http_response *res)
         return;
     }
     int bad = metrics_write(app->metrics, f);
-    bad |= api_meta_store_gauges(app, f);
+    bad |= api_meta_store_gauges(req, f);
     if (fclose(f) || bad) {
         free(buf);
         http_problem(res, 500, "cannot collect the metrics", NULL);

@@ -16,6 +16,6 @@ void api_meta_openapi(http_request *req, http_response *res);
 
 /* 1 when the daemon can take work: database reachable, schema current,
 ** not draining. Shared with GET /v2/health/ready. */
-int api_meta_ready(void *app);
+int api_meta_ready(http_request *req);
 
 #endif

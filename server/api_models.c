@@ -4,7 +4,9 @@
 ** Request threads never train: POST queues a job (jobs.c runs it), and
 ** predictions run on a model pinned in the cache, so a prediction never
 ** waits for a training epoch. The only lock a prediction takes is the
-** cache's, for a pointer lookup.
+** cache's, for a pointer lookup; a prediction by a cached model's id needs
+** no database connection at all, and one that loads a model gives its
+** connection back before it computes (api_db_done).
 */
 #include "api_models.h"
 
@@ -13,6 +15,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "api.h"
 #include "jobs.h"
 #include "model_io.h"
 #include "pinn.h"
@@ -104,120 +107,132 @@ static void api_model_location(http_response *res, const char *id)
     http_set_header(res, "Location", loc);
 }
 
-/* Load model id_or_name (metadata only) into *m, or answer the error. */
-static int api_model_load(serve_app *app, store *s, const char *id_or_name, store_model *m,
-                          http_response *res)
+/* Load model id_or_name (metadata only) into *m; or -1 with the error in
+** res. */
+static int api_model_load_or_reply(http_request *req, const char *id_or_name, store_model *m,
+                                   http_response *res)
 {
+    store *s = api_db(req);
     store_rc rc = store_model_get(s, id_or_name, 0, m);
     if (rc == STORE_OK) return 0;
-    serve_store_error(app, res, rc, "model", s);
+    serve_store_error(req->app, res, rc, "model", s);
     return -1;
 }
 
-static void api_reply_model(serve_app *app, store *s, const char *id, int status,
+/* Reply with model id's document (and its URL in Location: when located). */
+static void api_reply_model(http_request *req, const char *id, int status, int located,
                             http_response *res)
 {
     store_model m;
-    if (api_model_load(app, s, id, &m, res)) return;
-    http_reply_json(res, status, api_model_document(app, &m));
+    if (api_model_load_or_reply(req, id, &m, res)) return;
+    http_reply_json(res, status, api_model_document(req->app, &m));
     store_model_free(&m);
+    if (located && res->status == status) api_model_location(res, id);
+}
+
+/* 409 naming the field: a model called name exists already. */
+static void api_reply_name_taken(http_response *res, const char *name)
+{
+    spec_errors err = {0};
+    spec_errors_add(&err, "name", "name: a model named %s exists already", name);
+    http_problem(res, 409, "a model with this name exists already", &err);
 }
 
 /* ---- create -------------------------------------------------------------------- */
 
-/* The training spec to store: the parsed spec with its simulation inline
-** (from the body or from the stored simulation), so that the job can run
-** it without looking anything else up. */
-static json_t *api_training_doc(serve_app *app, spec_training *t, http_response *res)
+/* The spec of stored simulation id (422 naming simulation_id when there is
+** none); NULL with res filled on failure. */
+static json_t *api_stored_sim_spec_or_reply(http_request *req, const char *id, http_response *res)
 {
-    json_t *doc = spec_training_to_json(t), *sim = NULL;
-    if (!doc) return NULL;
-    json_object_del(doc, "simulation_id");
-    if (t->simulation_id[0]) {
-        store_sim r;
-        store *s = store_pool_get(app->pool);
-        store_rc rc = store_sim_get(s, t->simulation_id, 0, &r);
-        store_pool_put(app->pool, s);
-        if (rc == STORE_NOT_FOUND) {
-            spec_errors err = {0};
-            spec_errors_add(&err, "simulation_id", "simulation_id: no stored simulation %s",
-                            t->simulation_id);
-            serve_spec_error(res, SPEC_INVALID, &err);
-            json_decref(doc);
-            return NULL;
-        }
-        if (rc != STORE_OK) {
-            serve_store_error(app, res, rc, "simulation", NULL);
-            json_decref(doc);
-            return NULL;
-        }
-        sim = json_loads(r.spec_json, 0, NULL);
-        store_sim_free(&r);
-    } else {
-        sim = render_sim_spec(&t->simulation);
-    }
-    if (!sim) {
-        json_decref(doc);
+    store_sim r;
+    store *s = api_db(req);
+    store_rc rc = store_sim_get(s, id, 0, &r);
+    if (rc == STORE_NOT_FOUND) {
+        spec_errors err = {0};
+        spec_errors_add(&err, "simulation_id", "simulation_id: no stored simulation %s", id);
+        serve_spec_error(res, SPEC_INVALID, &err);
         return NULL;
     }
-    json_object_set_new(doc, "simulation", sim);
+    if (rc != STORE_OK) {
+        serve_store_error(req->app, res, rc, "simulation", NULL);
+        return NULL;
+    }
+    json_t *sim = json_loads(r.spec_json, 0, NULL);
+    store_sim_free(&r);
+    if (!sim) http_problem(res, 500, "out of memory", NULL);
+    return sim;
+}
+
+/* The training spec to store: the parsed spec with its simulation inline
+** (from the body or from the stored simulation), so that the job can run
+** it without looking anything else up. NULL with res filled on failure. */
+static json_t *api_training_doc_or_reply(http_request *req, const spec_training *t,
+                                         http_response *res)
+{
+    json_t *sim = t->simulation_id[0] ? api_stored_sim_spec_or_reply(req, t->simulation_id, res)
+                                      : render_sim_spec(&t->simulation);
+    json_t *doc = sim ? spec_training_to_json(t) : NULL;
+    if (doc) {
+        json_object_del(doc, "simulation_id");
+        json_object_set_new(doc, "simulation", sim);
+    } else {
+        json_decref(sim);
+        if (!res->body) http_problem(res, 500, "out of memory", NULL);
+    }
     return doc;
+}
+
+/* The model to create from the body: name, request_id, simulation_id and
+** the training spec as text into *m (zeroed here; free m->spec_json); or
+** -1 with res filled. */
+static int api_model_from_body_or_reply(http_request *req, store_model *m, http_response *res)
+{
+    serve_app *app = req->app;
+    spec_errors err = {0};
+    spec_training t;
+    memset(m, 0, sizeof *m);
+    json_t *root = spec_load(req->body, req->body_len, &err);
+    if (!root) {
+        serve_spec_error(res, SPEC_MALFORMED, &err);
+        return -1;
+    }
+    spec_status st = spec_parse_training(root, &app->limits, 1, &t, &err);
+    json_decref(root);
+    json_t *doc = NULL;
+    if (st != SPEC_OK)
+        serve_spec_error(res, st, &err);
+    else
+        doc = api_training_doc_or_reply(req, &t, res);
+    if (doc) {
+        snprintf(m->name, sizeof m->name, "%s", t.name);
+        snprintf(m->request_id, sizeof m->request_id, "%s", t.request_id);
+        snprintf(m->simulation_id, sizeof m->simulation_id, "%s", t.simulation_id);
+        m->spec_json = json_dumps(doc, RENDER_JSON_FLAGS);
+        json_decref(doc);
+        if (!m->spec_json) http_problem(res, 500, "out of memory", NULL);
+    }
+    spec_training_free(&t);
+    return m->spec_json ? 0 : -1;
 }
 
 void api_models_create(http_request *req, http_response *res)
 {
     serve_app *app = req->app;
-    spec_errors err = {0};
-    spec_training t;
-    json_t *root = spec_load(req->body, req->body_len, &err);
-    if (!root) {
-        serve_spec_error(res, SPEC_MALFORMED, &err);
-        return;
-    }
-    spec_status st = spec_parse_training(root, &app->limits, 1, &t, &err);
-    json_decref(root);
-    if (st != SPEC_OK) {
-        spec_training_free(&t);
-        serve_spec_error(res, st, &err);
-        return;
-    }
-    json_t *doc = api_training_doc(app, &t, res);
-    if (!doc) {
-        if (!res->body) http_problem(res, 500, "out of memory", NULL);
-        spec_training_free(&t);
-        return;
-    }
     store_model m;
-    memset(&m, 0, sizeof m);
-    snprintf(m.name, sizeof m.name, "%s", t.name);
-    snprintf(m.request_id, sizeof m.request_id, "%s", t.request_id);
-    snprintf(m.simulation_id, sizeof m.simulation_id, "%s", t.simulation_id);
-    m.spec_json = json_dumps(doc, RENDER_JSON_FLAGS);
-    json_decref(doc);
-    spec_training_free(&t);
-    if (!m.spec_json) {
-        http_problem(res, 500, "out of memory", NULL);
-        return;
-    }
     int replay = 0;
-    store *s = store_pool_get(app->pool);
-    store_rc rc = store_model_create(s, &m, &replay);
+    if (api_model_from_body_or_reply(req, &m, res)) return;
+    store_rc rc = store_model_create(api_db(req), &m, &replay);
     if (rc == STORE_OK) {
         log_event(&app->log, LOG_INFO, "job_state", "job=%s model=%s state=queued", m.job_id, m.id);
         jobs_notify(app->jobs);
-        api_reply_model(app, s, m.id, 202, res);
-        api_model_location(res, m.id);
+        api_reply_model(req, m.id, 202, 1, res);
     } else if (rc == STORE_CONFLICT && replay) {
-        api_reply_model(app, s, m.id, 200, res);
-        api_model_location(res, m.id);
+        api_reply_model(req, m.id, 200, 1, res);
     } else if (rc == STORE_CONFLICT) {
-        spec_errors e2 = {0};
-        spec_errors_add(&e2, "name", "name: a model named %s exists already", m.name);
-        http_problem(res, 409, "a model with this name exists already", &e2);
+        api_reply_name_taken(res, m.name);
     } else {
-        serve_store_error(app, res, rc, "model", s);
+        serve_store_error(app, res, rc, "model", api_db(req));
     }
-    store_pool_put(app->pool, s);
     free(m.spec_json);
 }
 
@@ -225,10 +240,7 @@ void api_models_create(http_request *req, http_response *res)
 
 void api_models_get(http_request *req, http_response *res)
 {
-    serve_app *app = req->app;
-    store *s = store_pool_get(app->pool);
-    api_reply_model(app, s, req->param[0], 200, res);
-    store_pool_put(app->pool, s);
+    api_reply_model(req, req->param[0], 200, 0, res);
 }
 
 void api_models_list(http_request *req, http_response *res)
@@ -247,11 +259,12 @@ void api_models_list(http_request *req, http_response *res)
         serve_spec_error(res, st, &err);
         return;
     }
-    store *s = store_pool_get(app->pool);
+    store *s = api_db(req);
     store_rc rc = store_model_list(s, status, before, limit, rows, &count, &more);
-    if (rc != STORE_OK) serve_store_error(app, res, rc, "model", s);
-    store_pool_put(app->pool, s);
-    if (rc != STORE_OK) return;
+    if (rc != STORE_OK) {
+        serve_store_error(app, res, rc, "model", s);
+        return;
+    }
     json_t *items = json_array();
     for (int i = 0; i < count; i++) {
         json_t *d = api_model_document(app, &rows[i]);
@@ -266,41 +279,41 @@ void api_models_list(http_request *req, http_response *res)
                               more && count ? json_string(cur) : json_null()));
 }
 
-void api_models_history(http_request *req, http_response *res)
+/* The history rows as one array per column; counts non-finite reals. */
+static json_t *api_history_columns(const store_history_row *rows, size_t n, size_t *nonfinite)
 {
-    serve_app *app = req->app;
-    store_model m;
-    store_history_row *rows = NULL;
-    size_t n = 0;
-    store *s = store_pool_get(app->pool);
-    if (api_model_load(app, s, req->param[0], &m, res)) {
-        store_pool_put(app->pool, s);
-        return;
-    }
-    store_rc rc = store_history_get(s, m.id, &rows, &n);
-    if (rc != STORE_OK) serve_store_error(app, res, rc, "history", s);
-    store_pool_put(app->pool, s);
-    if (rc != STORE_OK) {
-        store_model_free(&m);
-        return;
-    }
     static const char *const cols[] = {"window",    "phase",        "epoch",   "loss",
                                        "loss_data", "loss_physics", "loss_ic", "lr"};
     json_t *c[8];
-    size_t nonfinite = 0;
     for (int k = 0; k < 8; k++) c[k] = json_array();
     for (size_t i = 0; i < n; i++) {
         json_array_append_new(c[0], json_integer(rows[i].window));
         json_array_append_new(c[1], json_string(pinn_phase_name((pinn_phase)rows[i].phase)));
         json_array_append_new(c[2], json_integer(rows[i].epoch));
-        json_array_append_new(c[3], render_real(rows[i].loss, &nonfinite));
-        json_array_append_new(c[4], render_real(rows[i].loss_data, &nonfinite));
-        json_array_append_new(c[5], render_real(rows[i].loss_physics, &nonfinite));
-        json_array_append_new(c[6], render_real(rows[i].loss_ic, &nonfinite));
-        json_array_append_new(c[7], render_real(rows[i].lr, &nonfinite));
+        json_array_append_new(c[3], render_real(rows[i].loss, nonfinite));
+        json_array_append_new(c[4], render_real(rows[i].loss_data, nonfinite));
+        json_array_append_new(c[5], render_real(rows[i].loss_physics, nonfinite));
+        json_array_append_new(c[6], render_real(rows[i].loss_ic, nonfinite));
+        json_array_append_new(c[7], render_real(rows[i].lr, nonfinite));
     }
     json_t *columns = json_object();
     for (int k = 0; k < 8; k++) json_object_set_new(columns, cols[k], c[k]);
+    return columns;
+}
+
+void api_models_history(http_request *req, http_response *res)
+{
+    store_model m;
+    store_history_row *rows = NULL;
+    size_t n = 0, nonfinite = 0;
+    if (api_model_load_or_reply(req, req->param[0], &m, res)) return;
+    store_rc rc = store_history_get(api_db(req), m.id, &rows, &n);
+    if (rc != STORE_OK) {
+        serve_store_error(req->app, res, rc, "history", api_db(req));
+        store_model_free(&m);
+        return;
+    }
+    json_t *columns = api_history_columns(rows, n, &nonfinite);
     free(rows);
     http_reply_json(res, 200,
                     json_pack("{s:s, s:s, s:I, s:o, s:I}", "model_id", m.id, "status", m.status,
@@ -323,11 +336,8 @@ void api_models_cancel(http_request *req, http_response *res)
     serve_app *app = req->app;
     store_model m;
     int now = 0;
-    store *s = store_pool_get(app->pool);
-    if (api_model_load(app, s, req->param[0], &m, res)) {
-        store_pool_put(app->pool, s);
-        return;
-    }
+    if (api_model_load_or_reply(req, req->param[0], &m, res)) return;
+    store *s = api_db(req);
     store_rc rc = m.job_id[0] ? store_job_cancel(s, m.id, &now) : STORE_CONFLICT;
     if (rc == STORE_CONFLICT) {
         char detail[160];
@@ -342,9 +352,8 @@ void api_models_cancel(http_request *req, http_response *res)
         if (!now) jobs_cancel(app->jobs, m.id);
         log_event(&app->log, LOG_INFO, now ? "job_state" : "job_cancel_requested",
                   "job=%s model=%s%s", m.job_id, m.id, now ? " state=cancelled" : "");
-        api_reply_model(app, s, m.id, 202, res);
+        api_reply_model(req, m.id, 202, 0, res);
     }
-    store_pool_put(app->pool, s);
     store_model_free(&m);
 }
 
@@ -352,89 +361,101 @@ void api_models_delete(http_request *req, http_response *res)
 {
     serve_app *app = req->app;
     store_model m;
-    store *s = store_pool_get(app->pool);
-    if (api_model_load(app, s, req->param[0], &m, res)) {
-        store_pool_put(app->pool, s);
-        return;
-    }
+    if (api_model_load_or_reply(req, req->param[0], &m, res)) return;
     api_models_forget(app, m.id);
-    store_rc rc = store_model_delete(s, m.id);
-    if (rc == STORE_OK)
+    store_rc rc = store_model_delete(api_db(req), m.id);
+    if (rc == STORE_OK) {
         http_reply_body(res, 204, NULL, strdup(""), 0);
-    else
-        serve_store_error(app, res, rc, "model", s);
-    store_pool_put(app->pool, s);
-    if (rc == STORE_OK) cache_evict(app->cache, m.id); /* a predict may have loaded it meanwhile */
+        cache_evict(app->cache, m.id); /* a predict may have loaded it meanwhile */
+    } else {
+        serve_store_error(app, res, rc, "model", api_db(req));
+    }
     store_model_free(&m);
 }
 
 /* ---- predict, compare --------------------------------------------------------------- */
 
-static void api_error(http_response *res, int oip, int status, const char *msg)
+void api_models_reply_lookup_error(http_request *req, http_response *res, store_rc rc)
 {
-    if (oip)
-        http_oip_error(res, status, msg);
-    else
-        http_problem(res, status, msg, NULL);
+    char msg[256];
+    if (rc == STORE_NOT_FOUND) {
+        snprintf(msg, sizeof msg, "no model with id or name '%.100s'", req->param[0]);
+        http_error(res, req, 404, msg);
+    } else if (http_oip_request(req)) {
+        http_error(res, req, 503, "the database is busy or failing");
+    } else {
+        serve_store_error(req->app, res, rc, "model", NULL);
+    }
 }
 
-cache_entry *api_models_acquire(void *ctx, const char *id_or_name, int oip, char *id,
-                                http_response *res)
+/* Model req->param[0] into *m, with its file unless it is succeeded and
+** cached (then *e pins the cached model); or -1 with res filled. */
+static int api_model_fetch_or_reply(http_request *req, store_model *m, cache_entry **e,
+                                    http_response *res)
 {
-    serve_app *app = ctx;
-    char msg[256];
-    cache_entry *e = cache_acquire(app->cache, id_or_name); /* by id: no database at all */
+    serve_app *app = req->app;
+    store *s = api_db(req);
+    store_rc rc = store_model_get(s, req->param[0], 0, m);
+    if (rc == STORE_OK && !strcmp(m->status, "succeeded") &&
+        !(*e = cache_acquire(app->cache, m->id))) {
+        store_model_free(m);
+        rc = store_model_get(s, req->param[0], 1, m);
+    }
+    if (rc == STORE_OK) return 0;
+    api_models_reply_lookup_error(req, res, rc);
+    return -1;
+}
+
+/* The succeeded model m loaded from its file into the cache; or NULL with
+** res filled. */
+static cache_entry *api_model_cache_or_reply(http_request *req, const store_model *m,
+                                             unsigned long long generation, http_response *res)
+{
+    serve_app *app = req->app;
+    pinn_model *pm = NULL;
+    char err[256];
+    cache_entry *e = NULL;
+    if (model_load(m->weights, m->weights_len, &pm, err, sizeof err) != MODEL_OK) {
+        log_event(&app->log, LOG_ERROR, "model_load_failed", "model=%s message=\"%s\"", m->id, err);
+        http_error(res, req, 500, "the stored model file does not load (logged)");
+    } else if (!(e = cache_insert(app->cache, m->id, pm, generation))) {
+        http_error(res, req, 500, "out of memory loading the model");
+    }
+    return e;
+}
+
+cache_entry *api_models_acquire_or_reply(http_request *req, char *id, http_response *res)
+{
+    serve_app *app = req->app;
+    cache_entry *e = cache_acquire(app->cache, req->param[0]); /* by id: no database at all */
     if (e) {
-        snprintf(id, STORE_ID_MAX, "%s", id_or_name);
+        snprintf(id, STORE_ID_MAX, "%s", req->param[0]);
         return e;
     }
     store_model m;
     unsigned long long generation = cache_generation(app->cache);
-    store *s = store_pool_get(app->pool);
-    store_rc rc = store_model_get(s, id_or_name, 0, &m);
-    if (rc == STORE_OK && !strcmp(m.status, "succeeded") &&
-        !(e = cache_acquire(app->cache, m.id))) {
-        store_model_free(&m);
-        rc = store_model_get(s, id_or_name, 1, &m);
-    }
-    store_pool_put(app->pool, s);
-    if (rc != STORE_OK) {
-        snprintf(msg, sizeof msg, "no model with id or name '%.100s'", id_or_name);
-        if (rc == STORE_NOT_FOUND)
-            api_error(res, oip, 404, msg);
-        else if (oip)
-            api_error(res, oip, 503, "the database is busy or failing");
-        else
-            serve_store_error(app, res, rc, "model", NULL);
-        return NULL;
-    }
+    int bad = api_model_fetch_or_reply(req, &m, &e, res);
+    api_db_done(req); /* what follows computes */
+    if (bad) return NULL;
     snprintf(id, STORE_ID_MAX, "%s", m.id);
     if (!e && strcmp(m.status, "succeeded") != 0) {
+        char msg[256];
         snprintf(msg, sizeof msg, "the model is %s: predictions need a succeeded model", m.status);
-        api_error(res, oip, 409, msg);
+        http_error(res, req, 409, msg);
     } else if (!e) {
-        pinn_model *pm = NULL;
-        char err[256];
-        if (model_load(m.weights, m.weights_len, &pm, err, sizeof err) != MODEL_OK) {
-            log_event(&app->log, LOG_ERROR, "model_load_failed", "model=%s message=\"%s\"", m.id,
-                      err);
-            api_error(res, oip, 500, "the stored model file does not load (logged)");
-        } else if (!(e = cache_insert(app->cache, m.id, pm, generation))) {
-            api_error(res, oip, 500, "out of memory loading the model");
-        }
+        e = api_model_cache_or_reply(req, &m, generation, res);
     }
     store_model_free(&m);
     return e;
 }
 
-/* y (4 columns of n) of the model at t, or NULL with res filled. */
-static double *api_predict_times(const pinn_model *pm, const double *t, size_t n, int oip,
-                                 http_response *res)
+double *api_models_predict_or_reply(http_request *req, const pinn_model *pm, const double *t,
+                                    size_t n, http_response *res)
 {
     double *y = malloc((n ? n : 1) * 4 * sizeof *y);
     if (!y || pinn_predict(pm, t, n, y, NULL)) {
         free(y);
-        api_error(res, oip, 500, "out of memory predicting");
+        http_error(res, req, 500, "out of memory predicting");
         return NULL;
     }
     return y;
@@ -446,7 +467,7 @@ void api_models_predict(http_request *req, http_response *res)
     spec_errors err = {0};
     spec_predict p;
     char id[STORE_ID_MAX];
-    cache_entry *e = api_models_acquire(app, req->param[0], 0, id, res);
+    cache_entry *e = api_models_acquire_or_reply(req, id, res);
     if (!e) return;
     json_t *root = spec_load(req->body, req->body_len, &err);
     spec_status st = root ? spec_parse_predict(root, &app->limits, &p, &err) : SPEC_MALFORMED;
@@ -457,7 +478,7 @@ void api_models_predict(http_request *req, http_response *res)
         serve_spec_error(res, st, &err);
         return;
     }
-    double *y = api_predict_times(cache_model(e), p.t, p.n, 0, res);
+    double *y = api_models_predict_or_reply(req, cache_model(e), p.t, p.n, res);
     cache_release(app->cache, e);
     if (y) {
         size_t nonfinite = 0, len = 0;
@@ -502,6 +523,37 @@ static int api_reference_spec(serve_app *app, const store_model *m, const pinn_m
     return out->t1 > out->t0 ? 0 : -1;
 }
 
+/* The reference run of model id for compare: its reference spec at the
+** ?n_points asked for (by default twice as fine as its own grid), into
+** *spec (sim_spec_free it); or -1 with res filled. */
+static int api_compare_spec_or_reply(http_request *req, const char *id, const pinn_model *pm,
+                                     sim_spec *spec, http_response *res)
+{
+    serve_app *app = req->app;
+    spec_errors err = {0};
+    store_model m;
+    if (api_model_load_or_reply(req, id, &m, res)) return -1;
+    api_db_done(req); /* the reference run needs no database */
+    int bad = api_reference_spec(app, &m, pm, spec);
+    store_model_free(&m);
+    if (bad) {
+        http_problem(res, 500, "the model has no usable reference span", NULL);
+        return -1;
+    }
+    size_t n = spec->t_eval ? spec->n_points : 2 * spec->n_points - 1; /* twice as fine */
+    if (n > app->limits.max_points) n = app->limits.max_points;
+    if (n < 2) n = 2;
+    free(spec->t_eval);
+    spec->t_eval = NULL;
+    if (spec_parse_compare(http_query(req, "n_points"), &app->limits, &n, &err) != SPEC_OK) {
+        serve_spec_error(res, SPEC_INVALID, &err);
+        sim_spec_free(spec);
+        return -1;
+    }
+    spec->n_points = n;
+    return 0;
+}
+
 static json_t *api_compare_doc(const char *id, const sim_result *ref, const double *y,
                                size_t *nonfinite)
 {
@@ -518,61 +570,45 @@ static json_t *api_compare_doc(const char *id, const sim_result *ref, const doub
                   render_columns(ref->y, n, nonfinite), "pinn", render_columns(y, n, nonfinite),
                   "abs_error", render_columns(err, n, nonfinite), "metrics", figures);
     free(err);
+    if (doc) {
+        json_object_set_new(doc, "reference_status", json_string(ode_status_name(ref->status)));
+        json_object_set_new(doc, "nonfinite", json_integer((json_int_t)*nonfinite));
+    }
     return doc;
+}
+
+/* Predict at the reference's times and reply with both and their gap. */
+static void api_compare_reply(http_request *req, const char *id, const pinn_model *pm,
+                              const sim_result *ref, http_response *res)
+{
+    serve_app *app = req->app;
+    size_t nonfinite = 0;
+    double *y = api_models_predict_or_reply(req, pm, ref->t, ref->n, res);
+    if (!y) return;
+    json_t *doc = api_compare_doc(id, ref, y, &nonfinite);
+    free(y);
+    metrics_add_nonfinite(app->metrics, (long)nonfinite);
+    http_reply_json(res, 200, doc);
 }
 
 void api_models_compare(http_request *req, http_response *res)
 {
     serve_app *app = req->app;
-    spec_errors err = {0};
     char id[STORE_ID_MAX];
-    store_model m;
     sim_spec spec;
     sim_result ref;
-    cache_entry *e = api_models_acquire(app, req->param[0], 0, id, res);
+    cache_entry *e = api_models_acquire_or_reply(req, id, res);
     if (!e) return;
-    store *s = store_pool_get(app->pool);
-    int bad = api_model_load(app, s, id, &m, res);
-    store_pool_put(app->pool, s);
-    if (bad) {
-        cache_release(app->cache, e);
-        return;
-    }
-    if (api_reference_spec(app, &m, cache_model(e), &spec)) {
-        http_problem(res, 500, "the model has no usable reference span", NULL);
-        goto out_model;
-    }
-    size_t n = spec.t_eval ? spec.n_points : 2 * spec.n_points - 1; /* twice as fine */
-    if (n > app->limits.max_points) n = app->limits.max_points;
-    if (n < 2) n = 2;
-    free(spec.t_eval);
-    spec.t_eval = NULL;
-    if (spec_parse_compare(http_query(req, "n_points"), &app->limits, &n, &err) != SPEC_OK) {
-        serve_spec_error(res, SPEC_INVALID, &err);
-        goto out_spec;
-    }
-    spec.n_points = n;
-    if (sim_run(&spec, &ref)) {
-        http_problem(res, 500, "out of memory running the reference", NULL);
-        goto out_spec;
-    }
-    double *y = api_predict_times(cache_model(e), ref.t, ref.n, 0, res);
-    if (y) {
-        size_t nonfinite = 0;
-        json_t *doc = api_compare_doc(id, &ref, y, &nonfinite);
-        if (doc) {
-            json_object_set_new(doc, "reference_status", json_string(ode_status_name(ref.status)));
-            json_object_set_new(doc, "nonfinite", json_integer((json_int_t)nonfinite));
+    if (!api_compare_spec_or_reply(req, id, cache_model(e), &spec, res)) {
+        int bad = sim_run(&spec, &ref);
+        sim_spec_free(&spec);
+        if (bad) {
+            http_problem(res, 500, "out of memory running the reference", NULL);
+        } else {
+            api_compare_reply(req, id, cache_model(e), &ref, res);
+            sim_result_free(&ref);
         }
-        metrics_add_nonfinite(app->metrics, (long)nonfinite);
-        http_reply_json(res, 200, doc);
-        free(y);
     }
-    sim_result_free(&ref);
-out_spec:
-    sim_spec_free(&spec);
-out_model:
-    store_model_free(&m);
     cache_release(app->cache, e);
 }
 
@@ -580,13 +616,13 @@ out_model:
 
 void api_models_export(http_request *req, http_response *res)
 {
-    serve_app *app = req->app;
     store_model m;
-    store *s = store_pool_get(app->pool);
+    store *s = api_db(req);
     store_rc rc = store_model_get(s, req->param[0], 1, &m);
-    if (rc != STORE_OK) serve_store_error(app, res, rc, "model", s);
-    store_pool_put(app->pool, s);
-    if (rc != STORE_OK) return;
+    if (rc != STORE_OK) {
+        serve_store_error(req->app, res, rc, "model", s);
+        return;
+    }
     if (strcmp(m.status, "succeeded") != 0 || !m.weights) {
         char detail[128];
         snprintf(detail, sizeof detail, "the model is %s: only succeeded models have a file",
@@ -603,55 +639,69 @@ void api_models_export(http_request *req, http_response *res)
     store_model_free(&m);
 }
 
-void api_models_import(http_request *req, http_response *res)
+/* The imported file's model m: name from ?name, its spec (source, shape)
+** and normalisation as text; pm receives the loaded file (pinn_model_free
+** it). m is zeroed here; 0, or -1 with res filled. */
+static int api_import_model_or_reply(http_request *req, store_model *m, pinn_model **pm,
+                                     http_response *res)
 {
-    serve_app *app = req->app;
     spec_errors err = {0};
-    store_model m;
-    pinn_model *pm = NULL;
     char why[256];
-    memset(&m, 0, sizeof m);
-    if (spec_parse_model_name(http_query(req, "name"), m.name, &err) != SPEC_OK) {
+    memset(m, 0, sizeof *m);
+    *pm = NULL;
+    if (spec_parse_model_name(http_query(req, "name"), m->name, &err) != SPEC_OK) {
         serve_spec_error(res, SPEC_INVALID, &err);
-        return;
+        return -1;
     }
     model_status ms =
-        model_load((const unsigned char *)req->body, req->body_len, &pm, why, sizeof why);
+        model_load((const unsigned char *)req->body, req->body_len, pm, why, sizeof why);
     if (ms != MODEL_OK) {
         spec_errors_add(&err, "body", "body: not a usable model file (%s): %s",
                         model_status_name(ms), why);
         serve_spec_error(res, SPEC_INVALID, &err);
-        return;
+        return -1;
     }
+    const pinn_model *p = *pm;
     json_t *spec = json_pack("{s:s, s:I, s:i, s:i, s:i, s:i, s:i}", "source", "import", "bytes",
-                             (json_int_t)req->body_len, "windows", pm->n_windows, "hidden_layers",
-                             pm->hidden_layers, "width", pm->width, "hard_ic", pm->hard_ic,
-                             "time_frequencies", pm->n_freq);
-    json_t *norm = render_model_normalisation(pm);
-    m.spec_json = spec ? json_dumps(spec, RENDER_JSON_FLAGS) : NULL;
-    m.normalisation = norm ? json_dumps(norm, RENDER_JSON_FLAGS) : NULL;
+                             (json_int_t)req->body_len, "windows", p->n_windows, "hidden_layers",
+                             p->hidden_layers, "width", p->width, "hard_ic", p->hard_ic,
+                             "time_frequencies", p->n_freq);
+    json_t *norm = render_model_normalisation(p);
+    m->spec_json = spec ? json_dumps(spec, RENDER_JSON_FLAGS) : NULL;
+    m->normalisation = norm ? json_dumps(norm, RENDER_JSON_FLAGS) : NULL;
     json_decref(spec);
     json_decref(norm);
-    m.weights = (unsigned char *)req->body; /* borrowed for the insert */
-    m.weights_len = req->body_len;
+    if (m->spec_json && m->normalisation) return 0;
+    http_problem(res, 500, "out of memory", NULL);
+    return -1;
+}
+
+void api_models_import(http_request *req, http_response *res)
+{
+    serve_app *app = req->app;
+    store_model m;
+    pinn_model *pm;
     int replay = 0;
     unsigned long long generation = cache_generation(app->cache);
-    store *s = store_pool_get(app->pool);
-    store_rc rc = m.spec_json && m.normalisation ? store_model_import(s, &m, &replay) : STORE_ERROR;
+    if (api_import_model_or_reply(req, &m, &pm, res)) {
+        pinn_model_free(pm);
+        store_model_free(&m);
+        return;
+    }
+    m.weights = (unsigned char *)req->body; /* borrowed for the insert */
+    m.weights_len = req->body_len;
+    store_rc rc = store_model_import(api_db(req), &m, &replay);
     m.weights = NULL;
     if (rc == STORE_OK) {
         cache_entry *e = cache_insert(app->cache, m.id, pm, generation); /* ready to predict */
         pm = NULL;
         if (e) cache_release(app->cache, e);
-        api_reply_model(app, s, m.id, 201, res);
-        api_model_location(res, m.id);
+        api_reply_model(req, m.id, 201, 1, res);
     } else if (rc == STORE_CONFLICT) {
-        spec_errors_add(&err, "name", "name: a model named %s exists already", m.name);
-        http_problem(res, 409, "a model with this name exists already", &err);
+        api_reply_name_taken(res, m.name);
     } else {
-        serve_store_error(app, res, rc, "model", s);
+        serve_store_error(app, res, rc, "model", api_db(req));
     }
-    store_pool_put(app->pool, s);
     pinn_model_free(pm);
     store_model_free(&m);
 }

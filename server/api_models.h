@@ -12,6 +12,7 @@
 
 #include "cache.h"
 #include "http.h"
+#include "store.h"
 
 void api_models_create(http_request *req, http_response *res);
 void api_models_get(http_request *req, http_response *res);
@@ -24,12 +25,25 @@ void api_models_compare(http_request *req, http_response *res);
 void api_models_export(http_request *req, http_response *res);
 void api_models_import(http_request *req, http_response *res);
 
-/* The loaded, succeeded model called id_or_name, pinned in the cache
-** (cache_release it); id receives its id (STORE_ID_MAX bytes). On failure
-** res holds the error (404, 409 not trained yet, 500), as an Open
-** Inference Protocol error when oip, and NULL is returned. */
-cache_entry *api_models_acquire(void *app, const char *id_or_name, int oip, char *id,
-                                http_response *res);
+/* The loaded, succeeded model named by the route ({id} or {name}: an id or
+** a name), pinned in the cache (cache_release it); id receives its id
+** (STORE_ID_MAX bytes). A cached model asked for by id costs no database
+** call; otherwise the request's connection is given back (api_db_done)
+** before returning, since the caller goes on to compute. On failure res
+** holds the error in the request's protocol (404, 409 not trained yet,
+** 500, 503) and NULL is returned. */
+cache_entry *api_models_acquire_or_reply(http_request *req, char *id, http_response *res);
+
+/* The model's state at t[n] (4 columns of n, malloc'd: free it); or NULL
+** with a 500 in the request's protocol in res. */
+double *api_models_predict_or_reply(http_request *req, const pinn_model *pm, const double *t,
+                                    size_t n, http_response *res);
+
+/* Reply to a failed store lookup of the route's model in the request's
+** protocol: 404 naming it, then serve_store_error on /v1, and a 503 Open
+** Inference Protocol error on /v2 (whose clients know no problem
+** documents). */
+void api_models_reply_lookup_error(http_request *req, http_response *res, store_rc rc);
 
 /* Forget a model that is going away: cancel its job if running here and
 ** evict it from the cache (DELETE of a model or a cascading simulation). */

@@ -6,6 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "api.h"
 #include "api_meta.h"
 #include "api_models.h"
 #include "pinn.h"
@@ -30,7 +31,7 @@ void api_oip_live(http_request *req, http_response *res)
 
 void api_oip_ready(http_request *req, http_response *res)
 {
-    int ready = api_meta_ready(req->app);
+    int ready = api_meta_ready(req);
     http_reply_json(res, ready ? 200 : 503, json_pack("{s:b}", "ready", ready));
 }
 
@@ -39,25 +40,20 @@ static json_t *api_oip_tensor_meta(const char *name, int width)
     return json_pack("{s:s, s:s, s:[i, i]}", "name", name, "datatype", "FP64", "shape", -1, width);
 }
 
-/* The model of /v2/models/{name} (metadata) into *m, or answer the error. */
-static int api_oip_lookup(http_request *req, http_response *res, store_model *m)
+/* The model of /v2/models/{name} (metadata) into *m; or -1 with the error
+** in res. */
+static int api_oip_lookup_or_reply(http_request *req, http_response *res, store_model *m)
 {
-    serve_app *app = req->app;
-    char msg[200];
-    store *s = store_pool_get(app->pool);
-    store_rc rc = store_model_get(s, req->param[0], 0, m);
-    store_pool_put(app->pool, s);
+    store_rc rc = store_model_get(api_db(req), req->param[0], 0, m);
     if (rc == STORE_OK) return 0;
-    snprintf(msg, sizeof msg, "no model with id or name '%.100s'", req->param[0]);
-    http_oip_error(res, rc == STORE_NOT_FOUND ? 404 : 503,
-                   rc == STORE_NOT_FOUND ? msg : "database busy");
+    api_models_reply_lookup_error(req, res, rc);
     return -1;
 }
 
 void api_oip_model(http_request *req, http_response *res)
 {
     store_model m;
-    if (api_oip_lookup(req, res, &m)) return;
+    if (api_oip_lookup_or_reply(req, res, &m)) return;
     json_t *doc = json_pack("{s:s, s:[s], s:s, s:[o], s:[o], s:{s:s, s:s}}", "name", req->param[0],
                             "versions", API_OIP_VERSION, "platform", "pendulumd-pinn", "inputs",
                             api_oip_tensor_meta("t", 1), "outputs", api_oip_tensor_meta("state", 4),
@@ -69,7 +65,7 @@ void api_oip_model(http_request *req, http_response *res)
 void api_oip_model_ready(http_request *req, http_response *res)
 {
     store_model m;
-    if (api_oip_lookup(req, res, &m)) return;
+    if (api_oip_lookup_or_reply(req, res, &m)) return;
     int ready = !strcmp(m.status, "succeeded");
     store_model_free(&m);
     http_reply_json(res, ready ? 200 : 503,
@@ -94,7 +90,7 @@ void api_oip_infer(http_request *req, http_response *res)
     char id[STORE_ID_MAX], rid[SPEC_REQUEST_ID_MAX + 1], msg[1024];
     double *t = NULL;
     size_t n = 0;
-    cache_entry *e = api_models_acquire(app, req->param[0], 1, id, res);
+    cache_entry *e = api_models_acquire_or_reply(req, id, res);
     if (!e) return;
     json_t *root = spec_load(req->body, req->body_len, &err);
     spec_status st =
@@ -106,15 +102,10 @@ void api_oip_infer(http_request *req, http_response *res)
         http_oip_error(res, 400, msg);
         return;
     }
-    double *y = malloc(4 * n * sizeof *y);
-    int bad = !y || pinn_predict(cache_model(e), t, n, y, NULL);
+    double *y = api_models_predict_or_reply(req, cache_model(e), t, n, res);
     cache_release(app->cache, e);
     free(t);
-    if (bad) {
-        free(y);
-        http_oip_error(res, 500, "out of memory predicting");
-        return;
-    }
+    if (!y) return;
     size_t nonfinite = 0;
     json_t *doc = json_pack("{s:s, s:s, s:[o]}", "model_name", req->param[0], "model_version",
                             API_OIP_VERSION, "outputs", api_oip_state(y, n, &nonfinite));

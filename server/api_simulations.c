@@ -14,6 +14,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "api.h"
 #include "api_models.h"
 #include "render.h"
 #include "serve.h"
@@ -131,10 +132,12 @@ static void api_sim_csv(const store_sim *r, http_response *res)
 }
 
 /* Reply with stored simulation id in the given view (Location: with its URL). */
-static void api_sim_reply(serve_app *app, store *s, const char *id, spec_view view, int status,
+static void api_sim_reply(http_request *req, const char *id, spec_view view, int status,
                           int location, http_response *res)
 {
+    serve_app *app = req->app;
     store_sim r;
+    store *s = api_db(req);
     store_rc rc = store_sim_get(s, id, view != SPEC_VIEW_SUMMARY, &r);
     if (rc != STORE_OK) {
         serve_store_error(app, res, rc, "simulation", s);
@@ -167,14 +170,16 @@ static double api_seconds_since(const struct timespec *a)
     return (double)(b.tv_sec - a->tv_sec) + 1e-9 * (double)(b.tv_nsec - a->tv_nsec);
 }
 
-/* Run the spec and store it; *id receives the new (or, for a repeated
-** request_id, the existing) id. Returns the HTTP status (201 or 200), or 0
-** with res filled on failure. */
-static int api_sim_run_and_store(serve_app *app, const sim_spec *spec, const char *rid, char *id,
-                                 http_response *res)
+/* Run the spec (holding no database connection) and store it; *id
+** receives the new (or, for a repeated request_id, the existing) id.
+** Returns the HTTP status (201 or 200), or 0 with res filled on failure. */
+static int api_sim_run_and_store_or_reply(http_request *req, const sim_spec *spec, const char *rid,
+                                          char *id, http_response *res)
 {
+    serve_app *app = req->app;
     sim_result out;
     struct timespec t0;
+    api_db_done(req); /* a long simulation must not hold a connection */
     clock_gettime(CLOCK_MONOTONIC, &t0);
     if (sim_run(spec, &out)) {
         http_problem(res, 500, "out of memory running the simulation", NULL);
@@ -203,7 +208,7 @@ static int api_sim_run_and_store(serve_app *app, const sim_spec *spec, const cha
     if (!rec.spec_json || !rec.stats_json) {
         http_problem(res, 500, "out of memory storing the simulation", NULL);
     } else {
-        store *s = store_pool_get(app->pool);
+        store *s = api_db(req);
         store_rc rc = store_sim_insert(s, &rec);
         if (rc == STORE_OK || rc == STORE_CONFLICT) {
             snprintf(id, STORE_ID_MAX, "%s", rec.id);
@@ -211,7 +216,6 @@ static int api_sim_run_and_store(serve_app *app, const sim_spec *spec, const cha
         } else {
             serve_store_error(app, res, rc, "simulation", s);
         }
-        store_pool_put(app->pool, s);
     }
     free(rec.spec_json);
     free(rec.stats_json);
@@ -239,9 +243,7 @@ void api_simulations_create(http_request *req, http_response *res)
     }
     int status = 0;
     if (rid[0]) { /* a retry: answer with what the first attempt created */
-        store *s = store_pool_get(app->pool);
-        store_rc rc = store_sim_by_request(s, rid, id);
-        store_pool_put(app->pool, s);
+        store_rc rc = store_sim_by_request(api_db(req), rid, id);
         if (rc == STORE_OK)
             status = 200;
         else if (rc != STORE_NOT_FOUND) {
@@ -250,17 +252,13 @@ void api_simulations_create(http_request *req, http_response *res)
             return;
         }
     }
-    if (!status) status = api_sim_run_and_store(app, &spec, rid, id, res);
+    if (!status) status = api_sim_run_and_store_or_reply(req, &spec, rid, id, res);
     sim_spec_free(&spec);
-    if (!status) return;
-    store *s = store_pool_get(app->pool);
-    api_sim_reply(app, s, id, view, status, 1, res);
-    store_pool_put(app->pool, s);
+    if (status) api_sim_reply(req, id, view, status, 1, res);
 }
 
 void api_simulations_get(http_request *req, http_response *res)
 {
-    serve_app *app = req->app;
     spec_errors err = {0};
     spec_view view;
     spec_status st = api_sim_view_of(req, &view, &err);
@@ -268,9 +266,7 @@ void api_simulations_get(http_request *req, http_response *res)
         serve_spec_error(res, st, &err);
         return;
     }
-    store *s = store_pool_get(app->pool);
-    api_sim_reply(app, s, req->param[0], view, 200, 0, res);
-    store_pool_put(app->pool, s);
+    api_sim_reply(req, req->param[0], view, 200, 0, res);
 }
 
 void api_simulations_list(http_request *req, http_response *res)
@@ -286,14 +282,12 @@ void api_simulations_list(http_request *req, http_response *res)
         serve_spec_error(res, st, &err);
         return;
     }
-    store *s = store_pool_get(app->pool);
+    store *s = api_db(req);
     store_rc rc = store_sim_list(s, before, limit, rows, &count, &more);
     if (rc != STORE_OK) {
         serve_store_error(app, res, rc, "simulation", s);
-        store_pool_put(app->pool, s);
         return;
     }
-    store_pool_put(app->pool, s);
     json_t *items = json_array();
     for (int i = 0; i < count; i++) {
         json_t *d = api_sim_document(app, &rows[i], 0);
@@ -338,7 +332,7 @@ void api_simulations_delete(http_request *req, http_response *res)
         serve_spec_error(res, st, &err);
         return;
     }
-    store *s = store_pool_get(app->pool);
+    store *s = api_db(req);
     if (cascade) api_simulations_forget_models(app, s, req->param[0]);
     store_rc rc = store_sim_delete(s, req->param[0], cascade);
     if (rc == STORE_CONFLICT) {
@@ -351,5 +345,4 @@ void api_simulations_delete(http_request *req, http_response *res)
     } else {
         http_reply_body(res, 204, NULL, strdup(""), 0);
     }
-    store_pool_put(app->pool, s);
 }

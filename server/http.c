@@ -180,12 +180,30 @@ static int http_is_oip(const char *path)
     return !strncmp(path, "/v2", 3) && (path[3] == '\0' || path[3] == '/');
 }
 
-static void http_error(const http_ctx *c, http_response *res, int status, const char *detail)
+int http_oip_request(const http_request *req) { return http_is_oip(req->path); }
+
+void http_error(http_response *res, const http_request *req, int status, const char *detail)
 {
-    if (http_is_oip(c->path))
+    if (http_oip_request(req))
         http_oip_error(res, status, detail);
     else
         http_problem(res, status, detail, NULL);
+}
+
+void *http_lend(http_request *req, void *item, void (*give_back)(void *app, void *item))
+{
+    req->loan = item;
+    req->give_back = give_back;
+    return item;
+}
+
+void *http_loan(const http_request *req) { return req->loan; }
+
+void http_give_back(http_request *req)
+{
+    if (!req->loan) return;
+    req->give_back(req->app, req->loan);
+    req->loan = NULL;
 }
 
 /* Constant time in the length of the expected token. */
@@ -221,39 +239,58 @@ static int http_media_type_is(const char *ct, const char *want)
     return *ct == '\0' || *ct == ';';
 }
 
-/* Decide what can be decided from the headers; returns 0 to go on reading
-** the body, or the error status with res filled. */
-static int http_admit(http_server *s, http_ctx *c, struct MHD_Connection *conn, http_response *res)
+/* 413 for a body over the cap (declared or counted); returns 413. */
+static int http_too_large(const http_ctx *c, const http_config *cfg, http_response *res)
 {
-    const http_config *cfg = &s->cfg;
+    char detail[160];
+    snprintf(detail, sizeof detail, "the body is larger than the limit of %zu bytes",
+             cfg->max_body);
+    http_error(res, &c->req, 413, detail);
+    return 413;
+}
+
+/* The route of c's method and path into c->route and its placeholders into
+** c->req.param; returns 0, or the error status (404, 405 with Allow) with
+** res filled. */
+static int http_route_or_reply(const http_config *cfg, http_ctx *c, http_response *res)
+{
     char allow[128] = "";
     c->route = -1;
     for (int i = 0; i < cfg->nroutes; i++) {
         if (!http_match(cfg->routes[i].pattern, c->path, NULL)) continue;
         if (!strcmp(cfg->routes[i].method, c->method)) {
             c->route = i;
-            break;
+            http_match(cfg->routes[i].pattern, c->path, c->req.param);
+            return 0;
         }
         if (!strstr(allow, cfg->routes[i].method))
             snprintf(allow + strlen(allow), sizeof allow - strlen(allow), "%s%s",
                      *allow ? ", " : "", cfg->routes[i].method);
     }
-    if (c->route < 0 && *allow) {
-        char detail[512];
-        snprintf(detail, sizeof detail, "%s is not allowed on %s; allowed: %s", c->method, c->path,
-                 allow);
-        http_error(c, res, 405, detail);
-        http_set_header(res, "Allow", allow);
-        return 405;
-    }
-    if (c->route < 0) {
-        http_error(c, res, 404, "no such route");
+    if (!*allow) {
+        http_error(res, &c->req, 404, "no such route");
         return 404;
     }
+    char detail[512];
+    snprintf(detail, sizeof detail, "%s is not allowed on %s; allowed: %s", c->method, c->path,
+             allow);
+    http_error(res, &c->req, 405, detail);
+    http_set_header(res, "Allow", allow);
+    return 405;
+}
+
+/* Decide what can be decided from the headers; returns 0 to go on reading
+** the body, or the error status with res filled. */
+static int http_admit_or_reply(http_server *s, http_ctx *c, struct MHD_Connection *conn,
+                               http_response *res)
+{
+    const http_config *cfg = &s->cfg;
+    int refused = http_route_or_reply(cfg, c, res);
+    if (refused) return refused;
     const http_route *r = &cfg->routes[c->route];
-    http_match(r->pattern, c->path, c->req.param);
     if (s->token && !(r->flags & HTTP_OPEN) && !http_authorized(s, conn)) {
-        http_error(c, res, 401, "missing or wrong bearer token (Authorization: Bearer <token>)");
+        http_error(res, &c->req, 401,
+                   "missing or wrong bearer token (Authorization: Bearer <token>)");
         http_set_header(res, "WWW-Authenticate", "Bearer realm=\"pendulumd\"");
         return 401;
     }
@@ -265,17 +302,11 @@ static int http_admit(http_server *s, http_ctx *c, struct MHD_Connection *conn, 
         char detail[512];
         snprintf(detail, sizeof detail, "the body must be sent as Content-Type: %s (got %s)", want,
                  ct ? ct : "none");
-        http_error(c, res, 415, detail);
+        http_error(res, &c->req, 415, detail);
         return 415;
     }
     const char *cl = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, "Content-Length");
-    if (cl && strtoull(cl, NULL, 10) > cfg->max_body) {
-        char detail[160];
-        snprintf(detail, sizeof detail, "the body is larger than the limit of %zu bytes",
-                 cfg->max_body);
-        http_error(c, res, 413, detail);
-        return 413;
-    }
+    if (cl && strtoull(cl, NULL, 10) > cfg->max_body) return http_too_large(c, cfg, res);
     return 0;
 }
 
@@ -303,6 +334,64 @@ static enum MHD_Result http_queue(http_ctx *c, struct MHD_Connection *conn, http
     return ok;
 }
 
+/* The first call of a request: its context, from the headers alone. */
+static http_ctx *http_ctx_new(http_server *s, const char *url, const char *method)
+{
+    http_ctx *c = calloc(1, sizeof *c);
+    if (!c) return NULL;
+    atomic_fetch_add(&s->inflight, 1);
+    clock_gettime(CLOCK_MONOTONIC, &c->start);
+    snprintf(c->method, sizeof c->method, "%s", method);
+    snprintf(c->path, sizeof c->path, "%s", url);
+    c->req.method = c->method;
+    c->req.path = c->path;
+    c->req.app = s->cfg.app;
+    return c;
+}
+
+/* One chunk of body: buffered while under the cap. MHD_NO drops the
+** connection (out of memory, or far past the cap). */
+static enum MHD_Result http_take_body(http_server *s, http_ctx *c, const char *upload, size_t n)
+{
+    if (c->too_large || c->len + n > s->cfg.max_body) {
+        /* libmicrohttpd 0.9.75 cannot queue a response in the middle of
+        ** an upload: drop the rest as it arrives (nothing is buffered)
+        ** and answer 413 when it ends; a client that keeps going far
+        ** past the cap is disconnected. */
+        free(c->buf);
+        c->buf = NULL;
+        c->cap = 0;
+        c->too_large = 1;
+        c->dropped += n;
+        return c->dropped > 4 * s->cfg.max_body ? MHD_NO : MHD_YES;
+    }
+    if (c->len + n + 1 > c->cap) {
+        size_t cap = c->cap ? c->cap : 4096;
+        while (cap < c->len + n + 1) cap *= 2;
+        char *b = realloc(c->buf, cap);
+        if (!b) return MHD_NO;
+        c->buf = b;
+        c->cap = cap;
+    }
+    memcpy(c->buf + c->len, upload, n);
+    c->len += n;
+    c->buf[c->len] = '\0';
+    return MHD_YES;
+}
+
+/* The whole request is in: run its handler, then take back whatever the
+** handler borrowed before the response goes out (a slow reader must not
+** hold a database connection). */
+static void http_dispatch(http_server *s, http_ctx *c, struct MHD_Connection *conn,
+                          http_response *res)
+{
+    c->req.body = c->buf ? c->buf : "";
+    c->req.body_len = c->len;
+    c->req.conn = conn;
+    s->cfg.routes[c->route].fn(&c->req, res);
+    http_give_back(&c->req);
+}
+
 static enum MHD_Result http_on_request(void *cls, struct MHD_Connection *conn, const char *url,
                                        const char *method, const char *version, const char *upload,
                                        size_t *upload_size, void **con_cls)
@@ -312,13 +401,9 @@ static enum MHD_Result http_on_request(void *cls, struct MHD_Connection *conn, c
     http_response res = {0};
     (void)version;
     if (!c) {
-        if (!(c = calloc(1, sizeof *c))) return MHD_NO;
+        if (!(c = http_ctx_new(s, url, method))) return MHD_NO;
         *con_cls = c;
-        atomic_fetch_add(&s->inflight, 1);
-        clock_gettime(CLOCK_MONOTONIC, &c->start);
-        snprintf(c->method, sizeof c->method, "%s", method);
-        snprintf(c->path, sizeof c->path, "%s", url);
-        if (http_admit(s, c, conn, &res)) return http_queue(c, conn, &res);
+        if (http_admit_or_reply(s, c, conn, &res)) return http_queue(c, conn, &res);
         return MHD_YES;
     }
     if (c->responded) { /* refused already: drop whatever still arrives */
@@ -328,46 +413,12 @@ static enum MHD_Result http_on_request(void *cls, struct MHD_Connection *conn, c
     if (*upload_size) {
         size_t n = *upload_size;
         *upload_size = 0;
-        if (c->too_large || c->len + n > s->cfg.max_body) {
-            /* libmicrohttpd 0.9.75 cannot queue a response in the middle of
-            ** an upload: drop the rest as it arrives (nothing is buffered)
-            ** and answer 413 when it ends; a client that keeps going far
-            ** past the cap is disconnected. */
-            free(c->buf);
-            c->buf = NULL;
-            c->cap = 0;
-            c->too_large = 1;
-            c->dropped += n;
-            return c->dropped > 4 * s->cfg.max_body ? MHD_NO : MHD_YES;
-        }
-        if (c->len + n + 1 > c->cap) {
-            size_t cap = c->cap ? c->cap : 4096;
-            while (cap < c->len + n + 1) cap *= 2;
-            char *b = realloc(c->buf, cap);
-            if (!b) return MHD_NO;
-            c->buf = b;
-            c->cap = cap;
-        }
-        memcpy(c->buf + c->len, upload, n);
-        c->len += n;
-        c->buf[c->len] = '\0';
-        return MHD_YES;
+        return http_take_body(s, c, upload, n);
     }
-    if (c->too_large) {
-        char detail[160];
-        snprintf(detail, sizeof detail, "the body is larger than the limit of %zu bytes",
-                 s->cfg.max_body);
-        http_error(c, &res, 413, detail);
-        return http_queue(c, conn, &res);
-    }
-    /* The whole request is in: dispatch. */
-    c->req.method = c->method;
-    c->req.path = c->path;
-    c->req.body = c->buf ? c->buf : "";
-    c->req.body_len = c->len;
-    c->req.app = s->cfg.app;
-    c->req.conn = conn;
-    s->cfg.routes[c->route].fn(&c->req, &res);
+    if (c->too_large)
+        http_too_large(c, &s->cfg, &res);
+    else
+        http_dispatch(s, c, conn, &res);
     return http_queue(c, conn, &res);
 }
 

@@ -14,6 +14,8 @@
 **   - error documents: application/problem+json (RFC 9457) on /v1 and the
 **     rest, the Open Inference Protocol's {"error": ...} on /v2;
 **   - one `event=request` log line and the metrics of every request;
+**   - what a handler borrows for its request (a database connection, see
+**     api.h), given back by the server when the handler returns;
 **   - libmicrohttpd's limits, set explicitly (its defaults are none):
 **     connection timeout, total and per-IP connection limits.
 ** Each connection has its own thread (handlers may block on SQLite or run
@@ -43,6 +45,8 @@ typedef struct http_request {
     size_t body_len;
     void *app; /* http_config.app */
     struct MHD_Connection *conn;
+    void *loan; /* what the handler borrowed (http_lend), NULL when nothing */
+    void (*give_back)(void *app, void *loan);
 } http_request;
 
 typedef struct http_response {
@@ -124,6 +128,26 @@ void http_problem(http_response *res, int status, const char *detail, const spec
 
 /* Open Inference Protocol error: application/json {"error": msg}. */
 void http_oip_error(http_response *res, int status, const char *msg);
+
+/* Whether req speaks the Open Inference Protocol (its path is under /v2),
+** whose errors are {"error": msg}; every other path answers problem
+** documents. The one place that tells the two apart. */
+int http_oip_request(const http_request *req);
+
+/* The error document of req's protocol: http_oip_error under /v2 (the
+** Open Inference Protocol), http_problem without field errors elsewhere. */
+void http_error(http_response *res, const http_request *req, int status, const char *detail);
+
+/* Lend item to the request for the rest of its handler: the server calls
+** give_back(req->app, item) once the handler has returned, whichever way
+** it returned, so handlers never give it back themselves. One loan at a
+** time (a lender asks http_loan first); returns item. */
+void *http_lend(http_request *req, void *item, void (*give_back)(void *app, void *item));
+/* What is lent to req, or NULL. */
+void *http_loan(const http_request *req);
+/* Give the loan back now, before long work that needs none (the next
+** lender borrows again). No-op when nothing is lent. */
+void http_give_back(http_request *req);
 
 /* Status text ("Not Found"). */
 const char *http_status_title(int status);

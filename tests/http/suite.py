@@ -545,6 +545,74 @@ def test_predict_while_training():
     d.stop()
 
 
+def test_db_pool():
+    """With --db-pool 1 every request that needs the database borrows the one
+    connection on first use and the server takes it back when the handler
+    returns, whichever way: concurrent requests of every kind, successes and
+    errors alike, neither deadlock nor leak it (a leaked connection would hang
+    every later request)."""
+    d = start("pool", args=["--db-pool", "1", "--max-conns-per-ip", "64"])
+    sim = {"y0": [0.1, 0.2, 0, 0], "t_span": [0, 1], "n_points": 11}
+    st, _, doc = d.json("POST", "/v1/simulations", sim)
+    sid = doc["id"] if st == 201 else "x"
+    inf = {"inputs": [{"name": "t", "shape": [1, 1], "datatype": "FP64", "data": [0]}]}
+    calls = [
+        ("POST", "/v1/simulations", sim, {201}),
+        ("POST", "/v1/simulations", dict(sim, request_id="pool-retry"), {200, 201}),
+        ("POST", "/v1/simulations", dict(sim, colour=1), {422}),
+        ("GET", "/v1/simulations/" + sid, None, {200}),
+        ("GET", "/v1/simulations/%s?format=csv" % sid, None, {200}),
+        ("GET", "/v1/simulations/%s?format=xml" % sid, None, {422}),
+        ("GET", "/v1/simulations/sim_missing", None, {404}),
+        ("GET", "/v1/simulations?limit=3", None, {200}),
+        ("DELETE", "/v1/simulations/sim_missing", None, {404}),
+        ("POST", "/v1/models", dict(TINY, simulation_id="sim_missing"), {422}),
+        ("GET", "/v1/models", None, {200}),
+        ("GET", "/v1/models/missing", None, {404}),
+        ("GET", "/v1/models/missing/history", None, {404}),
+        ("POST", "/v1/models/missing/cancel", None, {404}),
+        ("DELETE", "/v1/models/missing", None, {404}),
+        ("POST", "/v1/models/missing/predict", {"t": [0]}, {404}),
+        ("GET", "/v1/models/missing/compare", None, {404}),
+        ("GET", "/v1/models/missing/export", None, {404}),
+        ("GET", "/v2/models/missing", None, {404}),
+        ("GET", "/v2/models/missing/ready", None, {404}),
+        ("POST", "/v2/models/missing/infer", inf, {404}),
+        ("GET", "/v2/health/ready", None, {200}),
+        ("GET", "/readyz", None, {200}),
+        ("GET", "/metrics", None, {200}),
+    ]
+    wrong, lock = [], threading.Lock()
+
+    def client(k):
+        for i in range(3 * len(calls)):
+            m, path, body, want = calls[(i + k) % len(calls)]
+            try:
+                st = d.request(m, path, body, timeout=30)[0]
+            except OSError as e:  # a timeout: the connection is stuck somewhere
+                st = repr(e)
+            if st not in want:
+                with lock:
+                    wrong.append((m, path, st))
+                if not isinstance(st, int):
+                    return
+
+    threads = [threading.Thread(target=client, args=(k,)) for k in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    check("--db-pool 1, 8 clients, every handler on success and error paths: no deadlock, expected statuses",
+          not wrong, wrong[:10])
+    st, _, doc = d.json("GET", "/readyz", timeout=20)
+    st2, _, doc2 = d.json("POST", "/v1/simulations", sim, timeout=20)
+    st3 = d.request("GET", "/v1/simulations/" + (doc2 or {}).get("id", "x"), timeout=20)[0]
+    check("the one connection is back afterwards (readyz, POST, GET answer)",
+          st == 200 and st2 == 201 and st3 == 200, (st, st2, st3))
+    check("no SQLITE_BUSY with one connection", not no_busy_problems(d.log_text()))
+    check("SIGTERM exits 0 after the storm", d.stop() == 0)
+
+
 # ---- OpenAPI -----------------------------------------------------------------------
 
 REDOCLY_VERSION = "2.77.0"
@@ -623,8 +691,8 @@ def main():
     return 1 if failed else 0
 
 
-SECTIONS = [test_simulations, test_errors, test_auth, test_durability, test_concurrency, test_models,
-            test_resume_after_kill, test_predict_while_training, test_openapi]
+SECTIONS = [test_simulations, test_errors, test_auth, test_durability, test_concurrency, test_db_pool,
+            test_models, test_resume_after_kill, test_predict_while_training, test_openapi]
 
 if __name__ == "__main__":
     sys.exit(main())
