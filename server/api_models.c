@@ -17,6 +17,7 @@
 
 #include "api.h"
 #include "jobs.h"
+#include "jtext.h"
 #include "model_io.h"
 #include "pinn.h"
 #include "render.h"
@@ -207,7 +208,7 @@ static int api_model_from_body_or_reply(http_request *req, store_model *m, http_
         snprintf(m->name, sizeof m->name, "%s", t.name);
         snprintf(m->request_id, sizeof m->request_id, "%s", t.request_id);
         snprintf(m->simulation_id, sizeof m->simulation_id, "%s", t.simulation_id);
-        m->spec_json = json_dumps(doc, RENDER_JSON_FLAGS);
+        m->spec_json = jtext_dumps(doc, NULL);
         json_decref(doc);
         if (!m->spec_json) http_problem(res, 500, "out of memory", NULL);
     }
@@ -667,8 +668,8 @@ static int api_import_model_or_reply(http_request *req, store_model *m, pinn_mod
                              p->hidden_layers, "width", p->width, "hard_ic", p->hard_ic,
                              "time_frequencies", p->n_freq);
     json_t *norm = render_model_normalisation(p);
-    m->spec_json = spec ? json_dumps(spec, RENDER_JSON_FLAGS) : NULL;
-    m->normalisation = norm ? json_dumps(norm, RENDER_JSON_FLAGS) : NULL;
+    m->spec_json = jtext_dumps(spec, NULL);
+    m->normalisation = jtext_dumps(norm, NULL);
     json_decref(spec);
     json_decref(norm);
     if (m->spec_json && m->normalisation) return 0;

@@ -3,8 +3,10 @@
 **
 ** A POST validates the body (spec.c), runs the solver without holding a
 ** database connection (a long simulation must not starve the pool), stores
-** the result, then renders the response from the stored row, so that POST
-** and any later GET agree byte for byte.
+** the result, then renders the reply from the run in memory. The row holds
+** the same numbers (float64 BLOBs, the spec as text that parses back to
+** the same spec), and one renderer serves both, so POST and any later GET
+** agree byte for byte (tests/http checks it in every view).
 */
 #include "api_simulations.h"
 
@@ -16,6 +18,7 @@
 
 #include "api.h"
 #include "api_models.h"
+#include "jtext.h"
 #include "render.h"
 #include "serve.h"
 
@@ -81,80 +84,101 @@ int api_simulation_restore(const store_sim *r, sim_spec *spec, sim_result *res)
     return 0;
 }
 
-/* {id, created_at, request_id?, ...the result document, seconds}. */
-static json_t *api_sim_document(serve_app *app, const store_sim *r, int with_arrays)
+/* What a simulation's document is made of: a stored row read back, or the
+** run that is being stored. */
+typedef struct api_sim {
+    const char *id, *created_at, *request_id; /* request_id "" when none */
+    const sim_spec *spec;
+    const sim_result *res; /* res->seconds: the run's stored duration */
+} api_sim;
+
+/* The view of stored row r into *s: spec (sim_spec_free it, also on error)
+** and sr (borrows r's arrays). 0, or -1 when the row does not read back. */
+static int api_sim_of_row(const store_sim *r, sim_spec *spec, sim_result *sr, api_sim *s)
 {
-    sim_spec spec;
-    sim_result res;
-    sim_spec_default(&spec);
-    int bad = api_sim_view(r, &spec, &res);
-    json_t *doc = bad ? NULL : json_pack("{s:s, s:s}", "id", r->id, "created_at", r->created_at);
-    json_t *body = bad ? NULL : render_sim_result(&spec, &res, with_arrays);
-    sim_spec_free(&spec);
+    sim_spec_default(spec);
+    *s = (api_sim){r->id, r->created_at, r->request_id, spec, sr};
+    return api_sim_view(r, spec, sr);
+}
+
+/* {id, created_at, request_id?, ...the result document, seconds}. */
+static json_t *api_sim_document(serve_app *app, const api_sim *s, int with_arrays)
+{
+    json_t *doc = json_pack("{s:s, s:s}", "id", s->id, "created_at", s->created_at);
+    json_t *body = render_sim_result(s->spec, s->res, with_arrays);
     if (!doc || !body) {
         json_decref(doc);
         json_decref(body);
         return NULL;
     }
-    if (r->request_id[0]) json_object_set_new(doc, "request_id", json_string(r->request_id));
+    if (s->request_id[0]) json_object_set_new(doc, "request_id", json_string(s->request_id));
     json_object_update(doc, body);
     json_decref(body);
-    json_object_set_new(doc, "seconds", json_real(r->seconds));
+    json_object_set_new(doc, "seconds", json_real(s->res->seconds));
     metrics_add_nonfinite(app->metrics,
                           (long)json_integer_value(json_object_get(doc, "nonfinite")));
     return doc;
 }
 
-static void api_sim_csv(const store_sim *r, http_response *res)
+static void api_sim_csv(const api_sim *s, http_response *res)
 {
-    sim_spec spec;
-    sim_result view;
     char *buf = NULL;
     size_t len = 0;
-    sim_spec_default(&spec);
-    int bad = api_sim_view(r, &spec, &view);
-    sim_spec_free(&spec);
-    FILE *f = bad ? NULL : open_memstream(&buf, &len);
+    FILE *f = open_memstream(&buf, &len);
     if (!f) {
         http_problem(res, 500, "cannot render the CSV", NULL);
         return;
     }
-    bad = render_sim_csv(&view, f);
+    int bad = render_sim_csv(s->res, f);
     if (fclose(f) || bad) {
         free(buf);
         http_problem(res, 500, "cannot render the CSV", NULL);
         return;
     }
     char disp[256];
-    snprintf(disp, sizeof disp, "attachment; filename=\"%s.csv\"", r->id);
+    snprintf(disp, sizeof disp, "attachment; filename=\"%s.csv\"", s->id);
     http_reply_body(res, 200, "text/csv; charset=utf-8", buf, len);
     http_set_header(res, "Content-Disposition", disp);
 }
 
-/* Reply with stored simulation id in the given view (Location: with its URL). */
-static void api_sim_reply(http_request *req, const char *id, spec_view view, int status,
-                          int location, http_response *res)
+/* Reply with simulation s in the given view (Location: its URL when
+** located). */
+static void api_sim_render(serve_app *app, const api_sim *s, spec_view view, int status,
+                           int located, http_response *res)
 {
-    serve_app *app = req->app;
-    store_sim r;
-    store *s = api_db(req);
-    store_rc rc = store_sim_get(s, id, view != SPEC_VIEW_SUMMARY, &r);
-    if (rc != STORE_OK) {
-        serve_store_error(app, res, rc, "simulation", s);
-        return;
-    }
     if (view == SPEC_VIEW_CSV) {
-        api_sim_csv(&r, res);
+        api_sim_csv(s, res);
         if (res->status == 200) res->status = status;
     } else {
-        http_reply_json(res, status, api_sim_document(app, &r, view == SPEC_VIEW_FULL));
+        http_reply_json(res, status, api_sim_document(app, s, view == SPEC_VIEW_FULL));
     }
-    store_sim_free(&r);
-    if (location && res->status == status) {
+    if (located && res->status == status) {
         char loc[256];
-        snprintf(loc, sizeof loc, "/v1/simulations/%s", id);
+        snprintf(loc, sizeof loc, "/v1/simulations/%s", s->id);
         http_set_header(res, "Location", loc);
     }
+}
+
+/* Reply with stored simulation id in the given view. */
+static void api_sim_reply_stored(http_request *req, const char *id, spec_view view, int status,
+                                 int located, http_response *res)
+{
+    store_sim r;
+    sim_spec spec;
+    sim_result sr;
+    api_sim s;
+    store *db = api_db(req);
+    store_rc rc = store_sim_get(db, id, view != SPEC_VIEW_SUMMARY, &r);
+    if (rc != STORE_OK) {
+        serve_store_error(req->app, res, rc, "simulation", db);
+        return;
+    }
+    if (api_sim_of_row(&r, &spec, &sr, &s))
+        http_problem(res, 500, "the stored simulation does not read back", NULL);
+    else
+        api_sim_render(req->app, &s, view, status, located, res);
+    sim_spec_free(&spec);
+    store_sim_free(&r);
 }
 
 static spec_status api_sim_view_of(const http_request *req, spec_view *view, spec_errors *err)
@@ -170,91 +194,113 @@ static double api_seconds_since(const struct timespec *a)
     return (double)(b.tv_sec - a->tv_sec) + 1e-9 * (double)(b.tv_nsec - a->tv_nsec);
 }
 
-/* Run the spec (holding no database connection) and store it; *id
-** receives the new (or, for a repeated request_id, the existing) id.
-** Returns the HTTP status (201 or 200), or 0 with res filled on failure. */
-static int api_sim_run_and_store_or_reply(http_request *req, const sim_spec *spec, const char *rid,
-                                          char *id, http_response *res)
+/* Store the run out of spec as rec (its arrays borrowed from out; id and
+** created_at filled in). Returns 201, 200 when a request with the same
+** request_id stored first (rec->id is that simulation), or 0 with res
+** filled. */
+static int api_sim_store_or_reply(http_request *req, const sim_spec *spec, const char *rid,
+                                  const sim_result *out, store_sim *rec, http_response *res)
 {
-    serve_app *app = req->app;
+    memset(rec, 0, sizeof *rec);
+    json_t *js = render_sim_spec(spec);
+    json_t *jst =
+        json_pack("{s:I, s:I, s:I}", "nfev", (json_int_t)out->stats.nfev, "naccept",
+                  (json_int_t)out->stats.naccept, "nreject", (json_int_t)out->stats.nreject);
+    rec->spec_json = jtext_dumps(js, NULL);
+    rec->stats_json = jtext_dumps(jst, NULL);
+    json_decref(js);
+    json_decref(jst);
+    snprintf(rec->request_id, sizeof rec->request_id, "%s", rid);
+    rec->status = (int)out->status;
+    rec->n = out->n;
+    rec->energy[0] = out->energy_initial;
+    rec->energy[1] = out->energy_final;
+    rec->energy[2] = out->max_rel_drift;
+    rec->seconds = out->seconds;
+    rec->t = out->t;
+    rec->y = out->y;
+    rec->e = out->energy;
+    store *db = api_db(req);
+    store_rc rc = rec->spec_json && rec->stats_json ? store_sim_insert(db, rec) : STORE_ERROR;
+    int status = rc == STORE_OK ? 201 : rc == STORE_CONFLICT ? 200 : 0;
+    if (!rec->spec_json || !rec->stats_json)
+        http_problem(res, 500, "out of memory storing the simulation", NULL);
+    else if (!status)
+        serve_store_error(req->app, res, rc, "simulation", db);
+    free(rec->spec_json);
+    free(rec->stats_json);
+    rec->spec_json = rec->stats_json = NULL;
+    return status;
+}
+
+/* Run spec, store it and reply: 201 with the document of the run itself,
+** or 200 with the stored one when a request with the same request_id
+** stored first. */
+static void api_sim_run_reply(http_request *req, const sim_spec *spec, const char *rid,
+                              spec_view view, http_response *res)
+{
     sim_result out;
+    store_sim rec;
     struct timespec t0;
     api_db_done(req); /* a long simulation must not hold a connection */
     clock_gettime(CLOCK_MONOTONIC, &t0);
     if (sim_run(spec, &out)) {
         http_problem(res, 500, "out of memory running the simulation", NULL);
-        return 0;
+        return;
     }
-    store_sim rec = {0};
-    json_t *js = render_sim_spec(spec);
-    json_t *jst =
-        json_pack("{s:I, s:I, s:I}", "nfev", (json_int_t)out.stats.nfev, "naccept",
-                  (json_int_t)out.stats.naccept, "nreject", (json_int_t)out.stats.nreject);
-    rec.spec_json = js ? json_dumps(js, RENDER_JSON_FLAGS) : NULL;
-    rec.stats_json = jst ? json_dumps(jst, RENDER_JSON_FLAGS) : NULL;
-    json_decref(js);
-    json_decref(jst);
-    snprintf(rec.request_id, sizeof rec.request_id, "%s", rid);
-    rec.status = (int)out.status;
-    rec.n = out.n;
-    rec.energy[0] = out.energy_initial;
-    rec.energy[1] = out.energy_final;
-    rec.energy[2] = out.max_rel_drift;
-    rec.seconds = api_seconds_since(&t0);
-    rec.t = out.t;
-    rec.y = out.y;
-    rec.e = out.energy;
-    int status = 0;
-    if (!rec.spec_json || !rec.stats_json) {
-        http_problem(res, 500, "out of memory storing the simulation", NULL);
-    } else {
-        store *s = api_db(req);
-        store_rc rc = store_sim_insert(s, &rec);
-        if (rc == STORE_OK || rc == STORE_CONFLICT) {
-            snprintf(id, STORE_ID_MAX, "%s", rec.id);
-            status = rc == STORE_OK ? 201 : 200;
-        } else {
-            serve_store_error(app, res, rc, "simulation", s);
-        }
+    out.seconds = api_seconds_since(&t0);
+    int status = api_sim_store_or_reply(req, spec, rid, &out, &rec, res);
+    if (status == 201) {
+        api_sim s = {rec.id, rec.created_at, rec.request_id, spec, &out};
+        api_sim_render(req->app, &s, view, 201, 1, res);
+    } else if (status == 200) {
+        api_sim_reply_stored(req, rec.id, view, 200, 1, res);
     }
-    free(rec.spec_json);
-    free(rec.stats_json);
     sim_result_free(&out);
-    return status;
+}
+
+/* The body's spec into *spec (sim_spec_free it), the view asked for and
+** the request_id (SPEC_REQUEST_ID_MAX + 1 bytes); or -1 with res filled. */
+static int api_sim_parse_or_reply(http_request *req, sim_spec *spec, spec_view *view, char *rid,
+                                  http_response *res)
+{
+    serve_app *app = req->app;
+    spec_errors err = {0};
+    spec_status st = api_sim_view_of(req, view, &err);
+    json_t *root = st == SPEC_OK ? spec_load(req->body, req->body_len, &err) : NULL;
+    if (st == SPEC_OK && !root) st = SPEC_MALFORMED;
+    sim_spec_default(spec);
+    if (st == SPEC_OK) st = spec_parse_simulation(root, &app->limits, spec, rid, &err);
+    json_decref(root);
+    if (st == SPEC_OK) return 0;
+    sim_spec_free(spec);
+    serve_spec_error(res, st, &err);
+    return -1;
+}
+
+/* A request_id seen before: 200 with *id the simulation it created; 0 when
+** new; -1 with res filled when the store fails. */
+static int api_sim_retry_or_reply(http_request *req, const char *rid, char *id, http_response *res)
+{
+    store_rc rc = store_sim_by_request(api_db(req), rid, id);
+    if (rc == STORE_OK) return 200;
+    if (rc == STORE_NOT_FOUND) return 0;
+    serve_store_error(req->app, res, rc, "simulation", NULL);
+    return -1;
 }
 
 void api_simulations_create(http_request *req, http_response *res)
 {
-    serve_app *app = req->app;
-    spec_errors err = {0};
     sim_spec spec;
     spec_view view;
     char rid[SPEC_REQUEST_ID_MAX + 1] = "", id[STORE_ID_MAX];
-    spec_status st = api_sim_view_of(req, &view, &err);
-    json_t *root = st == SPEC_OK ? spec_load(req->body, req->body_len, &err) : NULL;
-    if (st == SPEC_OK && !root) st = SPEC_MALFORMED;
-    sim_spec_default(&spec);
-    if (st == SPEC_OK) st = spec_parse_simulation(root, &app->limits, &spec, rid, &err);
-    json_decref(root);
-    if (st != SPEC_OK) {
-        sim_spec_free(&spec);
-        serve_spec_error(res, st, &err);
-        return;
-    }
-    int status = 0;
-    if (rid[0]) { /* a retry: answer with what the first attempt created */
-        store_rc rc = store_sim_by_request(api_db(req), rid, id);
-        if (rc == STORE_OK)
-            status = 200;
-        else if (rc != STORE_NOT_FOUND) {
-            sim_spec_free(&spec);
-            serve_store_error(app, res, rc, "simulation", NULL);
-            return;
-        }
-    }
-    if (!status) status = api_sim_run_and_store_or_reply(req, &spec, rid, id, res);
+    if (api_sim_parse_or_reply(req, &spec, &view, rid, res)) return;
+    int retry = rid[0] ? api_sim_retry_or_reply(req, rid, id, res) : 0;
+    if (retry == 200) /* a retry: answer with what the first attempt created */
+        api_sim_reply_stored(req, id, view, 200, 1, res);
+    else if (retry == 0)
+        api_sim_run_reply(req, &spec, rid, view, res);
     sim_spec_free(&spec);
-    if (status) api_sim_reply(req, id, view, status, 1, res);
 }
 
 void api_simulations_get(http_request *req, http_response *res)
@@ -266,7 +312,19 @@ void api_simulations_get(http_request *req, http_response *res)
         serve_spec_error(res, st, &err);
         return;
     }
-    api_sim_reply(req, req->param[0], view, 200, 0, res);
+    api_sim_reply_stored(req, req->param[0], view, 200, 0, res);
+}
+
+/* The summary document of stored row r, or NULL when it does not read
+** back (a list skips it). */
+static json_t *api_sim_row_document(serve_app *app, const store_sim *r)
+{
+    sim_spec spec;
+    sim_result sr;
+    api_sim s;
+    json_t *doc = api_sim_of_row(r, &spec, &sr, &s) ? NULL : api_sim_document(app, &s, 0);
+    sim_spec_free(&spec);
+    return doc;
 }
 
 void api_simulations_list(http_request *req, http_response *res)
@@ -290,7 +348,7 @@ void api_simulations_list(http_request *req, http_response *res)
     }
     json_t *items = json_array();
     for (int i = 0; i < count; i++) {
-        json_t *d = api_sim_document(app, &rows[i], 0);
+        json_t *d = api_sim_row_document(app, &rows[i]);
         if (d) json_array_append_new(items, d);
         store_sim_free(&rows[i]);
     }

@@ -2,9 +2,11 @@
 ** api_simulations.h: /v1/simulations: run RK45 now, store the result, read
 ** it back as JSON (full or summary) or CSV, list, delete.
 **
-** A simulation's document is always rendered from what the store holds
-** (the same function serves POST and GET), so the body a client got with
-** its 201 is byte for byte what a later GET returns, across restarts.
+** A simulation's document is rendered by one function from the same
+** numbers: on POST from the run itself, on GET from the row that stores
+** it exactly (float64 BLOBs, the spec as text that parses back to the same
+** spec), so the body a client got with its 201 is byte for byte what a
+** later GET returns, across restarts.
 */
 #ifndef API_SIMULATIONS_H
 #define API_SIMULATIONS_H

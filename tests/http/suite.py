@@ -72,6 +72,26 @@ def no_busy_problems(log):
             or "event=db_error" in l]
 
 
+def shortest_reals(text):
+    """Whether every real in a JSON text is written short (jtext), not as
+    %.17g: at most one digit more than Python's shortest repr of it."""
+    reals = []
+    json.loads(text, parse_float=lambda tok: reals.append(tok) or float(tok))
+
+    def digits(tok):
+        mant = tok.lower().split("e")[0].replace("-", "").replace(".", "").strip("0")
+        return len(mant) or 1
+    return bool(reals) and all(digits(t) <= digits(repr(float(t))) + 1 for t in reals)
+
+
+def stored(db, sql, *args):
+    con = sqlite3.connect(db)
+    try:
+        return con.execute(sql, args).fetchone()
+    finally:
+        con.close()
+
+
 def problem_field(doc):
     return [e.get("field") for e in (doc or {}).get("errors", [])]
 
@@ -370,6 +390,9 @@ def test_models():
     st, h, imp = d.json("POST", "/v1/models/import?name=imported-1", blob, ctype="application/octet-stream")
     check("import it", st == 201 and imp["status"] == "succeeded" and imp["name"] == "imported-1"
           and h.get("location") == "/v1/models/" + imp["id"], (st, imp))
+    spec_text, norm_text = stored(d.db, "SELECT spec, normalisation FROM models WHERE id = ?", imp["id"]) or ("", "")
+    check("an imported model's spec and normalisation are stored as jtext (shortest reals)",
+          norm_text and shortest_reals(norm_text) and json.loads(spec_text)["source"] == "import", (spec_text, norm_text))
     st, _, p2 = d.json("POST", "/v1/models/imported-1/predict", {"t": [0, 0.5, 1.0]})
     st1, _, p1 = d.json("POST", "/v1/models/%s/predict" % mid, {"t": [0, 0.5, 1.0]})
     check("imported model predicts the same", st == 200 and p2["y"] == p1["y"], (st, p2))
@@ -545,6 +568,33 @@ def test_predict_while_training():
     d.stop()
 
 
+def test_post_equals_get():
+    """POST replies are rendered from the run in memory; the row holds the same
+    bytes, so a GET of the same id answers the same body in every view."""
+    d = start("replies")
+    spec = {"y0": [0.1, 0.2, 0, 0], "t_span": [0, 3], "n_points": 301, "atol": 1e-10}
+    for q in ("", "?fields=summary", "?format=csv"):
+        st, h, raw = d.request("POST", "/v1/simulations" + q, spec)
+        loc = h.get("location", "")
+        st2, h2, raw2 = d.request("GET", loc + q)
+        check("POST%s then GET%s: the same body byte for byte" % (q, q),
+              st == 201 and st2 == 200 and raw == raw2 and len(raw) > 100
+              and h.get("content-type") == h2.get("content-type")
+              and h.get("content-disposition") == h2.get("content-disposition"), (st, st2, raw[:200], raw2[:200]))
+    sid = loc.rsplit("/", 1)[-1]
+    spec_text, stats_text = stored(d.db, "SELECT spec, stats FROM simulations WHERE id = ?", sid)
+    check("a simulation's spec is stored as jtext (shortest reals)",
+          '"y0":{"x":0.1,"theta":0.2,' in spec_text and shortest_reals(spec_text)
+          and json.loads(stats_text)["nfev"] > 0, spec_text)
+    st, _, doc = d.json("POST", "/v1/models", dict(TINY, simulation=spec, training=dict(TINY["training"], pretrain_epochs=10 ** 6)))
+    mid = doc["id"] if st == 202 else "x"
+    text = (stored(d.db, "SELECT spec FROM models WHERE id = ?", mid) or ("",))[0]
+    check("a model's training spec is stored as jtext (shortest reals)",
+          st == 202 and '"x":0.1,"theta":0.2,' in text and shortest_reals(text), (st, text[:300]))
+    d.json("POST", "/v1/models/%s/cancel" % mid)
+    d.stop()
+
+
 def test_db_pool():
     """With --db-pool 1 every request that needs the database borrows the one
     connection on first use and the server takes it back when the handler
@@ -691,8 +741,8 @@ def main():
     return 1 if failed else 0
 
 
-SECTIONS = [test_simulations, test_errors, test_auth, test_durability, test_concurrency, test_db_pool,
-            test_models, test_resume_after_kill, test_predict_while_training, test_openapi]
+SECTIONS = [test_simulations, test_errors, test_auth, test_durability, test_concurrency, test_post_equals_get,
+            test_db_pool, test_models, test_resume_after_kill, test_predict_while_training, test_openapi]
 
 if __name__ == "__main__":
     sys.exit(main())
