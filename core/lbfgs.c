@@ -268,7 +268,12 @@ lbfgs_status lbfgs_iterate(lbfgs *s, double *x, lbfgs_fn fn, void *ctx)
         }
         double t = 1.0;
         if (s->count == 0) { /* no curvature yet: PyTorch's cautious first step */
-            double g1 = cblas_dasum(n, s->g, 1);
+            /* |g|_1 in index order, not cblas_dasum: OpenBLAS's Haswell dasum
+            ** peels up to 3 elements to reach 32-byte alignment, so its
+            ** summation order (and last bit) depends on where malloc put g,
+            ** and a daemon's heap is laid out differently from run to run. */
+            double g1 = 0.0;
+            for (size_t i = 0; i < s->n; i++) g1 += fabs(s->g[i]);
             t = fmin(1.0, 1.0 / g1);
         }
         lbfgs_pt best;
