@@ -127,3 +127,45 @@ void pendulum_normal_modes(const pendulum_params *p, double w[2])
     w[0] = sqrt(fmax(lo, 0.0));
     w[1] = sqrt(fmax(hi, 0.0));
 }
+
+/* Partial derivatives of R1, R2 and D with respect to the 10 parameters
+** (model.md): the building blocks of pendulum_param_jacobian. */
+static void pendulum_param_partials(const pendulum_params *p, const pendulum_terms *k, double t,
+                                    const double *y, double dR1[10], double dR2[10], double dD[10])
+{
+    double m = p->m, l = p->l, w = y[PENDULUM_OMEGA], x = y[PENDULUM_X];
+    double ml = m * l, wt = p->Omega * t;
+    for (int j = 0; j < 10; j++) dR1[j] = dR2[j] = dD[j] = 0.0;
+    dR1[1] = l * w * w * k->s; /* m */
+    dR1[2] = m * w * w * k->s; /* l */
+    dR1[3] = dR1[4] = -x;      /* k1, k2 */
+    dR1[6] = -y[PENDULUM_V];   /* c_x */
+    dR1[8] = cos(wt);          /* F0 */
+    dR1[9] = -p->F0 * t * sin(wt);
+    dR2[1] = p->c_theta * w / (ml * m); /* m */
+    dR2[2] = p->c_theta * w / (ml * l); /* l */
+    dR2[5] = -k->s;                     /* g */
+    dR2[7] = -w / ml;                   /* c_theta */
+    dD[0] = 1.0;                        /* M */
+    dD[1] = k->s * k->s;                /* m */
+}
+
+void pendulum_param_jacobian(const pendulum_params *p, double t, const double *y, double *Jp)
+{
+    pendulum_terms k = pendulum_eval_terms(p, t, y);
+    double dR1[10], dR2[10], dD[10];
+    pendulum_param_partials(p, &k, t, y, dR1, dR2, dD);
+    double Mm = p->M + p->m, l = p->l;
+    double na = k.R1 - p->m * k.c * k.R2; /* numerator of x'' */
+    double nb = Mm * k.R2 - k.c * k.R1;   /* numerator of l theta'' */
+    for (int j = 0; j < 10; j++) {
+        double dm = (j == 1), dMm = (j == 0 || j == 1);
+        double dna = dR1[j] - dm * k.c * k.R2 - p->m * k.c * dR2[j];
+        double dnb = dMm * k.R2 + Mm * dR2[j] - k.c * dR1[j];
+        Jp[0 * 10 + j] = 0.0;
+        Jp[1 * 10 + j] = 0.0;
+        Jp[2 * 10 + j] = (dna * k.D - na * dD[j]) / (k.D * k.D);
+        Jp[3 * 10 + j] = (dnb * k.D - nb * dD[j]) / (l * k.D * k.D);
+        if (j == 2) Jp[3 * 10 + j] -= nb / (l * l * k.D); /* the 1/l factor itself */
+    }
+}

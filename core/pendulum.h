@@ -54,6 +54,13 @@ void pendulum_rhs(const pendulum_params *p, double t, const double *y, double *d
 ** PINN's physics-loss gradient. */
 void pendulum_jacobian(const pendulum_params *p, double t, const double *y, double *J);
 
+/* Parameter Jacobian Jp[i][j] = d f_i / d p_j at (t, y), row-major 4x10,
+** parameters in pendulum_param_names order (M, m, l, k1, k2, g, c_x,
+** c_theta, F0, Omega). Rows 0 and 1 (dx/dt = v, dtheta/dt = omega) are
+** zero. Feeds the forward sensitivities of core/sens.h. y is an array of 4,
+** Jp of 40; no aliasing. */
+void pendulum_param_jacobian(const pendulum_params *p, double t, const double *y, double *Jp);
+
 /* Total mechanical energy (kinetic + spring + gravity) of state y. */
 double pendulum_energy(const pendulum_params *p, const double *y);
 
