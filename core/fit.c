@@ -117,26 +117,19 @@ static int lm_svd_query(lm_work *w)
 
 static int lm_work_alloc(lm_work *w, size_t m, int n)
 {
-    size_t un = (size_t)n, mn = m * un;
+    size_t un = (size_t)n, mn = m * un, total = 0;
     memset(w, 0, sizeof *w);
     w->m = m;
     w->n = n;
-    w->block = w->x = calloc(6 * un + 3 * m + 4 * mn + un * un, sizeof(double));
-    if (!w->x) return -1;
-    double *q = w->x + un;
-    w->xt = q, q += un;
-    w->D = q, q += un;
-    w->s = q, q += un;
-    w->g = q, q += un;
-    w->p = q, q += un;
-    w->r = q, q += m;
-    w->rt = q, q += m;
-    w->Jp = q, q += m;
-    w->J = q, q += mn;
-    w->Jt = q, q += mn;
-    w->A = q, q += mn;
-    w->U = q, q += mn;
-    w->VT = q;
+    /* The arrays, in the order they are carved out of one block. */
+    double **slot[] = {&w->x,  &w->xt, &w->D, &w->s,  &w->g, &w->p, &w->r,
+                       &w->rt, &w->Jp, &w->J, &w->Jt, &w->A, &w->U, &w->VT};
+    const size_t len[] = {un, un, un, un, un, un, m, m, m, mn, mn, mn, mn, un * un};
+    for (size_t i = 0; i < sizeof len / sizeof len[0]; i++) total += len[i];
+    w->block = calloc(total, sizeof(double));
+    if (!w->block) return -1;
+    double *q = w->block;
+    for (size_t i = 0; i < sizeof len / sizeof len[0]; i++) *slot[i] = q, q += len[i];
     if (lm_svd_query(w) != 0) return lm_work_free(w), -1;
     return 0;
 }
@@ -854,7 +847,7 @@ fit_status fit_solve(const fit_problem *pb, const fit_options *opt, const fit_ho
     if (fit_validate(pb, &m, msg, sizeof msg)) return fit_fail(r, FIT_BAD_INPUT, msg);
     int n = fit_problem_nfree(pb);
     double *x0 = malloc(3 * (size_t)n * sizeof *x0);
-    fit_ctx c;
+    fit_ctx c = {0};
     if (!x0 || fit_setup(pb, m, &c, x0, x0 + n, x0 + 2 * n) != 0)
         return free(x0), free(c.buf), fit_fail(r, FIT_NO_MEMORY, "out of memory");
     c.ode = &o.ode;

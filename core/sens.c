@@ -45,7 +45,7 @@ typedef struct sens_ctx {
 static int sens_rhs(double t, const double *y, double *dydt, void *ctx)
 {
     const sens_ctx *c = ctx;
-    double J[16], Jp[40];
+    double J[16], Jp[40] = {0}; /* zero when no parameter is free (never read then) */
     pendulum_rhs(c->p, t, y, dydt);
     pendulum_jacobian(c->p, t, y, J);
     if (c->any_param) pendulum_param_jacobian(c->p, t, y, Jp);

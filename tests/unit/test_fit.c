@@ -260,12 +260,19 @@ static pendulum_params damped(void)
     return p;
 }
 
+static const double synth_y0[2][4] = {{0.1, 0.4, 0, 0}, {-0.15, -0.2, 0.1, 0.3}};
+
+/* The two standard runs of the damped case. */
+static int synth_standard(synth *s)
+{
+    pendulum_params truth = damped();
+    return synth_make(s, &truth, synth_y0);
+}
+
 TEST(fit_pendulum_recovers_exact_parameters_from_two_runs)
 {
     static synth s;
-    pendulum_params truth = damped();
-    const double y0[2][4] = {{0.1, 0.4, 0, 0}, {-0.15, -0.2, 0.1, 0.3}};
-    CHECK(synth_make(&s, &truth, y0) == 0);
+    CHECK(synth_standard(&s) == 0);
     s.pb.param_free[3] = s.pb.param_free[2] = s.pb.param_free[6] = s.pb.param_free[7] = 1;
     s.pb.params.k1 = 5.0, s.pb.params.l = 0.9, s.pb.params.c_x = 0.1, s.pb.params.c_theta = 0.1;
     s.runs[0].y0_free[0] = s.runs[0].y0_free[1] = s.runs[1].y0_free[1] = 1;
@@ -294,9 +301,7 @@ TEST(fit_pendulum_recovers_exact_parameters_from_two_runs)
 TEST(fit_pendulum_k1_and_k2_are_not_identifiable)
 {
     static synth s;
-    pendulum_params truth = damped();
-    const double y0[2][4] = {{0.1, 0.4, 0, 0}, {-0.15, -0.2, 0.1, 0.3}};
-    CHECK(synth_make(&s, &truth, y0) == 0);
+    CHECK(synth_standard(&s) == 0);
     s.pb.param_free[3] = s.pb.param_free[4] = 1;
     s.pb.params.k1 = 5.5;
     fit_result r;
@@ -314,10 +319,9 @@ TEST(fit_pendulum_scale_symmetry_is_found_numerically_too)
 {
     static synth s;
     pendulum_params truth = damped();
-    const double y0[2][4] = {{0.1, 0.4, 0, 0}, {-0.15, -0.2, 0.1, 0.3}};
     /* M, m, k1, c_x, c_theta free; k2 fixed at 0 */
     truth.k2 = 0.0, truth.k1 = 10.0;
-    CHECK(synth_make(&s, &truth, y0) == 0);
+    CHECK(synth_make(&s, &truth, synth_y0) == 0);
     s.pb.params.M = 1.3, s.pb.params.c_x = 0.2;
     s.pb.param_free[0] = s.pb.param_free[1] = s.pb.param_free[3] = 1;
     s.pb.param_free[6] = s.pb.param_free[7] = 1;
@@ -394,9 +398,7 @@ TEST(fit_solve_refuses_bad_problems)
 TEST(fit_pendulum_solver_failure_is_reported)
 {
     static synth s;
-    pendulum_params truth = damped();
-    const double y0[2][4] = {{0.1, 0.4, 0, 0}, {-0.15, -0.2, 0.1, 0.3}};
-    CHECK(synth_make(&s, &truth, y0) == 0);
+    CHECK(synth_standard(&s) == 0);
     s.pb.param_free[3] = 1;
     fit_options o;
     fit_options_default(&o);

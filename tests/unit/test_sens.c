@@ -27,11 +27,7 @@ static pendulum_params sens_case(void)
 {
     pendulum_params p;
     pendulum_params_default(&p);
-    p.k2 = 3.0;
-    p.c_x = 0.2;
-    p.c_theta = 0.04;
-    p.F0 = 0.6;
-    p.Omega = 1.7;
+    p.k2 = 3.0, p.c_x = 0.2, p.c_theta = 0.04, p.F0 = 0.6, p.Omega = 1.7;
     return p;
 }
 
