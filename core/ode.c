@@ -12,6 +12,7 @@
 */
 #include "ode.h"
 
+#include <assert.h>
 #include <float.h>
 #include <math.h>
 #include <stdlib.h>
@@ -33,7 +34,7 @@ struct ode_stepper {
     double *mem;                       /* the one workspace block the arrays live in */
     double *y, *y_old, *y_new, *y_tmp; /* y, y_old and y_new rotate on acceptance */
     double *atol;                      /* n absolute tolerances (a scalar expanded) */
-    double *dense;                     /* dop853: 7 rows of n, built lazily */
+    double *dense;                     /* RK_DENSE_ROWS rows of n, built lazily */
     double *err, *err3;                /* error sums of the last trial step */
     rk_step_io io;
     int stepped, dense_ready, done;
@@ -47,6 +48,9 @@ static const rk_tableau *ode_tableau(ode_method m)
     case ODE_DOPRI5: return &rk_dopri5;
     case ODE_RKF45: return &rk_rkf45;
     case ODE_DOP853: return &rk_dop853;
+    case ODE_TSIT5: return &rk_tsit5;
+    case ODE_VERN7: return &rk_vern7;
+    case ODE_VERN9: return &rk_vern9;
     }
     return NULL;
 }
@@ -71,7 +75,8 @@ const char *ode_method_name(ode_method m)
 
 int ode_method_parse(const char *name, ode_method *out)
 {
-    static const ode_method all[] = {ODE_DOPRI5, ODE_RKF45, ODE_DOP853};
+    static const ode_method all[] = {ODE_DOPRI5, ODE_RKF45, ODE_DOP853,
+                                     ODE_TSIT5,  ODE_VERN7, ODE_VERN9};
     for (size_t i = 0; i < sizeof all / sizeof all[0]; i++) {
         if (strcmp(name, ode_method_name(all[i])) == 0) {
             *out = all[i];
@@ -226,7 +231,7 @@ static int ode_options_valid(const ode_options *o, size_t n)
 static ode_stepper *ode_stepper_alloc(const rk_tableau *tab, size_t n)
 {
     size_t rows = (size_t)tab->stages + 1 + (size_t)tab->extra;
-    size_t total = 5 * n + rows * n + 7 * n + 2 * n;
+    size_t total = 5 * n + rows * n + RK_DENSE_ROWS * n + 2 * n;
     ode_stepper *s = calloc(1, sizeof *s);
     double *mem = calloc(total, sizeof *mem);
     if (!s || !mem) {
@@ -242,7 +247,7 @@ static ode_stepper *ode_stepper_alloc(const rk_tableau *tab, size_t n)
     s->atol = mem + 4 * n;
     for (size_t r = 0; r < rows; r++) s->io.k[r] = mem + (5 + r) * n;
     s->dense = mem + (5 + rows) * n;
-    s->err = s->dense + 7 * n;
+    s->err = s->dense + RK_DENSE_ROWS * n;
     s->err3 = s->err + n;
     return s;
 }
@@ -406,17 +411,27 @@ static void ode_dense_hermite(const ode_stepper *s, double x, double *y)
         y[i] = h00 * s->y_old[i] + h01 * s->y[i] + h * (h10 * f0[i] + h11 * f1[i]);
 }
 
-/* DOP853's 7 interpolation rows (Hairer's CONTD8), from 3 extra stages. */
-static int ode_dense_dop853_build(ode_stepper *s)
+/* The tableau's extra stages of the last step (rows s+1.., each from all
+** the rows before it): dense output only, so only for steps that use it. */
+static int ode_dense_extra_stages(ode_stepper *s)
 {
     const rk_tableau *tb = s->tab;
-    size_t n = s->n;
     double h = s->h_prev;
     for (int e = 0; e < tb->extra; e++) {
         int row = tb->stages + 1 + e;
         ode_combine(s, s->y_old, h, tb->a + (size_t)row * RK_MAX_STAGES, row, s->y_tmp);
         if (ode_eval(s, s->t_old + tb->c[row] * h, s->y_tmp, ode_k(s, row))) return -1;
     }
+    return 0;
+}
+
+/* DOP853's 7 interpolation rows (Hairer's CONTD8), from 3 extra stages. */
+static int ode_dense_dop853_build(ode_stepper *s)
+{
+    const rk_tableau *tb = s->tab;
+    size_t n = s->n;
+    double h = s->h_prev;
+    if (ode_dense_extra_stages(s)) return -1;
     const double *f_old = ode_k(s, 0), *f_new = ode_k(s, tb->stages);
     int rows = tb->stages + 1 + tb->extra;
     for (size_t i = 0; i < n; i++) {
@@ -447,20 +462,55 @@ static void ode_dense_dop853(const ode_stepper *s, double x, double *y)
     }
 }
 
+/* RK_DENSE_POWERS: dense row q-1 = h sum_i p[i][q-1] k_i, the coefficient
+** of theta^q, over every row including the extra stages. */
+static int ode_dense_powers_build(ode_stepper *s)
+{
+    const rk_tableau *tb = s->tab;
+    int deg = tb->dense_degree, rows = tb->stages + 1 + tb->extra;
+    double h = s->h_prev;
+    assert(deg <= RK_DENSE_ROWS && rows <= RK_MAX_STAGES);
+    if (ode_dense_extra_stages(s)) return -1;
+    for (int q = 0; q < deg; q++) {
+        double *out = s->dense + (size_t)q * s->n;
+        for (size_t i = 0; i < s->n; i++) {
+            double acc = 0.0;
+            for (int j = 0; j < rows; j++) {
+                double w = tb->p[(size_t)j * deg + q];
+                if (w != 0.0) acc += w * ode_k(s, j)[i];
+            }
+            out[i] = h * acc;
+        }
+    }
+    return 0;
+}
+
+static void ode_dense_powers(const ode_stepper *s, double x, double *y)
+{
+    int deg = s->tab->dense_degree;
+    for (size_t i = 0; i < s->n; i++) {
+        double acc = 0.0;
+        for (int q = deg - 1; q >= 0; q--) acc = (acc + s->dense[(size_t)q * s->n + i]) * x;
+        y[i] = s->y_old[i] + acc;
+    }
+}
+
 ode_status ode_stepper_dense(ode_stepper *s, double t, double *y)
 {
     if (!s->stepped || !(t >= s->t_old) || !(t <= s->t)) return ODE_BAD_INPUT;
     double x = (t - s->t_old) / (s->t - s->t_old);
-    switch (s->tab->dense) {
+    const rk_tableau *tb = s->tab;
+    if (!s->dense_ready && (tb->dense == RK_DENSE_DOP853 || tb->dense == RK_DENSE_POWERS)) {
+        int rc =
+            tb->dense == RK_DENSE_DOP853 ? ode_dense_dop853_build(s) : ode_dense_powers_build(s);
+        if (rc) return ODE_RHS_FAILED;
+        s->dense_ready = 1;
+    }
+    switch (tb->dense) {
     case RK_DENSE_POLY: ode_dense_poly(s, x, y); break;
     case RK_DENSE_HERMITE3: ode_dense_hermite(s, x, y); break;
-    case RK_DENSE_DOP853:
-        if (!s->dense_ready) {
-            if (ode_dense_dop853_build(s)) return ODE_RHS_FAILED;
-            s->dense_ready = 1;
-        }
-        ode_dense_dop853(s, x, y);
-        break;
+    case RK_DENSE_DOP853: ode_dense_dop853(s, x, y); break;
+    case RK_DENSE_POWERS: ode_dense_powers(s, x, y); break;
     }
     return ODE_SUCCESS;
 }

@@ -19,9 +19,19 @@
 
 #include <stddef.h>
 
-#define RK_MAX_STAGES 16 /* stages including FSAL and dense-output extras */
+#define RK_MAX_STAGES 26 /* stages including FSAL and dense-output extras (vern9) */
+#define RK_DENSE_ROWS 9  /* rows of n the dense output keeps per step (vern9's degree) */
 
-typedef enum { RK_DENSE_HERMITE3, RK_DENSE_POLY, RK_DENSE_DOP853 } rk_dense_kind;
+/* How a method's continuous extension is evaluated:
+**   RK_DENSE_HERMITE3: cubic Hermite on the step's ends and slopes (rkf45);
+**   RK_DENSE_POLY: y_old + h sum_i k_i b_i(theta), each b_i by Horner at
+**     every point (dopri5);
+**   RK_DENSE_POWERS: the same form, after `extra` stages, with the sums
+**     h sum_i p[i][q] k_i formed once per step so that a point costs one
+**     polynomial per component (tsit5, vern7, vern9: the root finder of the
+**     events evaluates the interpolant many times per step);
+**   RK_DENSE_DOP853: Hairer's CONTD8 form after 3 extra stages. */
+typedef enum { RK_DENSE_HERMITE3, RK_DENSE_POLY, RK_DENSE_DOP853, RK_DENSE_POWERS } rk_dense_kind;
 
 /* What one trial step reads and writes (see rk_step_fn). */
 typedef struct rk_step_io {
@@ -52,14 +62,19 @@ typedef struct rk_tableau {
     const double *e;  /* s+1 error weights (5th-order estimate for dop853) */
     const double *e3; /* dop853 only: s+1 3rd-order error weights, else NULL */
     rk_dense_kind dense;
-    int dense_degree; /* RK_DENSE_POLY: degree of the interpolant in theta */
-    const double *p;  /* RK_DENSE_POLY: (s+1) x dense_degree coefficients */
-    int extra;        /* RK_DENSE_DOP853: extra stages for dense output (3) */
+    int dense_degree; /* POLY, POWERS: degree of the interpolant in theta */
+    const double *p;  /* POLY, POWERS: (s+1+extra) x dense_degree coefficients,
+                      ** p[i][q] multiplying theta^(q+1) k_i */
+    int extra;        /* DOP853, POWERS: extra stages for dense output, rows
+                      ** s+1.. of a (each may use every earlier row) */
     const double *d;  /* RK_DENSE_DOP853: 4 rows of RK_MAX_STAGES */
 } rk_tableau;
 
 extern const rk_tableau rk_dopri5; /* Dormand-Prince 5(4), FSAL, 4th-order dense output */
 extern const rk_tableau rk_rkf45;  /* Runge-Kutta-Fehlberg 4(5), cubic Hermite dense output */
 extern const rk_tableau rk_dop853; /* Dormand-Prince 8(5,3), 7th-order dense output */
+extern const rk_tableau rk_tsit5;  /* Tsitouras 5(4), FSAL, 4th-order dense output */
+extern const rk_tableau rk_vern7;  /* Verner 7(6) "most efficient", 7th-order dense (+5 stages) */
+extern const rk_tableau rk_vern9;  /* Verner 9(8) "most efficient", 9th-order dense (+9 stages) */
 
 #endif
