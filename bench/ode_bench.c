@@ -2,7 +2,7 @@
 ** ode_bench.c: the measuring half of `make bench`'s ODE section.
 **
 ** Solves the standard pendulum (y0 = [0.5, 1.2, 0, 0], t = 0..100, end
-** point only) with our three methods (ode_solve) and with GSL odeiv2's
+** point only) with our six methods (ode_solve) and with GSL odeiv2's
 ** rkf45, rkck and rk8pd, at every tolerance given on the command line
 ** (rtol = atol = TOL), and prints one JSON document on stdout: per solver
 ** and tolerance the median time per solve, RHS evaluations, accepted and
@@ -326,6 +326,9 @@ int main(int argc, char **argv)
         {"dopri5", "pendulumd", ODE_DOPRI5, NULL},
         {"rkf45", "pendulumd", ODE_RKF45, NULL},
         {"dop853", "pendulumd", ODE_DOP853, NULL},
+        {"tsit5", "pendulumd", ODE_TSIT5, NULL},
+        {"vern7", "pendulumd", ODE_VERN7, NULL},
+        {"vern9", "pendulumd", ODE_VERN9, NULL},
         {"gsl_rkf45", "gsl", ODE_DOPRI5, gsl_odeiv2_step_rkf45},
         {"gsl_rkck", "gsl", ODE_DOPRI5, gsl_odeiv2_step_rkck},
         {"gsl_rk8pd", "gsl", ODE_DOPRI5, gsl_odeiv2_step_rk8pd},

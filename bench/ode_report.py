@@ -18,8 +18,10 @@ import sys
 TABLE_TOLS = (1e-6, 1e-9, 1e-12)
 WP_ERRORS = (1e-6, 1e-9)
 SPEEDUP_TARGET = 50.0
-ORDER = ("dopri5", "gsl_rkf45", "scipy_RK45", "rkf45", "gsl_rkck",
-         "dop853", "gsl_rk8pd", "scipy_DOP853")
+ORDER = ("dopri5", "tsit5", "gsl_rkf45", "scipy_RK45", "rkf45", "gsl_rkck",
+         "dop853", "vern7", "vern9", "gsl_rk8pd", "scipy_DOP853")
+HIGH_ORDER = ("dop853", "vern7", "vern9")
+RK8PD_TARGET = 0.9  # the fastest of HIGH_ORDER at rk8pd's error: at most this x its time
 
 
 def fmt_time(s):
@@ -60,18 +62,19 @@ def sweep(cells, solver):
                   key=lambda r: -r["tol"])
 
 
-def time_at_error(points, target):
-    """Time to reach end-point error `target`: log-log interpolation between
-    the first two consecutive sweep points (loosest first) that bracket it.
-    Returns (seconds, note); seconds is None when the sweep never gets there."""
+def time_at_error(points, target, key="time"):
+    """Time (or another cost, `key`) to reach end-point error `target`:
+    log-log interpolation between the first two consecutive sweep points
+    (loosest first) that bracket it. Returns (cost, note); cost is None
+    when the sweep never gets there."""
     if not points:
         return None, "no data"
     if points[0]["err"] <= target:
-        return points[0]["time"], "<= (loosest tol already)"
+        return points[0][key], "<= (loosest tol already)"
     for a, b in zip(points, points[1:]):
         if a["err"] >= target >= b["err"] and a["err"] > b["err"]:
             w = math.log(a["err"] / target) / math.log(a["err"] / b["err"])
-            return math.exp((1 - w) * math.log(a["time"]) + w * math.log(b["time"])), ""
+            return math.exp((1 - w) * math.log(a[key]) + w * math.log(b[key])), ""
     return None, f"not reached (best {min(p['err'] for p in points):.2g})"
 
 
@@ -119,19 +122,47 @@ def target_a(cells, tols):
 
 
 def target_b(cells):
-    print("(b) dop853 vs GSL rk8pd at equal end-point error: E = rk8pd's error at tol T; "
-          "dop853's time to E interpolated from its sweep")
-    ours = sweep(cells, "dop853")
+    print(f"(b) fastest of {', '.join(HIGH_ORDER)} vs GSL rk8pd at equal end-point error: "
+          f"E = rk8pd's error at tol T; each method's time to E interpolated from its sweep; "
+          f"target <= {RK8PD_TARGET:g}x rk8pd's time")
     for tol in (1e-9, 1e-12):
         g = cells.get(("gsl_rk8pd", tol))
         if not g:
             continue
-        t, note = time_at_error(ours, g["err"])
-        if t is None:
-            print(f"  T {tol:.0e}: E {g['err']:.2e}: dop853 {note} MISSED")
+        best = None
+        for name in HIGH_ORDER:
+            t, note = time_at_error(sweep(cells, name), g["err"])
+            if t is None:
+                print(f"  T {tol:.0e}: E {g['err']:.2e}: {name} {note}")
+                continue
+            print(f"  T {tol:.0e}: E {g['err']:.2e}: {name} {fmt_time(t)} {note}vs rk8pd "
+                  f"{fmt_time(g['time'])}: x{t / g['time']:.2f} of rk8pd's time")
+            if best is None or t < best[1]:
+                best = (name, t)
+        if best is None:
+            print(f"  T {tol:.0e}: no method reaches E MISSED")
             continue
-        print(f"  T {tol:.0e}: E {g['err']:.2e}: dop853 {fmt_time(t)} {note}vs rk8pd "
-              f"{fmt_time(g['time'])}: speed-up x{g['time'] / t:.2f} {verdict(t <= g['time'])}")
+        ratio = best[1] / g["time"]
+        print(f"  T {tol:.0e}: fastest {best[0]} at x{ratio:.2f} of rk8pd's time "
+              f"{verdict(ratio <= RK8PD_TARGET)}")
+
+
+def target_d(cells, tols):
+    print("(d) tsit5 vs dopri5 at equal end-point error: E = dopri5's error at tol T; "
+          "tsit5's RHS evaluations to E interpolated from its sweep; target: fewer")
+    ours = sweep(cells, "tsit5")
+    for tol in tols:
+        d = cells.get(("dopri5", tol))
+        if not d:
+            continue
+        n, note = time_at_error(ours, d["err"], key="nfev")
+        if n is None:
+            print(f"  T {tol:.0e}: E {d['err']:.2e}: tsit5 {note} MISSED")
+            continue
+        t, _ = time_at_error(ours, d["err"])
+        print(f"  T {tol:.0e}: E {d['err']:.2e}: tsit5 {n:.0f} {note}vs dopri5 {d['nfev']} RHS "
+              f"evaluations (x{n / d['nfev']:.2f}), time x{t / d['time']:.2f} "
+              f"{verdict(n < d['nfev'])}")
 
 
 def target_c(cells, tols):
@@ -192,6 +223,7 @@ def main(argv):
     target_a(cells, tols)
     target_b(cells)
     target_c(cells, tols)
+    target_d(cells, tols)
     print()
     print_sweep(cells)
     print()

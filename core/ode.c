@@ -95,7 +95,7 @@ int ode_method_order(ode_method m)
 const char *ode_status_name(ode_status s)
 {
     static const char *const names[] = {"success",    "step_limit", "step_underflow", "nonfinite",
-                                        "rhs_failed", "bad_input",  "no_memory"};
+                                        "rhs_failed", "bad_input",  "no_memory",      "event"};
     return (unsigned)s < sizeof names / sizeof names[0] ? names[s] : "unknown";
 }
 
@@ -515,6 +515,206 @@ ode_status ode_stepper_dense(ode_stepper *s, double t, double *y)
     return ODE_SUCCESS;
 }
 
+/* ---- events ------------------------------------------------------------ */
+
+/* The bookkeeping of one solve's events: g - value at the start of the
+** current step, and per step the roots found, in one block. */
+typedef struct ode_ev_run {
+    ode_events *ev;
+    double *g_old; /* count values */
+    double *root;  /* count roots of this step */
+    size_t *order; /* the events with a root, sorted by it */
+    double *y;     /* n: the state at a root */
+    double *mem;   /* g_old, root and y */
+} ode_ev_run;
+
+static double ode_event_g(const ode_event *e, double t, const double *y)
+{
+    return (e->g ? e->g(t, y, e->ctx) : y[e->component]) - e->value;
+}
+
+static int ode_events_valid(const ode_events *ev, size_t n)
+{
+    if (ev->count && (!ev->spec || !ev->hits)) return 0;
+    for (size_t i = 0; i < ev->count; i++) {
+        const ode_event *e = &ev->spec[i];
+        if (e->direction < -1 || e->direction > 1 || e->terminal < 0) return 0;
+        if (!e->g && e->component >= n) return 0;
+    }
+    return 1;
+}
+
+void ode_event_hits_free(ode_event_hits *h)
+{
+    free(h->t);
+    free(h->y);
+    memset(h, 0, sizeof *h);
+}
+
+static int ode_event_push(ode_event_hits *h, double t, const double *y, size_t n)
+{
+    if (h->count == h->cap) {
+        size_t cap = h->cap ? 2 * h->cap : 8;
+        double *nt = realloc(h->t, cap * sizeof *nt);
+        if (nt) h->t = nt;
+        double *ny = nt ? realloc(h->y, cap * n * sizeof *ny) : NULL;
+        if (!ny) return -1;
+        h->y = ny;
+        h->cap = cap;
+    }
+    h->t[h->count] = t;
+    memcpy(h->y + h->count * n, y, n * sizeof *y);
+    h->count++;
+    return 0;
+}
+
+/* g - value of one event on the last step's continuous extension. */
+typedef struct ode_root_fn {
+    ode_stepper *s;
+    const ode_event *e;
+    double *y;
+    ode_status st;
+} ode_root_fn;
+
+static double ode_root_eval(ode_root_fn *r, double t)
+{
+    ode_status st = ode_stepper_dense(r->s, t, r->y);
+    if (st != ODE_SUCCESS) {
+        r->st = st;
+        return 0.0; /* ends the search; the caller sees r->st */
+    }
+    return ode_event_g(r->e, t, r->y);
+}
+
+static int ode_same_sign(double a, double b)
+{
+    return (a > 0.0 && b > 0.0) || (a < 0.0 && b < 0.0);
+}
+
+/* Brent's zeroin (Brent 1973, ch. 4) on [a, b] with fa, fb of opposite
+** signs (or fb zero): inverse quadratic interpolation, secant steps and
+** bisection, to a bracket of a few ulp of t. */
+static double ode_brent(ode_root_fn *r, double a, double b, double fa, double fb)
+{
+    double c = a, fc = fa, d = b - a, e = d;
+    for (int it = 0; it < 200 && r->st == ODE_SUCCESS; it++) {
+        if (ode_same_sign(fb, fc)) {
+            c = a;
+            fc = fa;
+            d = e = b - a;
+        }
+        if (fabs(fc) < fabs(fb)) {
+            a = b, b = c, c = a;
+            fa = fb, fb = fc, fc = fa;
+        }
+        double tol = 2.0 * DBL_EPSILON * fabs(b) + DBL_MIN, xm = 0.5 * (c - b);
+        if (fabs(xm) <= tol || fb == 0.0) break;
+        if (fabs(e) >= tol && fabs(fa) > fabs(fb)) {
+            double p, q, s = fb / fa;
+            if (a == c) {
+                p = 2.0 * xm * s;
+                q = 1.0 - s;
+            } else {
+                double qa = fa / fc, rb = fb / fc;
+                p = s * (2.0 * xm * qa * (qa - rb) - (b - a) * (rb - 1.0));
+                q = (qa - 1.0) * (rb - 1.0) * (s - 1.0);
+            }
+            if (p > 0.0) q = -q;
+            p = fabs(p);
+            if (2.0 * p < ode_min(3.0 * xm * q - fabs(tol * q), fabs(e * q))) {
+                e = d;
+                d = p / q;
+            } else {
+                d = e = xm;
+            }
+        } else {
+            d = e = xm;
+        }
+        a = b;
+        fa = fb;
+        b += fabs(d) > tol ? d : (xm > 0.0 ? tol : -tol);
+        fb = ode_root_eval(r, b);
+    }
+    return b;
+}
+
+static int ode_ev_run_init(ode_ev_run *run, ode_events *ev, size_t n, double t0, const double *y0)
+{
+    size_t m = ev->count;
+    memset(run, 0, sizeof *run);
+    run->ev = ev;
+    run->mem = calloc(2 * m + n, sizeof *run->mem);
+    run->order = calloc(m + 1, sizeof *run->order);
+    if (!run->mem || !run->order) return -1;
+    run->g_old = run->mem;
+    run->root = run->mem + m;
+    run->y = run->mem + 2 * m;
+    for (size_t i = 0; i < m; i++) run->g_old[i] = ode_event_g(&ev->spec[i], t0, y0);
+    return 0;
+}
+
+/* Whether g - value crosses zero from g_old to g_new in a wanted direction:
+** a zero at the step's start (t0, or a zero already counted) is none. */
+static int ode_event_crossed(const ode_event *e, double g_old, double g_new)
+{
+    if (g_old == 0.0 || isnan(g_old) || isnan(g_new) || ode_same_sign(g_old, g_new)) return 0;
+    int dir = g_old < 0.0 ? 1 : -1;
+    return e->direction == 0 || e->direction == dir;
+}
+
+/* The events with a root in the last step, located and sorted by time
+** into run->order; returns how many, or -1 with *st set on a failure. */
+static long ode_events_locate(ode_stepper *s, ode_ev_run *run, ode_status *st)
+{
+    const ode_events *ev = run->ev;
+    size_t found = 0;
+    for (size_t i = 0; i < ev->count; i++) {
+        const ode_event *e = &ev->spec[i];
+        double g_new = ode_event_g(e, s->t, s->y), g_old = run->g_old[i];
+        run->g_old[i] = g_new;
+        if (!ode_event_crossed(e, g_old, g_new)) continue;
+        ode_root_fn r = {s, e, run->y, ODE_SUCCESS};
+        run->root[i] = g_new == 0.0 ? s->t : ode_brent(&r, s->t_old, s->t, g_old, g_new);
+        if (r.st != ODE_SUCCESS) {
+            *st = r.st;
+            return -1;
+        }
+        size_t k = found++; /* insertion into the time order */
+        while (k > 0 && run->root[run->order[k - 1]] > run->root[i]) {
+            run->order[k] = run->order[k - 1];
+            k--;
+        }
+        run->order[k] = i;
+    }
+    return (long)found;
+}
+
+/* Record the last step's events in time order; a terminal one sets
+** *t_stop and the events after it are dropped. */
+static ode_status ode_events_step(ode_stepper *s, ode_ev_run *run, double *t_stop)
+{
+    ode_status st = ODE_SUCCESS;
+    long found = ode_events_locate(s, run, &st);
+    ode_events *ev = run->ev;
+    for (long k = 0; k < found; k++) {
+        size_t i = run->order[k];
+        double t = run->root[i];
+        const double *y = s->y;
+        if (t < s->t) {
+            if ((st = ode_stepper_dense(s, t, run->y)) != ODE_SUCCESS) return st;
+            y = run->y;
+        }
+        if (ode_event_push(&ev->hits[i], t, y, s->n)) return ODE_NO_MEMORY;
+        long term = ev->spec[i].terminal;
+        if (term > 0 && ev->hits[i].count == (size_t)term) {
+            *t_stop = t;
+            ev->stop_event = (long)i;
+            return ODE_EVENT;
+        }
+    }
+    return st;
+}
+
 /* ---- drivers ----------------------------------------------------------- */
 
 static int ode_t_eval_valid(const double *t_eval, size_t n_eval, double t0, double t1)
@@ -531,39 +731,85 @@ static void ode_store(double *y_out, size_t n, size_t n_eval, size_t k, const do
     for (size_t i = 0; i < n; i++) y_out[i * n_eval + k] = y[i];
 }
 
+/* The samples t_eval[*k..] up to t_lim (<= the end of the last step). */
+static ode_status ode_sample(ode_stepper *s, const double *t_eval, size_t n_eval, double t_lim,
+                             double *y_out, size_t *k)
+{
+    for (; *k < n_eval && t_eval[*k] <= t_lim; (*k)++) {
+        if (t_eval[*k] == s->t) {
+            ode_store(y_out, s->n, n_eval, *k, s->y);
+            continue;
+        }
+        ode_status st = ode_stepper_dense(s, t_eval[*k], s->y_tmp);
+        if (st != ODE_SUCCESS) return st;
+        ode_store(y_out, s->n, n_eval, *k, s->y_tmp);
+    }
+    return ODE_SUCCESS;
+}
+
+/* The integration loop: steps, events, samples. */
+static ode_status ode_drive(ode_stepper *s, const double *t_eval, size_t n_eval, double *y_out,
+                            ode_ev_run *run, size_t *k)
+{
+    ode_status st = ODE_SUCCESS;
+    while (!s->done) {
+        st = ode_stepper_step(s);
+        if (st != ODE_SUCCESS) return st;
+        double t_lim = s->t;
+        ode_status est = run ? ode_events_step(s, run, &t_lim) : ODE_SUCCESS;
+        if (est != ODE_SUCCESS && est != ODE_EVENT) return est;
+        if (run) run->ev->t_end = t_lim;
+        st = ode_sample(s, t_eval, n_eval, t_lim, y_out, k);
+        if (st != ODE_SUCCESS) return st;
+        if (est == ODE_EVENT) return ODE_EVENT;
+    }
+    return st;
+}
+
+static void ode_events_reset(ode_events *ev, double t0)
+{
+    ev->n_done = 0;
+    ev->t_end = t0;
+    ev->stop_event = -1;
+    if (ev->hits)
+        for (size_t i = 0; i < ev->count; i++) memset(&ev->hits[i], 0, sizeof ev->hits[i]);
+}
+
+ode_status ode_solve_events(ode_rhs_fn f, void *ctx, size_t n, double t0, const double *y0,
+                            double t1, const double *t_eval, size_t n_eval, double *y_out,
+                            const ode_options *opt, ode_events *ev, ode_stats *stats)
+{
+    ode_status st = ODE_BAD_INPUT;
+    size_t k = 0;
+    ode_ev_run run = {0};
+    ode_stepper *s = NULL;
+    if (stats) memset(stats, 0, sizeof *stats);
+    if (n_eval && (!t_eval || !y_out)) return ODE_BAD_INPUT;
+    if (ev) ode_events_reset(ev, t0);
+    if (n_eval && !ode_t_eval_valid(t_eval, n_eval, t0, t1)) goto fill; /* no sample is reached */
+    if (ev && !ode_events_valid(ev, n)) goto fill;
+    s = ode_stepper_new(f, ctx, n, t0, y0, t1, opt, &st);
+    if (!s) goto fill;
+    st = ODE_NO_MEMORY;
+    if (ev && ode_ev_run_init(&run, ev, n, t0, y0)) goto fill;
+    for (; k < n_eval && t_eval[k] <= t0; k++) ode_store(y_out, n, n_eval, k, y0);
+    st = ode_drive(s, t_eval, n_eval, y_out, ev ? &run : NULL, &k);
+fill:
+    if (stats && s) *stats = s->stats;
+    if (ev) ev->n_done = k;
+    ode_stepper_free(s);
+    free(run.mem);
+    free(run.order);
+    for (; k < n_eval; k++)
+        for (size_t i = 0; i < n; i++) y_out[i * n_eval + k] = NAN;
+    return st;
+}
+
 ode_status ode_solve(ode_rhs_fn f, void *ctx, size_t n, double t0, const double *y0, double t1,
                      const double *t_eval, size_t n_eval, double *y_out, const ode_options *opt,
                      ode_stats *stats)
 {
-    ode_status st;
-    size_t k = 0;
-    if (stats) memset(stats, 0, sizeof *stats);
-    if (n_eval && (!t_eval || !y_out)) return ODE_BAD_INPUT;
-    st = ODE_BAD_INPUT;
-    if (n_eval && !ode_t_eval_valid(t_eval, n_eval, t0, t1)) goto fill; /* no sample is reached */
-    ode_stepper *s = ode_stepper_new(f, ctx, n, t0, y0, t1, opt, &st);
-    if (!s) goto fill;
-    for (; k < n_eval && t_eval[k] <= t0; k++) ode_store(y_out, n, n_eval, k, y0);
-    while (!s->done) {
-        st = ode_stepper_step(s);
-        if (st != ODE_SUCCESS) break;
-        for (; k < n_eval && t_eval[k] <= s->t; k++) {
-            if (t_eval[k] == s->t) {
-                ode_store(y_out, n, n_eval, k, s->y);
-                continue;
-            }
-            st = ode_stepper_dense(s, t_eval[k], s->y_tmp);
-            if (st != ODE_SUCCESS) goto done;
-            ode_store(y_out, n, n_eval, k, s->y_tmp);
-        }
-    }
-done:
-    if (stats) *stats = s->stats;
-    ode_stepper_free(s);
-fill:
-    for (; k < n_eval; k++)
-        for (size_t i = 0; i < n; i++) y_out[i * n_eval + k] = NAN;
-    return st;
+    return ode_solve_events(f, ctx, n, t0, y0, t1, t_eval, n_eval, y_out, opt, NULL, stats);
 }
 
 ode_status ode_solve_fixed(ode_method m, ode_rhs_fn f, void *ctx, size_t n, double t0,

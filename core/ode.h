@@ -15,7 +15,9 @@
 **
 ** Two layers: ode_stepper is the step-by-step engine (one accepted step per
 ** call, dense output over the last step), ode_solve drives it over a span
-** and samples it at t_eval. Integration runs forward in time only.
+** and samples it at t_eval; ode_solve_events also locates events (zeros of
+** g(t, y) - value) on the dense output and may stop at one. Integration
+** runs forward in time only.
 ** Memory: ode_stepper_new allocates; everything else uses caller buffers.
 */
 #ifndef ODE_H
@@ -43,7 +45,8 @@ typedef enum {
     ODE_NONFINITE,      /* the state became NaN/Inf and shrinking did not help */
     ODE_RHS_FAILED,     /* the callback returned non-zero */
     ODE_BAD_INPUT,      /* invalid arguments (see ode_solve) */
-    ODE_NO_MEMORY
+    ODE_NO_MEMORY,
+    ODE_EVENT /* a terminal event stopped the integration (ode_solve_events) */
 } ode_status;
 
 typedef struct ode_options {
@@ -72,7 +75,8 @@ const char *ode_method_name(ode_method m);
 int ode_method_parse(const char *name, ode_method *out);
 /* Order of the propagated solution (5, 5, 8, 5, 7, 9). */
 int ode_method_order(ode_method m);
-/* "success", "step_limit", "step_underflow", "nonfinite", "rhs_failed", ... */
+/* "success", "step_limit", "step_underflow", "nonfinite", "rhs_failed",
+** "bad_input", "no_memory", "event". */
 const char *ode_status_name(ode_status s);
 
 typedef struct ode_stepper ode_stepper;
@@ -111,6 +115,58 @@ ode_status ode_stepper_dense(ode_stepper *s, double t, double *y);
 ode_status ode_solve(ode_rhs_fn f, void *ctx, size_t n, double t0, const double *y0, double t1,
                      const double *t_eval, size_t n_eval, double *y_out, const ode_options *opt,
                      ode_stats *stats);
+
+/* ---- events -------------------------------------------------------------
+** An event is a time where g(t, y) = value, g a scalar function of the
+** state: a callback, or (g NULL) the component y[component]. It is found
+** where g - value changes sign over an accepted step (at most one
+** occurrence per event and step, as in solve_ivp: a step that holds two
+** zeros of g - value with equal signs at its ends shows none), located by
+** Brent's method on the method's continuous extension to a few ulp of t,
+** never by shrinking steps. Convention: g - value exactly zero at t0 is no
+** event, nor is a zero at a step end counted again in the next step. */
+typedef double (*ode_event_fn)(double t, const double *y, void *ctx);
+
+typedef struct ode_event {
+    ode_event_fn g;   /* g(t, y); NULL: g = y[component] */
+    void *ctx;        /* passed to g */
+    size_t component; /* when g is NULL: 0..n-1 */
+    double value;     /* the event is g(t, y) = value */
+    int direction;    /* 1: rising (g - value from < 0 to >= 0) only, -1: falling only, 0: both */
+    long terminal;    /* 0: never stops; N > 0: the N-th occurrence stops the integration */
+} ode_event;
+
+/* The occurrences of one event, in time order. Arrays are allocated by
+** ode_solve_events; free them with ode_event_hits_free. */
+typedef struct ode_event_hits {
+    size_t count; /* occurrences found */
+    double *t;    /* count times */
+    double *y;    /* count states of n values: occurrence k at y + k n */
+    size_t cap;   /* allocated occurrences */
+} ode_event_hits;
+
+/* Events in, occurrences and the end of the integration out. */
+typedef struct ode_events {
+    const ode_event *spec; /* count events (the caller's) */
+    size_t count;
+    ode_event_hits *hits; /* count results (the caller's array, zeroed by the call) */
+    size_t n_done;        /* out: samples of t_eval written (t_eval[k] <= t_end) */
+    double t_end;         /* out: where the integration ended (t1, a terminal event, a failure) */
+    long stop_event;      /* out: index of the terminal event that stopped it, else -1 */
+} ode_events;
+
+/* ode_solve with events (ev may be NULL: then exactly ode_solve). Returns
+** ODE_EVENT when a terminal event stopped the integration at ev->t_end:
+** samples of t_eval after it are not written (NaN) and ev->n_done counts
+** those that are; the stop's state is the terminal event's last hit.
+** Multiple events in one step are handled in time order, and those after
+** a terminal stop are dropped. Bad events (direction outside -1..1,
+** terminal < 0, component >= n without g) give ODE_BAD_INPUT. The hit
+** arrays are the caller's to free (ode_event_hits_free), also on failure. */
+ode_status ode_solve_events(ode_rhs_fn f, void *ctx, size_t n, double t0, const double *y0,
+                            double t1, const double *t_eval, size_t n_eval, double *y_out,
+                            const ode_options *opt, ode_events *ev, ode_stats *stats);
+void ode_event_hits_free(ode_event_hits *h);
 
 /* nsteps fixed steps of size h with the method's propagating formula (no
 ** error control): for order-of-convergence studies. y_end gets the state at

@@ -1,5 +1,6 @@
 /*
-** sim.c: runs the solver on pendulum_rhs and derives the energy figures.
+** sim.c: runs the solver on pendulum_rhs, with the spec's events, and
+** derives the energy figures.
 */
 #include "sim.h"
 
@@ -60,10 +61,54 @@ static void sim_energy(const sim_spec *s, sim_result *r)
     r->energy_final = r->n ? r->energy[r->n - 1] : r->energy_initial;
 }
 
+static double sim_energy_event(double t, const double *y, void *ctx)
+{
+    (void)t;
+    return pendulum_energy(ctx, y);
+}
+
+/* The spec's events as the solver's: a component, or the energy through a
+** callback on the run's parameters. */
+static void sim_ode_events(const sim_spec *s, pendulum_params *p, ode_event *out)
+{
+    for (size_t i = 0; i < s->n_events; i++) {
+        const sim_event *e = &s->events[i];
+        int q = e->quantity;
+        out[i] = (ode_event){.g = q == SIM_EVENT_ENERGY ? sim_energy_event : NULL,
+                             .ctx = p,
+                             .component = q >= 0 && q < PENDULUM_DIM ? (size_t)q : PENDULUM_DIM,
+                             .value = e->value,
+                             .direction = e->direction,
+                             .terminal = e->terminal};
+    }
+}
+
+/* After a terminal stop: keep the first m samples, the four columns packed
+** to stride m. */
+static void sim_cut(sim_result *r, size_t m)
+{
+    for (int c = 1; c < PENDULUM_DIM; c++)
+        memmove(r->y + (size_t)c * m, r->y + (size_t)c * r->n, m * sizeof *r->y);
+    r->n = m;
+}
+
+static void sim_options(const sim_spec *s, ode_options *opt, double *unused)
+{
+    ode_options_default(opt, unused);
+    opt->method = s->method;
+    opt->rtol = s->rtol;
+    opt->atol = s->atol;
+    opt->n_atol = PENDULUM_DIM;
+    opt->first_step = s->first_step;
+    opt->max_step = s->max_step;
+    opt->max_steps = s->max_steps;
+}
+
 int sim_run(const sim_spec *s, sim_result *r)
 {
     size_t n = s->n_points;
     ode_options opt;
+    ode_event evs[SIM_MAX_EVENTS];
     double unused;
     memset(r, 0, sizeof *r);
     r->n = n;
@@ -75,17 +120,17 @@ int sim_run(const sim_spec *s, sim_result *r)
         return -1;
     }
     sim_spec_times(s, r->t);
-    ode_options_default(&opt, &unused);
-    opt.method = s->method;
-    opt.rtol = s->rtol;
-    opt.atol = s->atol;
-    opt.n_atol = PENDULUM_DIM;
-    opt.first_step = s->first_step;
-    opt.max_step = s->max_step;
-    opt.max_steps = s->max_steps;
+    sim_options(s, &opt, &unused);
     pendulum_params p = s->params;
-    r->status =
-        ode_solve(sim_rhs, &p, PENDULUM_DIM, s->t0, s->y0, s->t1, r->t, n, r->y, &opt, &r->stats);
+    r->n_events = s->n_events <= SIM_MAX_EVENTS ? s->n_events : SIM_MAX_EVENTS;
+    sim_ode_events(s, &p, evs);
+    ode_events ev = {evs, r->n_events, r->events, 0, s->t0, -1};
+    r->status = ode_solve_events(sim_rhs, &p, PENDULUM_DIM, s->t0, s->y0, s->t1, r->t, n, r->y,
+                                 &opt, &ev, &r->stats);
+    if (s->n_events > SIM_MAX_EVENTS) r->status = ODE_BAD_INPUT;
+    r->t_end = ev.t_end;
+    r->stop_event = ev.stop_event;
+    if (r->status == ODE_EVENT) sim_cut(r, ev.n_done);
     sim_energy(s, r);
     return 0;
 }
@@ -95,6 +140,9 @@ void sim_result_free(sim_result *r)
     free(r->t);
     free(r->y);
     free(r->energy);
+    for (size_t i = 0; i < r->n_events && i < SIM_MAX_EVENTS; i++)
+        ode_event_hits_free(&r->events[i]);
     r->t = r->y = r->energy = NULL;
     r->n = 0;
+    r->n_events = 0;
 }

@@ -5,6 +5,12 @@
 ** This is the computation behind `pendulumd simulate` and
 ** POST /v1/simulations; the spec comes from server/spec.c (which validates
 ** it) or from tests. Pure computation: the result is plain arrays.
+**
+** Events: a spec may name up to SIM_MAX_EVENTS events, each a quantity (a
+** state component or the total energy) reaching a value, in a direction,
+** optionally terminal; the result holds each event's times and states
+** (ode_solve_events locates them on the solver's dense output), and a
+** terminal stop cuts the sampled trajectory at the stop.
 */
 #ifndef SIM_H
 #define SIM_H
@@ -13,6 +19,16 @@
 
 #include "ode.h"
 #include "pendulum.h"
+
+#define SIM_MAX_EVENTS 16
+enum { SIM_EVENT_ENERGY = PENDULUM_DIM }; /* sim_event.quantity beside 0..3 */
+
+typedef struct sim_event {
+    int quantity;  /* PENDULUM_X .. PENDULUM_OMEGA, or SIM_EVENT_ENERGY */
+    double value;  /* the event is quantity = value */
+    int direction; /* 1: rising through value only, -1: falling only, 0: both */
+    long terminal; /* 0: never stops; N > 0: stop at the N-th occurrence */
+} sim_event;
 
 typedef struct sim_spec {
     pendulum_params params;
@@ -26,18 +42,24 @@ typedef struct sim_spec {
     double first_step;         /* 0: automatic */
     double max_step;           /* 0: unbounded */
     long max_steps;            /* 0: the solver's default */
+    size_t n_events;           /* 0..SIM_MAX_EVENTS */
+    sim_event events[SIM_MAX_EVENTS];
 } sim_spec;
 
 typedef struct sim_result {
-    size_t n;       /* samples */
+    size_t n;       /* samples (after a terminal event: those at t <= t_end) */
     double *t;      /* n times */
     double *y;      /* 4 columns of n: y[c * n + k] */
     double *energy; /* n energies */
     double energy_initial, energy_final;
     double max_rel_drift; /* max_k |E_k - E_0| / max(|E_0|, DBL_MIN) */
     ode_stats stats;
-    ode_status status;
-    double seconds; /* not set here: the caller may time the run */
+    ode_status status; /* ODE_EVENT: a terminal event stopped the run at t_end */
+    double seconds;    /* not set here: the caller may time the run */
+    double t_end;      /* where the integration ended (t1 on success) */
+    long stop_event;   /* index into spec->events of the terminal stop, else -1 */
+    size_t n_events;   /* = spec->n_events */
+    ode_event_hits events[SIM_MAX_EVENTS]; /* per event: count, t[count], y[count x 4] */
 } sim_result;
 
 /* Standard spec: standard params, y0 = 0, t in [0, 10], 1001 points,
@@ -49,10 +71,13 @@ void sim_spec_free(sim_spec *s); /* frees t_eval; the struct itself is the calle
 void sim_spec_times(const sim_spec *s, double *t);
 
 /* Run the spec. Returns 0 with *r filled (r->status says whether the solver
-** reached t1; samples after a failure are NaN), or -1 when memory ran out.
-** The spec must be valid (spec_parse_simulation or equivalent checks). */
+** reached t1; samples after a failure are NaN; after a terminal event r->n
+** is cut to the samples at or before the stop), or -1 when memory ran out.
+** The spec must be valid (spec_parse_simulation or equivalent checks; an
+** event with a quantity outside 0..SIM_EVENT_ENERGY, a direction outside
+** -1..1 or terminal < 0 gives r->status ODE_BAD_INPUT). */
 int sim_run(const sim_spec *s, sim_result *r);
-void sim_result_free(sim_result *r);
+void sim_result_free(sim_result *r); /* the arrays, the event hits included */
 
 /* Relative energy drift |e - e0| / max(|e0|, DBL_MIN). */
 double sim_rel_drift(double e, double e0);
