@@ -6,7 +6,15 @@ tight tolerance on a right-hand side written here, independently, from the
 Lagrangian in docs/MODEL.md. A sign error or a wrong term in the C physics,
 or a solver that does not deliver its tolerance, fails here.
 
-usage: /usr/bin/python3 tests/ref/check_scipy.py BUILD_DIR
+Then events (through EVENT_DRIVER, sim_run with events): on a damped and a
+forced case, every event time of every method at rtol = atol = 1e-12 within
+1e-8 of solve_ivp DOP853 at the same tolerance, the same counts, and
+terminal stops at the N-th occurrence (SciPy 1.10's terminal is a flag: the
+N-th occurrence is taken from its non-terminal run). SciPy reports a zero
+of g at t0 (omega = 0 at rest starts); pendulumd does not, by convention,
+so those are dropped from SciPy's lists before comparing.
+
+usage: /usr/bin/python3 tests/ref/check_scipy.py BUILD_DIR [EVENT_DRIVER]
 Prints one line per check and "N passed, N failed" last; exit 1 on failure.
 """
 import json
@@ -37,6 +45,81 @@ def rhs(t, y, p):
     return [v, w, xdd, thdd]
 
 
+def energy(y, p):
+    """Kinetic + spring + gravity energy (docs/MODEL.md), written out again."""
+    x, th, v, w = y
+    kin = 0.5 * (p["M"] + p["m"]) * v * v + p["m"] * p["l"] * v * w * math.cos(th) \
+        + 0.5 * p["m"] * p["l"] ** 2 * w * w
+    return kin + 0.5 * (p["k1"] + p["k2"]) * x * x - p["m"] * p["g"] * p["l"] * math.cos(th)
+
+
+PARAM_ORDER = ("M", "m", "l", "k1", "k2", "g", "c_x", "c_theta", "F0", "Omega")
+EVENT_METHODS = ("dopri5", "dop853", "tsit5", "vern7", "vern9")
+EVENT_TOL = 1e-12
+EVENT_BOUND = 1e-8
+
+
+def scipy_event(q, value, direction):
+    def g(t, y, p):
+        return (energy(y, p) if q == 4 else y[q]) - value
+    g.direction = direction
+    return g
+
+
+def run_driver(driver, method, p, y0, t1, events):
+    args = [driver, method, repr(EVENT_TOL), repr(EVENT_TOL), repr(t1)]
+    args += [repr(float(p[k])) for k in PARAM_ORDER] + [repr(float(v)) for v in y0]
+    args += [f"{q}:{v!r}:{d}:{n}" for q, v, d, n in events]
+    out = subprocess.run(args, capture_output=True, check=True)
+    return json.loads(out.stdout)
+
+
+def check_events(driver, params):
+    """Event times of every method against SciPy; returns (passed, failed)."""
+    damped = dict(params, c_x=0.3, c_theta=0.05)
+    forced = dict(params, c_x=0.2, c_theta=0.05, F0=0.8, Omega=2.0)
+    cases = [("damped", damped, [0.3, 1.0, 0.0, 0.0]),
+             ("damped_forced", forced, [0.1, 0.8, 0.0, 0.5])]
+    t1 = 20.0
+    passed = failed = 0
+    for name, p, y0 in cases:
+        e0 = energy(y0, p)
+        # (quantity, value, direction, terminal N)
+        events = [(1, 0.0, 0, 0), (0, 0.05, 1, 0), (3, 0.0, -1, 0), (4, e0 - 0.5, -1, 0),
+                  (2, 0.0, 0, 0)]
+        ref = solve_ivp(rhs, (0.0, t1), y0, method="DOP853", rtol=EVENT_TOL, atol=EVENT_TOL,
+                        args=(p,), events=[scipy_event(q, v, d) for q, v, d, _ in events])
+        assert ref.success, ref.message
+        want = [[t for t in te if t > 0.0] for te in ref.t_events]
+        for method in EVENT_METHODS:
+            got = run_driver(driver, method, p, y0, t1, events)
+            counts = [len(a) == len(b) for a, b in zip(got["events"], want)]
+            worst = max((abs(a - b) for ga, wa in zip(got["events"], want)
+                         for a, b in zip(ga, wa)), default=0.0)
+            ok = got["status"] == "success" and all(counts) and worst <= EVENT_BOUND
+            print(f"{'ok  ' if ok else 'FAIL'} events {name}/{method}: counts "
+                  f"{[len(a) for a in got['events']]} vs SciPy {[len(b) for b in want]}, "
+                  f"max |dt| {worst:.2e} (bound {EVENT_BOUND:g})")
+            passed, failed = (passed + 1, failed) if ok else (passed, failed + 1)
+            # terminal: the 3rd zero of theta stops; the other events' lists end there
+            n_stop = 3
+            stop = want[0][n_stop - 1]
+            term = [(q, v, d, n_stop if i == 0 else 0) for i, (q, v, d, _) in enumerate(events)]
+            got = run_driver(driver, method, p, y0, t1, term)
+            cut = [[t for t in wa if t <= stop] for wa in want]
+            counts = [len(a) == len(b) for a, b in zip(got["events"], cut)]
+            worst = max([abs(got["t_end"] - stop)] + [abs(a - b) for ga, wa in
+                                                      zip(got["events"], cut)
+                                                      for a, b in zip(ga, wa)])
+            ok = got["status"] == "event" and got["stop_event"] == 0 and all(counts) and \
+                worst <= EVENT_BOUND
+            print(f"{'ok  ' if ok else 'FAIL'} terminal {name}/{method}: stop at "
+                  f"{got['t_end']:.12f} vs SciPy's {n_stop}rd zero {stop:.12f}, counts "
+                  f"{[len(a) for a in got['events']]}, max |dt| {worst:.2e}")
+            passed, failed = (passed + 1, failed) if ok else (passed, failed + 1)
+    return passed, failed
+
+
 def simulate(bin_path, spec):
     out = subprocess.run([bin_path, "simulate", "-"], input=json.dumps(spec).encode(),
                          capture_output=True, check=True)
@@ -62,7 +145,8 @@ def main():
         # orbit; a solver that delivers its tolerance stays within a few thousand
         # times rtol of the state's scale over this span (measured here: 2x to 250x).
         scale = max(1.0, float(np.max(np.abs(ref.y))))
-        for method, rtol in (("dop853", 1e-12), ("dopri5", 1e-10), ("rkf45", 1e-10)):
+        for method, rtol in (("dop853", 1e-12), ("dopri5", 1e-10), ("rkf45", 1e-10),
+                             ("tsit5", 1e-10), ("vern7", 1e-12), ("vern9", 1e-12)):
             bound = 3000 * rtol * scale
             spec = {"params": p, "y0": y0, "t_span": t_span, "n_points": n,
                     "method": method, "rtol": rtol, "atol": rtol * 1e-2}
@@ -75,6 +159,9 @@ def main():
             print(f"{'ok  ' if ok else 'FAIL'} {label}: max abs error vs SciPy DOP853 "
                   f"{err:.2e} (bound {bound:.0e})")
             passed, failed = (passed + 1, failed) if ok else (passed, failed + 1)
+    if len(sys.argv) > 2:
+        p, f = check_events(sys.argv[2], params)
+        passed, failed = passed + p, failed + f
     print(f"scipy: {passed} passed, {failed} failed")
     return 1 if failed else 0
 
