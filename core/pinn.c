@@ -1,9 +1,8 @@
 /*
 ** pinn.c: PINN losses, training phases, checkpoints, prediction and
-** metrics (see pinn.h).
+** metrics (see pinn.h; the configuration is in pinn_config.c).
 **
 ** Layout of the code:
-**   1. config: presets and validation
 **   2. the evaluator: inputs and features, forward, the three loss terms,
 **      their gradients with respect to the network output, backward
 **   3. windows: normalisation and anchors from the reference data
@@ -29,164 +28,6 @@
 #include "msg.h"
 
 #define D PENDULUM_DIM
-
-/* ================================================================ 1. config */
-
-const char *pinn_phase_name(pinn_phase p)
-{
-    switch (p) {
-    case PINN_PRETRAIN: return "pretrain";
-    case PINN_PHYSICS: return "physics";
-    case PINN_LBFGS: return "lbfgs";
-    default: return "?";
-    }
-}
-
-const char *pinn_status_name(pinn_status s)
-{
-    static const char *const names[] = {"ok",        "cancelled", "invalid",
-                                        "no_memory", "diverged",  "bad_resume"};
-    return (unsigned)s < sizeof names / sizeof *names ? names[s] : "?";
-}
-
-const char *const pinn_preset_names[] = {"paper", "accurate", NULL};
-
-void pinn_config_default(pinn_config *c)
-{
-    memset(c, 0, sizeof *c);
-    c->hidden_layers = 4;
-    c->width = 256;
-    c->time_features = 0;
-    c->pretrain_epochs = 5000;
-    c->physics_epochs = 5000;
-    c->lbfgs_iterations = 0;
-    c->lr = 1e-3;
-    c->physics_lr = 1e-4;
-    c->lr_decay = 1.0;
-    c->weight_decay = 0.01;
-    c->beta1 = 0.9;
-    c->beta2 = 0.999;
-    c->adam_eps = 1e-8;
-    c->lambda_data = 1.0;
-    c->lambda_physics = 1.0;
-    c->lambda_ic = 1.0;
-    c->n_collocation = 2000;
-    c->hard_ic = 0;
-    c->windows = 1;
-    c->residual_scaling = 0;
-    c->grad_balance = 0;
-    c->lbfgs_history = 100;
-    c->seed = 0;
-    c->threads = 2;
-    c->progress_every = 100;
-    c->checkpoint_every = 0;
-}
-
-/* "accurate": ten time windows (one second each on the standard span),
-** each a 4 x 64 network with sin/cos features at the normal-mode
-** frequencies and their first harmonics, a hard IC at the window's RK
-** state, residuals scaled per component, data weighted 10x; short AdamW
-** phases (500 + 500 epochs, lr 1e-3 decaying to 1e-4), then L-BFGS (3000
-** iterations, history 100) on data + physics in double precision. The
-** history size matters: m = 30 or 50 converges to ~100x larger losses in
-** the same iterations (README, ablation). */
-static void pinn_config_accurate(pinn_config *c)
-{
-    pinn_config_default(c);
-    c->hidden_layers = 4;
-    c->width = 64;
-    c->time_features = 2;
-    c->pretrain_epochs = 500;
-    c->physics_epochs = 500;
-    c->lbfgs_iterations = 3000;
-    c->lr = 1e-3;
-    c->physics_lr = 1e-3;
-    c->lr_decay = 0.1;
-    c->weight_decay = 0.0;
-    c->lambda_data = 10.0;
-    c->n_collocation = 200;
-    c->hard_ic = 1;
-    c->windows = 10;
-    c->residual_scaling = 1;
-    c->lbfgs_history = 100;
-    c->threads = 1; /* 4 x 64 GEMMs: a second BLAS thread costs more than it gives */
-}
-
-int pinn_config_preset(const char *name, pinn_config *cfg)
-{
-    if (!name) return -1;
-    if (strcmp(name, "paper") == 0) {
-        pinn_config_default(cfg);
-        return 0;
-    }
-    if (strcmp(name, "accurate") == 0) {
-        pinn_config_accurate(cfg);
-        return 0;
-    }
-    return -1;
-}
-
-const char *pinn_config_validate(const pinn_config *c, const char **why)
-{
-#define BAD(field, text)                                                                           \
-    do {                                                                                           \
-        if (why) *why = text;                                                                      \
-        return field;                                                                              \
-    } while (0)
-    static const char *const pos = "must be a finite number greater than 0";
-    static const char *const nonneg = "must be a finite number greater than or equal to 0";
-    if (c->hidden_layers < 1 || c->hidden_layers + 1 > MLP_MAX_LAYERS)
-        BAD("hidden_layers", "must be an integer from 1 to 15");
-    if (c->width < 1 || c->width > 4096) BAD("width", "must be an integer from 1 to 4096");
-    if (c->time_features < 0 || 2 * c->time_features > PINN_MAX_FREQ)
-        BAD("time_features", "must be an integer from 0 to 8");
-    if (c->pretrain_epochs < 0 || c->pretrain_epochs > 100000000L)
-        BAD("pretrain_epochs", "must be an integer from 0 to 1e8");
-    if (c->physics_epochs < 0 || c->physics_epochs > 100000000L)
-        BAD("physics_epochs", "must be an integer from 0 to 1e8");
-    if (c->lbfgs_iterations < 0 || c->lbfgs_iterations > 100000000L)
-        BAD("lbfgs_iterations", "must be an integer from 0 to 1e8");
-    if (!(isfinite(c->lr) && c->lr > 0)) BAD("lr", pos);
-    if (!(isfinite(c->physics_lr) && c->physics_lr > 0)) BAD("physics_lr", pos);
-    if (!(c->lr_decay > 0 && c->lr_decay <= 1)) BAD("lr_decay", "must be in (0, 1]");
-    if (!(isfinite(c->weight_decay) && c->weight_decay >= 0)) BAD("weight_decay", nonneg);
-    if (!(c->beta1 >= 0 && c->beta1 < 1)) BAD("beta1", "must be in [0, 1)");
-    if (!(c->beta2 >= 0 && c->beta2 < 1)) BAD("beta2", "must be in [0, 1)");
-    if (!(isfinite(c->adam_eps) && c->adam_eps > 0)) BAD("adam_eps", pos);
-    if (!(isfinite(c->lambda_data) && c->lambda_data >= 0)) BAD("lambda_data", nonneg);
-    if (!(isfinite(c->lambda_physics) && c->lambda_physics >= 0)) BAD("lambda_physics", nonneg);
-    if (!(isfinite(c->lambda_ic) && c->lambda_ic >= 0)) BAD("lambda_ic", nonneg);
-    if (c->lambda_data == 0 && c->lambda_physics == 0 && (c->hard_ic || c->lambda_ic == 0))
-        BAD("lambda_data", "and the other loss weights must not all be 0");
-    if (c->n_collocation < 1 || c->n_collocation > 1000000)
-        BAD("n_collocation", "must be an integer from 1 to 1000000");
-    if (c->hard_ic != 0 && c->hard_ic != 1) BAD("hard_ic", "must be 0 or 1");
-    if (c->windows < 1 || c->windows > PINN_MAX_WINDOWS)
-        BAD("windows", "must be an integer from 1 to 64");
-    if (c->residual_scaling != 0 && c->residual_scaling != 1)
-        BAD("residual_scaling", "must be 0 or 1");
-    if (c->grad_balance != 0 && c->grad_balance != 1) BAD("grad_balance", "must be 0 or 1");
-    if (c->lbfgs_history < 1 || c->lbfgs_history > 1000)
-        BAD("lbfgs_history", "must be an integer from 1 to 1000");
-    if (c->threads < 0 || c->threads > 1024) BAD("threads", "must be an integer from 0 to 1024");
-    if (c->progress_every < 0) BAD("progress_every", "must be an integer >= 0");
-    if (c->checkpoint_every < 0) BAD("checkpoint_every", "must be an integer >= 0");
-    return NULL;
-#undef BAD
-}
-
-/* The time-feature frequencies: k w_m for k = 1..h and both normal modes
-** (a zero mode frequency, from a zero stiffness, is skipped). */
-static int pinn_features(const pendulum_params *p, int h, double *freq)
-{
-    double w[2];
-    int n = 0;
-    pendulum_normal_modes(p, w);
-    for (int k = 1; k <= h; k++)
-        for (int m = 0; m < 2; m++)
-            if (w[m] > 0) freq[n++] = k * w[m];
-    return n;
-}
 
 /* ================================================================ 2. evaluator */
 
@@ -551,13 +392,6 @@ static double pinn_now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-static long pinn_phase_epochs(const pinn_config *c, int phase)
-{
-    return phase == PINN_PRETRAIN  ? c->pretrain_epochs
-           : phase == PINN_PHYSICS ? c->physics_epochs
-                                   : c->lbfgs_iterations;
-}
-
 static void pinn_progress_fill(const pinn_trainer *t, pinn_progress *p)
 {
     memset(p, 0, sizeof *p);
@@ -565,61 +399,13 @@ static void pinn_progress_fill(const pinn_trainer *t, pinn_progress *p)
     p->window = t->window;
     p->n_windows = t->cfg.windows;
     p->epoch = t->epoch;
-    p->epochs_total = pinn_phase_epochs(&t->cfg, p->phase);
+    p->epochs_total = pinn_config_phase_epochs(&t->cfg, p->phase);
     p->loss = t->last.total;
     p->loss_data = t->last.data;
     p->loss_physics = t->last.physics;
     p->loss_ic = t->last.ic;
     p->lambda_physics = t->lam_p;
     p->lr = t->last_lr;
-}
-
-/* ---- hashes that tie a checkpoint to its data and config */
-
-static uint64_t pinn_fnv(uint64_t h, const void *p, size_t n)
-{
-    const unsigned char *b = p;
-    for (size_t i = 0; i < n; i++) {
-        h ^= b[i];
-        h *= 0x100000001b3ull;
-    }
-    return h;
-}
-
-static uint64_t pinn_data_hash(const pinn_data *d)
-{
-    bytebuf b;
-    bytebuf_init(&b);
-    pendulum_params p = d->params;
-    for (int i = 0; i < 10; i++) bytebuf_f64(&b, *pendulum_param_ref(&p, i));
-    bytebuf_f64(&b, d->t0);
-    bytebuf_f64(&b, d->t1);
-    bytebuf_f64s(&b, d->y0, D);
-    bytebuf_u64(&b, d->n);
-    uint64_t h = pinn_fnv(0xcbf29ce484222325ull, b.p, b.len);
-    bytebuf_free(&b);
-    h = pinn_fnv(h, d->t, d->n * sizeof(double));
-    return pinn_fnv(h, d->y, D * d->n * sizeof(double));
-}
-
-/* Every field that changes the computation (not the hook intervals or
-** the informational thread count). */
-static uint64_t pinn_config_hash(const pinn_config *c)
-{
-    bytebuf b;
-    bytebuf_init(&b);
-    int64_t ints[] = {c->hidden_layers,    c->width,          c->time_features,
-                      c->pretrain_epochs,  c->physics_epochs, c->lbfgs_iterations,
-                      c->n_collocation,    c->hard_ic,        c->windows,
-                      c->residual_scaling, c->grad_balance,   c->lbfgs_history};
-    double reals[] = {c->lr,    c->physics_lr, c->lr_decay,    c->weight_decay,   c->beta1,
-                      c->beta2, c->adam_eps,   c->lambda_data, c->lambda_physics, c->lambda_ic};
-    for (size_t i = 0; i < sizeof ints / sizeof *ints; i++) bytebuf_i64(&b, ints[i]);
-    bytebuf_f64s(&b, reals, sizeof reals / sizeof *reals);
-    bytebuf_u64(&b, c->seed);
-    uint64_t h = pinn_fnv(0xcbf29ce484222325ull, b.p, b.len);
-    bytebuf_free(&b);
-    return h;
 }
 
 /* ---- checkpoint: "PNDCKPT1" | u32 version | hashes | state | u32 CRC-32 */
@@ -714,7 +500,7 @@ static pinn_status pinn_ckpt_decode(pinn_trainer *t, const unsigned char *p, siz
     /* phase == PINN_N_PHASES is a window whose phases have all run: a resume
     ** from it skips the phase loop and stores the window (pinn_train). */
     if (window >= (uint32_t)t->cfg.windows || phase > PINN_N_PHASES || epoch < 0 ||
-        (phase < PINN_N_PHASES && epoch > pinn_phase_epochs(&t->cfg, (int)phase))) {
+        (phase < PINN_N_PHASES && epoch > pinn_config_phase_epochs(&t->cfg, (int)phase))) {
         pinn_err(t, "checkpoint position (window %u, phase %u, epoch %lld) is out of range", window,
                  phase, (long long)epoch);
         return PINN_EBADRESUME;
@@ -921,7 +707,7 @@ static int pinn_lbfgs_fn(const double *x, double *f, double *g, void *ctx)
 
 static pinn_status pinn_run_phase(pinn_trainer *t)
 {
-    long total = pinn_phase_epochs(&t->cfg, t->phase);
+    long total = pinn_config_phase_epochs(&t->cfg, t->phase);
     double t_start = pinn_now();
     pinn_status s = PINN_OK;
     if (t->phase != PINN_LBFGS) {
@@ -985,24 +771,6 @@ static void pinn_trainer_free(pinn_trainer *t)
     free(t->grad);
 }
 
-static const char *pinn_data_validate(const pinn_data *d, const pinn_config *c)
-{
-    const char *why = NULL;
-    if (pendulum_params_validate(&d->params, &why)) return "params are invalid";
-    if (!(isfinite(d->t0) && isfinite(d->t1) && d->t1 > d->t0)) return "t1 must be greater than t0";
-    for (int i = 0; i < D; i++)
-        if (!isfinite(d->y0[i])) return "y0 must be finite";
-    if (d->n < 2 || !d->t || !d->y) return "at least 2 reference samples are needed";
-    if ((d->n - 1) / (size_t)c->windows < 2) return "too few reference samples for the windows";
-    for (size_t k = 0; k < d->n; k++) {
-        if (!(d->t[k] >= d->t0 && d->t[k] <= d->t1)) return "reference times must lie in [t0, t1]";
-        if (k && !(d->t[k] > d->t[k - 1])) return "reference times must increase";
-        for (int i = 0; i < D; i++)
-            if (!isfinite(d->y[(size_t)i * d->n + k])) return "reference states must be finite";
-    }
-    return NULL;
-}
-
 static pinn_model *pinn_model_build(const pinn_trainer *t, int n_windows);
 
 /* Validate and allocate everything a run needs; the state is fresh. */
@@ -1022,7 +790,7 @@ static pinn_status pinn_trainer_setup(pinn_trainer *tr, const pinn_data *data,
     tr->data = data;
     tr->cfg = *cfg;
     tr->hooks = hooks;
-    tr->n_freq = pinn_features(&data->params, cfg->time_features, tr->freq);
+    tr->n_freq = pinn_config_features(cfg, &data->params, tr->freq);
     tr->n_layers = cfg->hidden_layers + 1;
     tr->sizes[0] = 1 + 2 * tr->n_freq;
     for (int l = 1; l <= cfg->hidden_layers; l++) tr->sizes[l] = cfg->width;

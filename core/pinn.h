@@ -3,7 +3,7 @@
 **
 ** Given a reference trajectory (the RK45 run of a simulation spec) and a
 ** training configuration, pinn_train fits networks N(tau) whose output is
-** the z-scored state, with the loss of docs/model.md:
+** the z-scored state, with the loss of docs/MODEL.md:
 **
 **   tau = (t - mu_t) / s_t,  y = mu_y + s_y * yhat,  dy/dt = s_y dyhat/dtau / s_t
 **   L_data    = mean over points and 4 components of (yhat - yref_z)^2
@@ -44,87 +44,7 @@
 
 #include "mlp.h"
 #include "pendulum.h"
-
-#define PINN_MAX_FREQ    16 /* time-feature frequencies (2 modes x harmonics) */
-#define PINN_MAX_WINDOWS 64
-
-typedef enum { PINN_PRETRAIN = 0, PINN_PHYSICS = 1, PINN_LBFGS = 2, PINN_N_PHASES = 3 } pinn_phase;
-
-/* "pretrain", "physics", "lbfgs"; "?" otherwise. */
-const char *pinn_phase_name(pinn_phase p);
-
-typedef enum {
-    PINN_OK = 0,
-    PINN_CANCELLED, /* the cancel flag was set, or a hook returned non-zero */
-    PINN_EINVAL,    /* bad data or config (see the error message) */
-    PINN_ENOMEM,
-    PINN_EDIVERGED, /* the loss became NaN / Inf */
-    PINN_EBADRESUME /* the resume buffer is corrupt or from another data/config */
-} pinn_status;
-
-/* "ok", "cancelled", "invalid", "no_memory", "diverged", "bad_resume". */
-const char *pinn_status_name(pinn_status s);
-
-/* Every hyper-parameter of a training run. Field names follow the training
-** spec (network.* and training.* in issue 3). */
-typedef struct pinn_config {
-    /* network.* */
-    int hidden_layers; /* >= 1, hidden layers + 1 <= MLP_MAX_LAYERS */
-    int width;         /* units per hidden layer, >= 1 */
-    int time_features; /* harmonics per normal mode: inputs tau plus sin/cos(k w_m t),
-                          k = 1..time_features, m = both modes; 0 = tau only */
-    /* training.* */
-    long pretrain_epochs;  /* AdamW epochs on L_data, >= 0 */
-    long physics_epochs;   /* AdamW epochs on the total, >= 0 */
-    long lbfgs_iterations; /* L-BFGS iterations on the total, >= 0 */
-    double lr;             /* AdamW learning rate of the pretrain phase, > 0 */
-    double physics_lr;     /* AdamW learning rate of the physics phase, > 0 */
-    double lr_decay;       /* lr at the end of each AdamW phase / lr at its start,
-                              exponential in between; 1 = constant, (0, 1] */
-    double weight_decay;   /* AdamW decoupled weight decay, >= 0 */
-    double beta1, beta2;   /* AdamW moments, [0, 1) */
-    double adam_eps;       /* AdamW epsilon, > 0 */
-    double lambda_data;    /* >= 0 */
-    double lambda_physics; /* >= 0 */
-    double lambda_ic;      /* >= 0 (ignored with hard_ic) */
-    int n_collocation;     /* collocation points per window, >= 1 */
-    int hard_ic;           /* 0/1: output transform that satisfies the IC exactly */
-    int windows;           /* time windows, 1..PINN_MAX_WINDOWS */
-    int residual_scaling;  /* 0/1: physics residual scaled per component by the RMS
-                              of f over the reference data instead of s_y */
-    int grad_balance;      /* 0/1: in the physics phase, rescale lambda_physics so that
-                              its gradient norm matches the data term's (moving average) */
-    int lbfgs_history;     /* L-BFGS memory m, 1..1000 */
-    uint64_t seed;         /* initialisation and collocation sampling */
-    int threads;           /* informational: the caller sets the BLAS thread count */
-    long progress_every;   /* progress hook every K epochs/iterations (0: phase ends only) */
-    long checkpoint_every; /* checkpoint hook every K epochs/iterations (0: never,
-                              except on cancellation) */
-} pinn_config;
-
-/* Names of the presets: "paper", "accurate"; NULL-terminated. */
-extern const char *const pinn_preset_names[];
-
-/* Fill *cfg with the named preset. Returns 0, or -1 for an unknown name
-** (then *cfg is untouched). pinn_config_default is the "paper" preset. */
-int pinn_config_preset(const char *name, pinn_config *cfg);
-void pinn_config_default(pinn_config *cfg);
-
-/* Check every field. Returns NULL when *cfg is valid, else the field name
-** (as in pinn_config) of the first bad one, with a static description of
-** the constraint in *why (if not NULL). server/spec.c reports it. */
-const char *pinn_config_validate(const pinn_config *cfg, const char **why);
-
-/* The reference trajectory to train on (sim_result's layout). Borrowed:
-** pinn_train copies what it keeps. */
-typedef struct pinn_data {
-    pendulum_params params;  /* the physics of the residual */
-    double t0, t1;           /* span: collocation in [t0, t1], IC at t0 */
-    double y0[PENDULUM_DIM]; /* initial state at t0 */
-    size_t n;                /* samples, >= 2 */
-    const double *t;         /* n increasing times in [t0, t1] */
-    const double *y;         /* 4 columns of n: y[c * n + k] */
-} pinn_data;
+#include "pinn_config.h"
 
 /* One time window of a model: a network and its normalisation. */
 typedef struct pinn_window {

@@ -1,0 +1,264 @@
+/*
+** pinn_config.c: the inputs of a training run: the hyper-parameters (the
+** "paper" and "accurate" presets, validation), the reference data
+** (validation), and the hashes that tie a checkpoint to both.
+**
+** Tuned for stability rather than speed (all of it runs once per run):
+** a validation message names the spec field it is about, and the hashes
+** list the fields they cover one by one in a fixed order, so that adding a
+** config field never changes the hash of existing checkpoints by accident.
+*/
+#include "pinn_config.h"
+
+#include <assert.h>
+#include <math.h>
+#include <string.h>
+
+#include "bytebuf.h"
+#include "mlp.h"
+
+#define D PENDULUM_DIM
+
+/* Name of phase p; "?" for a value outside the enum. */
+const char *pinn_phase_name(pinn_phase p)
+{
+    switch (p) {
+    case PINN_PRETRAIN: return "pretrain";
+    case PINN_PHYSICS: return "physics";
+    case PINN_LBFGS: return "lbfgs";
+    default: return "?";
+    }
+}
+
+/* Name of status s; "?" for a value outside the enum. */
+const char *pinn_status_name(pinn_status s)
+{
+    static const char *const names[] = {"ok",        "cancelled", "invalid",
+                                        "no_memory", "diverged",  "bad_resume"};
+    return (unsigned)s < sizeof names / sizeof *names ? names[s] : "?";
+}
+
+const char *const pinn_preset_names[] = {"paper", "accurate", NULL};
+
+/* The "paper" preset (static storage: padding and unnamed fields are 0). */
+static const pinn_config pinn_config_paper = {
+    .hidden_layers = 4,
+    .width = 256,
+    .time_features = 0,
+    .pretrain_epochs = 5000,
+    .physics_epochs = 5000,
+    .lbfgs_iterations = 0,
+    .lr = 1e-3,
+    .physics_lr = 1e-4,
+    .lr_decay = 1.0,
+    .weight_decay = 0.01,
+    .beta1 = 0.9,
+    .beta2 = 0.999,
+    .adam_eps = 1e-8,
+    .lambda_data = 1.0,
+    .lambda_physics = 1.0,
+    .lambda_ic = 1.0,
+    .n_collocation = 2000,
+    .hard_ic = 0,
+    .windows = 1,
+    .residual_scaling = 0,
+    .grad_balance = 0,
+    .lbfgs_history = 100,
+    .seed = 0,
+    .threads = 2,
+    .progress_every = 100,
+    .checkpoint_every = 0,
+};
+
+/* The "paper" preset: every field of *c set (no field left from before). */
+void pinn_config_default(pinn_config *c) { memcpy(c, &pinn_config_paper, sizeof *c); }
+
+/* "accurate": ten time windows (one second each on the standard span),
+** each a 4 x 64 network with sin/cos features at the normal-mode
+** frequencies and their first harmonics, a hard IC at the window's RK
+** state, residuals scaled per component, data weighted 10x; short AdamW
+** phases (500 + 500 epochs, lr 1e-3 decaying to 1e-4), then L-BFGS (3000
+** iterations, history 100) on data + physics in double precision. The
+** history size matters: m = 30 or 50 converges to ~100x larger losses in
+** the same iterations (README, ablation). */
+static void pinn_config_accurate(pinn_config *c)
+{
+    pinn_config_default(c);
+    c->hidden_layers = 4;
+    c->width = 64;
+    c->time_features = 2;
+    c->pretrain_epochs = 500;
+    c->physics_epochs = 500;
+    c->lbfgs_iterations = 3000;
+    c->lr = 1e-3;
+    c->physics_lr = 1e-3;
+    c->lr_decay = 0.1;
+    c->weight_decay = 0.0;
+    c->lambda_data = 10.0;
+    c->n_collocation = 200;
+    c->hard_ic = 1;
+    c->windows = 10;
+    c->residual_scaling = 1;
+    c->lbfgs_history = 100;
+    c->threads = 1; /* 4 x 64 GEMMs: a second BLAS thread costs more than it gives */
+}
+
+/* The preset called name into *cfg: 0, or -1 (cfg untouched) for another name. */
+int pinn_config_preset(const char *name, pinn_config *cfg)
+{
+    if (!name) return -1;
+    if (strcmp(name, "paper") == 0) {
+        pinn_config_default(cfg);
+        return 0;
+    }
+    if (strcmp(name, "accurate") == 0) {
+        pinn_config_accurate(cfg);
+        return 0;
+    }
+    return -1;
+}
+
+/* NULL, or the first bad field of *c with its constraint in *why. */
+const char *pinn_config_validate(const pinn_config *c, const char **why)
+{
+#define BAD(field, text)                                                                           \
+    do {                                                                                           \
+        if (why) *why = text;                                                                      \
+        return field;                                                                              \
+    } while (0)
+    static const char *const pos = "must be a finite number greater than 0";
+    static const char *const nonneg = "must be a finite number greater than or equal to 0";
+    if (c->hidden_layers < 1 || c->hidden_layers + 1 > MLP_MAX_LAYERS)
+        BAD("hidden_layers", "must be an integer from 1 to 15");
+    if (c->width < 1 || c->width > 4096) BAD("width", "must be an integer from 1 to 4096");
+    if (c->time_features < 0 || 2 * c->time_features > PINN_MAX_FREQ)
+        BAD("time_features", "must be an integer from 0 to 8");
+    if (c->pretrain_epochs < 0 || c->pretrain_epochs > 100000000L)
+        BAD("pretrain_epochs", "must be an integer from 0 to 1e8");
+    if (c->physics_epochs < 0 || c->physics_epochs > 100000000L)
+        BAD("physics_epochs", "must be an integer from 0 to 1e8");
+    if (c->lbfgs_iterations < 0 || c->lbfgs_iterations > 100000000L)
+        BAD("lbfgs_iterations", "must be an integer from 0 to 1e8");
+    if (!(isfinite(c->lr) && c->lr > 0)) BAD("lr", pos);
+    if (!(isfinite(c->physics_lr) && c->physics_lr > 0)) BAD("physics_lr", pos);
+    if (!(c->lr_decay > 0 && c->lr_decay <= 1)) BAD("lr_decay", "must be in (0, 1]");
+    if (!(isfinite(c->weight_decay) && c->weight_decay >= 0)) BAD("weight_decay", nonneg);
+    if (!(c->beta1 >= 0 && c->beta1 < 1)) BAD("beta1", "must be in [0, 1)");
+    if (!(c->beta2 >= 0 && c->beta2 < 1)) BAD("beta2", "must be in [0, 1)");
+    if (!(isfinite(c->adam_eps) && c->adam_eps > 0)) BAD("adam_eps", pos);
+    if (!(isfinite(c->lambda_data) && c->lambda_data >= 0)) BAD("lambda_data", nonneg);
+    if (!(isfinite(c->lambda_physics) && c->lambda_physics >= 0)) BAD("lambda_physics", nonneg);
+    if (!(isfinite(c->lambda_ic) && c->lambda_ic >= 0)) BAD("lambda_ic", nonneg);
+    if (c->lambda_data == 0 && c->lambda_physics == 0 && (c->hard_ic || c->lambda_ic == 0))
+        BAD("lambda_data", "and the other loss weights must not all be 0");
+    if (c->n_collocation < 1 || c->n_collocation > 1000000)
+        BAD("n_collocation", "must be an integer from 1 to 1000000");
+    if (c->hard_ic != 0 && c->hard_ic != 1) BAD("hard_ic", "must be 0 or 1");
+    if (c->windows < 1 || c->windows > PINN_MAX_WINDOWS)
+        BAD("windows", "must be an integer from 1 to 64");
+    if (c->residual_scaling != 0 && c->residual_scaling != 1)
+        BAD("residual_scaling", "must be 0 or 1");
+    if (c->grad_balance != 0 && c->grad_balance != 1) BAD("grad_balance", "must be 0 or 1");
+    if (c->lbfgs_history < 1 || c->lbfgs_history > 1000)
+        BAD("lbfgs_history", "must be an integer from 1 to 1000");
+    if (c->threads < 0 || c->threads > 1024) BAD("threads", "must be an integer from 0 to 1024");
+    if (c->progress_every < 0) BAD("progress_every", "must be an integer >= 0");
+    if (c->checkpoint_every < 0) BAD("checkpoint_every", "must be an integer >= 0");
+    return NULL;
+#undef BAD
+}
+
+/* Epochs of phase p (PINN_PRETRAIN, PINN_PHYSICS, else the L-BFGS iterations). */
+long pinn_config_phase_epochs(const pinn_config *c, int p)
+{
+    return p == PINN_PRETRAIN  ? c->pretrain_epochs
+           : p == PINN_PHYSICS ? c->physics_epochs
+                               : c->lbfgs_iterations;
+}
+
+/* k w_m for k = 1..time_features and both modes, zero modes skipped. */
+int pinn_config_features(const pinn_config *c, const pendulum_params *p, double *freq)
+{
+    double w[2];
+    int n = 0;
+    pendulum_normal_modes(p, w);
+    for (int k = 1; k <= c->time_features; k++)
+        for (int m = 0; m < 2; m++)
+            if (w[m] > 0) freq[n++] = k * w[m];
+    assert(n <= PINN_MAX_FREQ);
+    return n;
+}
+
+/* What is wrong with *d for a run of *c, or NULL. */
+const char *pinn_data_validate(const pinn_data *d, const pinn_config *c)
+{
+    const char *why = NULL;
+    if (pendulum_params_validate(&d->params, &why)) return "params are invalid";
+    if (!(isfinite(d->t0) && isfinite(d->t1) && d->t1 > d->t0)) return "t1 must be greater than t0";
+    for (int i = 0; i < D; i++)
+        if (!isfinite(d->y0[i])) return "y0 must be finite";
+    if (d->n < 2 || !d->t || !d->y) return "at least 2 reference samples are needed";
+    if ((d->n - 1) / (size_t)c->windows < 2) return "too few reference samples for the windows";
+    for (size_t k = 0; k < d->n; k++) {
+        if (!(d->t[k] >= d->t0 && d->t[k] <= d->t1)) return "reference times must lie in [t0, t1]";
+        if (k && !(d->t[k] > d->t[k - 1])) return "reference times must increase";
+        for (int i = 0; i < D; i++)
+            if (!isfinite(d->y[(size_t)i * d->n + k])) return "reference states must be finite";
+    }
+    return NULL;
+}
+
+/* FNV-1a over n bytes, continuing from h. */
+static uint64_t pinn_fnv(uint64_t h, const void *p, size_t n)
+{
+    const unsigned char *b = p;
+    for (size_t i = 0; i < n; i++) {
+        h ^= b[i];
+        h *= 0x100000001b3ull;
+    }
+    return h;
+}
+
+#define PINN_FNV_BASIS 0xcbf29ce484222325ull
+
+/* The hash of what a bytebuf holds; frees it. */
+static uint64_t pinn_hash_take(bytebuf *b)
+{
+    uint64_t h = pinn_fnv(PINN_FNV_BASIS, b->p, b->len);
+    bytebuf_free(b);
+    return h;
+}
+
+/* The physics, span, y0 and sample count (little-endian), then the raw
+** sample bytes. */
+uint64_t pinn_data_hash(const pinn_data *d)
+{
+    bytebuf b;
+    bytebuf_init(&b);
+    pendulum_params p = d->params;
+    for (int i = 0; i < 10; i++) bytebuf_f64(&b, *pendulum_param_ref(&p, i));
+    bytebuf_f64(&b, d->t0);
+    bytebuf_f64(&b, d->t1);
+    bytebuf_f64s(&b, d->y0, D);
+    bytebuf_u64(&b, d->n);
+    uint64_t h = pinn_hash_take(&b);
+    h = pinn_fnv(h, d->t, d->n * sizeof(double));
+    return pinn_fnv(h, d->y, D * d->n * sizeof(double));
+}
+
+/* The integer fields, the real fields and the seed, in this order. */
+uint64_t pinn_config_hash(const pinn_config *c)
+{
+    bytebuf b;
+    bytebuf_init(&b);
+    int64_t ints[] = {c->hidden_layers,    c->width,          c->time_features,
+                      c->pretrain_epochs,  c->physics_epochs, c->lbfgs_iterations,
+                      c->n_collocation,    c->hard_ic,        c->windows,
+                      c->residual_scaling, c->grad_balance,   c->lbfgs_history};
+    double reals[] = {c->lr,    c->physics_lr, c->lr_decay,    c->weight_decay,   c->beta1,
+                      c->beta2, c->adam_eps,   c->lambda_data, c->lambda_physics, c->lambda_ic};
+    for (size_t i = 0; i < sizeof ints / sizeof *ints; i++) bytebuf_i64(&b, ints[i]);
+    bytebuf_f64s(&b, reals, sizeof reals / sizeof *reals);
+    bytebuf_u64(&b, c->seed);
+    return pinn_hash_take(&b);
+}
