@@ -1,16 +1,13 @@
 /*
-** pinn.c: PINN losses, training phases, checkpoints, prediction and
-** metrics (see pinn.h; the configuration is in pinn_config.c).
+** pinn.c: PINN training phases, checkpoints, prediction and metrics (see
+** pinn.h; the configuration is in pinn_config.c, the normalisation in
+** pinn_norm.c, the losses in pinn_loss.c).
 **
 ** Layout of the code:
-**   2. the evaluator: inputs and features, forward, the three loss terms,
-**      their gradients with respect to the network output, backward
 **   3. windows: normalisation and anchors from the reference data
 **   4. training state, checkpoint encoding, the phase loops
 **   5. models: prediction, metrics
 **
-** Column layout of a batch (mlp.h): [data | IC | colloc | colloc tangent];
-** the IC column is one more "data" column at t0 when the soft IC term is on.
 */
 #include "pinn.h"
 
@@ -29,246 +26,14 @@
 
 #define D PENDULUM_DIM
 
-/* ================================================================ 2. evaluator */
-
-typedef struct pinn_eval {
-    pinn_batch b;    /* shallow copy; pointers borrowed */
-    double sc[D];    /* residual divisors */
-    double yhat0[D]; /* z-scored anchor */
-    double tau0;
-    int n_in;
-    size_t max_d, max_c; /* data columns (incl. IC), colloc columns */
-    mlp_work *work;
-    double *xd;           /* cached inputs of the data columns + IC column: n_in x (n_data + 1) */
-    double *x;            /* batch input: n_in x cols */
-    double *yh;           /* transformed output [yhat | dyhat]: 4 x cols */
-    double *gy;           /* dL/d yh (unweighted per term, see below) */
-    double *gd, *gp, *gi; /* per-term output gradients: data, physics, IC (4 x cols each) */
-    double *gout;         /* weighted, chained through the hard-IC transform: 4 x cols */
-    /* shape of the last forward */
-    size_t nd, nc; /* data columns used (incl. IC), colloc */
-    int use_data, use_ic;
-    pinn_losses L;
-} pinn_eval;
-
-static void pinn_eval_free(pinn_eval *e)
-{
-    if (!e) return;
-    mlp_work_free(e->work);
-    free(e->xd);
-    free(e->x);
-    free(e->yh);
-    free(e->gd);
-    free(e->gp);
-    free(e->gi);
-    free(e->gout);
-    free(e);
-}
-
-/* Inputs of one time: tau and the features, and their tau-derivatives
-** (du may be NULL). */
-static void pinn_inputs(const pinn_batch *b, double t, double *u, double *du)
-{
-    u[0] = (t - b->mu_t) / b->s_t;
-    if (du) du[0] = 1.0;
-    for (int j = 0; j < b->n_freq; j++) {
-        double w = b->freq[j], ph = w * (t - b->t0), s = sin(ph), c = cos(ph);
-        u[1 + 2 * j] = s;
-        u[2 + 2 * j] = c;
-        if (du) {
-            du[1 + 2 * j] = w * b->s_t * c;
-            du[2 + 2 * j] = -w * b->s_t * s;
-        }
-    }
-}
-
-static pinn_eval *pinn_eval_new(const mlp *net, const pinn_batch *b, size_t max_c)
-{
-    int n_in = 1 + 2 * b->n_freq;
-    if (net->sizes[0] != n_in || net->sizes[net->n_layers] != D) return NULL;
-    pinn_eval *e = calloc(1, sizeof *e);
-    if (!e) return NULL;
-    e->b = *b;
-    e->n_in = n_in;
-    e->max_d = b->n_data + 1;
-    e->max_c = max_c;
-    size_t cols = e->max_d + 2 * max_c;
-    for (int c = 0; c < D; c++) {
-        e->sc[c] = b->r_scale[c] > 0 ? b->r_scale[c] : b->s_y[c];
-        e->yhat0[c] = (b->y0[c] - b->mu_y[c]) / b->s_y[c];
-    }
-    e->tau0 = (b->t0 - b->mu_t) / b->s_t;
-    e->work = mlp_work_new(net, e->max_d, max_c);
-    e->xd = malloc((size_t)n_in * e->max_d * sizeof(double));
-    e->x = malloc((size_t)n_in * cols * sizeof(double));
-    e->yh = malloc(D * cols * sizeof(double));
-    e->gd = malloc(D * cols * sizeof(double));
-    e->gp = malloc(D * cols * sizeof(double));
-    e->gi = malloc(D * cols * sizeof(double));
-    e->gout = malloc(D * cols * sizeof(double));
-    if (!e->work || !e->xd || !e->x || !e->yh || !e->gd || !e->gp || !e->gi || !e->gout) {
-        pinn_eval_free(e);
-        return NULL;
-    }
-    double u[1 + 2 * PINN_MAX_FREQ];
-    for (size_t k = 0; k <= b->n_data; k++) {
-        pinn_inputs(b, k < b->n_data ? b->t_data[k] : b->t0, u, NULL);
-        for (int i = 0; i < n_in; i++) e->xd[(size_t)i * e->max_d + k] = u[i];
-    }
-    return e;
-}
-
-/* Forward on [data? | IC? | colloc] and the three unweighted loss terms with
-** their gradients with respect to the transformed output (e->gd, gp, gi,
-** in the yhat/dyhat layout). Returns the network output pointer. */
-static void pinn_forward(pinn_eval *e, const mlp *net, const double *t_c, size_t nc, int use_data,
-                         int use_ic)
-{
-    const pinn_batch *b = &e->b;
-    size_t n_data = use_data ? b->n_data : 0;
-    size_t nd = n_data + (use_ic ? 1 : 0), cols = nd + 2 * nc;
-    int n_in = e->n_in;
-    e->nd = nd;
-    e->nc = nc;
-    e->use_data = use_data;
-    e->use_ic = use_ic;
-    /* inputs */
-    for (int i = 0; i < n_in; i++) {
-        double *row = e->x + (size_t)i * cols;
-        memcpy(row, e->xd + (size_t)i * e->max_d, n_data * sizeof(double));
-        if (use_ic) row[n_data] = e->xd[(size_t)i * e->max_d + b->n_data];
-    }
-    double u[1 + 2 * PINN_MAX_FREQ], du[1 + 2 * PINN_MAX_FREQ];
-    for (size_t k = 0; k < nc; k++) {
-        pinn_inputs(b, t_c[k], u, du);
-        for (int i = 0; i < n_in; i++) {
-            e->x[(size_t)i * cols + nd + k] = u[i];
-            e->x[(size_t)i * cols + nd + nc + k] = du[i];
-        }
-    }
-    const double *out = mlp_forward(net, e->work, e->x, nd, nc);
-    /* output transform: yhat = yhat0 + (tau - tau0) N, dyhat = N + (tau - tau0) dN */
-    if (b->hard_ic) {
-        for (int c = 0; c < D; c++) {
-            const double *o = out + (size_t)c * cols;
-            double *y = e->yh + (size_t)c * cols;
-            for (size_t k = 0; k < nd + nc; k++) {
-                double g = e->x[k] - e->tau0;
-                y[k] = e->yhat0[c] + g * o[k];
-            }
-            for (size_t k = 0; k < nc; k++) {
-                double g = e->x[nd + k] - e->tau0;
-                y[nd + nc + k] = o[nd + k] + g * o[nd + nc + k];
-            }
-        }
-    } else {
-        memcpy(e->yh, out, D * cols * sizeof(double));
-    }
-    memset(e->gd, 0, D * cols * sizeof(double));
-    memset(e->gp, 0, D * cols * sizeof(double));
-    memset(e->gi, 0, D * cols * sizeof(double));
-    e->L.data = e->L.physics = e->L.ic = 0.0;
-    /* data */
-    if (n_data) {
-        double s = 0.0, w = 2.0 / (double)(D * n_data);
-        for (int c = 0; c < D; c++) {
-            const double *y = e->yh + (size_t)c * cols, *yr = b->y_data + (size_t)c * b->n_data;
-            double *g = e->gd + (size_t)c * cols;
-            for (size_t k = 0; k < n_data; k++) {
-                double r = y[k] - (yr[k] - b->mu_y[c]) / b->s_y[c];
-                s += r * r;
-                g[k] = w * r;
-            }
-        }
-        e->L.data = s / (double)(D * n_data);
-    }
-    /* IC */
-    if (use_ic) {
-        double s = 0.0;
-        for (int c = 0; c < D; c++) {
-            double y = b->mu_y[c] + b->s_y[c] * e->yh[(size_t)c * cols + n_data];
-            double r = (y - b->y0[c]) / b->s_y[c];
-            s += r * r;
-            e->gi[(size_t)c * cols + n_data] = 2.0 / D * r;
-        }
-        e->L.ic = s / D;
-    }
-    /* physics */
-    if (nc) {
-        double s = 0.0, w = 2.0 / (double)(D * nc);
-        for (size_t k = 0; k < nc; k++) {
-            double y[D], f[D], J[D * D], r[D];
-            for (int c = 0; c < D; c++)
-                y[c] = b->mu_y[c] + b->s_y[c] * e->yh[(size_t)c * cols + nd + k];
-            pendulum_rhs(b->params, t_c[k], y, f);
-            pendulum_jacobian(b->params, t_c[k], y, J);
-            for (int c = 0; c < D; c++) {
-                double dydt = b->s_y[c] * e->yh[(size_t)c * cols + nd + nc + k] / b->s_t;
-                r[c] = (dydt - f[c]) / e->sc[c];
-                s += r[c] * r[c];
-                e->gp[(size_t)c * cols + nd + nc + k] = w * r[c] / e->sc[c] * b->s_y[c] / b->s_t;
-            }
-            for (int j = 0; j < D; j++) {
-                double acc = 0.0;
-                for (int c = 0; c < D; c++) acc += r[c] / e->sc[c] * J[c * D + j];
-                e->gp[(size_t)j * cols + nd + k] = -w * acc * b->s_y[j];
-            }
-        }
-        e->L.physics = s / (double)(D * nc);
-    }
-}
-
-/* Gradient of lam_d L_data + lam_p L_physics + lam_i L_ic after
-** pinn_forward, into grad. */
-static void pinn_backward(pinn_eval *e, const mlp *net, double lam_d, double lam_p, double lam_i,
-                          double *grad)
-{
-    size_t nd = e->nd, nc = e->nc, cols = nd + 2 * nc;
-    double *go = e->gout;
-    for (size_t i = 0; i < D * cols; i++)
-        go[i] = lam_d * e->gd[i] + lam_p * e->gp[i] + lam_i * e->gi[i];
-    if (e->b.hard_ic) {
-        /* g_N = g gy (+ g_dyhat on colloc), g_dN = g g_dyhat, with g = tau - tau0 */
-        for (int c = 0; c < D; c++) {
-            double *o = go + (size_t)c * cols;
-            for (size_t k = 0; k < nd; k++) o[k] *= e->x[k] - e->tau0;
-            for (size_t k = 0; k < nc; k++) {
-                double g = e->x[nd + k] - e->tau0, gdy = o[nd + nc + k];
-                o[nd + k] = g * o[nd + k] + gdy;
-                o[nd + nc + k] = g * gdy;
-            }
-        }
-    }
-    mlp_backward(net, e->work, go, grad);
-}
-
-int pinn_loss_eval(const mlp *net, const pinn_batch *b, pinn_losses *out, double *grad)
-{
-    pinn_eval *e = pinn_eval_new(net, b, b->n_colloc);
-    if (!e) return -1;
-    int use_ic = !b->hard_ic;
-    if (b->n_data == 0 && b->n_colloc == 0 && !use_ic) {
-        memset(out, 0, sizeof *out);
-        if (grad) memset(grad, 0, net->n_params * sizeof *grad);
-        pinn_eval_free(e);
-        return 0;
-    }
-    pinn_forward(e, net, b->t_colloc, b->n_colloc, b->n_data > 0, use_ic);
-    *out = e->L;
-    double li = b->hard_ic ? 0.0 : b->lambda_ic;
-    out->total = b->lambda_data * e->L.data + b->lambda_physics * e->L.physics + li * e->L.ic;
-    if (grad) pinn_backward(e, net, b->lambda_data, b->lambda_physics, li, grad);
-    pinn_eval_free(e);
-    return 0;
-}
-
 /* ================================================================ 3. windows */
 
 /* One window's share of the reference data, its anchor and normalisation. */
 typedef struct pinn_win {
     size_t k0, nd; /* first data index, samples (shares edges) */
-    double t_start, t_end, t0, y0[D];
-    double mu_t, s_t, mu_y[D], s_y[D], sc[D];
+    double t_start, t_end;
+    pinn_norm norm; /* anchor and z-scores */
+    double sc[D];
     double *t, *y; /* owned copies: nd times, 4 x nd states */
 } pinn_win;
 
@@ -291,8 +56,8 @@ static int pinn_win_setup(const pinn_data *d, const pinn_config *c, int w, pinn_
     out->nd = e1 - e0 + 1;
     out->t_start = w == 0 ? d->t0 : d->t[e0];
     out->t_end = (size_t)w + 1 == W ? d->t1 : d->t[e1];
-    out->t0 = w == 0 ? d->t0 : d->t[e0];
-    for (int i = 0; i < D; i++) out->y0[i] = w == 0 ? d->y0[i] : d->y[(size_t)i * n + e0];
+    out->norm.t0 = w == 0 ? d->t0 : d->t[e0];
+    for (int i = 0; i < D; i++) out->norm.y0[i] = w == 0 ? d->y0[i] : d->y[(size_t)i * n + e0];
     out->t = malloc(out->nd * sizeof(double));
     out->y = malloc(D * out->nd * sizeof(double));
     if (!out->t || !out->y) {
@@ -302,24 +67,7 @@ static int pinn_win_setup(const pinn_data *d, const pinn_config *c, int w, pinn_
     memcpy(out->t, d->t + e0, out->nd * sizeof(double));
     for (int i = 0; i < D; i++)
         memcpy(out->y + (size_t)i * out->nd, d->y + (size_t)i * n + e0, out->nd * sizeof(double));
-    /* z-score statistics (population standard deviation, as numpy's std) */
-    double m = 0.0, v = 0.0;
-    for (size_t k = 0; k < out->nd; k++) m += out->t[k];
-    m /= (double)out->nd;
-    for (size_t k = 0; k < out->nd; k++) v += (out->t[k] - m) * (out->t[k] - m);
-    out->mu_t = m;
-    out->s_t = sqrt(v / (double)out->nd);
-    if (!(out->s_t > 0)) out->s_t = 1.0;
-    for (int i = 0; i < D; i++) {
-        const double *y = out->y + (size_t)i * out->nd;
-        m = v = 0.0;
-        for (size_t k = 0; k < out->nd; k++) m += y[k];
-        m /= (double)out->nd;
-        for (size_t k = 0; k < out->nd; k++) v += (y[k] - m) * (y[k] - m);
-        out->mu_y[i] = m;
-        out->s_y[i] = sqrt(v / (double)out->nd);
-        if (!(out->s_y[i] > 1e-12 * (fabs(m) + 1e-300))) out->s_y[i] = fabs(m) > 0 ? fabs(m) : 1.0;
-    }
+    pinn_norm_fit(&out->norm, out->t, out->y, out->nd);
     /* residual scaling: RMS of f over the reference states */
     for (int i = 0; i < D; i++) out->sc[i] = 0.0;
     if (c->residual_scaling) {
@@ -613,13 +361,8 @@ static pinn_status pinn_window_begin(pinn_trainer *t)
     pinn_batch *b = &t->batch;
     memset(b, 0, sizeof *b);
     b->params = &t->data->params;
-    b->mu_t = t->win.mu_t;
-    b->s_t = t->win.s_t;
-    memcpy(b->mu_y, t->win.mu_y, sizeof b->mu_y);
-    memcpy(b->s_y, t->win.s_y, sizeof b->s_y);
+    b->norm = t->win.norm;
     memcpy(b->r_scale, t->win.sc, sizeof b->r_scale);
-    b->t0 = t->win.t0;
-    memcpy(b->y0, t->win.y0, sizeof b->y0);
     b->hard_ic = t->cfg.hard_ic;
     b->n_freq = t->n_freq;
     b->freq = t->freq;
@@ -661,19 +404,20 @@ static pinn_status pinn_adam_epoch(pinn_trainer *t, long total)
     double ld = physics ? c->lambda_data : 1.0, li = physics && pinn_use_ic(t) ? c->lambda_ic : 0.0;
     size_t nc = physics && c->lambda_physics > 0 ? (size_t)c->n_collocation : 0;
     if (nc) pinn_sample_colloc(t, t->tc);
-    pinn_forward(t->ev, &t->net, t->tc, nc, ld > 0, li > 0);
+    pinn_losses L;
+    pinn_eval_forward(t->ev, &t->net, t->tc, nc, ld > 0, li > 0, &L);
     if (physics && c->grad_balance && nc && ld > 0 && t->epoch % 10 == 0) {
         /* lambda_physics such that its gradient matches the data term's norm */
-        pinn_backward(t->ev, &t->net, ld, 0.0, 0.0, t->grad);
+        pinn_weights only_data = {ld, 0.0, 0.0}, only_physics = {0.0, 1.0, 0.0};
+        pinn_eval_backward(t->ev, &t->net, &only_data, t->grad);
         double gd = pinn_norm2(t->grad, t->n_params);
-        pinn_backward(t->ev, &t->net, 0.0, 1.0, 0.0, t->grad);
+        pinn_eval_backward(t->ev, &t->net, &only_physics, t->grad);
         double gp = pinn_norm2(t->grad, t->n_params);
         if (gp > 0 && isfinite(gd / gp)) t->lam_p = 0.9 * t->lam_p + 0.1 * (gd / gp);
     }
-    double lp = nc ? t->lam_p : 0.0;
-    pinn_backward(t->ev, &t->net, ld, lp, li, t->grad);
-    pinn_losses L = t->ev->L;
-    L.total = ld * L.data + lp * L.physics + li * L.ic;
+    pinn_weights lam = {ld, nc ? t->lam_p : 0.0, li};
+    pinn_eval_backward(t->ev, &t->net, &lam, t->grad);
+    L.total = pinn_losses_total(&L, &lam);
     t->last = L;
     t->last_lr = lr;
     if (!isfinite(L.total)) {
@@ -694,11 +438,11 @@ static int pinn_lbfgs_fn(const double *x, double *f, double *g, void *ctx)
     memcpy(t->net.params, x, t->n_params * sizeof(double));
     double ld = c->lambda_data, li = pinn_use_ic(t) ? c->lambda_ic : 0.0;
     size_t nc = c->lambda_physics > 0 ? (size_t)c->n_collocation : 0;
-    double lp = nc ? t->lam_p : 0.0;
-    pinn_forward(t->ev, &t->net, t->lb_tc, nc, ld > 0, li > 0);
-    pinn_backward(t->ev, &t->net, ld, lp, li, g);
-    pinn_losses L = t->ev->L;
-    L.total = ld * L.data + lp * L.physics + li * L.ic;
+    pinn_weights lam = {ld, nc ? t->lam_p : 0.0, li};
+    pinn_losses L;
+    pinn_eval_forward(t->ev, &t->net, t->lb_tc, nc, ld > 0, li > 0, &L);
+    pinn_eval_backward(t->ev, &t->net, &lam, g);
+    L.total = pinn_losses_total(&L, &lam);
     t->last = L;
     *f = L.total;
     if (t->rep) t->rep->evaluations[PINN_LBFGS]++;
@@ -916,12 +660,7 @@ static pinn_model *pinn_model_build(const pinn_trainer *t, int n_windows)
         }
         pw->t_start = info.t_start;
         pw->t_end = info.t_end;
-        pw->t0 = info.t0;
-        memcpy(pw->y0, info.y0, sizeof pw->y0);
-        pw->mu_t = info.mu_t;
-        pw->s_t = info.s_t;
-        memcpy(pw->mu_y, info.mu_y, sizeof pw->mu_y);
-        memcpy(pw->s_y, info.s_y, sizeof pw->s_y);
+        pw->norm = info.norm;
         memcpy(pw->net.params, t->done + (size_t)w * t->n_params, t->n_params * sizeof(double));
         pinn_win_free(&info);
     }
@@ -938,71 +677,92 @@ static int pinn_pick_window(const pinn_model *m, double t)
 
 #define PINN_PREDICT_CHUNK 512
 
-int pinn_predict(const pinn_model *m, const double *t, size_t n, double *y, double *dydt)
+/* The scratch of one pinn_predict call: one chunk of at most cap points
+** of one window. */
+typedef struct pinn_predict_chunk {
+    size_t cap;
+    double *x;      /* network input: n_in x 2 cap */
+    double *yh;     /* transformed output: 4 x 2 cap */
+    double *t;      /* the chunk's times */
+    size_t *idx;    /* their positions in the request */
+    mlp_work *work; /* made with the first window's network (all share the shape) */
+} pinn_predict_chunk;
+
+/* Scratch for at most one chunk, and no more than the request needs: a
+** 10-point prediction should not pay for 512. Returns 0 or -1. */
+static int pinn_predict_chunk_init(pinn_predict_chunk *ch, const pinn_model *m, size_t n,
+                                   int with_dydt)
 {
-    if (n == 0) return 0;
-    int n_in = pinn_model_n_inputs(m);
-    /* Scratch for at most one chunk, and no more than the request needs: a
-    ** 10-point prediction should not pay for 512. */
-    size_t cap = n < PINN_PREDICT_CHUNK ? n : PINN_PREDICT_CHUNK, cols = 2 * cap;
-    double *x = calloc((size_t)n_in * cols, sizeof(double));
-    double *tt = malloc(cap * sizeof(double));
-    size_t *idx = malloc(cap * sizeof(size_t));
-    mlp_work *work = NULL;
-    int rc = -1;
-    if (!x || !tt || !idx) goto done;
-    for (int w = 0; w < m->n_windows; w++) {
-        const pinn_window *pw = &m->windows[w];
-        if (!work && !(work = mlp_work_new(&pw->net, dydt ? 0 : cap, dydt ? cap : 0))) goto done;
-        pinn_batch b;
-        memset(&b, 0, sizeof b);
-        b.mu_t = pw->mu_t;
-        b.s_t = pw->s_t;
-        b.t0 = pw->t0;
-        b.n_freq = m->n_freq;
-        b.freq = m->freq;
-        double tau0 = (pw->t0 - pw->mu_t) / pw->s_t;
-        size_t k = 0;
-        while (k < n) {
-            size_t cnt = 0;
-            for (; k < n && cnt < cap; k++)
-                if (pinn_pick_window(m, t[k]) == w) {
-                    tt[cnt] = t[k];
-                    idx[cnt++] = k;
-                }
-            if (cnt == 0) break;
-            /* dydt wanted: collocation columns (primal + tangent); else data columns */
-            size_t nd = dydt ? 0 : cnt, nc = dydt ? cnt : 0, c2 = nd + 2 * nc;
-            double u[1 + 2 * PINN_MAX_FREQ] = {0}, du[1 + 2 * PINN_MAX_FREQ] = {0};
-            for (size_t j = 0; j < cnt; j++) {
-                pinn_inputs(&b, tt[j], u, du);
-                for (int i = 0; i < n_in; i++) {
-                    x[(size_t)i * c2 + j] = u[i];
-                    if (nc) x[(size_t)i * c2 + cnt + j] = du[i];
-                }
-            }
-            const double *o = mlp_forward(&pw->net, work, x, nd, nc);
-            for (int c = 0; c < D; c++) {
-                double yhat0 = (pw->y0[c] - pw->mu_y[c]) / pw->s_y[c];
-                for (size_t j = 0; j < cnt; j++) {
-                    double g = x[j] - tau0, N = o[(size_t)c * c2 + j], yh = N, dyh = 0.0;
-                    if (nc) dyh = o[(size_t)c * c2 + cnt + j];
-                    if (m->hard_ic) {
-                        yh = yhat0 + g * N;
-                        dyh = N + g * dyh;
-                    }
-                    y[(size_t)c * n + idx[j]] = pw->mu_y[c] + pw->s_y[c] * yh;
-                    if (dydt) dydt[(size_t)c * n + idx[j]] = pw->s_y[c] * dyh / pw->s_t;
-                }
-            }
+    memset(ch, 0, sizeof *ch);
+    ch->cap = n < PINN_PREDICT_CHUNK ? n : PINN_PREDICT_CHUNK;
+    size_t cols = 2 * ch->cap;
+    ch->x = calloc((size_t)pinn_model_n_inputs(m) * cols, sizeof(double));
+    ch->t = malloc(ch->cap * sizeof(double));
+    ch->idx = malloc(ch->cap * sizeof(size_t));
+    ch->yh = malloc(D * cols * sizeof(double));
+    if (!ch->x || !ch->t || !ch->idx || !ch->yh) return -1;
+    /* with dydt the points are collocation columns (primal + tangent), else data columns */
+    const mlp *net = &m->windows[0].net;
+    ch->work = mlp_work_new(net, with_dydt ? 0 : ch->cap, with_dydt ? ch->cap : 0);
+    return ch->work ? 0 : -1;
+}
+
+/* What pinn_predict_chunk_init allocated (also after it failed). */
+static void pinn_predict_chunk_free(pinn_predict_chunk *ch)
+{
+    mlp_work_free(ch->work);
+    free(ch->x);
+    free(ch->yh);
+    free(ch->t);
+    free(ch->idx);
+}
+
+/* The next up to cap times of t[*k..n) that window w serves, into ch;
+** *k moves past the last one taken. Returns how many. */
+static size_t pinn_predict_gather(pinn_predict_chunk *ch, const pinn_model *m, int w,
+                                  const double *t, size_t n, size_t *k)
+{
+    size_t cnt = 0;
+    for (; *k < n && cnt < ch->cap; ++*k)
+        if (pinn_pick_window(m, t[*k]) == w) {
+            ch->t[cnt] = t[*k];
+            ch->idx[cnt++] = *k;
+        }
+    return cnt;
+}
+
+/* The cnt gathered times through window pw: inputs (n_in x c2), network
+** (4 x c2), the output transform (4 x c2), then physical units into y and
+** dydt (4 columns of n) at the points' positions. */
+static void pinn_predict_run(pinn_predict_chunk *ch, const pinn_model *m, const pinn_window *pw,
+                             size_t cnt, size_t n, double *y, double *dydt)
+{
+    size_t nd = dydt ? 0 : cnt, nc = dydt ? cnt : 0, c2 = nd + 2 * nc;
+    const pinn_norm *nm = &pw->norm;
+    pinn_norm_input_columns(nm, m->n_freq, m->freq, ch->t, cnt, c2, ch->x, nc ? ch->x + cnt : NULL);
+    const double *o = mlp_forward(&pw->net, ch->work, ch->x, nd, nc);
+    pinn_norm_output(nm, m->hard_ic, ch->x, o, nd, nc, ch->yh);
+    for (int c = 0; c < D; c++) {
+        const double *yh = ch->yh + (size_t)c * c2;
+        for (size_t j = 0; j < cnt; j++) {
+            y[(size_t)c * n + ch->idx[j]] = pinn_norm_y(nm, c, yh[j]);
+            if (dydt) dydt[(size_t)c * n + ch->idx[j]] = pinn_norm_dydt(nm, c, yh[cnt + j]);
         }
     }
-    rc = 0;
-done:
-    mlp_work_free(work);
-    free(x);
-    free(tt);
-    free(idx);
+}
+
+/* Window by window, chunk by chunk. */
+int pinn_predict(const pinn_model *m, const double *t, size_t n, double *y, double *dydt)
+{
+    if (n == 0 || m->n_windows < 1) return 0;
+    pinn_predict_chunk ch;
+    int rc = pinn_predict_chunk_init(&ch, m, n, dydt != NULL);
+    for (int w = 0; rc == 0 && w < m->n_windows; w++) {
+        size_t k = 0, cnt;
+        while ((cnt = pinn_predict_gather(&ch, m, w, t, n, &k)) > 0)
+            pinn_predict_run(&ch, m, &m->windows[w], cnt, n, y, dydt);
+    }
+    pinn_predict_chunk_free(&ch);
     return rc;
 }
 

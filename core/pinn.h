@@ -45,14 +45,15 @@
 #include "mlp.h"
 #include "pendulum.h"
 #include "pinn_config.h"
+#include "pinn_loss.h"
+#include "pinn_norm.h"
 
 /* One time window of a model: a network and its normalisation. */
 typedef struct pinn_window {
-    double t_start, t_end;                        /* the window's span */
-    double t0, y0[PENDULUM_DIM];                  /* anchor: the IC (hard or soft) of this window */
-    double mu_t, s_t;                             /* time normalisation */
-    double mu_y[PENDULUM_DIM], s_y[PENDULUM_DIM]; /* state normalisation */
-    mlp net;                                      /* n_in = 1 + 2 n_freq inputs, 4 outputs */
+    double t_start, t_end; /* the window's span */
+    PINN_NORM_MEMBERS;     /* norm: the anchor (the IC, hard or soft, of this window) and the
+                              z-scores; its fields are also w->t0, w->y0, w->mu_t, ... */
+    mlp net;               /* n_in = 1 + 2 n_freq inputs, 4 outputs */
 } pinn_window;
 
 /* A trained model: a list of windows sharing architecture and features. */
@@ -150,35 +151,5 @@ pinn_status pinn_train(const pinn_data *data, const pinn_config *cfg, const pinn
 pinn_status pinn_checkpoint_model(const pinn_data *data, const pinn_config *cfg,
                                   const unsigned char *state, size_t len, pinn_model **out,
                                   char *err, size_t err_size);
-
-/* ---- Loss and gradient of one batch (for tests and reference drivers;
-** training uses the same code with persistent scratch). */
-
-/* Everything the loss needs besides the network. Pointers are borrowed. */
-typedef struct pinn_batch {
-    const pendulum_params *params;
-    double mu_t, s_t;
-    double mu_y[PENDULUM_DIM], s_y[PENDULUM_DIM];
-    double r_scale[PENDULUM_DIM]; /* physics residual divisors; 0 entries mean s_y */
-    double t0, y0[PENDULUM_DIM];  /* IC (and hard-IC anchor) */
-    int hard_ic;
-    int n_freq;         /* time features: net inputs are 1 + 2 n_freq */
-    const double *freq; /* n_freq angular frequencies (rad/s) */
-    size_t n_data;
-    const double *t_data; /* n_data times */
-    const double *y_data; /* 4 columns of n_data, physical units */
-    size_t n_colloc;
-    const double *t_colloc;                        /* n_colloc times */
-    double lambda_data, lambda_physics, lambda_ic; /* lambda_ic ignored with hard_ic */
-} pinn_batch;
-
-typedef struct pinn_losses {
-    double total, data, physics, ic; /* unweighted terms; total is the weighted sum */
-} pinn_losses;
-
-/* Loss terms of net on batch *b and, if grad is not NULL, the gradient of
-** the total with respect to net->params (n_params values). Returns 0, or -1
-** on no memory / mismatched input count. */
-int pinn_loss_eval(const mlp *net, const pinn_batch *b, pinn_losses *out, double *grad);
 
 #endif

@@ -48,14 +48,14 @@ static void grad_case_init(grad_case *g, int n_freq, int hard_ic)
     g->freq[3] = 2 * w[1];
     pinn_batch *b = &g->b;
     b->params = &g->p;
-    b->mu_t = 2.0;
-    b->s_t = 1.1;
+    b->norm.mu_t = 2.0;
+    b->norm.s_t = 1.1;
     double mu[4] = {0.01, 0.05, -0.02, 0.1}, s[4] = {0.2, 0.7, 0.4, 2.1};
-    memcpy(b->mu_y, mu, sizeof mu);
-    memcpy(b->s_y, s, sizeof s);
-    b->t0 = 0.0;
+    memcpy(b->norm.mu_y, mu, sizeof mu);
+    memcpy(b->norm.s_y, s, sizeof s);
+    b->norm.t0 = 0.0;
     double y0[4] = {0.3, 1.0, 0.0, 0.0};
-    memcpy(b->y0, y0, sizeof y0);
+    memcpy(b->norm.y0, y0, sizeof y0);
     b->hard_ic = hard_ic;
     b->n_freq = n_freq;
     b->freq = g->freq;
@@ -152,19 +152,20 @@ TEST(pinn_loss_terms_by_hand)
     pinn_losses L;
     CHECK(pinn_loss_eval(&net, &gc.b, &L, NULL) == 0);
     double ld = 0, lp = 0, li = 0;
+    const pinn_norm *nm = &gc.b.norm;
     for (int c = 0; c < 4; c++) {
         for (int k = 0; k < 9; k++) {
-            double r = bo[c] - (gc.y_d[c * 9 + k] - gc.b.mu_y[c]) / gc.b.s_y[c];
+            double r = bo[c] - (gc.y_d[c * 9 + k] - nm->mu_y[c]) / nm->s_y[c];
             ld += r * r / 36.0;
         }
-        double r = (gc.b.mu_y[c] + gc.b.s_y[c] * bo[c] - gc.b.y0[c]) / gc.b.s_y[c];
+        double r = (nm->mu_y[c] + nm->s_y[c] * bo[c] - nm->y0[c]) / nm->s_y[c];
         li += r * r / 4.0;
     }
     for (int k = 0; k < 11; k++) {
         double y[4], f[4];
-        for (int c = 0; c < 4; c++) y[c] = gc.b.mu_y[c] + gc.b.s_y[c] * bo[c];
+        for (int c = 0; c < 4; c++) y[c] = nm->mu_y[c] + nm->s_y[c] * bo[c];
         pendulum_rhs(&gc.p, gc.t_c[k], y, f);
-        for (int c = 0; c < 4; c++) lp += (f[c] / gc.b.s_y[c]) * (f[c] / gc.b.s_y[c]) / 44.0;
+        for (int c = 0; c < 4; c++) lp += (f[c] / nm->s_y[c]) * (f[c] / nm->s_y[c]) / 44.0;
     }
     CHECK_NEAR(L.data, ld, 1e-14 * ld);
     CHECK_NEAR(L.ic, li, 1e-14 * li);
