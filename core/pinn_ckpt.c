@@ -1,0 +1,189 @@
+/*
+** pinn_ckpt.c: encoding and decoding of training checkpoints (layout in
+** pinn_ckpt.h).
+**
+** Tuned for untrusted input: a checkpoint comes back from a file or the
+** store, so decoding checks the frame (magic, CRC) before it reads, the
+** hashes before it trusts the sizes, every position against the config,
+** and reads through a bounds-checked reader that latches an overrun,
+** which is tested once at the end (tests/fuzz feeds it garbage). Encoding
+** is one pass into a growable buffer; the CRC reuses the model file's.
+*/
+#include "pinn_ckpt.h"
+
+#include <stdarg.h>
+#include <string.h>
+
+#include "bytebuf.h"
+#include "model_io.h"
+#include "msg.h"
+
+#define PINN_CKPT_MAGIC   "PNDCKPT1"
+#define PINN_CKPT_VERSION 1u
+
+/* ---------------------------------------------------------------- encode */
+
+/* Hashes, position, generator, lambda_physics, the last losses. */
+static void pinn_ckpt_put_position(bytebuf *b, const pinn_wtrain *w)
+{
+    bytebuf_u64(b, pinn_config_hash(w->cfg));
+    bytebuf_u64(b, pinn_data_hash(w->data));
+    bytebuf_u32(b, (uint32_t)w->window);
+    bytebuf_u32(b, (uint32_t)w->phase);
+    bytebuf_i64(b, w->epoch);
+    for (int i = 0; i < 4; i++) bytebuf_u64(b, w->rng.s[i]);
+    bytebuf_f64(b, w->lam_p);
+    double last[5] = {w->last.total, w->last.data, w->last.physics, w->last.ic, w->last_lr};
+    bytebuf_f64s(b, last, 5);
+}
+
+/* Finished windows' weights, the current weights, AdamW, L-BFGS. */
+static void pinn_ckpt_put_weights(bytebuf *b, const pinn_wtrain *w, const double *done)
+{
+    bytebuf_u64(b, w->n_params);
+    bytebuf_f64s(b, done, (size_t)w->window * w->n_params);
+    bytebuf_f64s(b, w->lb_active ? w->lb_x : w->net.params, w->n_params);
+    bytebuf_i64(b, w->opt.step);
+    bytebuf_f64s(b, w->opt.m, w->n_params);
+    bytebuf_f64s(b, w->opt.v, w->n_params);
+    bytebuf_u32(b, (uint32_t)w->lb_active);
+    if (w->lb_active) {
+        bytebuf_u64(b, (uint64_t)w->cfg->n_collocation);
+        bytebuf_f64s(b, w->lb_tc, (size_t)w->cfg->n_collocation);
+        lbfgs_save(w->lb, b);
+    }
+}
+
+/* Magic and version, the two parts of the layout, the CRC of all of it. */
+unsigned char *pinn_ckpt_encode(const pinn_wtrain *w, const double *done, size_t *len)
+{
+    bytebuf b;
+    bytebuf_init(&b);
+    bytebuf_put(&b, PINN_CKPT_MAGIC, 8);
+    bytebuf_u32(&b, PINN_CKPT_VERSION);
+    pinn_ckpt_put_position(&b, w);
+    pinn_ckpt_put_weights(&b, w, done);
+    uint32_t crc = b.oom ? 0 : model_crc32(0, b.p, b.len);
+    bytebuf_u32(&b, crc);
+    return bytebuf_take(&b, len);
+}
+
+/* ---------------------------------------------------------------- decode */
+
+/* A decoding in progress: the reader, the state it fills, the message. */
+typedef struct pinn_ckpt_in {
+    bytebuf_reader r;
+    pinn_wtrain *w;
+    char *err;
+    size_t err_size;
+} pinn_ckpt_in;
+
+/* PINN_EBADRESUME, with the message. */
+static pinn_status pinn_ckpt_bad(pinn_ckpt_in *in, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+static pinn_status pinn_ckpt_bad(pinn_ckpt_in *in, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    msg_vformat(in->err, in->err_size, fmt, ap);
+    va_end(ap);
+    return PINN_EBADRESUME;
+}
+
+/* The frame: length, magic, CRC; then the reader over what is inside. */
+static pinn_status pinn_ckpt_get_frame(pinn_ckpt_in *in, const unsigned char *p, size_t len)
+{
+    if (len < 8 + 4 + 16 + 4 || memcmp(p, PINN_CKPT_MAGIC, 8) != 0)
+        return pinn_ckpt_bad(in, "resume buffer is not a pendulumd training checkpoint");
+    uint32_t want = model_crc32(0, p, len - 4);
+    uint32_t got = (uint32_t)p[len - 4] | (uint32_t)p[len - 3] << 8 | (uint32_t)p[len - 2] << 16 |
+                   (uint32_t)p[len - 1] << 24;
+    if (want != got) return pinn_ckpt_bad(in, "checkpoint is corrupted (checksum mismatch)");
+    bytebuf_reader_init(&in->r, p + 8, len - 8 - 4);
+    return PINN_OK;
+}
+
+/* Version and hashes: this build, this config, this data. */
+static pinn_status pinn_ckpt_get_origin(pinn_ckpt_in *in)
+{
+    if (bytebuf_get_u32(&in->r) != PINN_CKPT_VERSION)
+        return pinn_ckpt_bad(in, "checkpoint version is not supported by this build");
+    if (bytebuf_get_u64(&in->r) != pinn_config_hash(in->w->cfg))
+        return pinn_ckpt_bad(in, "checkpoint was made with a different training configuration");
+    if (bytebuf_get_u64(&in->r) != pinn_data_hash(in->w->data))
+        return pinn_ckpt_bad(in, "checkpoint was made with different reference data");
+    return PINN_OK;
+}
+
+/* Window, phase and epoch (in range for the config), generator,
+** lambda_physics, the last losses. phase == PINN_N_PHASES is a window
+** whose phases have all run: a resume from it skips the phase loop and
+** stores the window (pinn_train). */
+static pinn_status pinn_ckpt_get_position(pinn_ckpt_in *in)
+{
+    pinn_wtrain *w = in->w;
+    uint32_t window = bytebuf_get_u32(&in->r), phase = bytebuf_get_u32(&in->r);
+    int64_t epoch = bytebuf_get_i64(&in->r);
+    if (window >= (uint32_t)w->cfg->windows || phase > PINN_N_PHASES || epoch < 0 ||
+        (phase < PINN_N_PHASES && epoch > pinn_config_phase_epochs(w->cfg, (int)phase)))
+        return pinn_ckpt_bad(
+            in, "checkpoint position (window %u, phase %u, epoch %lld) is out of range", window,
+            phase, (long long)epoch);
+    w->window = (int)window;
+    w->phase = (int)phase;
+    w->epoch = (long)epoch;
+    for (int i = 0; i < 4; i++) w->rng.s[i] = bytebuf_get_u64(&in->r);
+    w->lam_p = bytebuf_get_f64(&in->r);
+    double last[5];
+    bytebuf_get_f64s(&in->r, last, 5);
+    w->last = (pinn_losses){last[0], last[1], last[2], last[3]};
+    w->last_lr = last[4];
+    return PINN_OK;
+}
+
+/* Finished windows' weights into done, the current weights, AdamW. */
+static pinn_status pinn_ckpt_get_weights(pinn_ckpt_in *in, double *done)
+{
+    pinn_wtrain *w = in->w;
+    if (bytebuf_get_u64(&in->r) != w->n_params)
+        return pinn_ckpt_bad(in, "checkpoint network size does not match the configuration");
+    bytebuf_get_f64s(&in->r, done, (size_t)w->window * w->n_params);
+    bytebuf_get_f64s(&in->r, w->net.params, w->n_params);
+    w->opt.step = (long)bytebuf_get_i64(&in->r);
+    bytebuf_get_f64s(&in->r, w->opt.m, w->n_params);
+    bytebuf_get_f64s(&in->r, w->opt.v, w->n_params);
+    return PINN_OK;
+}
+
+/* The L-BFGS state, present only in the lbfgs phase after its start. */
+static pinn_status pinn_ckpt_get_lbfgs(pinn_ckpt_in *in)
+{
+    pinn_wtrain *w = in->w;
+    uint32_t active = bytebuf_get_u32(&in->r);
+    if (active > 1 || (active && w->phase != PINN_LBFGS))
+        return pinn_ckpt_bad(in, "checkpoint optimiser state is inconsistent");
+    if (!active) return PINN_OK;
+    if (pinn_wtrain_lbfgs_alloc(w) != 0) return PINN_ENOMEM;
+    size_t nc = (size_t)w->cfg->n_collocation;
+    if (bytebuf_get_u64(&in->r) != (uint64_t)nc || bytebuf_get_f64s(&in->r, w->lb_tc, nc) != 0 ||
+        lbfgs_load(w->lb, &in->r) != 0)
+        return pinn_ckpt_bad(in, "checkpoint L-BFGS state is truncated or inconsistent");
+    memcpy(w->lb_x, w->net.params, w->n_params * sizeof(double));
+    w->lb_active = 1;
+    return PINN_OK;
+}
+
+/* The parts in the order of the layout; nothing may be left over. */
+pinn_status pinn_ckpt_decode(pinn_wtrain *w, double *done, const unsigned char *p, size_t len,
+                             char *err, size_t err_size)
+{
+    pinn_ckpt_in in = {{NULL, 0, 0, 0}, w, err, err_size};
+    pinn_status s = pinn_ckpt_get_frame(&in, p, len);
+    if (s == PINN_OK) s = pinn_ckpt_get_origin(&in);
+    if (s == PINN_OK) s = pinn_ckpt_get_position(&in);
+    if (s == PINN_OK) s = pinn_ckpt_get_weights(&in, done);
+    if (s == PINN_OK) s = pinn_ckpt_get_lbfgs(&in);
+    if (s == PINN_OK && (in.r.overrun || bytebuf_remaining(&in.r) != 0))
+        s = pinn_ckpt_bad(&in, "checkpoint is truncated or has trailing bytes");
+    return s;
+}
