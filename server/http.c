@@ -9,6 +9,16 @@
 ** "Expect: 100-continue" never gets its 100 and never sends the body. A
 ** chunked upload stops being buffered as soon as the running total passes
 ** the cap (see http_on_request).
+**
+** Time limits per phase of a connection. libmicrohttpd's connection
+** timeout is an inactivity timeout (every byte received resets it), kept
+** per connection and switchable with MHD_set_connection_option; the
+** daemon-wide default is --idle-timeout, the phase most connections are in
+** when many are open, because libmicrohttpd scans every connection whose
+** timeout differs from the default on each turn of its loop. The body
+** phase (first handler call to response sent) switches to
+** --body-timeout and back. The header phase has a real deadline, kept
+** here (see "header deadlines").
 */
 #include "http.h"
 
@@ -16,9 +26,13 @@
 
 #include <arpa/inet.h>
 #include <ctype.h>
+#include <errno.h>
+#include <fcntl.h>
 #include <microhttpd.h>
 #include <netdb.h>
 #include <netinet/in.h>
+#include <poll.h>
+#include <pthread.h>
 #include <stdatomic.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -28,12 +42,47 @@
 #include <time.h>
 #include <unistd.h>
 
+#define HTTP_TICK_MS      250  /* how late a header deadline may be enforced */
+#define HTTP_BACKLOG      1024 /* connections the kernel holds for the acceptor */
+#define HTTP_ACCEPT_BATCH 64   /* accepts between two looks at the deadlines */
+/* libmicrohttpd's memory per connection: the request line and headers (what
+** it cannot fit is answered 431) and the read buffer, which body chunks pass
+** through. Once a connection has served a request all of it stays
+** resident while the connection is kept alive (64 KiB measured 70 KiB
+** per idle connection), so it is what thousands of kept-alive connections
+** cost: 16 KiB (17 KiB measured) holds headers of about 16,000 bytes, more
+** than nginx forwards by default (lines of 8 KiB). */
+#define HTTP_CONN_MEMORY (16 * 1024)
+
+/* A connection waiting for a request's header, on one of the waitlists. */
+typedef struct http_conn {
+    struct http_conn *prev, *next;
+    struct http_waitlist *list; /* NULL: not waiting (reading a body, answering) */
+    double deadline;            /* CLOCK_MONOTONIC seconds */
+    MHD_socket fd;
+} http_conn;
+
+/* Connections in deadline order: each deadline is the time of insertion
+** plus the list's grace, so appending keeps the order and the reaper only
+** looks at the head. */
+typedef struct http_waitlist {
+    http_conn *head, *tail;
+    double grace;
+} http_waitlist;
+
 struct http_server {
     http_config cfg;
     char *token;
     struct MHD_Daemon *d;
-    MHD_socket quiesced; /* listen socket returned by MHD_quiesce_daemon */
+    MHD_socket listen_fd; /* taken from libmicrohttpd's loops (MHD_quiesce_daemon) */
     atomic_int inflight;
+    atomic_int draining, stopping;
+    int wake[2];        /* a byte here wakes the acceptor */
+    pthread_t acceptor; /* accepts, hands out connections, enforces deadlines */
+    int acceptor_started;
+    pthread_mutex_t wait_mu; /* guards the waitlists */
+    http_waitlist fresh;     /* accepted, first header incomplete: grace header_timeout */
+    http_waitlist kept;      /* kept alive after a response: grace idle + header */
 };
 
 /* Per-request state, from the first call to the completion callback. */
@@ -310,6 +359,117 @@ static int http_admit_or_reply(http_server *s, http_ctx *c, struct MHD_Connectio
     return 0;
 }
 
+/* ---- header deadlines ---------------------------------------------------------
+**
+** An inactivity timeout lets a client that sends its header a byte a second
+** hold a connection forever. So a request's header must be complete by a
+** deadline: --header-timeout after the connection was accepted, or
+** --idle-timeout + --header-timeout after the previous response on a
+** kept-alive connection. A reaper thread wakes every HTTP_REAP_TICK_MS and
+** shuts down the sockets at the heads of the waitlists whose deadline has
+** passed; the connection's loop then reads the end of the stream and
+** closes it (no response: a client that has not sent its header cannot
+** be told much). shutdown(2) from another thread is safe because the fd
+** stays open until libmicrohttpd's CLOSED notification, which unlinks the
+** connection under the same lock before the fd is closed. Cost: one
+** allocation per connection, a lock and O(1) list work at accept, at each
+** header and at each response.
+*/
+
+static double http_now(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* Take hc off its waitlist, if any (wait_mu held). */
+static void http_wait_unlink(http_conn *hc)
+{
+    http_waitlist *l = hc->list;
+    if (!l) return;
+    if (hc->prev)
+        hc->prev->next = hc->next;
+    else
+        l->head = hc->next;
+    if (hc->next)
+        hc->next->prev = hc->prev;
+    else
+        l->tail = hc->prev;
+    hc->prev = hc->next = NULL;
+    hc->list = NULL;
+}
+
+/* hc waits for a header from now on, on list l (NULL: it does not). */
+static void http_wait(http_server *s, http_conn *hc, http_waitlist *l)
+{
+    if (!hc) return;
+    pthread_mutex_lock(&s->wait_mu);
+    http_wait_unlink(hc);
+    if (l) {
+        hc->deadline = http_now() + l->grace;
+        hc->prev = l->tail;
+        if (l->tail)
+            l->tail->next = hc;
+        else
+            l->head = hc;
+        l->tail = hc;
+        hc->list = l;
+    }
+    pthread_mutex_unlock(&s->wait_mu);
+}
+
+/* Shut down the connections of l past their deadline (wait_mu held);
+** returns how many. */
+static int http_reap(http_waitlist *l, double now)
+{
+    int n = 0;
+    while (l->head && l->head->deadline <= now) {
+        http_conn *hc = l->head;
+        shutdown(hc->fd, SHUT_RDWR);
+        http_wait_unlink(hc);
+        n++;
+    }
+    return n;
+}
+
+/* The waitlist entry libmicrohttpd keeps for conn, or NULL (out of memory
+** at accept: that connection has inactivity timeouts only). */
+static http_conn *http_conn_of(struct MHD_Connection *conn)
+{
+    const union MHD_ConnectionInfo *i =
+        MHD_get_connection_info(conn, MHD_CONNECTION_INFO_SOCKET_CONTEXT);
+    return i ? i->socket_context : NULL;
+}
+
+static void http_on_connection(void *cls, struct MHD_Connection *conn, void **socket_context,
+                               enum MHD_ConnectionNotificationCode code)
+{
+    http_server *s = cls;
+    http_conn *hc = *socket_context;
+    if (code == MHD_CONNECTION_NOTIFY_STARTED) {
+        const union MHD_ConnectionInfo *i =
+            MHD_get_connection_info(conn, MHD_CONNECTION_INFO_CONNECTION_FD);
+        if (!i || !(hc = calloc(1, sizeof *hc))) return;
+        hc->fd = i->connect_fd;
+        *socket_context = hc;
+        http_wait(s, hc, &s->fresh);
+        return;
+    }
+    if (!hc) return;
+    http_wait(s, hc, NULL);
+    free(hc);
+    *socket_context = NULL;
+}
+
+/* Switch conn's inactivity timeout, when the phases' differ (a connection
+** whose timeout is not the default costs libmicrohttpd a look every turn). */
+static void http_set_timeout(const http_server *s, struct MHD_Connection *conn, unsigned sec)
+{
+    if (s->cfg.body_timeout_s != s->cfg.idle_timeout_s)
+        MHD_set_connection_option(conn, MHD_CONNECTION_OPTION_TIMEOUT, sec);
+}
+
 /* ---- libmicrohttpd callbacks -------------------------------------------------- */
 
 static enum MHD_Result http_queue(http_ctx *c, struct MHD_Connection *conn, http_response *res)
@@ -400,7 +560,9 @@ static enum MHD_Result http_on_request(void *cls, struct MHD_Connection *conn, c
     http_ctx *c = *con_cls;
     http_response res = {0};
     (void)version;
-    if (!c) {
+    if (!c) { /* the header is complete: the body phase begins */
+        http_wait(s, http_conn_of(conn), NULL);
+        http_set_timeout(s, conn, s->cfg.body_timeout_s);
         if (!(c = http_ctx_new(s, url, method))) return MHD_NO;
         *con_cls = c;
         if (http_admit_or_reply(s, c, conn, &res)) return http_queue(c, conn, &res);
@@ -429,8 +591,11 @@ static void http_on_completed(void *cls, struct MHD_Connection *conn, void **con
     http_ctx *c = *con_cls;
     struct timespec end;
     char route[160], path[2 * sizeof c->path + 3];
-    (void)conn;
     if (!c) return;
+    if (toe == MHD_REQUEST_TERMINATED_COMPLETED_OK) { /* kept alive, or closed next */
+        http_set_timeout(s, conn, s->cfg.idle_timeout_s);
+        http_wait(s, http_conn_of(conn), &s->kept);
+    }
     clock_gettime(CLOCK_MONOTONIC, &end);
     double sec =
         (double)(end.tv_sec - c->start.tv_sec) + 1e-9 * (double)(end.tv_nsec - c->start.tv_nsec);
@@ -515,6 +680,128 @@ int http_check_listen(const char *listen, char *err, size_t errsize)
     return 0;
 }
 
+/* ---- the acceptor -------------------------------------------------------------
+**
+** libmicrohttpd's loops share the listen socket, and the first loop to wake
+** accepts up to ten connections in a row: wrk's two connections, or a
+** proxy's burst of keep-alive connections, would all land on one loop and
+** one core. So the listen socket is taken back from the loops right after
+** start (MHD_quiesce_daemon) and one thread accepts: MHD_add_connection
+** then spreads connections over the loops (by descriptor number) and
+** applies the total and per-address limits, closing what it refuses. The
+** same thread enforces the header deadlines between accepts. It sleeps in
+** poll(2) on the listen socket and a pipe (drain, stop), at most
+** HTTP_TICK_MS at a time.
+*/
+
+/* Accept what is waiting, at most a batch; -1 when out of descriptors
+** (the caller then stops polling the socket for a tick: it stays readable,
+** and retrying at once would spin). */
+static int http_accept_some(http_server *s)
+{
+    for (int i = 0; i < HTTP_ACCEPT_BATCH; i++) {
+        struct sockaddr_storage a;
+        socklen_t alen = sizeof a;
+        int fd = accept(s->listen_fd, (struct sockaddr *)&a, &alen);
+        if (fd < 0) {
+            if (errno != EMFILE && errno != ENFILE && errno != ENOBUFS && errno != ENOMEM)
+                return 0; /* EAGAIN, or a connection reset while waiting */
+            log_event(s->cfg.log, LOG_WARN, "accept_failed", "errno=%d", errno);
+            return -1;
+        }
+        MHD_add_connection(s->d, fd, (struct sockaddr *)&a, alen); /* closes fd on refusal */
+    }
+    return 0;
+}
+
+/* Shut down the connections whose header is late. */
+static void http_reap_late(http_server *s)
+{
+    double now = http_now();
+    pthread_mutex_lock(&s->wait_mu);
+    int n = http_reap(&s->fresh, now) + http_reap(&s->kept, now);
+    pthread_mutex_unlock(&s->wait_mu);
+    if (n) /* one line per tick, not per connection: a flood must not flood the log */
+        log_event(s->cfg.log, LOG_INFO, "header_timeout", "closed=%d", n);
+}
+
+static void *http_acceptor(void *arg)
+{
+    http_server *s = arg;
+    int paused = 0;
+    while (!atomic_load(&s->stopping)) {
+        if (atomic_load(&s->draining) && s->listen_fd != MHD_INVALID_SOCKET) {
+            close(s->listen_fd);
+            s->listen_fd = MHD_INVALID_SOCKET;
+        }
+        struct pollfd p[2] = {{.fd = s->wake[0], .events = POLLIN},
+                              {.fd = s->listen_fd, .events = POLLIN}};
+        int np = s->listen_fd != MHD_INVALID_SOCKET && !paused ? 2 : 1;
+        int n = poll(p, (nfds_t)np, HTTP_TICK_MS);
+        char drop[64];
+        while (n > 0 && (p[0].revents & POLLIN) && read(s->wake[0], drop, sizeof drop) > 0) {
+        } /* non-blocking: empties the pipe */
+        paused = n > 0 && np == 2 && (p[1].revents & POLLIN) ? http_accept_some(s) < 0 : 0;
+        http_reap_late(s);
+    }
+    return NULL;
+}
+
+static void http_wake(http_server *s)
+{
+    if (write(s->wake[1], "w", 1) < 0) {
+    } /* the pipe is full: the acceptor has wake-ups pending already */
+}
+
+/* The waitlists' lock, the wake pipe and the acceptor; 0 on success. */
+static int http_acceptor_start(http_server *s)
+{
+    s->fresh.grace = s->cfg.header_timeout_s;
+    s->kept.grace = (double)s->cfg.idle_timeout_s + s->cfg.header_timeout_s;
+    if (pipe(s->wake)) return -1;
+    int fds[3] = {s->wake[0], s->wake[1], s->listen_fd}; /* accept must not block the deadlines */
+    for (int i = 0; i < 3; i++)
+        if (fcntl(fds[i], F_SETFL, fcntl(fds[i], F_GETFL) | O_NONBLOCK)) return -1;
+    if (pthread_create(&s->acceptor, NULL, http_acceptor, s)) return -1;
+    s->acceptor_started = 1;
+    return 0;
+}
+
+static void http_acceptor_stop(http_server *s)
+{
+    if (s->acceptor_started) {
+        atomic_store(&s->stopping, 1);
+        http_wake(s);
+        pthread_join(s->acceptor, NULL);
+        s->acceptor_started = 0;
+    }
+    if (s->listen_fd != MHD_INVALID_SOCKET) close(s->listen_fd);
+    s->listen_fd = MHD_INVALID_SOCKET;
+}
+
+/* libmicrohttpd on addr (port already set): a pool of cfg->threads epoll
+** loops, the inactivity timeout between requests as the default (see the
+** top of this file). */
+static struct MHD_Daemon *http_daemon_start(http_server *s, const struct addrinfo *ai, int port)
+{
+    const http_config *cfg = &s->cfg;
+    unsigned flags = MHD_USE_EPOLL_INTERNAL_THREAD | MHD_USE_ITC | MHD_USE_ERROR_LOG;
+    if (ai->ai_family == AF_INET6) flags |= MHD_USE_IPv6;
+    /* One loop is the daemon's own thread: libmicrohttpd warns at a pool of 1. */
+    struct MHD_OptionItem pool[] = {{MHD_OPTION_THREAD_POOL_SIZE, (intptr_t)cfg->threads, NULL},
+                                    {MHD_OPTION_END, 0, NULL}};
+    if (cfg->threads < 2) pool[0].option = MHD_OPTION_END;
+    return MHD_start_daemon(
+        flags, (uint16_t)port, NULL, NULL, http_on_request, s, MHD_OPTION_EXTERNAL_LOGGER,
+        http_on_mhd_log, s, MHD_OPTION_SOCK_ADDR, ai->ai_addr, MHD_OPTION_ARRAY, pool,
+        MHD_OPTION_CONNECTION_TIMEOUT, (unsigned int)cfg->idle_timeout_s,
+        MHD_OPTION_CONNECTION_LIMIT, (unsigned int)cfg->max_conns,
+        MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned int)cfg->max_conns_per_ip,
+        MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)HTTP_CONN_MEMORY,
+        MHD_OPTION_LISTEN_BACKLOG_SIZE, (unsigned int)HTTP_BACKLOG, MHD_OPTION_NOTIFY_COMPLETED,
+        http_on_completed, s, MHD_OPTION_NOTIFY_CONNECTION, http_on_connection, s, MHD_OPTION_END);
+}
+
 http_server *http_start(const http_config *cfg, char *err, size_t errsize)
 {
     int port;
@@ -528,28 +815,22 @@ http_server *http_start(const http_config *cfg, char *err, size_t errsize)
         return NULL;
     }
     s->cfg = *cfg;
-    s->quiesced = MHD_INVALID_SOCKET;
-    unsigned flags = MHD_USE_THREAD_PER_CONNECTION | MHD_USE_INTERNAL_POLLING_THREAD |
-                     MHD_USE_POLL | MHD_USE_ITC | MHD_USE_ERROR_LOG;
-    if (ai->ai_family == AF_INET6) {
-        flags |= MHD_USE_IPv6;
+    s->listen_fd = MHD_INVALID_SOCKET;
+    s->wake[0] = s->wake[1] = -1;
+    pthread_mutex_init(&s->wait_mu, NULL);
+    if (ai->ai_family == AF_INET6)
         ((struct sockaddr_in6 *)ai->ai_addr)->sin6_port = htons((uint16_t)port);
-    } else {
+    else
         ((struct sockaddr_in *)ai->ai_addr)->sin_port = htons((uint16_t)port);
-    }
-    s->d = MHD_start_daemon(
-        flags, (uint16_t)port, NULL, NULL, http_on_request, s, MHD_OPTION_EXTERNAL_LOGGER,
-        http_on_mhd_log, s, MHD_OPTION_SOCK_ADDR, ai->ai_addr, MHD_OPTION_CONNECTION_TIMEOUT,
-        (unsigned int)cfg->timeout_s, MHD_OPTION_CONNECTION_LIMIT, (unsigned int)cfg->max_conns,
-        MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned int)cfg->max_conns_per_ip,
-        MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)(64 * 1024), MHD_OPTION_LISTEN_BACKLOG_SIZE,
-        128u, MHD_OPTION_NOTIFY_COMPLETED, http_on_completed, s, MHD_OPTION_END);
-    freeaddrinfo(ai);
-    if (!s->d) {
+    if (!(s->d = http_daemon_start(s, ai, port)))
         snprintf(err, errsize, "cannot listen on %s (in use, or not an address of this host)",
                  cfg->listen);
-        free(s->token);
-        free(s);
+    else if ((s->listen_fd = MHD_quiesce_daemon(s->d)) == MHD_INVALID_SOCKET ||
+             http_acceptor_start(s))
+        snprintf(err, errsize, "cannot start the acceptor thread");
+    freeaddrinfo(ai);
+    if (!s->acceptor_started) {
+        http_stop(s);
         return NULL;
     }
     return s;
@@ -557,7 +838,14 @@ http_server *http_start(const http_config *cfg, char *err, size_t errsize)
 
 void http_drain(http_server *s)
 {
-    if (s && s->d && s->quiesced == MHD_INVALID_SOCKET) s->quiesced = MHD_quiesce_daemon(s->d);
+    if (!s || atomic_load(&s->draining)) return;
+    /* Refuse new connections now (on Linux a listening socket that is shut
+    ** down stops listening), then let the acceptor close it: only the
+    ** acceptor closes it, and only once draining is set, so the descriptor
+    ** is still this socket here. */
+    if (s->listen_fd != MHD_INVALID_SOCKET) shutdown(s->listen_fd, SHUT_RDWR);
+    atomic_store(&s->draining, 1);
+    http_wake(s);
 }
 
 int http_inflight(http_server *s) { return atomic_load(&s->inflight); }
@@ -565,8 +853,11 @@ int http_inflight(http_server *s) { return atomic_load(&s->inflight); }
 void http_stop(http_server *s)
 {
     if (!s) return;
-    if (s->d) MHD_stop_daemon(s->d);
-    if (s->quiesced != MHD_INVALID_SOCKET) close(s->quiesced);
+    http_acceptor_stop(s);           /* no connection is added from here on */
+    if (s->d) MHD_stop_daemon(s->d); /* every CLOSED notification has run */
+    for (int i = 0; i < 2; i++)
+        if (s->wake[i] >= 0) close(s->wake[i]);
+    pthread_mutex_destroy(&s->wait_mu);
     free(s->token);
     free(s);
 }

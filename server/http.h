@@ -17,9 +17,14 @@
 **   - what a handler borrows for its request (a database connection, see
 **     api.h), given back by the server when the handler returns;
 **   - libmicrohttpd's limits, set explicitly (its defaults are none):
-**     connection timeout, total and per-IP connection limits.
-** Each connection has its own thread (handlers may block on SQLite or run
-** a simulation without stalling other clients).
+**     total and per-IP connection limits, and a time limit per phase of a
+**     connection: a deadline for the header, an inactivity timeout while
+**     the body is read and the response sent, another between requests.
+** Connections are served by a fixed pool of event loops (epoll), each
+** thread its own loop and its own share of the connections: an idle
+** connection costs memory, not a thread. A handler runs in its loop's
+** thread, so the pool is sized for the cores (see http_config.threads):
+** while one loop computes a simulation, the others keep answering.
 */
 #ifndef HTTP_H
 #define HTTP_H
@@ -75,13 +80,16 @@ typedef struct http_route {
 } http_route;
 
 typedef struct http_config {
-    const char *listen; /* "HOST:PORT", "[V6]:PORT" */
-    size_t max_body;    /* bytes */
-    unsigned timeout_s; /* idle connection timeout */
-    unsigned max_conns; /* total connections */
-    unsigned max_conns_per_ip;
-    const char *token;        /* NULL: no auth (copied) */
-    const http_route *routes; /* must outlive the server */
+    const char *listen;        /* "HOST:PORT", "[V6]:PORT" */
+    size_t max_body;           /* bytes */
+    unsigned threads;          /* event loops, each a thread that also runs handlers */
+    unsigned header_timeout_s; /* deadline: accept (or response + idle) to complete header */
+    unsigned body_timeout_s;   /* inactivity from the header until the response is sent */
+    unsigned idle_timeout_s;   /* inactivity between requests */
+    unsigned max_conns;        /* total connections */
+    unsigned max_conns_per_ip; /* 0: no limit */
+    const char *token;         /* NULL: no auth (copied) */
+    const http_route *routes;  /* must outlive the server */
     int nroutes;
     void *app; /* handed to handlers as req->app */
     const logger *log;

@@ -17,6 +17,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -32,8 +33,9 @@
 #include "http.h"
 #include "jobs.h"
 
-#define SERVE_DRAIN_S      30 /* longest wait for in-flight requests at shutdown */
-#define SERVE_CACHE_MODELS 32 /* loaded models kept for predictions */
+#define SERVE_DRAIN_S      30  /* longest wait for in-flight requests at shutdown */
+#define SERVE_CACHE_MODELS 32  /* loaded models kept for predictions */
+#define SERVE_FD_RESERVE   256 /* descriptors kept for SQLite, the loops and the log */
 
 static const http_route serve_routes[] = {
     {"GET", "/healthz", api_meta_healthz, HTTP_OPEN},
@@ -127,10 +129,17 @@ static void serve_usage(FILE *out)
         "                           the token being the file's first line "
         "(PENDULUMD_API_TOKEN_FILE)\n"
         "  --log-level LEVEL        debug, info, warn, error (PENDULUMD_LOG_LEVEL, info)\n"
-        "  --conn-timeout S         idle connection timeout (PENDULUMD_CONN_TIMEOUT, 30)\n"
-        "  --max-conns N            open connections in total (PENDULUMD_MAX_CONNS, 256)\n"
-        "  --max-conns-per-ip N     open connections per client address\n"
-        "                           (PENDULUMD_MAX_CONNS_PER_IP, 64)\n"
+        "  --http-threads N         event-loop threads that also run handlers, 0 for\n"
+        "                           max(2, cores) (PENDULUMD_HTTP_THREADS, 0)\n"
+        "  --header-timeout S       deadline for a request's header (PENDULUMD_HEADER_TIMEOUT, "
+        "10)\n"
+        "  --body-timeout S         inactivity while a body is read or a response sent\n"
+        "                           (PENDULUMD_BODY_TIMEOUT, 30)\n"
+        "  --idle-timeout S         inactivity between requests (PENDULUMD_IDLE_TIMEOUT, 75)\n"
+        "  --conn-timeout S         sets the three timeouts above (PENDULUMD_CONN_TIMEOUT)\n"
+        "  --max-conns N            open connections in total (PENDULUMD_MAX_CONNS, 10000)\n"
+        "  --max-conns-per-ip N     open connections per client address, 0 for no limit\n"
+        "                           (PENDULUMD_MAX_CONNS_PER_IP, 0)\n"
         "  --checkpoint-interval S  seconds between training checkpoints, at most 30\n"
         "                           (PENDULUMD_CHECKPOINT_INTERVAL, 30)\n"
         "  --db-pool N              SQLite connections for request threads (PENDULUMD_DB_POOL, 8)\n"
@@ -150,9 +159,12 @@ static void serve_defaults(serve_config *c)
     c->max_steps = 1000000; /* ~0.5 s of solver time: bounds one request's work */
     c->token_file = NULL;
     c->level = LOG_INFO;
-    c->timeout_s = 30;
-    c->max_conns = 256;
-    c->max_conns_per_ip = 64;
+    c->http_threads = 0;
+    c->header_timeout_s = 10;
+    c->body_timeout_s = 30;
+    c->idle_timeout_s = 75; /* above nginx's 60 s upstream keepalive_timeout: nginx closes first */
+    c->max_conns = 10000;
+    c->max_conns_per_ip = 0; /* behind a proxy every client has the proxy's address */
     c->checkpoint_s = 30.0;
     c->pool = 8;
 }
@@ -204,12 +216,21 @@ static int serve_set(serve_config *c, const char *name, const char *val)
         ok = !serve_parse_count(val, 1, 100000000, 0, &n), c->max_points = (size_t)n;
     else if (!strcmp(name, "max-steps"))
         ok = !serve_parse_count(val, 1000, 100000000, 0, &n), c->max_steps = (long)n;
-    else if (!strcmp(name, "conn-timeout"))
-        ok = !serve_parse_count(val, 1, 3600, 0, &n), c->timeout_s = (unsigned)n;
+    else if (!strcmp(name, "conn-timeout")) /* the one timeout of older releases */
+        ok = !serve_parse_count(val, 1, 3600, 0, &n),
+        c->header_timeout_s = c->body_timeout_s = c->idle_timeout_s = (unsigned)n;
+    else if (!strcmp(name, "header-timeout"))
+        ok = !serve_parse_count(val, 1, 3600, 0, &n), c->header_timeout_s = (unsigned)n;
+    else if (!strcmp(name, "body-timeout"))
+        ok = !serve_parse_count(val, 1, 3600, 0, &n), c->body_timeout_s = (unsigned)n;
+    else if (!strcmp(name, "idle-timeout"))
+        ok = !serve_parse_count(val, 1, 3600, 0, &n), c->idle_timeout_s = (unsigned)n;
+    else if (!strcmp(name, "http-threads"))
+        ok = !serve_parse_count(val, 0, 256, 0, &n), c->http_threads = (unsigned)n;
     else if (!strcmp(name, "max-conns"))
-        ok = !serve_parse_count(val, 1, 100000, 0, &n), c->max_conns = (unsigned)n;
+        ok = !serve_parse_count(val, 1, 1000000, 0, &n), c->max_conns = (unsigned)n;
     else if (!strcmp(name, "max-conns-per-ip"))
-        ok = !serve_parse_count(val, 1, 100000, 0, &n), c->max_conns_per_ip = (unsigned)n;
+        ok = !serve_parse_count(val, 0, 1000000, 0, &n), c->max_conns_per_ip = (unsigned)n;
     else if (!strcmp(name, "db-pool"))
         ok = !serve_parse_count(val, 1, 256, 0, &n), c->pool = (int)n;
     else if (!strcmp(name, "checkpoint-interval")) {
@@ -234,7 +255,11 @@ static const char *const serve_env_names[] = {"listen",
                                               "max-points",
                                               "api-token-file",
                                               "log-level",
-                                              "conn-timeout",
+                                              "conn-timeout", /* before the three it sets */
+                                              "header-timeout",
+                                              "body-timeout",
+                                              "idle-timeout",
+                                              "http-threads",
                                               "max-conns",
                                               "max-conns-per-ip",
                                               "checkpoint-interval",
@@ -353,6 +378,27 @@ static int serve_open_db(serve_app *app)
     return 0;
 }
 
+/* Every connection is a descriptor: raise the soft limit to the hard one
+** (no privilege needed) and keep --max-conns below it. Resolves
+** --http-threads 0 too: one loop per core, at least two so that a long
+** handler never holds every loop. */
+static void serve_size_http(serve_app *app)
+{
+    struct rlimit r;
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    if (!app->cfg.http_threads) app->cfg.http_threads = cores > 2 ? (unsigned)cores : 2;
+    if (getrlimit(RLIMIT_NOFILE, &r)) return;
+    rlim_t was = r.rlim_cur;
+    r.rlim_cur = r.rlim_max;
+    if (setrlimit(RLIMIT_NOFILE, &r)) r.rlim_cur = was; /* e.g. an infinite hard limit */
+    rlim_t room =
+        r.rlim_cur > 2 * SERVE_FD_RESERVE ? r.rlim_cur - SERVE_FD_RESERVE : SERVE_FD_RESERVE;
+    if (app->cfg.max_conns > room) app->cfg.max_conns = (unsigned)room;
+    log_event(&app->log, app->cfg.max_conns == room ? LOG_WARN : LOG_INFO, "fd_limit",
+              "soft_was=%llu soft=%llu hard=%llu max_conns=%u", (unsigned long long)was,
+              (unsigned long long)r.rlim_cur, (unsigned long long)r.rlim_max, app->cfg.max_conns);
+}
+
 static metrics *serve_metrics_new(const char **methods, const char **patterns)
 {
     for (int i = 0; i < SERVE_NROUTES; i++) {
@@ -414,9 +460,13 @@ static int serve_run(serve_app *app, const char *token)
         fprintf(stderr, "pendulumd serve: %s\n", err);
         goto out;
     }
+    serve_size_http(app);
     http_config hc = {.listen = app->cfg.listen,
                       .max_body = app->cfg.max_body,
-                      .timeout_s = app->cfg.timeout_s,
+                      .threads = app->cfg.http_threads,
+                      .header_timeout_s = app->cfg.header_timeout_s,
+                      .body_timeout_s = app->cfg.body_timeout_s,
+                      .idle_timeout_s = app->cfg.idle_timeout_s,
                       .max_conns = app->cfg.max_conns,
                       .max_conns_per_ip = app->cfg.max_conns_per_ip,
                       .token = token,
@@ -431,9 +481,9 @@ static int serve_run(serve_app *app, const char *token)
         goto out;
     }
     log_event(&app->log, LOG_INFO, "listening",
-              "listen=%s pid=%ld workers=%d blas_threads=%d auth=%s max_body=%zu", app->cfg.listen,
-              (long)getpid(), app->cfg.workers, app->cfg.blas_threads, token ? "bearer" : "none",
-              app->cfg.max_body);
+              "listen=%s pid=%ld workers=%d blas_threads=%d http_threads=%u auth=%s max_body=%zu",
+              app->cfg.listen, (long)getpid(), app->cfg.workers, app->cfg.blas_threads,
+              app->cfg.http_threads, token ? "bearer" : "none", app->cfg.max_body);
     int sig = serve_wait_signal(&set);
     log_event(&app->log, LOG_INFO, "shutdown", "signal=%s", sig == SIGTERM ? "TERM" : "INT");
     serve_drain(app, http);

@@ -32,9 +32,12 @@ typedef struct serve_config {
     long max_steps;            /* --max-steps */
     const char *token_file;    /* --api-token-file */
     log_level level;           /* --log-level */
-    unsigned timeout_s;        /* --conn-timeout */
+    unsigned http_threads;     /* --http-threads: event loops; 0 = max(2, cores) */
+    unsigned header_timeout_s; /* --header-timeout (--conn-timeout sets the three) */
+    unsigned body_timeout_s;   /* --body-timeout */
+    unsigned idle_timeout_s;   /* --idle-timeout */
     unsigned max_conns;        /* --max-conns */
-    unsigned max_conns_per_ip; /* --max-conns-per-ip */
+    unsigned max_conns_per_ip; /* --max-conns-per-ip: 0 = no limit */
     double checkpoint_s;       /* --checkpoint-interval */
     int pool;                  /* --db-pool: SQLite connections for requests */
 } serve_config;
