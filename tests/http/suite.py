@@ -20,6 +20,7 @@ import traceback
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from pdclient import Daemon, raw_exchange  # noqa: E402
+from slowclients import test_slow_clients  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 BUILD = sys.argv[1] if len(sys.argv) > 1 else "build"
@@ -714,6 +715,10 @@ def test_openapi():
           and "You have" not in out, out[-1500:])
 
 
+def test_slow_idle_clients():
+    test_slow_clients(start, check)
+
+
 def main():
     global WORK, TOKEN_FILE
     if not os.path.exists(BIN):
@@ -742,7 +747,7 @@ def main():
 
 
 SECTIONS = [test_simulations, test_errors, test_auth, test_durability, test_concurrency, test_post_equals_get,
-            test_db_pool, test_models, test_resume_after_kill, test_predict_while_training, test_openapi]
+            test_db_pool, test_slow_idle_clients, test_models, test_resume_after_kill, test_predict_while_training, test_openapi]
 
 if __name__ == "__main__":
     sys.exit(main())
