@@ -1,7 +1,8 @@
 /*
 ** bytebuf.c: little-endian encoding and checked decoding (see bytebuf.h).
 ** Values are assembled byte by byte, so the format does not depend on the
-** host's byte order.
+** host's byte order; arrays of doubles, the bulk of model files and
+** checkpoints, are one memcpy on a little-endian host.
 */
 #include "bytebuf.h"
 
@@ -77,9 +78,24 @@ void bytebuf_f64(bytebuf *b, double v)
     bytebuf_u64(b, u);
 }
 
+/* 1 when doubles are stored little-endian (then arrays are one memcpy; the
+** bytes are the same either way). */
+static int bytebuf_host_le(void)
+{
+    const double one = 1.0; /* 0x3ff0000000000000: its last byte is 0x3f when little-endian */
+    unsigned char x[8];
+    memcpy(x, &one, 8);
+    return x[7] == 0x3f && x[0] == 0;
+}
+
 void bytebuf_f64s(bytebuf *b, const double *v, size_t n)
 {
     if (n > SIZE_MAX / 8 || bytebuf_reserve(b, 8 * n) != 0) return;
+    if (bytebuf_host_le()) {
+        if (n) memcpy(b->p + b->len, v, 8 * n);
+        b->len += 8 * n;
+        return;
+    }
     for (size_t i = 0; i < n; i++) bytebuf_f64(b, v[i]);
 }
 
@@ -139,6 +155,11 @@ int bytebuf_get_f64s(bytebuf_reader *r, double *out, size_t n)
         r->overrun = 1;
         memset(out, 0, n * sizeof *out);
         return -1;
+    }
+    if (bytebuf_host_le()) {
+        if (n) memcpy(out, r->p + r->pos, 8 * n);
+        r->pos += 8 * n;
+        return 0;
     }
     for (size_t i = 0; i < n; i++) out[i] = bytebuf_get_f64(r);
     return 0;

@@ -7,10 +7,13 @@
 ** hashes before it trusts the sizes, every position against the config,
 ** and reads through a bounds-checked reader that latches an overrun,
 ** which is tested once at the end (tests/fuzz feeds it garbage). Encoding
-** is one pass into a growable buffer; the CRC reuses the model file's.
+** is one pass into a growable buffer with the model file's CRC (slicing-by-8,
+** about 2 GB/s): the trainer encodes only when its hook says a checkpoint
+** is due, so the tens of megabytes of L-BFGS history cost nothing between.
 */
 #include "pinn_ckpt.h"
 
+#include <assert.h>
 #include <stdarg.h>
 #include <string.h>
 
@@ -19,15 +22,28 @@
 #include "msg.h"
 
 #define PINN_CKPT_MAGIC   "PNDCKPT1"
-#define PINN_CKPT_VERSION 1u
+#define PINN_CKPT_VERSION 2u
 
 /* ---------------------------------------------------------------- encode */
 
-/* Hashes, position, generator, lambda_physics, the last losses. */
+/* Version, hashes, sizes, the window states and the finished weights. */
+static void pinn_ckpt_put_run(bytebuf *b, const pinn_ckpt_run *run)
+{
+    int W = run->cfg->windows;
+    bytebuf_u32(b, PINN_CKPT_VERSION);
+    bytebuf_u64(b, pinn_config_hash(run->cfg));
+    bytebuf_u64(b, pinn_data_hash(run->data));
+    bytebuf_u64(b, run->n_params);
+    bytebuf_u32(b, (uint32_t)W);
+    for (int k = 0; k < W; k++) bytebuf_u32(b, run->state[k]);
+    for (int k = 0; k < W; k++)
+        if (run->state[k] == PINN_WIN_DONE)
+            bytebuf_f64s(b, run->done + (size_t)k * run->n_params, run->n_params);
+}
+
+/* Position, generator, lambda_physics, the last losses. */
 static void pinn_ckpt_put_position(bytebuf *b, const pinn_wtrain *w)
 {
-    bytebuf_u64(b, pinn_config_hash(w->cfg));
-    bytebuf_u64(b, pinn_data_hash(w->data));
     bytebuf_u32(b, (uint32_t)w->window);
     bytebuf_u32(b, (uint32_t)w->phase);
     bytebuf_i64(b, w->epoch);
@@ -37,11 +53,9 @@ static void pinn_ckpt_put_position(bytebuf *b, const pinn_wtrain *w)
     bytebuf_f64s(b, last, 5);
 }
 
-/* Finished windows' weights, the current weights, AdamW, L-BFGS. */
-static void pinn_ckpt_put_weights(bytebuf *b, const pinn_wtrain *w, const double *done)
+/* The current weights, AdamW, L-BFGS. */
+static void pinn_ckpt_put_weights(bytebuf *b, const pinn_wtrain *w)
 {
-    bytebuf_u64(b, w->n_params);
-    bytebuf_f64s(b, done, (size_t)w->window * w->n_params);
     bytebuf_f64s(b, w->lb_active ? w->lb_x : w->net.params, w->n_params);
     bytebuf_i64(b, w->opt.step);
     bytebuf_f64s(b, w->opt.m, w->n_params);
@@ -54,15 +68,20 @@ static void pinn_ckpt_put_weights(bytebuf *b, const pinn_wtrain *w, const double
     }
 }
 
-/* Magic and version, the two parts of the layout, the CRC of all of it. */
-unsigned char *pinn_ckpt_encode(const pinn_wtrain *w, const double *done, size_t *len)
+/* Magic, the run, each window in training, the CRC of all of it. */
+unsigned char *pinn_ckpt_encode(const pinn_ckpt_run *run, const pinn_wtrain *const *training,
+                                int n_training, size_t *len)
 {
     bytebuf b;
     bytebuf_init(&b);
     bytebuf_put(&b, PINN_CKPT_MAGIC, 8);
-    bytebuf_u32(&b, PINN_CKPT_VERSION);
-    pinn_ckpt_put_position(&b, w);
-    pinn_ckpt_put_weights(&b, w, done);
+    pinn_ckpt_put_run(&b, run);
+    for (int i = 0; i < n_training; i++) {
+        assert(run->state[training[i]->window] == PINN_WIN_TRAINING);
+        assert(i == 0 || training[i - 1]->window < training[i]->window);
+        pinn_ckpt_put_position(&b, training[i]);
+        pinn_ckpt_put_weights(&b, training[i]);
+    }
     uint32_t crc = b.oom ? 0 : model_crc32(0, b.p, b.len);
     bytebuf_u32(&b, crc);
     return bytebuf_take(&b, len);
@@ -70,10 +89,10 @@ unsigned char *pinn_ckpt_encode(const pinn_wtrain *w, const double *done, size_t
 
 /* ---------------------------------------------------------------- decode */
 
-/* A decoding in progress: the reader, the state it fills, the message. */
+/* A decoding in progress: the reader, the run it fills, the message. */
 typedef struct pinn_ckpt_in {
     bytebuf_reader r;
-    pinn_wtrain *w;
+    pinn_ckpt_run *run;
     char *err;
     size_t err_size;
 } pinn_ckpt_in;
@@ -103,29 +122,63 @@ static pinn_status pinn_ckpt_get_frame(pinn_ckpt_in *in, const unsigned char *p,
     return PINN_OK;
 }
 
-/* Version and hashes: this build, this config, this data. */
+/* Version and hashes: this build, this config, this data; the sizes. */
 static pinn_status pinn_ckpt_get_origin(pinn_ckpt_in *in)
 {
+    const pinn_ckpt_run *run = in->run;
     if (bytebuf_get_u32(&in->r) != PINN_CKPT_VERSION)
         return pinn_ckpt_bad(in, "checkpoint version is not supported by this build");
-    if (bytebuf_get_u64(&in->r) != pinn_config_hash(in->w->cfg))
+    if (bytebuf_get_u64(&in->r) != pinn_config_hash(run->cfg))
         return pinn_ckpt_bad(in, "checkpoint was made with a different training configuration");
-    if (bytebuf_get_u64(&in->r) != pinn_data_hash(in->w->data))
+    if (bytebuf_get_u64(&in->r) != pinn_data_hash(run->data))
         return pinn_ckpt_bad(in, "checkpoint was made with different reference data");
+    if (bytebuf_get_u64(&in->r) != run->n_params ||
+        bytebuf_get_u32(&in->r) != (uint32_t)run->cfg->windows)
+        return pinn_ckpt_bad(in, "checkpoint network size does not match the configuration");
     return PINN_OK;
 }
 
-/* Window, phase and epoch (in range for the config), generator,
-** lambda_physics, the last losses. phase == PINN_N_PHASES is a window
-** whose phases have all run: a resume from it skips the phase loop and
-** stores the window (pinn_train). */
-static pinn_status pinn_ckpt_get_position(pinn_ckpt_in *in)
+/* The window states; *n_training counts those in training. */
+static pinn_status pinn_ckpt_get_states(pinn_ckpt_in *in, int *n_training)
 {
-    pinn_wtrain *w = in->w;
+    *n_training = 0;
+    for (int k = 0; k < in->run->cfg->windows; k++) {
+        uint32_t st = bytebuf_get_u32(&in->r);
+        if (st > PINN_WIN_DONE)
+            return pinn_ckpt_bad(in, "checkpoint window %d state is invalid", k);
+        in->run->state[k] = (unsigned char)st;
+        *n_training += st == PINN_WIN_TRAINING;
+    }
+    return in->r.overrun ? pinn_ckpt_bad(in, "checkpoint is truncated") : PINN_OK;
+}
+
+/* Frame, origin and states: what both passes read first. */
+static pinn_status pinn_ckpt_get_head(pinn_ckpt_in *in, const unsigned char *p, size_t len,
+                                      int *n_training)
+{
+    pinn_status s = pinn_ckpt_get_frame(in, p, len);
+    if (s == PINN_OK) s = pinn_ckpt_get_origin(in);
+    if (s == PINN_OK) s = pinn_ckpt_get_states(in, n_training);
+    return s;
+}
+
+pinn_status pinn_ckpt_peek(pinn_ckpt_run *run, const unsigned char *p, size_t len, int *n_training,
+                           char *err, size_t err_size)
+{
+    pinn_ckpt_in in = {{NULL, 0, 0, 0}, run, err, err_size};
+    return pinn_ckpt_get_head(&in, p, len, n_training);
+}
+
+/* Window (in training, after the previous one), phase and epoch (in range
+** for the config), generator, lambda_physics, the last losses. */
+static pinn_status pinn_ckpt_get_position(pinn_ckpt_in *in, pinn_wtrain *w, int after)
+{
+    const pinn_config *c = in->run->cfg;
     uint32_t window = bytebuf_get_u32(&in->r), phase = bytebuf_get_u32(&in->r);
     int64_t epoch = bytebuf_get_i64(&in->r);
-    if (window >= (uint32_t)w->cfg->windows || phase > PINN_N_PHASES || epoch < 0 ||
-        (phase < PINN_N_PHASES && epoch > pinn_config_phase_epochs(w->cfg, (int)phase)))
+    if (window >= (uint32_t)c->windows || (int)window <= after ||
+        in->run->state[window] != PINN_WIN_TRAINING || phase >= PINN_N_PHASES || epoch < 0 ||
+        epoch > pinn_config_phase_epochs(c, (int)phase))
         return pinn_ckpt_bad(
             in, "checkpoint position (window %u, phase %u, epoch %lld) is out of range", window,
             phase, (long long)epoch);
@@ -141,24 +194,18 @@ static pinn_status pinn_ckpt_get_position(pinn_ckpt_in *in)
     return PINN_OK;
 }
 
-/* Finished windows' weights into done, the current weights, AdamW. */
-static pinn_status pinn_ckpt_get_weights(pinn_ckpt_in *in, double *done)
+/* The current weights, AdamW. */
+static void pinn_ckpt_get_weights(pinn_ckpt_in *in, pinn_wtrain *w)
 {
-    pinn_wtrain *w = in->w;
-    if (bytebuf_get_u64(&in->r) != w->n_params)
-        return pinn_ckpt_bad(in, "checkpoint network size does not match the configuration");
-    bytebuf_get_f64s(&in->r, done, (size_t)w->window * w->n_params);
     bytebuf_get_f64s(&in->r, w->net.params, w->n_params);
     w->opt.step = (long)bytebuf_get_i64(&in->r);
     bytebuf_get_f64s(&in->r, w->opt.m, w->n_params);
     bytebuf_get_f64s(&in->r, w->opt.v, w->n_params);
-    return PINN_OK;
 }
 
 /* The L-BFGS state, present only in the lbfgs phase after its start. */
-static pinn_status pinn_ckpt_get_lbfgs(pinn_ckpt_in *in)
+static pinn_status pinn_ckpt_get_lbfgs(pinn_ckpt_in *in, pinn_wtrain *w)
 {
-    pinn_wtrain *w = in->w;
     uint32_t active = bytebuf_get_u32(&in->r);
     if (active > 1 || (active && w->phase != PINN_LBFGS))
         return pinn_ckpt_bad(in, "checkpoint optimiser state is inconsistent");
@@ -174,15 +221,22 @@ static pinn_status pinn_ckpt_get_lbfgs(pinn_ckpt_in *in)
 }
 
 /* The parts in the order of the layout; nothing may be left over. */
-pinn_status pinn_ckpt_decode(pinn_wtrain *w, double *done, const unsigned char *p, size_t len,
-                             char *err, size_t err_size)
+pinn_status pinn_ckpt_decode(pinn_ckpt_run *run, pinn_wtrain *slots, int n_training,
+                             const unsigned char *p, size_t len, char *err, size_t err_size)
 {
-    pinn_ckpt_in in = {{NULL, 0, 0, 0}, w, err, err_size};
-    pinn_status s = pinn_ckpt_get_frame(&in, p, len);
-    if (s == PINN_OK) s = pinn_ckpt_get_origin(&in);
-    if (s == PINN_OK) s = pinn_ckpt_get_position(&in);
-    if (s == PINN_OK) s = pinn_ckpt_get_weights(&in, done);
-    if (s == PINN_OK) s = pinn_ckpt_get_lbfgs(&in);
+    pinn_ckpt_in in = {{NULL, 0, 0, 0}, run, err, err_size};
+    int n = 0;
+    pinn_status s = pinn_ckpt_get_head(&in, p, len, &n);
+    if (s == PINN_OK && n != n_training)
+        s = pinn_ckpt_bad(&in, "checkpoint changed between its two readings");
+    for (int k = 0; s == PINN_OK && k < run->cfg->windows; k++)
+        if (run->state[k] == PINN_WIN_DONE)
+            bytebuf_get_f64s(&in.r, run->done + (size_t)k * run->n_params, run->n_params);
+    for (int i = 0, after = -1; s == PINN_OK && i < n_training; after = slots[i++].window) {
+        s = pinn_ckpt_get_position(&in, &slots[i], after);
+        if (s == PINN_OK) pinn_ckpt_get_weights(&in, &slots[i]);
+        if (s == PINN_OK) s = pinn_ckpt_get_lbfgs(&in, &slots[i]);
+    }
     if (s == PINN_OK && (in.r.overrun || bytebuf_remaining(&in.r) != 0))
         s = pinn_ckpt_bad(&in, "checkpoint is truncated or has trailing bytes");
     return s;

@@ -100,7 +100,8 @@ static void pinn_config_accurate(pinn_config *c)
     c->windows = 10;
     c->residual_scaling = 1;
     c->lbfgs_history = 100;
-    c->threads = 1; /* 4 x 64 GEMMs: a second BLAS thread costs more than it gives */
+    c->threads = 0; /* windows side by side, as many as the caller has cores for (4 x 64
+                       GEMMs gain nothing from a second BLAS thread) */
 }
 
 /* The preset called name into *cfg: 0, or -1 (cfg untouched) for another name. */

@@ -67,7 +67,10 @@ typedef struct pinn_config {
                               its gradient norm matches the data term's (moving average) */
     int lbfgs_history;     /* L-BFGS memory m, 1..1000 */
     uint64_t seed;         /* initialisation and collocation sampling */
-    int threads;           /* informational: the caller sets the BLAS thread count */
+    int threads;           /* windows trained side by side (pinn_hooks.parallel), or the
+                              BLAS threads the caller gives a one-window run; 0: as
+                              many as the caller has (pinn_train itself takes 0 as 1).
+                              The model does not depend on it. */
     long progress_every;   /* progress hook every K epochs/iterations (0: phase ends only) */
     long checkpoint_every; /* checkpoint hook every K epochs/iterations (0: never,
                               except on cancellation) */

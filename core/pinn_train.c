@@ -1,15 +1,19 @@
 /*
-** pinn_train.c: the training loop: windows in order, each through its
-** phases, with the hooks (progress, checkpoints, cancellation) between
-** epochs, resumption from a checkpoint, and the model at the end (see
-** pinn_train.h).
+** pinn_train.c: the training loop: windows side by side in rounds, each
+** through its phases, with the hooks (progress, checkpoints, cancellation)
+** between rounds, resumption from a checkpoint, and the model at the end
+** (see pinn_train.h).
 **
-** Tuned for being the one serial place: the window being trained
-** (pinn_wtrain) advances on its own up to the next epoch at which a hook
-** is due, and only here are hooks called, messages formatted, the report
-** summed and the finished windows' weights kept. Nothing in a window's
-** arithmetic depends on when the hooks run, so intervals may differ
-** between a run and its resumption.
+** Tuned for being the one serial place: each window in training (a
+** pinn_wtrain slot) advances on its own, in a task of hooks->parallel, up
+** to the next epoch at which one of its hooks may be due; only here, after
+** the round, are hooks called, messages formatted, the report summed, the
+** finished windows' weights kept and the next pending windows started.
+** Nothing in a window's arithmetic depends on when the hooks run or on
+** which windows train beside it, so intervals and thread counts may differ
+** between a run and its resumption. A round's windows should have equal
+** work (the same phases and intervals): the slowest sets the round's pace,
+** which is the case for the presets, whose windows all have the same shape.
 */
 #include "pinn_train.h"
 
@@ -28,8 +32,16 @@ typedef struct pinn_trainer {
     const pinn_hooks *hooks;
     int n_freq;
     double freq[PINN_MAX_FREQ];
-    double *done;    /* finished windows' weights, W x n_params */
-    pinn_wtrain win; /* the window in training (its cfg points to cfg above) */
+    int n_layers, sizes[MLP_MAX_LAYERS + 1];
+    size_t n_params;
+    unsigned char state[PINN_MAX_WINDOWS]; /* PINN_WIN_* (pinn_ckpt.h) */
+    double *done;                          /* finished windows' weights, W x n_params */
+    pinn_wtrain *slots;                    /* n_slots; their cfg points to cfg above */
+    int n_slots;
+    int busy[PINN_MAX_WINDOWS];          /* slot i trains a window (its ->window) */
+    int next;                            /* the lowest window not started yet */
+    pinn_progress last;                  /* the state the hooks saw last */
+    pinn_status round[PINN_MAX_WINDOWS]; /* each busy slot's advance in this round */
     /* this call */
     pinn_report *rep;
     char *err;
@@ -44,39 +56,60 @@ static double pinn_now(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* What the hooks and the report see of the current state. */
-static void pinn_progress_fill(const pinn_trainer *t, pinn_progress *p)
+/* Epochs a window has done in its phases before phase (and in it). */
+static long pinn_train_window_work(const pinn_config *c, const pinn_wtrain *w)
 {
-    const pinn_wtrain *w = &t->win;
+    long n = w->epoch;
+    for (int p = 0; p < w->phase && p < PINN_N_PHASES; p++) n += pinn_config_phase_epochs(c, p);
+    return n;
+}
+
+/* What the hooks and the report see of window slot w and the whole run. */
+static void pinn_progress_fill(const pinn_trainer *t, const pinn_wtrain *w, pinn_progress *p)
+{
+    const pinn_config *c = &t->cfg;
+    long per_window = c->pretrain_epochs + c->physics_epochs + c->lbfgs_iterations;
     memset(p, 0, sizeof *p);
     p->phase = (pinn_phase)(w->phase < PINN_N_PHASES ? w->phase : PINN_LBFGS);
     p->window = w->window;
-    p->n_windows = t->cfg.windows;
+    p->n_windows = c->windows;
     p->epoch = w->epoch;
-    p->epochs_total = pinn_config_phase_epochs(&t->cfg, p->phase);
+    p->epochs_total = pinn_config_phase_epochs(c, p->phase);
     p->loss = w->last.total;
     p->loss_data = w->last.data;
     p->loss_physics = w->last.physics;
     p->loss_ic = w->last.ic;
     p->lambda_physics = w->lam_p;
     p->lr = w->last_lr;
+    p->work_total = per_window * c->windows;
+    for (int k = 0; k < c->windows; k++)
+        p->work_done += t->state[k] == PINN_WIN_DONE ? per_window : 0;
+    for (int i = 0; i < t->n_slots; i++) {
+        if (!t->busy[i]) continue;
+        p->work_done += pinn_train_window_work(c, &t->slots[i]);
+        p->in_training++;
+    }
 }
 
 /* ---------------------------------------------------------------- hooks */
 
-/* The checkpoint hook with the current state, if there is one. */
+/* The checkpoint hook with every window's state, if there is a hook. */
 static pinn_status pinn_train_checkpoint(pinn_trainer *t)
 {
     if (!t->hooks || !t->hooks->checkpoint) return PINN_OK;
+    const pinn_wtrain *training[PINN_MAX_WINDOWS];
+    int n = 0;
+    for (int k = 0; k < t->cfg.windows; k++) /* in window order, as the layout wants */
+        for (int i = 0; i < t->n_slots; i++)
+            if (t->busy[i] && t->slots[i].window == k) training[n++] = &t->slots[i];
+    pinn_ckpt_run run = {&t->cfg, t->data, t->n_params, t->state, t->done};
     size_t len;
-    unsigned char *buf = pinn_ckpt_encode(&t->win, t->done, &len);
+    unsigned char *buf = pinn_ckpt_encode(&run, training, n, &len);
     if (!buf) {
         msg_format(t->err, t->err_size, "out of memory while writing a checkpoint");
         return PINN_ENOMEM;
     }
-    pinn_progress p;
-    pinn_progress_fill(t, &p);
-    int rc = t->hooks->checkpoint(buf, len, &p, t->hooks->checkpoint_ctx);
+    int rc = t->hooks->checkpoint(buf, len, &t->last, t->hooks->checkpoint_ctx);
     free(buf);
     if (rc != 0) {
         msg_format(t->err, t->err_size, "stopped by the checkpoint hook");
@@ -85,39 +118,25 @@ static pinn_status pinn_train_checkpoint(pinn_trainer *t)
     return PINN_OK;
 }
 
-/* The progress hook, if there is one. */
-static pinn_status pinn_train_progress(pinn_trainer *t)
+/* A checkpoint if the hook says one is due (no due hook: always). */
+static pinn_status pinn_train_checkpoint_if_due(pinn_trainer *t)
 {
+    const pinn_hooks *h = t->hooks;
+    if (!h || !h->checkpoint) return PINN_OK;
+    if (h->checkpoint_due && !h->checkpoint_due(&t->last, h->checkpoint_ctx)) return PINN_OK;
+    return pinn_train_checkpoint(t);
+}
+
+/* The progress hook for slot w, if there is one. */
+static pinn_status pinn_train_progress(pinn_trainer *t, const pinn_wtrain *w)
+{
+    pinn_progress_fill(t, w, &t->last);
     if (!t->hooks || !t->hooks->progress) return PINN_OK;
-    pinn_progress p;
-    pinn_progress_fill(t, &p);
-    if (t->hooks->progress(&p, t->hooks->progress_ctx) != 0) {
+    if (t->hooks->progress(&t->last, t->hooks->progress_ctx) != 0) {
         msg_format(t->err, t->err_size, "stopped by the progress hook");
         return PINN_CANCELLED;
     }
     return PINN_OK;
-}
-
-/* The cancel flag was seen before an epoch: one last checkpoint. */
-static pinn_status pinn_train_cancelled(pinn_trainer *t)
-{
-    pinn_status s = pinn_train_checkpoint(t);
-    if (s != PINN_OK) return s;
-    msg_format(t->err, t->err_size, "cancelled");
-    return PINN_CANCELLED;
-}
-
-/* After an epoch: the hooks that are due (progress also at the phase end). */
-static pinn_status pinn_train_after_epoch(pinn_trainer *t, long total)
-{
-    const pinn_config *c = &t->cfg;
-    pinn_status s = PINN_OK;
-    long e = t->win.epoch;
-    if ((c->progress_every > 0 && e % c->progress_every == 0) || e == total)
-        s = pinn_train_progress(t);
-    if (s == PINN_OK && c->checkpoint_every > 0 && e % c->checkpoint_every == 0)
-        s = pinn_train_checkpoint(t);
-    return s;
 }
 
 /* Epochs from epoch (< total) to the next one after which a hook may be
@@ -133,12 +152,11 @@ static long pinn_train_epochs_to_hook(const pinn_config *c, long epoch, long tot
     return next - epoch;
 }
 
-/* ---------------------------------------------------------------- the loop */
+/* ---------------------------------------------------------------- windows */
 
 /* The message of a non-finite loss, where the window's state says it was. */
-static void pinn_train_diverged(pinn_trainer *t)
+static void pinn_train_diverged(pinn_trainer *t, const pinn_wtrain *w)
 {
-    const pinn_wtrain *w = &t->win;
     if (w->phase == PINN_LBFGS)
         msg_format(t->err, t->err_size,
                    "loss is non-finite at the start of the lbfgs phase (window %d)", w->window);
@@ -148,42 +166,128 @@ static void pinn_train_diverged(pinn_trainer *t)
                    pinn_phase_name((pinn_phase)w->phase), w->epoch, w->window);
 }
 
-/* The current phase of the current window, from its epoch to its end. */
-static pinn_status pinn_train_phase(pinn_trainer *t)
+/* Past the phases of w that are over (done, or planned with no epochs);
+** the window's weights are kept and its slot freed when all are. */
+static void pinn_train_next_phases(pinn_trainer *t, int i)
 {
-    pinn_wtrain *w = &t->win;
+    pinn_wtrain *w = &t->slots[i];
+    while (w->phase < PINN_N_PHASES && w->epoch >= pinn_config_phase_epochs(&t->cfg, w->phase)) {
+        pinn_wtrain_end_phase(w);
+        w->phase++;
+        w->epoch = 0;
+    }
+    if (w->phase < PINN_N_PHASES) return;
+    memcpy(t->done + (size_t)w->window * t->n_params, w->net.params, t->n_params * sizeof(double));
+    t->state[w->window] = PINN_WIN_DONE;
+    t->busy[i] = 0;
+}
+
+/* Start the pending windows in the free slots, up to cfg.threads of them
+** in training. */
+static pinn_status pinn_train_fill(pinn_trainer *t)
+{
+    int width = t->cfg.threads > 0 ? t->cfg.threads : 1, in_training = 0;
+    for (int i = 0; i < t->n_slots; i++) in_training += t->busy[i];
+    for (int i = 0; i < t->n_slots && in_training < width && t->next < t->cfg.windows; i++) {
+        if (t->busy[i]) continue;
+        pinn_wtrain *w = &t->slots[i];
+        while (t->next < t->cfg.windows && t->state[t->next] != PINN_WIN_PENDING) t->next++;
+        if (t->next == t->cfg.windows) break;
+        w->window = t->next++;
+        w->phase = PINN_PRETRAIN;
+        w->epoch = 0;
+        pinn_status s = pinn_wtrain_begin(w);
+        if (s != PINN_OK) return s;
+        pinn_wtrain_fresh(w);
+        t->state[w->window] = PINN_WIN_TRAINING;
+        t->busy[i] = 1;
+        in_training++;
+        pinn_train_next_phases(t, i);
+    }
+    return PINN_OK;
+}
+
+/* A round's tasks: the busy slots, in slot order. */
+typedef struct pinn_round {
+    pinn_trainer *t;
+    int slot[PINN_MAX_WINDOWS];
+} pinn_round;
+
+/* Task i: slot r->slot[i] advances to its next hook; its status and time
+** go to the slot's own entries, so tasks share nothing. */
+static void pinn_train_task(void *arg, int i)
+{
+    pinn_round *r = arg;
+    pinn_trainer *t = r->t;
+    int k = r->slot[i];
+    pinn_wtrain *w = &t->slots[k];
     long total = pinn_config_phase_epochs(&t->cfg, w->phase);
     const atomic_int *cancel = t->hooks ? t->hooks->cancel : NULL;
     double start = pinn_now();
-    pinn_status s = PINN_OK;
-    while (s == PINN_OK && w->epoch < total) {
-        s = pinn_wtrain_advance(w, pinn_train_epochs_to_hook(&t->cfg, w->epoch, total), cancel);
-        if (s == PINN_OK)
-            s = pinn_train_after_epoch(t, total);
-        else if (s == PINN_CANCELLED)
-            s = pinn_train_cancelled(t);
-        else if (s == PINN_EDIVERGED)
-            pinn_train_diverged(t);
+    t->round[k] =
+        pinn_wtrain_advance(w, pinn_train_epochs_to_hook(&t->cfg, w->epoch, total), cancel);
+    w->seconds[w->phase] += pinn_now() - start;
+}
+
+/* One round over the busy slots (in the caller's thread without a
+** parallel hook). Returns the number of tasks run. */
+static int pinn_train_round(pinn_trainer *t)
+{
+    pinn_round r = {.t = t};
+    int n = 0;
+    for (int i = 0; i < t->n_slots; i++)
+        if (t->busy[i]) r.slot[n++] = i;
+    if (t->hooks && t->hooks->parallel && n > 1)
+        t->hooks->parallel(t->hooks->parallel_ctx, n, pinn_train_task, &r);
+    else
+        for (int i = 0; i < n; i++) pinn_train_task(&r, i);
+    return n;
+}
+
+/* After a round, slot i in window order: its status, its hooks (progress
+** every progress_every epochs and at a phase end; *ckpt set when a
+** checkpoint interval is reached), then past its finished phases. */
+static pinn_status pinn_train_after(pinn_trainer *t, int i, int *ckpt, int *cancelled)
+{
+    pinn_wtrain *w = &t->slots[i];
+    const pinn_config *c = &t->cfg;
+    pinn_status s = t->round[i];
+    if (s == PINN_CANCELLED) {
+        *cancelled = 1;
+        return PINN_OK;
     }
-    if (t->rep) t->rep->seconds[w->phase] += pinn_now() - start;
+    if (s == PINN_EDIVERGED) pinn_train_diverged(t, w);
+    if (s != PINN_OK) return s;
+    long e = w->epoch, total = pinn_config_phase_epochs(c, w->phase);
+    if ((c->progress_every > 0 && e % c->progress_every == 0) || e == total)
+        s = pinn_train_progress(t, w);
+    if (c->checkpoint_every > 0 && e % c->checkpoint_every == 0) *ckpt = 1;
+    if (s == PINN_OK) pinn_train_next_phases(t, i);
     return s;
 }
 
-/* The current window from its phase and epoch to its end (fresh: from new
-** weights), its weights then kept in done. */
-static pinn_status pinn_train_window(pinn_trainer *t, int fresh)
+/* Rounds until every window is done, a hook stops the run, or the cancel
+** flag is seen (then one last checkpoint). */
+static pinn_status pinn_train_windows(pinn_trainer *t)
 {
-    pinn_wtrain *w = &t->win;
-    pinn_status s = pinn_wtrain_begin(w);
-    if (s != PINN_OK) return s;
-    if (fresh) pinn_wtrain_fresh(w);
-    for (; w->phase < PINN_N_PHASES; w->phase++, w->epoch = 0) {
-        if ((s = pinn_train_phase(t)) != PINN_OK) return s;
-        pinn_wtrain_end_phase(w);
+    pinn_status s = pinn_train_fill(t);
+    while (s == PINN_OK && pinn_train_round(t) > 0) {
+        int ckpt = 0, cancelled = 0;
+        for (int k = 0; s == PINN_OK && k < t->cfg.windows; k++)
+            for (int i = 0; s == PINN_OK && i < t->n_slots; i++)
+                if (t->busy[i] && t->slots[i].window == k && t->state[k] == PINN_WIN_TRAINING)
+                    s = pinn_train_after(t, i, &ckpt, &cancelled);
+        if (s == PINN_OK && cancelled) {
+            if ((s = pinn_train_checkpoint(t)) == PINN_OK) {
+                msg_format(t->err, t->err_size, "cancelled");
+                s = PINN_CANCELLED;
+            }
+        } else if (s == PINN_OK && ckpt) {
+            s = pinn_train_checkpoint_if_due(t);
+        }
+        if (s == PINN_OK) s = pinn_train_fill(t);
     }
-    memcpy(t->done + (size_t)w->window * w->n_params, w->net.params, w->n_params * sizeof(double));
-    w->phase = PINN_PRETRAIN;
-    return PINN_OK;
+    return s;
 }
 
 /* ---------------------------------------------------------------- runs */
@@ -197,7 +301,7 @@ static void pinn_train_zero(pinn_trainer *t, char *err, size_t err_size)
     if (err && err_size) err[0] = '\0';
 }
 
-/* Validate and allocate everything a run needs; the state is fresh. */
+/* Validate; the features, network shape and the finished-weights table. */
 static pinn_status pinn_train_setup(pinn_trainer *t, const pinn_data *data, const pinn_config *cfg,
                                     const pinn_hooks *hooks)
 {
@@ -213,21 +317,59 @@ static pinn_status pinn_train_setup(pinn_trainer *t, const pinn_data *data, cons
     }
     t->data = data;
     t->cfg = *cfg;
+    if (t->cfg.threads < 1) t->cfg.threads = 1;
+    if (t->cfg.threads > cfg->windows) t->cfg.threads = cfg->windows;
     t->hooks = hooks;
     t->n_freq = pinn_config_features(cfg, &data->params, t->freq);
-    int sizes[MLP_MAX_LAYERS + 1];
-    int n_layers = pinn_model_net_sizes(cfg->hidden_layers, cfg->width, t->n_freq, sizes);
-    if (pinn_wtrain_init(&t->win, data, &t->cfg, t->n_freq, t->freq, n_layers, sizes) != 0)
-        return PINN_ENOMEM;
-    t->done = malloc((size_t)cfg->windows * t->win.n_params * sizeof(double));
+    t->n_layers = pinn_model_net_sizes(cfg->hidden_layers, cfg->width, t->n_freq, t->sizes);
+    for (int l = 0; l < t->n_layers; l++) /* weights and biases, as mlp_init lays them out */
+        t->n_params += (size_t)t->sizes[l + 1] * (size_t)(t->sizes[l] + 1);
+    return PINN_OK;
+}
+
+/* n slots (at least cfg.threads), each a window's state, and the table of
+** finished weights. */
+static pinn_status pinn_train_slots(pinn_trainer *t, int n)
+{
+    assert(n <= PINN_MAX_WINDOWS);
+    if (n < t->cfg.threads) n = t->cfg.threads;
+    t->slots = calloc((size_t)n, sizeof *t->slots);
+    if (!t->slots) return PINN_ENOMEM;
+    for (; t->n_slots < n; t->n_slots++)
+        if (pinn_wtrain_init(&t->slots[t->n_slots], t->data, &t->cfg, t->n_freq, t->freq,
+                             t->n_layers, t->sizes) != 0) {
+            t->n_slots++; /* partly made: freed with the others */
+            return PINN_ENOMEM;
+        }
+    assert(t->n_params == t->slots[0].n_params);
+    t->done = malloc((size_t)t->cfg.windows * t->n_params * sizeof(double));
     return t->done ? PINN_OK : PINN_ENOMEM;
+}
+
+/* From a checkpoint: the window states, the finished weights and the
+** windows in training in their slots, set up to continue. */
+static pinn_status pinn_train_resume(pinn_trainer *t, const unsigned char *p, size_t len)
+{
+    pinn_ckpt_run run = {&t->cfg, t->data, t->n_params, t->state, NULL};
+    int n_training = 0;
+    pinn_status s = pinn_ckpt_peek(&run, p, len, &n_training, t->err, t->err_size);
+    if (s == PINN_OK) s = pinn_train_slots(t, n_training > 0 ? n_training : 1);
+    if (s != PINN_OK) return s;
+    run.done = t->done;
+    s = pinn_ckpt_decode(&run, t->slots, n_training, p, len, t->err, t->err_size);
+    for (int i = 0; s == PINN_OK && i < n_training; i++) {
+        t->busy[i] = 1;
+        s = pinn_wtrain_begin(&t->slots[i]);
+        if (s == PINN_OK) pinn_train_next_phases(t, i);
+    }
+    return s;
 }
 
 /* The model of windows 0..n_windows - 1 with the weights in done: each
 ** window's span and norm from its slice. NULL on no memory. */
 static pinn_model *pinn_train_model(const pinn_trainer *t, int n_windows)
 {
-    size_t np = t->win.n_params;
+    size_t np = t->n_params;
     pinn_model *m = pinn_model_new(&t->data->params, &t->cfg, t->n_freq, t->freq, n_windows);
     for (int k = 0; m && k < n_windows; k++) {
         pinn_slice s;
@@ -246,19 +388,34 @@ static pinn_model *pinn_train_model(const pinn_trainer *t, int n_windows)
     return m;
 }
 
+/* The report of a finished run: the state of the last window at its end. */
+static void pinn_train_report_last(pinn_trainer *t)
+{
+    for (int i = 0; i < t->n_slots; i++) {
+        pinn_wtrain *w = &t->slots[i];
+        if (w->window != t->cfg.windows - 1 || w->phase != PINN_N_PHASES) continue;
+        w->phase = PINN_LBFGS;
+        w->epoch = pinn_config_phase_epochs(&t->cfg, PINN_LBFGS);
+        pinn_progress_fill(t, w, &t->last);
+    }
+}
+
 /* The end of a call: the message of no memory, the report, the frees. */
 static pinn_status pinn_train_finish(pinn_trainer *t, pinn_status s)
 {
     if (s == PINN_ENOMEM && t->err && t->err_size && !t->err[0])
         msg_format(t->err, t->err_size, "out of memory");
     if (t->rep) {
-        for (int p = 0; p < PINN_N_PHASES; p++) {
-            t->rep->epochs[p] += t->win.epochs[p];
-            t->rep->evaluations[p] += t->win.evaluations[p];
-        }
-        pinn_progress_fill(t, &t->rep->last);
+        for (int i = 0; i < t->n_slots; i++)
+            for (int p = 0; p < PINN_N_PHASES; p++) {
+                t->rep->epochs[p] += t->slots[i].epochs[p];
+                t->rep->evaluations[p] += t->slots[i].evaluations[p];
+                t->rep->seconds[p] += t->slots[i].seconds[p];
+            }
+        t->rep->last = t->last;
     }
-    pinn_wtrain_free(&t->win);
+    for (int i = 0; i < t->n_slots; i++) pinn_wtrain_free(&t->slots[i]);
+    free(t->slots);
     free(t->done);
     return s;
 }
@@ -274,26 +431,19 @@ pinn_status pinn_train(const pinn_data *data, const pinn_config *cfg, const pinn
     if (report) memset(report, 0, sizeof *report);
     tr.rep = report;
     pinn_status s = pinn_train_setup(&tr, data, cfg, hooks);
-    int fresh = 1;
-    if (s == PINN_OK && resume) {
-        s = pinn_ckpt_decode(&tr.win, tr.done, resume, resume_len, err, err_size);
-        fresh = 0;
-    }
-    while (s == PINN_OK && tr.win.window < cfg->windows) {
-        s = pinn_train_window(&tr, fresh);
-        if (s == PINN_OK) tr.win.window++;
-        fresh = 1;
-    }
+    if (s == PINN_OK)
+        s = resume ? pinn_train_resume(&tr, resume, resume_len) : pinn_train_slots(&tr, 1);
+    if (s == PINN_OK) s = pinn_train_windows(&tr);
     if (s == PINN_OK) {
-        tr.win.window = cfg->windows - 1;
-        tr.win.phase = PINN_LBFGS;
+        pinn_train_report_last(&tr);
         *out = pinn_train_model(&tr, cfg->windows);
         s = *out ? PINN_OK : PINN_ENOMEM;
     }
     return pinn_train_finish(&tr, s);
 }
 
-/* The decoded state's finished windows and current weights as a model. */
+/* The decoded state's finished windows and the current weights of those in
+** training, up to the first window not started, as a model. */
 pinn_status pinn_checkpoint_model(const pinn_data *data, const pinn_config *cfg,
                                   const unsigned char *state, size_t len, pinn_model **out,
                                   char *err, size_t err_size)
@@ -302,13 +452,17 @@ pinn_status pinn_checkpoint_model(const pinn_data *data, const pinn_config *cfg,
     pinn_train_zero(&tr, err, err_size);
     *out = NULL;
     pinn_status s = pinn_train_setup(&tr, data, cfg, NULL);
-    if (s == PINN_OK) s = pinn_ckpt_decode(&tr.win, tr.done, state, len, err, err_size);
+    if (s == PINN_OK) s = pinn_train_resume(&tr, state, len);
     if (s == PINN_OK) {
-        pinn_wtrain *w = &tr.win;
-        memcpy(tr.done + (size_t)w->window * w->n_params, w->net.params,
-               w->n_params * sizeof(double));
-        *out = pinn_train_model(&tr, w->window + 1);
-        s = *out ? PINN_OK : PINN_ENOMEM;
+        for (int i = 0; i < tr.n_slots; i++)
+            if (tr.busy[i])
+                memcpy(tr.done + (size_t)tr.slots[i].window * tr.n_params, tr.slots[i].net.params,
+                       tr.n_params * sizeof(double));
+        int k = 0;
+        while (k < cfg->windows && tr.state[k] != PINN_WIN_PENDING) k++;
+        *out = k > 0 ? pinn_train_model(&tr, k) : NULL;
+        if (k == 0) msg_format(err, err_size, "checkpoint holds no trained window yet");
+        s = *out ? PINN_OK : (k == 0 ? PINN_EBADRESUME : PINN_ENOMEM);
     }
     return pinn_train_finish(&tr, s);
 }

@@ -3,11 +3,16 @@
 ** checkpoint) with its hooks (progress, checkpoints, cancellation) and
 ** report, and pinn_checkpoint_model (the model inside a checkpoint).
 **
-** The windows are trained in order, each through its phases (pinn_wtrain.h
-** describes them). The same data, config and seed (and BLAS thread count)
-** give the same arithmetic, and a run resumed from a checkpoint repeats
-** the arithmetic of one that never stopped (pinn.h says when that gives
-** the same bits).
+** Windows are independent once their start states are known (each is
+** anchored at the reference state at its left edge), so up to
+** cfg->threads of them train side by side, in rounds: each window in
+** training advances on its own to the next epoch where one of its hooks
+** may be due (hooks->parallel runs the advances, one task per window),
+** then the hooks run here, serially, in window order. Each window draws
+** from its own generator, so the same data, config and seed give the same
+** model whatever the thread count (and BLAS thread count, for the one
+** network of a one-window run), and a run resumed from a checkpoint
+** repeats the arithmetic of one that never stopped.
 */
 #ifndef PINN_TRAIN_H
 #define PINN_TRAIN_H
@@ -29,6 +34,10 @@ typedef struct pinn_progress {
     double loss_data, loss_physics, loss_ic;
     double lambda_physics; /* effective (changes with grad_balance) */
     double lr;             /* current AdamW lr (the last step length for lbfgs) */
+    long work_done;        /* epochs and iterations done over every window and phase
+                              (a phase that stopped early counts whole) */
+    long work_total;       /* planned over every window and phase */
+    int in_training;       /* windows in training now (side by side) */
 } pinn_progress;
 
 /* Return 0 to continue; non-zero stops training with PINN_CANCELLED. */
@@ -38,13 +47,27 @@ typedef int (*pinn_progress_fn)(const pinn_progress *p, void *ctx);
 typedef int (*pinn_checkpoint_fn)(const unsigned char *state, size_t len, const pinn_progress *p,
                                   void *ctx);
 
+/* Whether a checkpoint is due now (non-zero: encode the state and call the
+** checkpoint hook). Asked every checkpoint_every epochs, so that a state of
+** tens of megabytes is built only when it will be kept. */
+typedef int (*pinn_checkpoint_due_fn)(const pinn_progress *p, void *ctx);
+
+/* One task of a round: the advance of the i-th window in training. */
+typedef void (*pinn_task_fn)(void *arg, int i);
+/* Run task(arg, i) for every i in [0, n) and return when all have
+** returned. The tasks touch disjoint state; any thread may run any task. */
+typedef void (*pinn_parallel_fn)(void *ctx, int n, pinn_task_fn task, void *arg);
+
 typedef struct pinn_hooks {
     pinn_progress_fn progress; /* may be NULL */
     void *progress_ctx;
     pinn_checkpoint_fn checkpoint; /* may be NULL */
     void *checkpoint_ctx;
-    const atomic_int *cancel; /* may be NULL; non-zero stops at the next epoch,
-                                 after one last checkpoint hook call */
+    const atomic_int *cancel;              /* may be NULL; non-zero stops at the next epoch,
+                                              after one last checkpoint hook call */
+    pinn_checkpoint_due_fn checkpoint_due; /* may be NULL: always due; gets checkpoint_ctx */
+    pinn_parallel_fn parallel;             /* may be NULL: one window at a time, in the caller */
+    void *parallel_ctx;
 } pinn_hooks;
 
 /* Per-phase figures of one pinn_train call (summed over windows; after a

@@ -157,9 +157,19 @@ pinn_status pinn_wtrain_begin(pinn_wtrain *w)
     return w->ev ? PINN_OK : PINN_ENOMEM;
 }
 
-/* Draws the n_params initial weights from the window's generator. */
+/* The generator of window k: the seed itself for window 0 (a one-window
+** run draws what it always drew), and seed + k times the 64-bit golden
+** ratio for the others (mlp_rng_seed spreads nearby seeds apart), so that
+** a window's draws do not depend on which windows ran before it. */
+static uint64_t pinn_wtrain_seed(uint64_t seed, int window)
+{
+    return seed + (uint64_t)window * 0x9e3779b97f4a7c15ull;
+}
+
+/* Seeds the window's generator, then draws the n_params initial weights. */
 void pinn_wtrain_fresh(pinn_wtrain *w)
 {
+    mlp_rng_seed(&w->rng, pinn_wtrain_seed(w->cfg->seed, w->window));
     mlp_init_glorot(&w->net, &w->rng);
     adamw_reset(&w->opt);
     w->lam_p = w->cfg->lambda_physics;

@@ -58,7 +58,7 @@ typedef struct pinn_wtrain {
     /* position and optimiser state (ckpt) */
     int window, phase; /* phase PINN_N_PHASES: all phases of the window have run */
     long epoch;        /* epochs (iterations) done in this phase */
-    mlp_rng rng;       /* collocation draws, and the next window's initialisation */
+    mlp_rng rng;       /* the window's initialisation and collocation draws */
     double lam_p;      /* effective lambda_physics (grad_balance changes it) */
     pinn_losses last;  /* the last evaluation (kept across windows until the next) */
     double last_lr;    /* the last AdamW lr, or L-BFGS step length */
@@ -74,8 +74,9 @@ typedef struct pinn_wtrain {
     pinn_eval *ev;
     double *tc;   /* collocation times of an AdamW epoch */
     double *grad; /* n_params */
-    /* work done, for pinn_report */
+    /* work done, for pinn_report (summed over the windows this slot trained) */
     long epochs[PINN_N_PHASES], evaluations[PINN_N_PHASES];
+    double seconds[PINN_N_PHASES];
 } pinn_wtrain;
 
 /* The state of a run of *c (valid) on *d with the n_freq features freq
@@ -90,8 +91,10 @@ void pinn_wtrain_free(pinn_wtrain *w);
 ** PINN_OK or PINN_ENOMEM. */
 pinn_status pinn_wtrain_begin(pinn_wtrain *w);
 
-/* A fresh start of the window: Glorot weights drawn from w->rng, AdamW
-** state cleared, lambda_physics back to the config's. */
+/* A fresh start of window w->window: its own generator seeded from the
+** config's seed and the window index (so that windows can train in any
+** order or side by side), Glorot weights drawn from it, AdamW state
+** cleared, lambda_physics back to the config's. */
 void pinn_wtrain_fresh(pinn_wtrain *w);
 
 /* End of a phase: AdamW state cleared, L-BFGS state dropped. */

@@ -17,6 +17,7 @@
 #include "model_io.h"
 #include "render.h"
 #include "spec.h"
+#include "team.h"
 
 #define CLI_MAX_INPUT (256u << 20) /* 256 MiB: far above any sane spec */
 
@@ -259,9 +260,11 @@ static void cli_train_usage(FILE *out)
           "  {\"simulation\": {...}, \"preset\": \"accurate\"|\"paper\", \"network\": {...},\n"
           "   \"training\": {...}} (fields override the preset; see README).\n"
           "  Progress goes to stderr, the JSON report (metrics, timing) to stdout.\n"
-          "  --threads N        BLAS threads (default: training.threads, else OpenBLAS's)\n"
-          "  --checkpoint FILE  save the training state every training.checkpoint_every\n"
-          "                     epochs and on SIGINT/SIGTERM\n"
+          "  --threads N        windows trained side by side, one BLAS thread each (a\n"
+          "                     one-window run gives them to BLAS); default training.threads,\n"
+          "                     else every core. The model does not depend on it.\n"
+          "  --checkpoint FILE  save the training state at most every 30 s (asked every\n"
+          "                     training.checkpoint_every epochs) and on SIGINT/SIGTERM\n"
           "  --resume FILE      continue from a checkpoint of the same spec\n"
           "Exit status: 0 trained, 1 training failed or was interrupted, 2 invalid input.\n",
           out);
@@ -312,11 +315,18 @@ static double cli_now(void)
     return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
+/* Online CPUs (at least 1). */
+static int cli_cores(void)
+{
+    long n = sysconf(_SC_NPROCESSORS_ONLN);
+    return n > 0 ? (int)(n > 256 ? 256 : n) : 1;
+}
+
 /* Progress and checkpoint state of one `train` run. */
 typedef struct {
-    double phase_start, last_print, last_event, last_checkpoint;
-    long phase_epoch0;
-    int phase, window, resumed;
+    double start, last_print, last_checkpoint;
+    long work0; /* work done when this call started (a resume starts past 0) */
+    int started;
     const char *checkpoint_path;
     const atomic_int *stop;
 } cli_train_watch;
@@ -324,51 +334,64 @@ typedef struct {
 /* Checkpoint files are written at most this often (and always on a stop). */
 #define CLI_CHECKPOINT_SECONDS 30.0
 
+/* A line at most every second and at every phase end: the window that
+** reported, and the whole run's pace (windows may train side by side, so
+** the rate and ETA are over all of them). */
 static int cli_train_progress(const pinn_progress *p, void *ctx)
 {
     cli_train_watch *w = ctx;
     double now = cli_now();
-    if ((int)p->phase != w->phase || p->window != w->window) {
-        /* A new phase began right after the previous event; after a resume
-        ** the first phase began at an epoch we cannot see, so count from here. */
-        w->phase = (int)p->phase;
-        w->window = p->window;
-        w->phase_start = w->resumed ? now : w->last_event;
-        w->phase_epoch0 = w->resumed ? p->epoch : 0;
-        w->resumed = 0;
+    if (!w->started) {
+        w->started = 1;
+        w->work0 = p->work_done - 1; /* the epochs up to this first report */
     }
-    w->last_event = now;
     int last = p->epoch >= p->epochs_total;
     if (!last && now - w->last_print < 1.0) return 0;
     w->last_print = now;
-    double dt = now - w->phase_start;
-    double rate = dt > 0 ? (double)(p->epoch - w->phase_epoch0) / dt : 0.0;
-    double eta = rate > 0 ? (double)(p->epochs_total - p->epoch) / rate : 0.0;
+    double dt = now - w->start;
+    double rate = dt > 0 ? (double)(p->work_done - w->work0) / dt : 0.0;
+    double eta = rate > 0 ? (double)(p->work_total - p->work_done) / rate : 0.0;
     fprintf(stderr,
             "event=progress phase=%s window=%d/%d epoch=%ld/%ld loss=%.4e data=%.4e "
-            "physics=%.4e ic=%.4e lr=%.3g epochs_per_s=%.1f phase_eta_s=%.0f\n",
+            "physics=%.4e ic=%.4e lr=%.3g work=%ld/%ld windows_in_training=%d epochs_per_s=%.1f "
+            "eta_s=%.0f\n",
             pinn_phase_name(p->phase), p->window + 1, p->n_windows, p->epoch, p->epochs_total,
-            p->loss, p->loss_data, p->loss_physics, p->loss_ic, p->lr, rate, eta);
+            p->loss, p->loss_data, p->loss_physics, p->loss_ic, p->lr, p->work_done, p->work_total,
+            p->in_training, rate, eta);
     return 0;
+}
+
+/* Due every CLI_CHECKPOINT_SECONDS, and at once on a stop. */
+static int cli_train_checkpoint_due(const pinn_progress *p, void *ctx)
+{
+    (void)p;
+    const cli_train_watch *w = ctx;
+    int stopping = w->stop && atomic_load(w->stop);
+    return w->checkpoint_path &&
+           (stopping || cli_now() - w->last_checkpoint >= CLI_CHECKPOINT_SECONDS);
 }
 
 static int cli_train_checkpoint(const unsigned char *state, size_t len, const pinn_progress *p,
                                 void *ctx)
 {
     cli_train_watch *w = ctx;
-    double now = cli_now();
-    int stopping = w->stop && atomic_load(w->stop);
-    if (!w->checkpoint_path || (!stopping && now - w->last_checkpoint < CLI_CHECKPOINT_SECONDS))
-        return 0;
-    w->last_checkpoint = now;
+    if (!w->checkpoint_path) return 0;
+    w->last_checkpoint = cli_now();
     if (cli_write_file(w->checkpoint_path, state, len)) {
         fprintf(stderr, "event=checkpoint_failed path=%s error=\"%s\"\n", w->checkpoint_path,
                 strerror(errno));
         return 0; /* a failed checkpoint must not end the training */
     }
-    fprintf(stderr, "event=checkpoint path=%s bytes=%zu phase=%s epoch=%ld\n", w->checkpoint_path,
-            len, pinn_phase_name(p->phase), p->epoch);
+    fprintf(stderr, "event=checkpoint path=%s bytes=%zu phase=%s epoch=%ld work=%ld/%ld\n",
+            w->checkpoint_path, len, pinn_phase_name(p->phase), p->epoch, p->work_done,
+            p->work_total);
     return 0;
+}
+
+/* pinn_hooks.parallel on a thread team. */
+static void cli_train_parallel(void *ctx, int n, pinn_task_fn task, void *arg)
+{
+    team_run(ctx, n, task, arg);
 }
 
 /* The RK reference of the spec, and a grid twice as fine for evaluation. */
@@ -413,7 +436,8 @@ static json_t *cli_train_report(const spec_training *spec, const cli_train_args 
 }
 
 /* Train, evaluate and save; returns the exit status. */
-static int cli_train_run(const cli_train_args *a, const spec_training *spec, const atomic_int *stop)
+static int cli_train_run(const cli_train_args *a, const spec_training *spec, int threads,
+                         const atomic_int *stop)
 {
     sim_result ref, fine;
     unsigned char *resume = NULL, *blob = NULL;
@@ -432,14 +456,23 @@ static int cli_train_run(const cli_train_args *a, const spec_training *spec, con
     const sim_spec *s = &spec->simulation;
     pinn_data data = {s->params, s->t0, s->t1, {s->y0[0], s->y0[1], s->y0[2], s->y0[3]},
                       ref.n,     ref.t, ref.y};
-    cli_train_watch watch = {0.0, 0.0, cli_now(),      cli_now(),          0,
-                             -1,  -1,  resume != NULL, a->checkpoint_path, stop};
+    cli_train_watch watch = {cli_now(), 0.0, cli_now(), 0, 0, a->checkpoint_path, stop};
     pinn_config cfg = spec->config;
-    /* The hook decides by time; the trainer offers a state every 100 epochs. */
+    /* The due hook decides by time; the trainer asks every 100 epochs. */
     if (a->checkpoint_path && cfg.checkpoint_every == 0) cfg.checkpoint_every = 100;
-    pinn_hooks hooks = {cli_train_progress, &watch, cli_train_checkpoint, &watch, stop};
+    team *tm = cfg.windows > 1 && threads > 1 ? team_new(threads - 1, 0) : NULL;
+    cfg.threads = tm ? team_size(tm) : 1;
+    pinn_hooks hooks = {.progress = cli_train_progress,
+                        .progress_ctx = &watch,
+                        .checkpoint = cli_train_checkpoint,
+                        .checkpoint_ctx = &watch,
+                        .checkpoint_due = cli_train_checkpoint_due,
+                        .cancel = stop,
+                        .parallel = tm ? cli_train_parallel : NULL,
+                        .parallel_ctx = tm};
     pinn_status st =
         pinn_train(&data, &cfg, &hooks, resume, resume_len, &model, &rep, why, sizeof why);
+    team_free(tm);
     if (st != PINN_OK) {
         fprintf(stderr, "pendulumd train: training %s: %s\n",
                 st == PINN_CANCELLED ? "interrupted" : "failed",
@@ -475,9 +508,12 @@ int cli_train(int argc, char **argv, const atomic_int *stop)
         spec_training_free(&spec);
         return 2;
     }
+    /* Windows side by side, one BLAS thread each; a one-window run gives
+    ** the threads to BLAS. 0 (the accurate preset's) means every core. */
     int threads = a.threads ? a.threads : spec.config.threads;
-    if (threads > 0) openblas_set_num_threads(threads);
-    int status = cli_train_run(&a, &spec, stop);
+    if (threads <= 0) threads = cli_cores();
+    openblas_set_num_threads(spec.config.windows > 1 ? 1 : threads);
+    int status = cli_train_run(&a, &spec, threads, stop);
     spec_training_free(&spec);
     return status;
 }

@@ -32,6 +32,7 @@
 #include "pinn.h"
 #include "render.h"
 #include "sim.h"
+#include "team.h"
 
 #define JOBS_FLUSH_S     1.0 /* progress and history writes, at most this often */
 #define JOBS_HISTORY_MAX 64
@@ -64,11 +65,11 @@ typedef struct jobs_train_ctx {
     jobs_slot *slot;
     store *s;
     const store_job *job;
-    long per_phase[PINN_N_PHASES]; /* planned epochs per phase and window */
-    long per_window, total;
+    long total;  /* epochs planned over all phases and windows */
     long global; /* epochs done over all phases and windows */
     pinn_progress last;
-    struct timespec t_start, t_flush, t_ckpt, t_rate; /* t_start: for wall_seconds */
+    /* t_start: for wall_seconds; t_due: when a checkpoint was last due */
+    struct timespec t_start, t_flush, t_ckpt, t_rate, t_due;
     long rate_epoch;
     double epochs_per_s;
     store_history_row hist[JOBS_HISTORY_MAX];
@@ -157,8 +158,7 @@ static void jobs_poll_cancel(jobs_train_ctx *r)
 static void jobs_track(jobs_train_ctx *r, const pinn_progress *p)
 {
     r->last = *p;
-    r->global = (long)p->window * r->per_window + p->epoch;
-    for (int ph = 0; ph < (int)p->phase && ph < PINN_N_PHASES; ph++) r->global += r->per_phase[ph];
+    r->global = p->work_done; /* over every window, some of them side by side */
     double dt = jobs_since(&r->t_rate);
     if (dt >= 0.5 && r->global > r->rate_epoch) {
         r->epochs_per_s = (double)(r->global - r->rate_epoch) / dt;
@@ -193,6 +193,18 @@ static int jobs_on_progress(const pinn_progress *p, void *ctx)
     return 0;
 }
 
+/* Due every checkpoint_s seconds of training, and once when the job stops
+** (shutdown or cancel): the trainer builds the state only then. */
+static int jobs_checkpoint_due(const pinn_progress *p, void *ctx)
+{
+    jobs_train_ctx *r = ctx;
+    jobs_track(r, p);
+    int due = atomic_load(&r->slot->cancel) != 0 ||
+              jobs_since(&r->t_ckpt) >= r->slot->owner->cfg.checkpoint_s;
+    if (due) clock_gettime(CLOCK_MONOTONIC, &r->t_due); /* the cost is timed from here */
+    return due;
+}
+
 static int jobs_on_checkpoint(const unsigned char *state, size_t len, const pinn_progress *p,
                               void *ctx)
 {
@@ -200,15 +212,18 @@ static int jobs_on_checkpoint(const unsigned char *state, size_t len, const pinn
     jobs *j = r->slot->owner;
     int final = atomic_load(&r->slot->cancel) != 0;
     jobs_track(r, p);
-    if (!final && jobs_since(&r->t_ckpt) < j->cfg.checkpoint_s) return 0;
     pthread_mutex_lock(&j->mu); /* user_cancel is written by request threads */
     int user_cancel = r->slot->user_cancel;
     pthread_mutex_unlock(&j->mu);
     if (final && user_cancel) return 0; /* cancelled for good: nothing to resume */
+    double encode_ms = 1e3 * jobs_since(&r->t_due);
     store_rc rc = store_job_checkpoint(r->s, r->job->id, state, len, r->global);
+    double ms = 1e3 * jobs_since(&r->t_due);
     log_event(j->cfg.log, rc == STORE_OK ? LOG_INFO : LOG_WARN, "job_checkpoint",
-              "job=%s model=%s epoch=%ld phase=%s bytes=%zu ok=%d", r->job->id, r->job->model_id,
-              r->global, pinn_phase_name(p->phase), len, rc == STORE_OK);
+              "job=%s model=%s epoch=%ld phase=%s windows_in_training=%d bytes=%zu ok=%d "
+              "ms=%.1f encode_ms=%.1f store_ms=%.1f",
+              r->job->id, r->job->model_id, r->global, pinn_phase_name(p->phase), p->in_training,
+              len, rc == STORE_OK, ms, encode_ms, ms - encode_ms);
     clock_gettime(CLOCK_MONOTONIC, &r->t_ckpt);
     jobs_flush(r);
     return 0;
@@ -318,11 +333,8 @@ static int jobs_prepare(const jobs *j, const store_job *job, spec_training *t, s
 
 static void jobs_plan(jobs_train_ctx *r, const pinn_config *cfg)
 {
-    r->per_phase[PINN_PRETRAIN] = cfg->pretrain_epochs;
-    r->per_phase[PINN_PHYSICS] = cfg->physics_epochs;
-    r->per_phase[PINN_LBFGS] = cfg->lbfgs_iterations;
-    r->per_window = cfg->pretrain_epochs + cfg->physics_epochs + cfg->lbfgs_iterations;
-    r->total = r->per_window * (cfg->windows > 0 ? cfg->windows : 1);
+    long per_window = cfg->pretrain_epochs + cfg->physics_epochs + cfg->lbfgs_iterations;
+    r->total = per_window * (cfg->windows > 0 ? cfg->windows : 1);
     r->global = r->job->checkpoint_epoch > 0 ? (long)r->job->checkpoint_epoch : 0;
     r->rate_epoch = r->global;
 }
@@ -346,6 +358,25 @@ static void jobs_ctx_init(jobs_train_ctx *r, jobs_slot *slot, store *s, const st
     r->t_flush = r->t_ckpt = r->t_rate = r->t_start;
 }
 
+/* Windows this job trains side by side: its share of --train-threads
+** (every worker may run a job at once, so the jobs together never use more),
+** at most training.threads when the spec gives it, and never more than it
+** has windows. A one-window network trains on the BLAS threads instead. */
+static int jobs_width(const jobs *j, const pinn_config *cfg)
+{
+    int workers = j->cfg.workers > 0 ? j->cfg.workers : 1;
+    int width = j->cfg.train_threads / workers;
+    if (cfg->threads > 0 && cfg->threads < width) width = cfg->threads;
+    if (width > cfg->windows) width = cfg->windows;
+    return width > 1 ? width : 1;
+}
+
+/* pinn_hooks.parallel on the job's thread team. */
+static void jobs_parallel(void *ctx, int n, pinn_task_fn task, void *arg)
+{
+    team_run(ctx, n, task, arg);
+}
+
 /* Train on the reference with the spec's configuration and the worker's
 ** settings, resuming from the job's checkpoint (from scratch when it
 ** cannot be used). */
@@ -355,10 +386,12 @@ static void jobs_train(jobs_train_ctx *r, const spec_training *t, const sim_resu
     const jobs *j = r->slot->owner;
     const store_job *job = r->job;
     pinn_config cfg = t->config;
-    cfg.threads = j->cfg.blas_threads;
     cfg.progress_every = JOBS_EVERY;
     cfg.checkpoint_every = JOBS_EVERY;
     jobs_plan(r, &cfg);
+    int width = jobs_width(j, &cfg);
+    team *tm = width > 1 ? team_new(width - 1, JOBS_NICE) : NULL;
+    cfg.threads = tm ? team_size(tm) : 1;
     pinn_data data = {.params = t->simulation.params,
                       .t0 = t->simulation.t0,
                       .t1 = t->simulation.t1,
@@ -370,7 +403,10 @@ static void jobs_train(jobs_train_ctx *r, const spec_training *t, const sim_resu
                         .progress_ctx = r,
                         .checkpoint = jobs_on_checkpoint,
                         .checkpoint_ctx = r,
-                        .cancel = &r->slot->cancel};
+                        .cancel = &r->slot->cancel,
+                        .checkpoint_due = jobs_checkpoint_due,
+                        .parallel = tm ? jobs_parallel : NULL,
+                        .parallel_ctx = tm};
     jobs_poll_cancel(r);
     out->st = pinn_train(&data, &cfg, &hooks, job->checkpoint, job->checkpoint_len, &out->model,
                          &out->rep, out->why, sizeof out->why);
@@ -381,6 +417,7 @@ static void jobs_train(jobs_train_ctx *r, const spec_training *t, const sim_resu
         out->st = pinn_train(&data, &cfg, &hooks, NULL, 0, &out->model, &out->rep, out->why,
                              sizeof out->why);
     }
+    team_free(tm);
 }
 
 /* Record how training ended: succeeded with its model, back in the queue

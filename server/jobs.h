@@ -31,7 +31,9 @@ typedef struct jobs jobs;
 typedef struct jobs_config {
     const char *db;      /* database path (each worker opens its connection) */
     int workers;         /* threads; 0 = accept jobs but never run them */
-    int blas_threads;    /* recorded in each training config */
+    int blas_threads;    /* BLAS threads of a one-window run (process-wide, set by serve) */
+    int train_threads;   /* cores for training in all (>= 1): each job trains up to
+                            max(1, train_threads / workers) windows side by side */
     double checkpoint_s; /* seconds of training between checkpoints */
     spec_limits limits;  /* to re-read stored specs */
     const logger *log;

@@ -118,7 +118,12 @@ static void serve_usage(FILE *out)
         "  --db PATH                SQLite database, created with its folder\n"
         "                           (PENDULUMD_DB, ./var/pendulumd.db)\n"
         "  --workers N              training worker threads (PENDULUMD_WORKERS, 1)\n"
-        "  --blas-threads N         OpenBLAS threads per training job (PENDULUMD_BLAS_THREADS, 1)\n"
+        "  --blas-threads N         OpenBLAS threads of a one-window (paper) network, "
+        "process-wide\n"
+        "                           (PENDULUMD_BLAS_THREADS, 1)\n"
+        "  --train-threads N        cores for training, shared by the workers: each job trains\n"
+        "                           up to N / workers windows side by side, one BLAS thread\n"
+        "                           each (PENDULUMD_TRAIN_THREADS, 0 = every core)\n"
         "  --max-body BYTES         largest request body; K/M/G suffixes (PENDULUMD_MAX_BODY, 4M)\n"
         "  --max-points N           most output times per simulation or prediction\n"
         "                           (PENDULUMD_MAX_POINTS, 100000)\n"
@@ -210,6 +215,8 @@ static int serve_set(serve_config *c, const char *name, const char *val)
         ok = !serve_parse_count(val, 0, 64, 0, &n), c->workers = (int)n;
     else if (!strcmp(name, "blas-threads"))
         ok = !serve_parse_count(val, 1, 256, 0, &n), c->blas_threads = (int)n;
+    else if (!strcmp(name, "train-threads"))
+        ok = !serve_parse_count(val, 0, 1024, 0, &n), c->train_threads = (int)n;
     else if (!strcmp(name, "max-body"))
         ok = !serve_parse_count(val, 1024, 1LL << 32, 1, &n), c->max_body = (size_t)n;
     else if (!strcmp(name, "max-points"))
@@ -251,6 +258,7 @@ static const char *const serve_env_names[] = {"listen",
                                               "db",
                                               "workers",
                                               "blas-threads",
+                                              "train-threads",
                                               "max-body",
                                               "max-points",
                                               "api-token-file",
@@ -378,6 +386,14 @@ static int serve_open_db(serve_app *app)
     return 0;
 }
 
+/* --train-threads, with 0 resolved to the online cores. */
+static int serve_train_threads(const serve_config *c)
+{
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    if (c->train_threads > 0) return c->train_threads;
+    return cores > 0 ? (int)(cores > 1024 ? 1024 : cores) : 1;
+}
+
 /* Every connection is a descriptor: raise the soft limit to the hard one
 ** (no privilege needed) and keep --max-conns below it. Resolves
 ** --http-threads 0 too: one loop per core, at least two so that a long
@@ -453,6 +469,7 @@ static int serve_run(serve_app *app, const char *token)
     jobs_config jc = {.db = app->cfg.db,
                       .workers = app->cfg.workers,
                       .blas_threads = app->cfg.blas_threads,
+                      .train_threads = serve_train_threads(&app->cfg),
                       .checkpoint_s = app->cfg.checkpoint_s,
                       .limits = app->limits,
                       .log = &app->log};
@@ -481,9 +498,11 @@ static int serve_run(serve_app *app, const char *token)
         goto out;
     }
     log_event(&app->log, LOG_INFO, "listening",
-              "listen=%s pid=%ld workers=%d blas_threads=%d http_threads=%u auth=%s max_body=%zu",
+              "listen=%s pid=%ld workers=%d blas_threads=%d train_threads=%d http_threads=%u "
+              "auth=%s max_body=%zu",
               app->cfg.listen, (long)getpid(), app->cfg.workers, app->cfg.blas_threads,
-              app->cfg.http_threads, token ? "bearer" : "none", app->cfg.max_body);
+              serve_train_threads(&app->cfg), app->cfg.http_threads, token ? "bearer" : "none",
+              app->cfg.max_body);
     int sig = serve_wait_signal(&set);
     log_event(&app->log, LOG_INFO, "shutdown", "signal=%s", sig == SIGTERM ? "TERM" : "INT");
     serve_drain(app, http);

@@ -26,7 +26,8 @@ typedef struct serve_config {
     const char *listen;        /* --listen, PENDULUMD_LISTEN */
     const char *db;            /* --db, PENDULUMD_DB */
     int workers;               /* --workers: training threads */
-    int blas_threads;          /* --blas-threads: OpenBLAS threads per training job */
+    int blas_threads;          /* --blas-threads: OpenBLAS threads of a one-window network */
+    int train_threads;         /* --train-threads: training cores in all; 0 = every core */
     size_t max_body;           /* --max-body: bytes */
     size_t max_points;         /* --max-points */
     long max_steps;            /* --max-steps */

@@ -78,6 +78,31 @@ EOF2
 [ $? -eq 1 ] && grep -q "different training configuration" "$TMP/err" && ok train_resume_other_config_refused ||
     bad train_resume_other_config_refused "$(tail -n 1 "$TMP/err")"
 
+# Windows side by side: the model does not depend on the thread count, and a
+# run checkpointed with two windows in training resumes with one (and the
+# other way round) to the same bytes as a run that never stopped.
+WIN='{"simulation": {"y0": [0.3, 1.0, 0, 0], "t_span": [0, 6], "n_points": 121},
+ "preset": "accurate", "network": {"width": 16},
+ "training": {"windows": 3, "pretrain_epochs": 30, "physics_epochs": 30,
+              "lbfgs_iterations": 400, "n_collocation": 64, "seed": 5}}'
+printf '%s' "$WIN" > "$TMP/win.json"
+for th in 1 2 3; do "$BIN" train "$TMP/win.json" --out "$TMP/w$th.bin" --threads $th > /dev/null 2> "$TMP/werr$th"; done
+cmp -s "$TMP/w1.bin" "$TMP/w2.bin" && cmp -s "$TMP/w1.bin" "$TMP/w3.bin" &&
+    grep -q "windows_in_training=2" "$TMP/werr2" && ok train_windows_any_thread_count ||
+    bad train_windows_any_thread_count "models differ across --threads 1, 2, 3"
+for th in 2 1; do
+    rm -f "$TMP/wck.bin"
+    "$BIN" train "$TMP/win.json" --out "$TMP/wi.bin" --threads $th --checkpoint "$TMP/wck.bin" > /dev/null 2> "$TMP/err" &
+    pid=$!
+    i=0; while [ $i -lt 200 ] && ! grep -q "phase=lbfgs" "$TMP/err"; do sleep 0.05; i=$((i + 1)); done
+    kill -INT $pid; wait $pid
+    other=$((3 - th))
+    if [ -s "$TMP/wck.bin" ] &&
+        "$BIN" train "$TMP/win.json" --out "$TMP/wr$th.bin" --threads $other --resume "$TMP/wck.bin" > /dev/null 2>&1 &&
+        cmp -s "$TMP/wr$th.bin" "$TMP/w1.bin"; then ok "train_resume_threads_${th}_to_${other}"
+    else bad "train_resume_threads_${th}_to_${other}" "resumed model differs or no checkpoint"; fi
+done
+
 # Refusals.
 printf '%s' '{"simulation": {"y0": [0,1,0,0], "t_span": [0,1]}, "network": {"width": -3}}' |
     "$BIN" train - --out "$TMP/x.bin" > /dev/null 2> "$TMP/err"

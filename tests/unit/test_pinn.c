@@ -308,7 +308,7 @@ TEST(pinn_resume_is_bit_identical)
     hook_log h;
     memset(&h, 0, sizeof h);
     h.cancel_at_call = -1;
-    pinn_hooks hk = {NULL, NULL, hook_ckpt, &h, NULL};
+    pinn_hooks hk = {.checkpoint = hook_ckpt, .checkpoint_ctx = &h};
     size_t len;
     pinn_status st;
     unsigned char *ref = train_bytes(&rd.d, &c, &hk, NULL, 0, &len, &st);
@@ -375,7 +375,11 @@ TEST(pinn_cancel_then_resume)
     hook_log h;
     memset(&h, 0, sizeof h);
     h.cancel_at_call = 9; /* somewhere in the physics phase of window 0 */
-    pinn_hooks hk = {hook_progress, &h, hook_ckpt, &h, &h.cancel};
+    pinn_hooks hk = {.progress = hook_progress,
+                     .progress_ctx = &h,
+                     .checkpoint = hook_ckpt,
+                     .checkpoint_ctx = &h,
+                     .cancel = &h.cancel};
     pinn_model *m = NULL;
     char err[200];
     pinn_status sc = pinn_train(&rd.d, &c, &hk, NULL, 0, &m, NULL, err, sizeof err);
