@@ -21,6 +21,7 @@ import traceback
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from pdclient import Daemon, raw_exchange  # noqa: E402
 from slowclients import test_slow_clients  # noqa: E402
+from daemontrain import test_daemon_training  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 BUILD = sys.argv[1] if len(sys.argv) > 1 else "build"
@@ -719,6 +720,10 @@ def test_slow_idle_clients():
     test_slow_clients(start, check)
 
 
+def test_daemon_model():
+    test_daemon_training(start, check, BIN, WORK)
+
+
 def main():
     global WORK, TOKEN_FILE
     if not os.path.exists(BIN):
@@ -747,7 +752,8 @@ def main():
 
 
 SECTIONS = [test_simulations, test_errors, test_auth, test_durability, test_concurrency, test_post_equals_get,
-            test_db_pool, test_slow_idle_clients, test_models, test_resume_after_kill, test_predict_while_training, test_openapi]
+            test_db_pool, test_slow_idle_clients, test_models, test_resume_after_kill, test_predict_while_training, test_daemon_model,
+            test_openapi]
 
 if __name__ == "__main__":
     sys.exit(main())
