@@ -26,6 +26,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "fits.h"
 #include "jtext.h"
 #include "metrics.h"
 #include "model_io.h"
@@ -495,6 +496,20 @@ static void jobs_lower_priority(const jobs *j)
         log_event(j->cfg.log, LOG_WARN, "worker_nice_failed", "nice=%d", JOBS_NICE);
 }
 
+/* A queued fit (fits.c), run in this slot so that jobs_cancel finds it by
+** its id. Fits come first: they take seconds, training takes minutes.
+** Returns 1 when one ran. */
+static int jobs_run_fit(jobs_slot *slot, store *s)
+{
+    store_fit fit;
+    if (store_fit_claim(s, &fit) != STORE_OK) return 0;
+    jobs_slot_set(slot, fit.id);
+    fits_run(s, &fit, &slot->cancel, &slot->owner->cfg.limits, slot->owner->cfg.log);
+    jobs_slot_set(slot, NULL);
+    store_fit_free(&fit);
+    return 1;
+}
+
 static void *jobs_worker(void *arg)
 {
     jobs_slot *slot = arg;
@@ -512,6 +527,7 @@ static void *jobs_worker(void *arg)
         unsigned long seen = j->pending;
         pthread_mutex_unlock(&j->mu);
         if (stop) break;
+        if (jobs_run_fit(slot, s)) continue;
         store_job job;
         store_rc rc = store_job_claim(s, &job);
         if (rc == STORE_OK) {

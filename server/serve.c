@@ -25,6 +25,8 @@
 #include <cblas.h>
 
 #include "api_dashboard.h"
+#include "api_datasets.h"
+#include "api_fits.h"
 #include "api_meta.h"
 #include "api_models.h"
 #include "api_oip.h"
@@ -58,6 +60,15 @@ static const http_route serve_routes[] = {
     {"POST", "/v1/models/{id}/predict", api_models_predict, HTTP_JSON_BODY},
     {"GET", "/v1/models/{id}/compare", api_models_compare, 0},
     {"GET", "/v1/models/{id}/export", api_models_export, 0},
+    {"POST", "/v1/datasets", api_datasets_create, 0}, /* JSON or CSV: the handler checks */
+    {"GET", "/v1/datasets", api_datasets_list, 0},
+    {"GET", "/v1/datasets/{id}", api_datasets_get, 0},
+    {"DELETE", "/v1/datasets/{id}", api_datasets_delete, 0},
+    {"POST", "/v1/fits", api_fits_create, HTTP_JSON_BODY},
+    {"GET", "/v1/fits", api_fits_list, 0},
+    {"GET", "/v1/fits/{id}", api_fits_get, 0},
+    {"DELETE", "/v1/fits/{id}", api_fits_delete, 0},
+    {"POST", "/v1/fits/{id}/cancel", api_fits_cancel, 0},
     {"GET", "/v2", api_oip_server, HTTP_OPEN},
     {"GET", "/v2/health/live", api_oip_live, HTTP_OPEN},
     {"GET", "/v2/health/ready", api_oip_ready, HTTP_OPEN},

@@ -9,6 +9,9 @@
 */
 #include "spec.h"
 
+#include "fit.h"
+#include "sens.h"
+
 #include <float.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -1066,4 +1069,704 @@ spec_status spec_parse_oip_infer(const json_t *root, const spec_limits *lim, dou
         return SPEC_INVALID;
     }
     return spec_oip_input(json_array_get(inputs, 0), lim, t, n, err) ? SPEC_INVALID : SPEC_OK;
+}
+
+/* ---- measured data ----------------------------------------------------- */
+
+void spec_dataset_free(spec_dataset *d)
+{
+    free(d->notes);
+    free(d->t);
+    d->notes = NULL;
+    d->t = NULL;
+    for (int c = 0; c < PENDULUM_DIM; c++) {
+        free(d->y[c]);
+        d->y[c] = NULL;
+    }
+}
+
+size_t spec_dataset_count(const spec_dataset *d, int c)
+{
+    size_t k = 0;
+    for (size_t i = 0; d->y[c] && i < d->n; i++) k += isfinite(d->y[c][i]) != 0;
+    return k;
+}
+
+/* The index of state column name, or -1. */
+static int spec_column_index(const char *name)
+{
+    for (int c = 0; c < PENDULUM_DIM; c++)
+        if (!strcmp(name, pendulum_state_names[c])) return c;
+    return -1;
+}
+
+/* Rules on the whole dataset, shared by the JSON and CSV forms: times
+** strictly increasing, at least one column and one measured sample, sigma
+** only for measured columns. */
+static int spec_dataset_check(const spec_dataset *d, spec_errors *err)
+{
+    char field[SPEC_FIELD_MAX];
+    size_t measured = 0;
+    int columns = 0, bad = 0;
+    for (size_t k = 1; k < d->n; k++) {
+        if (d->t[k] > d->t[k - 1]) continue;
+        snprintf(field, sizeof field, "t[%zu]", k);
+        spec_errors_add(err, field,
+                        "%s (%g) must be greater than t[%zu] (%g): times must be strictly "
+                        "increasing",
+                        field, d->t[k], k - 1, d->t[k - 1]);
+        bad = 1;
+        break;
+    }
+    for (int c = 0; c < PENDULUM_DIM; c++) {
+        columns += d->y[c] != NULL;
+        measured += spec_dataset_count(d, c);
+        if (d->sigma[c] > 0 && !d->y[c]) {
+            snprintf(field, sizeof field, "sigma.%s", pendulum_state_names[c]);
+            spec_errors_add(err, field, "%s is given but the data has no %s column", field,
+                            pendulum_state_names[c]);
+            bad = 1;
+        }
+    }
+    if (!columns)
+        spec_errors_add(err, "y", "y must hold at least one of the columns x, theta, v, omega");
+    else if (!measured)
+        spec_errors_add(err, "y", "y has no measured sample: every value is missing");
+    return bad || !measured ? -1 : 0;
+}
+
+/* sigma.c: a finite number > 0 (a JSON value). */
+static int spec_sigma_value(const json_t *v, const char *field, double *out, spec_errors *err)
+{
+    if (spec_number(v, field, out, err)) return -1;
+    if (*out > 0) return 0;
+    spec_errors_add(err, field, "%s must be greater than 0, got %g", field, *out);
+    *out = 0;
+    return -1;
+}
+
+static int spec_parse_sigma(const json_t *v, double *sigma, spec_errors *err)
+{
+    static const char *const keys[] = {"x", "theta", "v", "omega", NULL};
+    char field[SPEC_FIELD_MAX];
+    if (!json_is_object(v)) {
+        spec_errors_add(err, "sigma", "sigma must be an object such as {\"x\": 0.001}");
+        return -1;
+    }
+    int bad = spec_known_keys(v, "sigma", keys, err);
+    for (int c = 0; c < PENDULUM_DIM; c++) {
+        const json_t *x = json_object_get(v, pendulum_state_names[c]);
+        snprintf(field, sizeof field, "sigma.%s", pendulum_state_names[c]);
+        if (x && spec_sigma_value(x, field, &sigma[c], err)) bad = 1;
+    }
+    return bad ? -1 : 0;
+}
+
+/* One column of y: n numbers or nulls (missing: NaN) into a new array. */
+static int spec_parse_column(const json_t *v, const char *name, size_t n, double **out,
+                             spec_errors *err)
+{
+    char field[SPEC_FIELD_MAX], item[SPEC_FIELD_MAX + 24];
+    int bad = 0;
+    snprintf(field, sizeof field, "y.%s", name);
+    if (!json_is_array(v)) {
+        spec_errors_add(err, field, "%s must be an array of numbers (null: missing)", field);
+        return -1;
+    }
+    if (json_array_size(v) != n) {
+        spec_errors_add(err, field, "%s has %zu values but t has %zu", field, json_array_size(v),
+                        n);
+        return -1;
+    }
+    if (!(*out = malloc((n ? n : 1) * sizeof **out))) {
+        spec_errors_add(err, field, "out of memory reading %s", field);
+        return -1;
+    }
+    for (size_t i = 0; i < n; i++) {
+        const json_t *x = json_array_get(v, i);
+        snprintf(item, sizeof item, "%s[%zu]", field, i);
+        (*out)[i] = NAN;
+        if (!json_is_null(x) && spec_number(x, item, &(*out)[i], err) && ++bad >= 4) break;
+    }
+    return bad ? -1 : 0;
+}
+
+static int spec_parse_columns(const json_t *v, spec_dataset *d, spec_errors *err)
+{
+    const char *key;
+    json_t *val;
+    int bad = 0;
+    if (!json_is_object(v)) {
+        spec_errors_add(err, "y", "y must be an object of columns such as {\"x\": [...]}");
+        return -1;
+    }
+    json_object_foreach((json_t *)v, key, val) {
+        int c = spec_column_index(key);
+        char field[SPEC_FIELD_MAX];
+        snprintf(field, sizeof field, "y.%s", key);
+        if (c < 0)
+            spec_errors_add(err, field, "unknown column %s (columns: x, theta, v, omega)", field),
+                bad = 1;
+        else if (spec_parse_column(val, key, d->n, &d->y[c], err))
+            bad = 1;
+    }
+    return bad ? -1 : 0;
+}
+
+static int spec_parse_times_of(const json_t *v, const spec_limits *lim, spec_dataset *d,
+                               spec_errors *err)
+{
+    size_t n = json_array_size(v);
+    if (!v) {
+        spec_errors_add(err, "t", "t is required");
+        return -1;
+    }
+    if (json_is_array(v) && n > lim->max_points) {
+        spec_errors_add(err, "t", "t has %zu samples, more than the limit of %zu", n,
+                        lim->max_points);
+        return -1;
+    }
+    if (!(d->t = calloc(n ? n : 1, sizeof *d->t))) {
+        spec_errors_add(err, "t", "out of memory reading t");
+        return -1;
+    }
+    if (spec_number_array(v, "t", 0, lim->max_points, d->t, err)) return -1;
+    d->n = n;
+    return 0;
+}
+
+static int spec_parse_notes(const json_t *root, spec_dataset *d, spec_errors *err)
+{
+    const json_t *v = json_object_get(root, "notes");
+    if (!v) return 0;
+    if (!json_is_string(v) || json_string_length(v) > SPEC_NOTES_MAX) {
+        spec_errors_add(err, "notes", "notes must be a string of at most %d bytes", SPEC_NOTES_MAX);
+        return -1;
+    }
+    return (d->notes = strdup(json_string_value(v))) ? 0 : -1;
+}
+
+spec_status spec_parse_dataset(const json_t *root, const spec_limits *lim, spec_dataset *out,
+                               spec_errors *err)
+{
+    static const char *const keys[] = {"name", "t", "y", "sigma", "notes", NULL};
+    spec_limits defaults;
+    memset(out, 0, sizeof *out);
+    if (!lim) spec_limits_default(&defaults), lim = &defaults;
+    if (!json_is_object(root)) {
+        spec_errors_add(err, "", "the dataset must be a JSON object");
+        return SPEC_INVALID;
+    }
+    int bad = spec_known_keys(root, "", keys, err);
+    bad |= spec_parse_string(root, "name", SPEC_NAME_MAX, out->name, err);
+    bad |= spec_parse_notes(root, out, err);
+    const json_t *v = json_object_get(root, "sigma");
+    if (v) bad |= spec_parse_sigma(v, out->sigma, err);
+    if (spec_parse_times_of(json_object_get(root, "t"), lim, out, err)) return SPEC_INVALID;
+    if (!(v = json_object_get(root, "y")))
+        spec_errors_add(err, "y", "y is required (columns x, theta, v, omega)"), bad = 1;
+    else if (spec_parse_columns(v, out, err))
+        bad = 1;
+    if (!bad) bad |= spec_dataset_check(out, err);
+    return bad ? SPEC_INVALID : SPEC_OK;
+}
+
+/* ---- the CSV form ---- */
+
+/* A CSV text walked field by field: a field ends at ',' or the end of its
+** line (LF or CRLF). */
+typedef struct spec_csv {
+    const char *p, *end;
+    size_t line; /* 1-based line of the field being read */
+} spec_csv;
+
+/* The next field of the current line into buf (trimmed of blanks); returns
+** 1 when more fields follow on this line, 0 at its end. */
+static int spec_csv_field(spec_csv *c, char *buf, size_t size)
+{
+    const char *a = c->p;
+    while (c->p < c->end && *c->p != ',' && *c->p != '\n') c->p++;
+    const char *b = c->p;
+    int more = c->p < c->end && *c->p == ',';
+    if (c->p < c->end) c->p++;
+    if (!more) c->line++;
+    while (a < b && (*a == ' ' || *a == '\t')) a++;
+    while (b > a && (b[-1] == ' ' || b[-1] == '\t' || b[-1] == '\r')) b--;
+    size_t n = (size_t)(b - a) < size - 1 ? (size_t)(b - a) : size - 1;
+    memcpy(buf, a, n);
+    buf[n] = '\0';
+    return more;
+}
+
+/* Rows of data after the header: non-blank lines. */
+static size_t spec_csv_rows(const char *p, const char *end)
+{
+    size_t rows = 0;
+    int blank = 1;
+    for (; p < end; p++) {
+        if (*p == '\n')
+            rows += !blank, blank = 1;
+        else if (*p != '\r' && *p != ' ' && *p != '\t')
+            blank = 0;
+    }
+    return rows + !blank;
+}
+
+/* The header: which column each field is (-1: t). Returns the field count,
+** or -1 with errors. */
+static int spec_csv_header(spec_csv *c, int col[5], spec_errors *err)
+{
+    char name[64], field[SPEC_FIELD_MAX + 8];
+    int n = 0, more = 1, bad = 0, seen_t = 0, seen[PENDULUM_DIM] = {0};
+    while (more) {
+        more = spec_csv_field(c, name, sizeof name);
+        int k = !strcmp(name, "t") ? -1 : spec_column_index(name);
+        snprintf(field, sizeof field, "y.%s", name);
+        if (n == 5 || (k < 0 && strcmp(name, "t") != 0)) {
+            spec_errors_add(err, field,
+                            "unknown column %s in the CSV header (columns: t, x, "
+                            "theta, v, omega)",
+                            name);
+            bad = 1;
+        } else if (k < 0 ? seen_t++ : seen[k]++) {
+            spec_errors_add(err, field, "the CSV header names %s twice", name);
+            bad = 1;
+        } else {
+            col[n++] = k;
+        }
+    }
+    if (!seen_t) spec_errors_add(err, "t", "the CSV header must name a t column"), bad = 1;
+    return bad ? -1 : n;
+}
+
+/* One value of row k in column col (-1: t) into *out; empty is missing. */
+static int spec_csv_value(const char *text, int col, size_t k, double *out, spec_errors *err)
+{
+    char field[SPEC_FIELD_MAX], *end;
+    if (col < 0)
+        snprintf(field, sizeof field, "t[%zu]", k);
+    else
+        snprintf(field, sizeof field, "y.%s[%zu]", pendulum_state_names[col], k);
+    *out = NAN;
+    if (!*text && col >= 0) return 0;
+    double v = strtod(text, &end);
+    if (!*text || *end || !isfinite(v)) {
+        spec_errors_add(err, field, "%s must be a finite number, got '%.30s'", field, text);
+        return -1;
+    }
+    *out = v;
+    return 0;
+}
+
+/* The data rows into d (arrays allocated for rows samples). */
+static int spec_csv_body(spec_csv *c, const int col[5], int ncol, size_t rows, spec_dataset *d,
+                         spec_errors *err)
+{
+    char text[128];
+    int bad = 0;
+    for (size_t k = 0; k < rows && bad < 4; k++) {
+        while (c->p < c->end && (*c->p == '\n' || *c->p == '\r')) c->line += *c->p++ == '\n';
+        size_t line = c->line;
+        int i = 0, more = 1;
+        for (; more; i++) {
+            more = spec_csv_field(c, text, sizeof text);
+            double *dst = i >= ncol ? NULL : col[i] < 0 ? &d->t[k] : &d->y[col[i]][k];
+            if (dst && spec_csv_value(text, i < ncol ? col[i] : -1, k, dst, err)) bad++;
+        }
+        if (i != ncol) {
+            spec_errors_add(err, "body", "line %zu of the CSV has %d fields, the header %d", line,
+                            i, ncol);
+            bad++;
+        }
+    }
+    d->n = rows;
+    return bad ? -1 : 0;
+}
+
+/* The query values name and sigma.* into d. */
+static int spec_csv_query(const char *name, const char *const sigma[PENDULUM_DIM], spec_dataset *d,
+                          spec_errors *err)
+{
+    char field[SPEC_FIELD_MAX];
+    int bad = 0;
+    json_t *v;
+    if (name && (!*name || strlen(name) > SPEC_NAME_MAX))
+        spec_errors_add(err, "name", "name must be a string of 1 to %d characters", SPEC_NAME_MAX),
+            bad = 1;
+    else if (name)
+        snprintf(d->name, sizeof d->name, "%s", name);
+    for (int c = 0; sigma && c < PENDULUM_DIM; c++) {
+        if (!sigma[c]) continue;
+        snprintf(field, sizeof field, "sigma.%s", pendulum_state_names[c]);
+        char *end;
+        double x = strtod(sigma[c], &end);
+        v = *sigma[c] && !*end ? json_real(x) : json_string(sigma[c]);
+        if (!v || spec_sigma_value(v, field, &d->sigma[c], err)) bad = 1;
+        json_decref(v);
+    }
+    return bad ? -1 : 0;
+}
+
+spec_status spec_parse_dataset_csv(const char *buf, size_t len, const char *name,
+                                   const char *const sigma[PENDULUM_DIM], const spec_limits *lim,
+                                   spec_dataset *out, spec_errors *err)
+{
+    spec_limits defaults;
+    spec_csv c = {buf, buf + len, 1};
+    int col[5];
+    memset(out, 0, sizeof *out);
+    if (!lim) spec_limits_default(&defaults), lim = &defaults;
+    int bad = spec_csv_query(name, sigma, out, err);
+    int ncol = spec_csv_header(&c, col, err);
+    if (ncol < 0) return SPEC_INVALID;
+    size_t rows = spec_csv_rows(c.p, c.end);
+    if (rows == 0 || rows > lim->max_points) {
+        spec_errors_add(err, "t", "the CSV must have between 1 and %zu rows of data, got %zu",
+                        lim->max_points, rows);
+        return SPEC_INVALID;
+    }
+    if (!(out->t = malloc(rows * sizeof *out->t))) return SPEC_INVALID;
+    for (int i = 0; i < ncol; i++)
+        if (col[i] >= 0 && !(out->y[col[i]] = malloc(rows * sizeof(double)))) return SPEC_INVALID;
+    bad |= spec_csv_body(&c, col, ncol, rows, out, err);
+    if (!bad) bad |= spec_dataset_check(out, err);
+    return bad ? SPEC_INVALID : SPEC_OK;
+}
+
+/* ---- fit requests ------------------------------------------------------ */
+
+void spec_fit_free(spec_fit *f) { spec_dataset_free(&f->dataset); }
+
+/* A dataset id: "ds_" and at most SPEC_ID_MAX characters. */
+static int spec_dataset_id(const json_t *v, const char *field, char *out, spec_errors *err)
+{
+    const char *s = json_string_value(v);
+    if (!s || strncmp(s, "ds_", 3) != 0 || strlen(s) > SPEC_ID_MAX) {
+        spec_errors_add(err, field, "%s must be a dataset id (\"ds_...\")", field);
+        return -1;
+    }
+    memcpy(out, s, strlen(s) + 1);
+    return 0;
+}
+
+static int spec_fit_dataset_ids(const json_t *v, spec_fit *f, spec_errors *err)
+{
+    char field[SPEC_FIELD_MAX];
+    size_t n = json_array_size(v);
+    int bad = 0;
+    if (!json_is_array(v) || n < 1 || n > SPEC_FIT_MAX_RUNS) {
+        spec_errors_add(err, "dataset_ids", "dataset_ids must be an array of 1 to %d dataset ids",
+                        SPEC_FIT_MAX_RUNS);
+        return -1;
+    }
+    for (size_t i = 0; i < n; i++) {
+        snprintf(field, sizeof field, "dataset_ids[%zu]", i);
+        bad |= spec_dataset_id(json_array_get(v, i), field, f->dataset_ids[i], err);
+    }
+    f->n_runs = (int)n;
+    return bad ? -1 : 0;
+}
+
+/* The inline dataset (an object, or with allow_path a file path). */
+static int spec_fit_inline(const json_t *v, const spec_limits *lim, int allow_path, spec_fit *f,
+                           spec_errors *err)
+{
+    const char *path = json_string_value(v);
+    f->n_runs = 1;
+    if (path && allow_path && *path && strlen(path) < sizeof f->dataset_path) {
+        memcpy(f->dataset_path, path, strlen(path) + 1);
+        return 0;
+    }
+    if (!json_is_object(v)) {
+        spec_errors_add(err, "dataset",
+                        allow_path ? "dataset must be a dataset (the body of POST /v1/datasets) or "
+                                     "the path of a CSV or JSON file"
+                                   : "dataset must be a dataset (the body of POST /v1/datasets)");
+        return -1;
+    }
+    int from = err->n;
+    f->has_dataset = 1;
+    if (spec_parse_dataset(v, lim, &f->dataset, err) == SPEC_OK) return 0;
+    spec_errors_prefix(err, from, "dataset");
+    return -1;
+}
+
+/* Exactly one of dataset_id, dataset_ids, dataset. */
+static int spec_fit_source(const json_t *root, const spec_limits *lim, int allow_path, spec_fit *f,
+                           spec_errors *err)
+{
+    const json_t *id = json_object_get(root, "dataset_id"),
+                 *ids = json_object_get(root, "dataset_ids"),
+                 *inl = json_object_get(root, "dataset");
+    if ((id != NULL) + (ids != NULL) + (inl != NULL) != 1) {
+        spec_errors_add(err, "dataset_id",
+                        "give exactly one of dataset_id, dataset_ids and dataset (inline)");
+        return -1;
+    }
+    if (ids) return spec_fit_dataset_ids(ids, f, err);
+    if (inl) return spec_fit_inline(inl, lim, allow_path, f, err);
+    f->n_runs = 1;
+    return spec_dataset_id(id, "dataset_id", f->dataset_ids[0], err);
+}
+
+/* The free list into f (param_free, y0_free, free_order). */
+static int spec_fit_free_list(const json_t *v, spec_fit *f, spec_errors *err)
+{
+    char field[SPEC_FIELD_MAX];
+    int seen[SENS_N_QUANTITIES] = {0}, bad = 0;
+    size_t n = json_array_size(v);
+    if (!json_is_array(v) || n < 1 || n > SENS_N_QUANTITIES) {
+        spec_errors_add(err, "free", "free must be an array of 1 to %d names", SENS_N_QUANTITIES);
+        return -1;
+    }
+    for (size_t i = 0; i < n; i++) {
+        const char *name = json_string_value(json_array_get(v, i));
+        int q = name ? sens_quantity_parse(name) : -1;
+        snprintf(field, sizeof field, "free[%zu]", i);
+        if (q < 0) {
+            spec_errors_add(err, field,
+                            "%s: '%.32s' is not a parameter (M, m, l, k1, k2, g, c_x, "
+                            "c_theta, F0, Omega) or a start-state component (y0.x, y0.theta, y0.v, "
+                            "y0.omega)",
+                            field, name ? name : "?");
+            bad = 1;
+        } else if (seen[q]++) {
+            spec_errors_add(err, field, "%s: %s is listed twice", field, name);
+            bad = 1;
+        } else {
+            f->free_order[f->nfree++] = q;
+            if (q < SENS_N_PARAMS)
+                f->param_free[q] = 1;
+            else
+                f->y0_free[q - SENS_Y0] = 1;
+        }
+    }
+    return bad ? -1 : 0;
+}
+
+/* initial: start values of free parameters ("y0.*" keys: of every run). */
+static int spec_fit_initial(const json_t *v, spec_fit *f, spec_errors *err)
+{
+    const char *key;
+    json_t *val;
+    char field[SPEC_FIELD_MAX];
+    int bad = 0;
+    if (!json_is_object(v)) {
+        spec_errors_add(err, "initial", "initial must be an object such as {\"k1\": 3.0}");
+        return -1;
+    }
+    json_object_foreach((json_t *)v, key, val) {
+        int q = sens_quantity_parse(key);
+        double x;
+        snprintf(field, sizeof field, "initial.%s", key);
+        if (q < 0 || (q < SENS_N_PARAMS ? !f->param_free[q] : !f->y0_free[q - SENS_Y0])) {
+            spec_errors_add(err, field, "%s: %s is not free (a fixed value goes in params or y0)",
+                            field, key);
+            bad = 1;
+        } else if (spec_number(val, field, &x, err)) {
+            bad = 1;
+        } else if (q < SENS_N_PARAMS) {
+            *pendulum_param_ref(&f->params, q) = x;
+        } else {
+            for (int r = 0; r < SPEC_FIT_MAX_RUNS; r++)
+                f->y0[r][q - SENS_Y0] = x, f->y0_given[r][q - SENS_Y0] = 1;
+        }
+    }
+    return bad ? -1 : 0;
+}
+
+/* bounds: {"l": [lo, hi]} for free parameters, narrowing the physical box. */
+static int spec_fit_bounds(const json_t *v, spec_fit *f, spec_errors *err)
+{
+    const char *key;
+    json_t *val;
+    char field[SPEC_FIELD_MAX];
+    int bad = 0;
+    if (!json_is_object(v)) {
+        spec_errors_add(err, "bounds", "bounds must be an object such as {\"l\": [0.1, 5]}");
+        return -1;
+    }
+    json_object_foreach((json_t *)v, key, val) {
+        int q = sens_quantity_parse(key);
+        double b[2];
+        snprintf(field, sizeof field, "bounds.%s", key);
+        if (q < 0 || q >= SENS_N_PARAMS || !f->param_free[q]) {
+            spec_errors_add(err, field, "%s: only free parameters can be bounded", field);
+            bad = 1;
+        } else if (spec_number_array(val, field, 2, 2, b, err)) {
+            bad = 1;
+        } else if (!(b[0] < b[1])) {
+            spec_errors_add(err, field, "%s must be [lower, upper] with lower < upper", field);
+            bad = 1;
+        } else {
+            f->lower[q] = fmax(f->lower[q], b[0]);
+            f->upper[q] = fmin(f->upper[q], b[1]);
+        }
+    }
+    return bad ? -1 : 0;
+}
+
+/* One start state (any of its components) for run r. */
+static int spec_fit_y0_one(const json_t *v, const char *field, spec_fit *f, int r, spec_errors *err)
+{
+    static const char *const keys[] = {"x", "theta", "v", "omega", NULL};
+    char item[SPEC_FIELD_MAX + 16];
+    int bad = 0;
+    if (!json_is_object(v)) {
+        spec_errors_add(err, field, "%s must be an object {x, theta, v, omega}", field);
+        return -1;
+    }
+    bad |= spec_known_keys(v, field, keys, err);
+    for (int c = 0; c < PENDULUM_DIM; c++) {
+        const json_t *x = json_object_get(v, pendulum_state_names[c]);
+        snprintf(item, sizeof item, "%s.%s", field, pendulum_state_names[c]);
+        if (!x || f->y0_given[r][c]) continue; /* initial wins over y0 */
+        if (spec_number(x, item, &f->y0[r][c], err))
+            bad = 1;
+        else
+            f->y0_given[r][c] = 1;
+    }
+    return bad ? -1 : 0;
+}
+
+/* y0: one object for every run, or a list of one per run. */
+static int spec_fit_y0(const json_t *v, spec_fit *f, spec_errors *err)
+{
+    char field[SPEC_FIELD_MAX];
+    int bad = 0;
+    if (!json_is_array(v)) {
+        for (int r = 0; r < f->n_runs; r++) bad |= spec_fit_y0_one(v, "y0", f, r, err);
+        return bad ? -1 : 0;
+    }
+    if ((int)json_array_size(v) != f->n_runs) {
+        spec_errors_add(err, "y0",
+                        "y0 is a list of %zu start states for %d runs: give one per run "
+                        "(or one object for all)",
+                        json_array_size(v), f->n_runs);
+        return -1;
+    }
+    for (int r = 0; r < f->n_runs; r++) {
+        snprintf(field, sizeof field, "y0[%d]", r);
+        bad |= spec_fit_y0_one(json_array_get(v, (size_t)r), field, f, r, err);
+    }
+    return bad ? -1 : 0;
+}
+
+static int spec_fit_parse_method(const json_t *root, spec_fit *f, spec_errors *err)
+{
+    const json_t *v = json_object_get(root, "method");
+    const char *m = v ? json_string_value(v) : "least_squares";
+    long it = 0;
+    if (m && !strcmp(m, "least_squares"))
+        f->method = SPEC_FIT_LEAST_SQUARES;
+    else if (m && !strcmp(m, "pinn"))
+        f->method = SPEC_FIT_PINN;
+    else {
+        spec_errors_add(err, "method", "method must be \"least_squares\" or \"pinn\"");
+        return -1;
+    }
+    if ((v = json_object_get(root, "max_iter")) && spec_count(v, "max_iter", 1, 10000, &it, err))
+        return -1;
+    f->max_iter = (int)it;
+    return 0;
+}
+
+/* Start values inside their bounds. */
+static int spec_fit_check_starts(const json_t *root, const spec_fit *f, spec_errors *err)
+{
+    char field[SPEC_FIELD_MAX];
+    const json_t *init = json_object_get(root, "initial");
+    pendulum_params p = f->params;
+    int bad = 0;
+    for (int q = 0; q < SENS_N_PARAMS; q++) {
+        double x = *pendulum_param_ref(&p, q);
+        if (!f->param_free[q] || (f->lower[q] <= x && x <= f->upper[q])) continue;
+        snprintf(field, sizeof field, "%s.%s",
+                 json_object_get(init, pendulum_param_names[q]) ? "initial" : "params",
+                 pendulum_param_names[q]);
+        spec_errors_add(err, field, "%s: the start value %g lies outside the bounds [%g, %g]",
+                        field, x, f->lower[q], f->upper[q]);
+        bad = 1;
+    }
+    return bad ? -1 : 0;
+}
+
+/* Structural identifiability from the request alone (fit.h). */
+static int spec_fit_structural(const spec_fit *f, spec_errors *err)
+{
+    fit_problem pb;
+    char why[256];
+    fit_problem_init(&pb);
+    pb.params = f->params;
+    memcpy(pb.param_free, f->param_free, sizeof pb.param_free);
+    if (f->param_free[3] && f->param_free[4]) {
+        spec_errors_add(err, "free", "free: k1 and k2 enter the model only as k1 + k2: fix one");
+        return -1;
+    }
+    if (!fit_structural_check(&pb, NULL, why, sizeof why)) return 0;
+    spec_errors_add(err, "free", "free: %s", why);
+    return -1;
+}
+
+static void spec_fit_init(spec_fit *f)
+{
+    fit_problem pb;
+    memset(f, 0, sizeof *f);
+    fit_problem_init(&pb);
+    f->params = pb.params;
+    memcpy(f->lower, pb.lower, sizeof f->lower);
+    memcpy(f->upper, pb.upper, sizeof f->upper);
+}
+
+spec_status spec_parse_fit(const json_t *root, const spec_limits *lim, int allow_path,
+                           spec_fit *out, spec_errors *err)
+{
+    static const char *const keys[] = {"dataset_id", "dataset_ids", "dataset", "params",
+                                       "y0",         "free",        "initial", "bounds",
+                                       "method",     "max_iter",    NULL};
+    const json_t *v;
+    spec_fit_init(out);
+    if (!json_is_object(root)) {
+        spec_errors_add(err, "", "the fit request must be a JSON object");
+        return SPEC_INVALID;
+    }
+    int bad = spec_known_keys(root, "", keys, err);
+    bad |= spec_fit_source(root, lim, allow_path, out, err);
+    bad |= spec_fit_parse_method(root, out, err);
+    if ((v = json_object_get(root, "params"))) bad |= spec_parse_params(v, &out->params, err);
+    if (!(v = json_object_get(root, "free")))
+        spec_errors_add(err, "free", "free is required: the names to fit"), bad = -1;
+    else
+        bad |= spec_fit_free_list(v, out, err);
+    if (bad) return SPEC_INVALID;
+    if ((v = json_object_get(root, "initial"))) bad |= spec_fit_initial(v, out, err);
+    if ((v = json_object_get(root, "bounds"))) bad |= spec_fit_bounds(v, out, err);
+    if ((v = json_object_get(root, "y0"))) bad |= spec_fit_y0(v, out, err);
+    if (!bad) bad |= spec_fit_check_starts(root, out, err);
+    if (!bad) bad |= spec_fit_structural(out, err);
+    return bad ? SPEC_INVALID : SPEC_OK;
+}
+
+spec_status spec_fit_check_data(const spec_fit *f, const spec_dataset *const *ds, const char *field,
+                                spec_errors *err)
+{
+    size_t m = 0;
+    int nfree = 0;
+    for (int q = 0; q < SENS_N_PARAMS; q++) nfree += f->param_free[q] != 0;
+    for (int r = 0; r < f->n_runs; r++) {
+        size_t obs = 0;
+        for (int c = 0; c < PENDULUM_DIM; c++) obs += spec_dataset_count(ds[r], c);
+        for (int c = 0; c < PENDULUM_DIM; c++) nfree += f->y0_free[c] != 0;
+        m += obs;
+        if (ds[r]->n < 2) {
+            spec_errors_add(err, field, "%s: a fit needs at least 2 sample times", field);
+            return SPEC_INVALID;
+        }
+    }
+    if (m >= (size_t)nfree) return SPEC_OK;
+    spec_errors_add(err, field,
+                    "%s: the data has %zu measured samples for %d free values: a fit "
+                    "needs at least as many samples as free values",
+                    field, m, nfree);
+    return SPEC_INVALID;
 }

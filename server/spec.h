@@ -172,4 +172,91 @@ spec_status spec_parse_compare(const char *value, const spec_limits *lim, size_t
 spec_status spec_parse_oip_infer(const json_t *root, const spec_limits *lim, double **t, size_t *n,
                                  char *id, spec_errors *err);
 
+/* ---- measured data (datasets) ---- */
+
+#define SPEC_NOTES_MAX 4096
+
+/* One sensor log: times and any non-empty subset of the state columns. */
+typedef struct spec_dataset {
+    char name[SPEC_NAME_MAX + 1]; /* "" unless given */
+    char *notes;                  /* owned, NULL unless given */
+    size_t n;
+    double *t;                  /* owned: n strictly increasing finite times */
+    double *y[PENDULUM_DIM];    /* owned: n values each (NaN: missing); NULL: not measured */
+    double sigma[PENDULUM_DIM]; /* noise level per column, > 0; 0 when not given */
+} spec_dataset;
+
+/* The JSON body of POST /v1/datasets:
+**   {"name": "run-07", "t": [...], "y": {"x": [...], "theta": [...]},
+**    "sigma": {"x": 0.001}, "notes": "..."}
+** y holds any non-empty subset of x, theta, v, omega, each as long as t;
+** null marks a missing sample. At most lim->max_points samples. Errors name
+** the field (t[17], y.x, y.speed, sigma.x). Free with spec_dataset_free,
+** also on error. */
+spec_status spec_parse_dataset(const json_t *root, const spec_limits *lim, spec_dataset *out,
+                               spec_errors *err);
+
+/* The CSV form: a header row naming t and any of the four columns (in any
+** order), then one row per sample; an empty field is a missing sample.
+** name and sigma[c] (the query values name and sigma.x ..., NULL when
+** absent) complete it. The same rules and field names as the JSON form
+** (a value of row k is y.x[k], its time t[k]). */
+spec_status spec_parse_dataset_csv(const char *buf, size_t len, const char *name,
+                                   const char *const sigma[PENDULUM_DIM], const spec_limits *lim,
+                                   spec_dataset *out, spec_errors *err);
+
+void spec_dataset_free(spec_dataset *d);
+
+/* Samples of column c that were measured (finite values). */
+size_t spec_dataset_count(const spec_dataset *d, int c);
+
+/* ---- fit requests ---- */
+
+#define SPEC_FIT_MAX_RUNS 16
+
+typedef enum { SPEC_FIT_LEAST_SQUARES = 0, SPEC_FIT_PINN } spec_fit_method;
+
+/* The body of POST /v1/fits and `pendulumd fit`:
+**   {"dataset_id": "ds_..." | "dataset_ids": [...] | "dataset": {...},
+**    "params": {...}, "y0": {...} | [{...}, ...], "free": ["k1", "y0.x"],
+**    "initial": {"k1": 3.0}, "bounds": {"l": [0.1, 5]},
+**    "method": "least_squares" | "pinn", "max_iter": 200}
+** free names parameters and y0.x|theta|v|omega (a start-state component is
+** free in every run). A free parameter starts at initial, else params,
+** else its standard value; a start state at y0 (which may give only some
+** components, or be one object per run), else the run's first observation
+** of it, else 0. bounds (free parameters only) narrow the physical ranges. */
+typedef struct spec_fit {
+    int n_runs;                                           /* 1 .. SPEC_FIT_MAX_RUNS */
+    char dataset_ids[SPEC_FIT_MAX_RUNS][SPEC_ID_MAX + 1]; /* "" for an inline dataset */
+    int has_dataset;                                      /* "dataset" given inline (run 0) */
+    spec_dataset dataset;                                 /* valid when has_dataset */
+    char dataset_path[256];                               /* "dataset": "file.csv" (allow_path) */
+    pendulum_params params;                               /* fixed values and start values */
+    int param_free[10];                                   /* pendulum_param_names order */
+    double lower[10], upper[10];
+    int y0_free[PENDULUM_DIM];
+    double y0[SPEC_FIT_MAX_RUNS][PENDULUM_DIM];
+    int y0_given[SPEC_FIT_MAX_RUNS][PENDULUM_DIM];
+    int nfree;          /* entries of free */
+    int free_order[14]; /* the free list as given (sens.h quantity indices) */
+    spec_fit_method method;
+    int max_iter; /* 0: the engine's default */
+} spec_fit;
+
+/* Validate root as a fit request. allow_path: "dataset" may be a file path
+** (the command line reads it; dataset_path is set). Checks everything the
+** request shows alone, including structural identifiability
+** (fit_structural_check: k1 and k2 both free is refused naming both). */
+spec_status spec_parse_fit(const json_t *root, const spec_limits *lim, int allow_path,
+                           spec_fit *out, spec_errors *err);
+void spec_fit_free(spec_fit *f);
+
+/* The checks that need the runs' data: ds[n_runs] are the runs in order
+** (borrowed). Refuses a fit whose runs hold fewer observed samples than
+** free values (naming field, "dataset_id", "dataset" or "dataset_ids[i]"),
+** and a free start-state component of a run that observes nothing. */
+spec_status spec_fit_check_data(const spec_fit *f, const spec_dataset *const *ds, const char *field,
+                                spec_errors *err);
+
 #endif

@@ -91,6 +91,29 @@ enum {
     ST_JOB_COUNTS,
     ST_HISTORY_ADD,
     ST_HISTORY_GET,
+    ST_DS_INSERT,
+    ST_DS_GET,
+    ST_DS_GET_SUMMARY,
+    ST_DS_LIST,
+    ST_DS_DELETE,
+    ST_DS_FITS,
+    ST_DS_FIT_COUNT,
+    ST_DS_DELETE_FITS,
+    ST_FIT_INSERT,
+    ST_FIT_RUN_INSERT,
+    ST_FIT_GET,
+    ST_FIT_GET_R,
+    ST_FIT_LIST,
+    ST_FIT_DELETE,
+    ST_FIT_CANCEL_QUEUED,
+    ST_FIT_CANCEL_FLAG,
+    ST_FIT_REQUEUE_ALL,
+    ST_FIT_NEXT,
+    ST_FIT_START,
+    ST_FIT_PROGRESS,
+    ST_FIT_CANCEL_REQ,
+    ST_FIT_REQUEUE,
+    ST_FIT_FINISH,
     ST__N
 };
 
@@ -197,6 +220,56 @@ enum {
 /* loss .. lr: the reals of a row, bound (?5 .. ?9) and read in this order */
 #define HIST_N_REALS (HIST_COL__N - HIST_COL_LOSS)
 
+/* ST_DS_GET_SUMMARY and ST_DS_LIST read DS_COLS; ST_DS_GET adds the arrays. */
+#define DS_COLS                                                                                    \
+    "seq, id, coalesce(name, ''), created_at, notes, n_points, sigma, x IS NOT NULL,"              \
+    " theta IS NOT NULL, v IS NOT NULL, omega IS NOT NULL"
+#define DS_ARRAY_COLS ", t, x, theta, v, omega"
+enum {
+    DS_COL_SEQ,
+    DS_COL_ID,
+    DS_COL_NAME,
+    DS_COL_CREATED_AT,
+    DS_COL_NOTES,
+    DS_COL_N_POINTS,
+    DS_COL_SIGMA,
+    DS_COL_HAS_X, /* the 4 has flags, x .. omega */
+    DS_COL_HAS_THETA,
+    DS_COL_HAS_V,
+    DS_COL_HAS_OMEGA,
+    DS_COL__SUMMARY,
+    DS_COL_T = DS_COL__SUMMARY,
+    DS_COL_X, /* x .. omega: the 4 columns of store_dataset.y, in order */
+    DS_COL_THETA,
+    DS_COL_V,
+    DS_COL_OMEGA,
+    DS_COL__N
+};
+
+/* ST_FIT_GET and ST_FIT_LIST read FIT_COLS; ST_FIT_GET_R adds the residuals. */
+#define FIT_COLS                                                                                   \
+    "seq, id, created_at, updated_at, status, coalesce(simulation_id, ''), spec, progress,"        \
+    " result, error, cancel, attempts, coalesce(started_at, ''), coalesce(finished_at, '')"
+enum {
+    FIT_COL_SEQ,
+    FIT_COL_ID,
+    FIT_COL_CREATED_AT,
+    FIT_COL_UPDATED_AT,
+    FIT_COL_STATUS,
+    FIT_COL_SIMULATION_ID,
+    FIT_COL_SPEC,
+    FIT_COL_PROGRESS,
+    FIT_COL_RESULT,
+    FIT_COL_ERROR,
+    FIT_COL_CANCEL,
+    FIT_COL_ATTEMPTS,
+    FIT_COL_STARTED_AT,
+    FIT_COL_FINISHED_AT,
+    FIT_COL__SUMMARY,
+    FIT_COL_RESIDUALS = FIT_COL__SUMMARY,
+    FIT_COL__N
+};
+
 /* ---- statements ------------------------------------------------------------- */
 
 /* Lists bind ?1 = page size + 1 and ?2 = the seq to stay below (store_list). */
@@ -285,6 +358,51 @@ static const struct {
     [ST_HISTORY_GET] = {"SELECT " HIST_COLS " FROM history WHERE model_id = ?1"
                         " ORDER BY win, phase, epoch",
                         HIST_COL__N},
+    [ST_DS_INSERT] = {"INSERT INTO datasets (id, name, created_at, notes, n_points, sigma, t, x,"
+                      " theta, v, omega) VALUES (?1, nullif(?2, ''), ?3, ?4, ?5, ?6, ?7, ?8, ?9,"
+                      " ?10, ?11)",
+                      0},
+    [ST_DS_GET] = {"SELECT " DS_COLS DS_ARRAY_COLS " FROM datasets WHERE id = ?1", DS_COL__N},
+    [ST_DS_GET_SUMMARY] = {"SELECT " DS_COLS " FROM datasets WHERE id = ?1", DS_COL__SUMMARY},
+    [ST_DS_LIST] = {"SELECT " DS_COLS " FROM datasets WHERE seq < ?2 ORDER BY seq DESC LIMIT ?1",
+                    DS_COL__SUMMARY},
+    [ST_DS_DELETE] = {"DELETE FROM datasets WHERE id = ?1", 0},
+    [ST_DS_FITS] = {"SELECT DISTINCT f.id FROM fits f JOIN fit_datasets r ON r.fit_id = f.id"
+                    " WHERE r.dataset_id = ?1 ORDER BY f.seq LIMIT ?2",
+                    VALUE_COL__N},
+    [ST_DS_FIT_COUNT] = {"SELECT count(DISTINCT fit_id) FROM fit_datasets WHERE dataset_id = ?1",
+                         VALUE_COL__N},
+    [ST_DS_DELETE_FITS] = {"DELETE FROM fits WHERE id IN"
+                           " (SELECT fit_id FROM fit_datasets WHERE dataset_id = ?1)",
+                           0},
+    [ST_FIT_INSERT] = {"INSERT INTO fits (id, created_at, updated_at, spec, status)"
+                       " VALUES (?1, ?2, ?2, ?3, 'queued')",
+                       0},
+    [ST_FIT_RUN_INSERT] = {"INSERT INTO fit_datasets (fit_id, run, dataset_id) VALUES (?1, ?2, ?3)",
+                           0},
+    [ST_FIT_GET] = {"SELECT " FIT_COLS " FROM fits WHERE id = ?1", FIT_COL__SUMMARY},
+    [ST_FIT_GET_R] = {"SELECT " FIT_COLS ", residuals FROM fits WHERE id = ?1", FIT_COL__N},
+    [ST_FIT_LIST] = {"SELECT " FIT_COLS " FROM fits WHERE seq < ?2 ORDER BY seq DESC LIMIT ?1",
+                     FIT_COL__SUMMARY},
+    [ST_FIT_DELETE] = {"DELETE FROM fits WHERE id = ?1", 0},
+    [ST_FIT_CANCEL_QUEUED] = {"UPDATE fits SET status = 'cancelled', cancel = 1, finished_at = ?2,"
+                              " updated_at = ?2 WHERE id = ?1 AND status = 'queued'",
+                              0},
+    [ST_FIT_CANCEL_FLAG] = {"UPDATE fits SET cancel = 1 WHERE id = ?1 AND status = 'running'", 0},
+    [ST_FIT_REQUEUE_ALL] = {"UPDATE fits SET status = 'queued' WHERE status = 'running'", 0},
+    [ST_FIT_NEXT] = {"SELECT " FIT_COLS " FROM fits WHERE status = 'queued' ORDER BY seq LIMIT 1",
+                     FIT_COL__SUMMARY},
+    [ST_FIT_START] = {"UPDATE fits SET status = 'running', attempts = attempts + 1,"
+                      " started_at = coalesce(started_at, ?2), updated_at = ?2 WHERE id = ?1",
+                      0},
+    [ST_FIT_PROGRESS] = {"UPDATE fits SET progress = ?2 WHERE id = ?1", 0},
+    [ST_FIT_CANCEL_REQ] = {"SELECT cancel FROM fits WHERE id = ?1", VALUE_COL__N},
+    [ST_FIT_REQUEUE] = {"UPDATE fits SET status = 'queued' WHERE id = ?1 AND status = 'running'",
+                        0},
+    [ST_FIT_FINISH] = {"UPDATE fits SET status = ?2, error = ?3, finished_at = ?4, updated_at = ?4,"
+                       " result = ?5, residuals = ?6, progress = coalesce(?7, progress),"
+                       " simulation_id = nullif(?8, '') WHERE id = ?1",
+                       0},
 };
 
 struct store {
@@ -971,13 +1089,14 @@ store_rc store_sim_delete(store *s, const char *id, int cascade)
     return store_end(s, r);
 }
 
-store_rc store_sim_models(store *s, const char *sim_id, char (*ids)[STORE_ID_MAX], int max,
+/* The ids (first column) of statement k with ?1 = key, ?2 = max. */
+static store_rc store_ids(store *s, int k, const char *key, char (*ids)[STORE_ID_MAX], int max,
                           int *count)
 {
     int rc, n = 0;
     assert(max >= 0);
-    store_q q = store_query(s, ST_SIM_MODELS);
-    store_bind_text(&q, 1, sim_id);
+    store_q q = store_query(s, k);
+    store_bind_text(&q, 1, key);
     store_bind_int64(&q, 2, max);
     while ((rc = store_step(s, &q)) == SQLITE_ROW) {
         assert(n < max); /* LIMIT ?2 */
@@ -986,6 +1105,12 @@ store_rc store_sim_models(store *s, const char *sim_id, char (*ids)[STORE_ID_MAX
     store_done(&q);
     *count = n;
     return store_code(rc);
+}
+
+store_rc store_sim_models(store *s, const char *sim_id, char (*ids)[STORE_ID_MAX], int max,
+                          int *count)
+{
+    return store_ids(s, ST_SIM_MODELS, sim_id, ids, max, count);
 }
 
 store_rc store_count(store *s, const char *table, int64_t *n)
@@ -1205,6 +1330,11 @@ store_rc store_job_requeue_running(store *s, int *n)
         q = store_query(s, ST_MODEL_REQUEUE_ALL);
         r = store_run(s, &q);
     }
+    if (r == STORE_OK) {
+        q = store_query(s, ST_FIT_REQUEUE_ALL);
+        r = store_run(s, &q);
+        if (r == STORE_OK) *n += sqlite3_changes(s->db);
+    }
     r = store_end(s, r);
     if (r != STORE_OK) *n = 0;
     return r;
@@ -1411,4 +1541,302 @@ store_rc store_history_get(store *s, const char *model_id, store_history_row **r
     *rows = v;
     *n = k;
     return STORE_OK;
+}
+
+/* ---- datasets ---------------------------------------------------------------------- */
+
+void store_dataset_free(store_dataset *d)
+{
+    free(d->notes);
+    free(d->sigma_json);
+    free(d->t);
+    d->notes = d->sigma_json = NULL;
+    d->t = NULL;
+    for (int c = 0; c < 4; c++) {
+        free(d->y[c]);
+        d->y[c] = NULL;
+    }
+}
+
+store_rc store_dataset_insert(store *s, store_dataset *d)
+{
+    store_new_id("ds", d->id);
+    store_now(d->created_at);
+    store_q q = store_query(s, ST_DS_INSERT);
+    store_bind_text(&q, 1, d->id);
+    store_bind_text(&q, 2, d->name);
+    store_bind_text(&q, 3, d->created_at);
+    store_bind_text(&q, 4, d->notes);
+    store_bind_int64(&q, 5, (int64_t)d->n);
+    store_bind_text(&q, 6, d->sigma_json ? d->sigma_json : "{}");
+    store_bind_doubles(&q, 7, d->t, d->n);
+    for (int c = 0; c < 4; c++) {
+        if (d->has[c])
+            store_bind_doubles(&q, 8 + c, d->y[c], d->n);
+        else
+            store_bind_blob(&q, 8 + c, NULL, 0); /* NULL: not measured */
+    }
+    store_rc r = store_run(s, &q);
+    if (r == STORE_OK) d->seq = sqlite3_last_insert_rowid(s->db);
+    return r;
+}
+
+/* The DS_COLS of the current row into *d (arrays NULL); -1 when memory ran
+** out. */
+static int store_dataset_row(sqlite3_stmt *st, store_dataset *d)
+{
+    memset(d, 0, sizeof *d);
+    d->seq = sqlite3_column_int64(st, DS_COL_SEQ);
+    store_copy_text(st, DS_COL_ID, d->id, sizeof d->id);
+    store_copy_text(st, DS_COL_NAME, d->name, sizeof d->name);
+    store_copy_text(st, DS_COL_CREATED_AT, d->created_at, sizeof d->created_at);
+    d->n = (size_t)sqlite3_column_int64(st, DS_COL_N_POINTS);
+    for (int c = 0; c < 4; c++) d->has[c] = sqlite3_column_int(st, DS_COL_HAS_X + c);
+    if (store_text_or_null(st, DS_COL_NOTES, &d->notes)) return -1;
+    d->sigma_json = store_text_dup(st, DS_COL_SIGMA);
+    return d->sigma_json ? 0 : -1;
+}
+
+/* The arrays of a ST_DS_GET row (d->n points) into new t and y. */
+static int store_dataset_arrays(sqlite3_stmt *st, store_dataset *d)
+{
+    size_t n = d->n;
+    if (n > SIZE_MAX / sizeof(double)) return -1;
+    if (!(d->t = malloc((n ? n : 1) * sizeof(double)))) return -1;
+    if (store_column_doubles(st, DS_COL_T, d->t, n)) return -1;
+    for (int c = 0; c < 4; c++) {
+        if (!d->has[c]) continue;
+        if (!(d->y[c] = malloc((n ? n : 1) * sizeof(double)))) return -1;
+        if (store_column_doubles(st, DS_COL_X + c, d->y[c], n)) return -1;
+    }
+    return 0;
+}
+
+store_rc store_dataset_get(store *s, const char *id, int with_arrays, store_dataset *out)
+{
+    store_q q = store_query(s, with_arrays ? ST_DS_GET : ST_DS_GET_SUMMARY);
+    memset(out, 0, sizeof *out);
+    store_bind_text(&q, 1, id);
+    store_rc r = store_row(s, &q);
+    if (r == STORE_OK &&
+        (store_dataset_row(q.st, out) || (with_arrays && store_dataset_arrays(q.st, out)))) {
+        snprintf(s->err, sizeof s->err, "dataset %s: corrupt row or out of memory", id);
+        store_dataset_free(out);
+        r = STORE_ERROR;
+    }
+    store_done(&q);
+    return r;
+}
+
+static int store_dataset_item(sqlite3_stmt *st, void *item) { return store_dataset_row(st, item); }
+static void store_dataset_item_free(void *item) { store_dataset_free(item); }
+
+store_rc store_dataset_list(store *s, int64_t before, int limit, store_dataset *out, int *count,
+                            int *more)
+{
+    static const store_lister sets = {sizeof(store_dataset), store_dataset_item,
+                                      store_dataset_item_free};
+    store_q q = store_query(s, ST_DS_LIST);
+    return store_list(s, &q, &sets, before, limit, out, count, more);
+}
+
+store_rc store_dataset_delete(store *s, const char *id, int cascade)
+{
+    int64_t refs = 0;
+    store_rc r = store_begin(s);
+    if (r != STORE_OK) return r;
+    store_q q = store_query(s, ST_DS_FIT_COUNT);
+    store_bind_text(&q, 1, id);
+    r = store_value(s, &q, &refs);
+    if (r == STORE_OK && refs > 0 && !cascade) {
+        snprintf(s->err, sizeof s->err, "%lld fit(s) use dataset %s", (long long)refs, id);
+        r = STORE_CONFLICT;
+    }
+    if (r == STORE_OK && refs > 0) r = store_run_id(s, ST_DS_DELETE_FITS, id);
+    if (r == STORE_OK) r = store_run_id(s, ST_DS_DELETE, id);
+    if (r == STORE_OK && sqlite3_changes(s->db) == 0) r = STORE_NOT_FOUND;
+    return store_end(s, r);
+}
+
+store_rc store_dataset_fits(store *s, const char *ds_id, char (*ids)[STORE_ID_MAX], int max,
+                            int *count)
+{
+    return store_ids(s, ST_DS_FITS, ds_id, ids, max, count);
+}
+
+/* ---- fits -------------------------------------------------------------------------- */
+
+void store_fit_free(store_fit *f)
+{
+    free(f->spec_json);
+    free(f->progress);
+    free(f->result);
+    free(f->error);
+    free(f->residuals);
+    f->spec_json = f->progress = f->result = f->error = f->residuals = NULL;
+}
+
+store_rc store_fit_create(store *s, store_fit *f, const char (*ids)[STORE_ID_MAX], int n)
+{
+    store_rc r = store_begin(s);
+    if (r != STORE_OK) return r;
+    store_new_id("fit", f->id);
+    store_now(f->created_at);
+    snprintf(f->updated_at, sizeof f->updated_at, "%s", f->created_at);
+    snprintf(f->status, sizeof f->status, "queued");
+    store_q q = store_query(s, ST_FIT_INSERT);
+    store_bind_text(&q, 1, f->id);
+    store_bind_text(&q, 2, f->created_at);
+    store_bind_text(&q, 3, f->spec_json);
+    r = store_run(s, &q);
+    for (int i = 0; i < n && r == STORE_OK; i++) {
+        q = store_query(s, ST_FIT_RUN_INSERT);
+        store_bind_text(&q, 1, f->id);
+        store_bind_int64(&q, 2, i);
+        store_bind_text(&q, 3, ids[i]);
+        r = store_run(s, &q);
+    }
+    if (r == STORE_OK) f->seq = sqlite3_last_insert_rowid(s->db);
+    return store_end(s, r);
+}
+
+/* The FIT_COLS of the current row (and with_residuals, the residuals) into
+** *f; -1 when memory ran out. */
+static int store_fit_row(sqlite3_stmt *st, store_fit *f, int with_residuals)
+{
+    memset(f, 0, sizeof *f);
+    f->seq = sqlite3_column_int64(st, FIT_COL_SEQ);
+    f->cancel = sqlite3_column_int(st, FIT_COL_CANCEL);
+    f->attempts = sqlite3_column_int(st, FIT_COL_ATTEMPTS);
+    store_copy_text(st, FIT_COL_ID, f->id, sizeof f->id);
+    store_copy_text(st, FIT_COL_CREATED_AT, f->created_at, sizeof f->created_at);
+    store_copy_text(st, FIT_COL_UPDATED_AT, f->updated_at, sizeof f->updated_at);
+    store_copy_text(st, FIT_COL_STATUS, f->status, sizeof f->status);
+    store_copy_text(st, FIT_COL_SIMULATION_ID, f->simulation_id, sizeof f->simulation_id);
+    store_copy_text(st, FIT_COL_STARTED_AT, f->started_at, sizeof f->started_at);
+    store_copy_text(st, FIT_COL_FINISHED_AT, f->finished_at, sizeof f->finished_at);
+    if (!(f->spec_json = store_text_dup(st, FIT_COL_SPEC))) return -1;
+    if (store_text_or_null(st, FIT_COL_PROGRESS, &f->progress) ||
+        store_text_or_null(st, FIT_COL_RESULT, &f->result) ||
+        store_text_or_null(st, FIT_COL_ERROR, &f->error))
+        return -1;
+    return with_residuals ? store_text_or_null(st, FIT_COL_RESIDUALS, &f->residuals) : 0;
+}
+
+store_rc store_fit_get(store *s, const char *id, int with_residuals, store_fit *out)
+{
+    store_q q = store_query(s, with_residuals ? ST_FIT_GET_R : ST_FIT_GET);
+    memset(out, 0, sizeof *out);
+    store_bind_text(&q, 1, id);
+    store_rc r = store_row(s, &q);
+    if (r == STORE_OK && store_fit_row(q.st, out, with_residuals)) {
+        store_fit_free(out);
+        snprintf(s->err, sizeof s->err, "out of memory reading fit %s", id);
+        r = STORE_ERROR;
+    }
+    store_done(&q);
+    return r;
+}
+
+static int store_fit_item(sqlite3_stmt *st, void *item) { return store_fit_row(st, item, 0); }
+static void store_fit_item_free(void *item) { store_fit_free(item); }
+
+store_rc store_fit_list(store *s, int64_t before, int limit, store_fit *out, int *count, int *more)
+{
+    static const store_lister fits = {sizeof(store_fit), store_fit_item, store_fit_item_free};
+    store_q q = store_query(s, ST_FIT_LIST);
+    return store_list(s, &q, &fits, before, limit, out, count, more);
+}
+
+store_rc store_fit_delete(store *s, const char *id)
+{
+    store_rc r = store_run_id(s, ST_FIT_DELETE, id);
+    if (r == STORE_OK && sqlite3_changes(s->db) == 0) r = STORE_NOT_FOUND;
+    return r;
+}
+
+store_rc store_fit_cancel(store *s, const char *id, int *now)
+{
+    char ts[STORE_TIME_MAX];
+    *now = 0;
+    store_rc r = store_begin(s);
+    if (r != STORE_OK) return r;
+    store_now(ts);
+    store_q q = store_query(s, ST_FIT_CANCEL_QUEUED);
+    store_bind_text(&q, 1, id);
+    store_bind_text(&q, 2, ts);
+    r = store_run(s, &q);
+    if (r == STORE_OK && sqlite3_changes(s->db) == 1) {
+        *now = 1;
+    } else if (r == STORE_OK) {
+        r = store_run_id(s, ST_FIT_CANCEL_FLAG, id);
+        if (r == STORE_OK && sqlite3_changes(s->db) == 0) {
+            snprintf(s->err, sizeof s->err, "the fit has already ended");
+            r = STORE_CONFLICT;
+        }
+    }
+    return store_end(s, r);
+}
+
+store_rc store_fit_claim(store *s, store_fit *out)
+{
+    char now[STORE_TIME_MAX];
+    memset(out, 0, sizeof *out);
+    store_rc r = store_begin(s);
+    if (r != STORE_OK) return r;
+    store_q q = store_query(s, ST_FIT_NEXT);
+    r = store_row(s, &q);
+    if (r == STORE_OK && store_fit_row(q.st, out, 0)) {
+        snprintf(s->err, sizeof s->err, "out of memory reading the next fit");
+        r = STORE_ERROR;
+    }
+    store_done(&q);
+    if (r == STORE_OK) {
+        store_now(now);
+        q = store_query(s, ST_FIT_START);
+        store_bind_text(&q, 1, out->id);
+        store_bind_text(&q, 2, now);
+        r = store_run(s, &q);
+        out->attempts++;
+    }
+    r = store_end(s, r);
+    if (r != STORE_OK) store_fit_free(out);
+    return r;
+}
+
+store_rc store_fit_progress(store *s, const char *id, const char *progress)
+{
+    store_q q = store_query(s, ST_FIT_PROGRESS);
+    store_bind_text(&q, 1, id);
+    store_bind_text(&q, 2, progress);
+    return store_run(s, &q);
+}
+
+store_rc store_fit_cancel_requested(store *s, const char *id, int *cancel)
+{
+    int64_t v = 0;
+    store_q q = store_query(s, ST_FIT_CANCEL_REQ);
+    store_bind_text(&q, 1, id);
+    store_rc r = store_value(s, &q, &v);
+    *cancel = v != 0;
+    return r;
+}
+
+store_rc store_fit_requeue(store *s, const char *id) { return store_run_id(s, ST_FIT_REQUEUE, id); }
+
+store_rc store_fit_finish(store *s, const char *id, const store_fit_outcome *o)
+{
+    char now[STORE_TIME_MAX];
+    assert(o->state);
+    store_now(now);
+    store_q q = store_query(s, ST_FIT_FINISH);
+    store_bind_text(&q, 1, id);
+    store_bind_text(&q, 2, o->state);
+    store_bind_text(&q, 3, o->error);
+    store_bind_text(&q, 4, now);
+    store_bind_text(&q, 5, o->result);
+    store_bind_text(&q, 6, o->residuals);
+    store_bind_text(&q, 7, o->progress);
+    store_bind_text(&q, 8, o->simulation_id ? o->simulation_id : "");
+    return store_run(s, &q);
 }

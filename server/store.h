@@ -217,7 +217,7 @@ store_rc store_model_delete(store *s, const char *id);
 store_rc store_job_cancel(store *s, const char *model_id, int *now);
 
 /* At start-up: jobs left running by a crash go back to the queue, with
-** their models; *n receives how many (0 on failure). */
+** their models, and so do fits; *n receives how many (0 on failure). */
 store_rc store_job_requeue_running(store *s, int *n);
 
 /* A job taken by a worker. */
@@ -290,5 +290,108 @@ store_rc store_history_add(store *s, const char *model_id, const store_history_r
 /* All rows of a model in training order into a new array *rows (free() it;
 ** NULL on failure) of *n rows. */
 store_rc store_history_get(store *s, const char *model_id, store_history_row **rows, size_t *n);
+
+/* ---- datasets (measured runs) ---- */
+
+/* A dataset row: n times and up to four observed columns (NaN: missing). */
+typedef struct store_dataset {
+    int64_t seq;
+    char id[STORE_ID_MAX];
+    char name[SPEC_NAME_MAX + 1]; /* "" when none */
+    char created_at[STORE_TIME_MAX];
+    char *notes;      /* owned, NULL when none */
+    char *sigma_json; /* owned: {"x": 0.001, ...} */
+    size_t n;
+    int has[4];   /* which columns were measured (x, theta, v, omega) */
+    double *t;    /* owned, n; NULL in summaries */
+    double *y[4]; /* owned, n each when has[c] and with arrays; else NULL */
+} store_dataset;
+
+/* Frees the owned members (and sets them NULL), not d itself. */
+void store_dataset_free(store_dataset *d);
+
+/* Insert *d (its strings and arrays read, not kept); id, created_at and seq
+** are filled in here. */
+store_rc store_dataset_insert(store *s, store_dataset *d);
+
+/* One dataset into *out (cleared first; store_dataset_free it on STORE_OK);
+** with_arrays = 0 leaves t and y NULL. STORE_NOT_FOUND, or STORE_ERROR on a
+** corrupt row. */
+store_rc store_dataset_get(store *s, const char *id, int with_arrays, store_dataset *out);
+
+/* Summaries newest first; paging, out and freeing as store_sim_list. */
+store_rc store_dataset_list(store *s, int64_t before, int limit, store_dataset *out, int *count,
+                            int *more);
+
+/* Delete a dataset in one transaction. Fits that use it block the delete
+** (STORE_CONFLICT, store_errmsg says how many) unless cascade, which
+** deletes them. STORE_NOT_FOUND when there is no such id. */
+store_rc store_dataset_delete(store *s, const char *id, int cascade);
+
+/* Ids of the first max fits that use dataset ds_id into ids[max]. */
+store_rc store_dataset_fits(store *s, const char *ds_id, char (*ids)[STORE_ID_MAX], int max,
+                            int *count);
+
+/* ---- fits (least-squares jobs: the fits table is their queue) ---- */
+
+typedef struct store_fit {
+    int64_t seq;
+    char id[STORE_ID_MAX];
+    char created_at[STORE_TIME_MAX], updated_at[STORE_TIME_MAX];
+    char status[STORE_STATE_MAX];     /* queued running succeeded failed cancelled */
+    char simulation_id[STORE_ID_MAX]; /* "" until the best fit is stored */
+    char *spec_json;                  /* owned: the request with its dataset_ids */
+    char *progress, *result, *error;  /* owned JSON / text, NULL when unset */
+    char *residuals;                  /* owned JSON, only when asked for */
+    int cancel, attempts;
+    char started_at[STORE_TIME_MAX], finished_at[STORE_TIME_MAX]; /* "" when unset */
+} store_fit;
+
+/* Frees the owned members (and sets them NULL), not f itself. */
+void store_fit_free(store_fit *f);
+
+/* Insert a queued fit (spec_json read from *f; id, times and status filled
+** in) using datasets ids[n] as its runs, in one transaction.
+** STORE_CONFLICT when a dataset does not exist. */
+store_rc store_fit_create(store *s, store_fit *f, const char (*ids)[STORE_ID_MAX], int n);
+
+/* One fit into *out (cleared first; store_fit_free it on STORE_OK);
+** with_residuals loads the residual document too. */
+store_rc store_fit_get(store *s, const char *id, int with_residuals, store_fit *out);
+
+/* Newest first, without residuals; paging as store_sim_list. */
+store_rc store_fit_list(store *s, int64_t before, int limit, store_fit *out, int *count, int *more);
+
+/* Delete a fit. STORE_NOT_FOUND when there is no such id. */
+store_rc store_fit_delete(store *s, const char *id);
+
+/* Cancel a fit: a queued one becomes cancelled at once (*now = 1); a
+** running one gets its cancel flag (*now = 0). STORE_CONFLICT when it has
+** ended. */
+store_rc store_fit_cancel(store *s, const char *id, int *now);
+
+/* Take the oldest queued fit (id, spec_json, attempts into *out, cleared
+** first; store_fit_free it on STORE_OK) and mark it running. STORE_NOT_FOUND
+** when none is queued. */
+store_rc store_fit_claim(store *s, store_fit *out);
+
+/* Latest progress (JSON) of a running fit. */
+store_rc store_fit_progress(store *s, const char *id, const char *progress);
+
+/* Whether cancellation was requested (0 when the fit is gone). */
+store_rc store_fit_cancel_requested(store *s, const char *id, int *cancel);
+
+/* Put a running fit back in the queue (shutdown). */
+store_rc store_fit_requeue(store *s, const char *id);
+
+/* How a fit ended; every pointer borrowed, NULL stores NULL, except state. */
+typedef struct store_fit_outcome {
+    const char *state; /* "succeeded", "failed" or "cancelled" */
+    const char *error, *result, *residuals, *progress;
+    const char *simulation_id; /* "" or NULL: none */
+} store_fit_outcome;
+
+/* End fit id as *o says. An unknown id changes nothing. */
+store_rc store_fit_finish(store *s, const char *id, const store_fit_outcome *o);
 
 #endif
