@@ -1739,11 +1739,11 @@ spec_status spec_parse_fit(const json_t *root, const spec_limits *lim, int allow
     else
         bad |= spec_fit_free_list(v, out, err);
     if (bad) return SPEC_INVALID;
+    bad |= spec_fit_structural(out, err);
     if ((v = json_object_get(root, "initial"))) bad |= spec_fit_initial(v, out, err);
     if ((v = json_object_get(root, "bounds"))) bad |= spec_fit_bounds(v, out, err);
     if ((v = json_object_get(root, "y0"))) bad |= spec_fit_y0(v, out, err);
     if (!bad) bad |= spec_fit_check_starts(root, out, err);
-    if (!bad) bad |= spec_fit_structural(out, err);
     return bad ? SPEC_INVALID : SPEC_OK;
 }
 

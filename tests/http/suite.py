@@ -22,6 +22,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from pdclient import Daemon, raw_exchange  # noqa: E402
 from slowclients import test_slow_clients  # noqa: E402
 from daemontrain import test_daemon_training  # noqa: E402
+import fits_sections  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 BUILD = sys.argv[1] if len(sys.argv) > 1 else "build"
@@ -754,6 +755,7 @@ def main():
 SECTIONS = [test_simulations, test_errors, test_auth, test_durability, test_concurrency, test_post_equals_get,
             test_db_pool, test_slow_idle_clients, test_models, test_resume_after_kill, test_predict_while_training, test_daemon_model,
             test_openapi]
+SECTIONS += [lambda fn=fn: fn(start, check) for fn in fits_sections.SECTIONS]  # datasets and fits
 
 if __name__ == "__main__":
     sys.exit(main())
