@@ -1,5 +1,5 @@
 /*
-** cli.c: the offline subcommands `simulate`, `train` and `predict` (see
+** cli.c: the offline subcommands `simulate`, `train`, `predict` and `fit` (see
 ** cli.h). They share the daemon's spec parser and renderers, so a spec or a
 ** model behaves the same offline and served.
 */
@@ -13,6 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fits.h"
 #include "jtext.h"
 #include "model_io.h"
 #include "render.h"
@@ -599,4 +600,110 @@ int cli_predict(int argc, char **argv)
     if (st == SPEC_OK || root) spec_predict_free(&req);
     pinn_model_free(m);
     return status;
+}
+
+/* ---- fit --------------------------------------------------------------- */
+
+static void cli_fit_usage(FILE *out)
+{
+    fputs("usage: pendulumd fit SPEC.json|- [--residuals] [--max-points N]\n"
+          "  Fits parameters and start states to a measured run by least squares, offline.\n"
+          "  SPEC is the body of POST /v1/fits with the data inline: \"dataset\" is the body\n"
+          "  of POST /v1/datasets, or the path of a CSV file (header t and any of x, theta,\n"
+          "  v, omega; an empty field is a missing sample) or of such a JSON file.\n"
+          "  Prints the fit's result document (as GET /v1/fits/{id} shows it).\n"
+          "  --residuals     add the residual arrays (model - data)\n"
+          "  --max-points N  refuse data with more than N samples (100000)\n"
+          "Exit status: 0 fitted, 1 the fit failed (the document says why), 2 invalid input.\n",
+          out);
+}
+
+/* The dataset named by path: JSON when it ends in .json, else CSV. */
+static int cli_fit_read_dataset(const char *path, const spec_limits *lim, spec_dataset *d)
+{
+    char *buf = NULL;
+    size_t len = 0, n = strlen(path);
+    spec_errors err = {0};
+    spec_status st = SPEC_MALFORMED;
+    memset(d, 0, sizeof *d);
+    if (cli_slurp("fit", path, &buf, &len)) return -1;
+    if (n > 5 && !strcmp(path + n - 5, ".json")) {
+        json_t *root = spec_load(buf, len, &err);
+        if (root) st = spec_parse_dataset(root, lim, d, &err);
+        json_decref(root);
+    } else {
+        st = spec_parse_dataset_csv(buf, len, NULL, NULL, lim, d, &err);
+    }
+    free(buf);
+    if (st != SPEC_OK) cli_report_errors("fit", &err);
+    return st == SPEC_OK ? 0 : -1;
+}
+
+/* The request and its one run; prints why and returns -1 when invalid. */
+static int cli_fit_load(const char *path, const spec_limits *lim, spec_fit *f)
+{
+    spec_errors err = {0};
+    json_t *root = cli_load_json("fit", path);
+    if (!root) return -1;
+    spec_status st = spec_parse_fit(root, lim, 1, f, &err);
+    json_decref(root);
+    if (st == SPEC_OK && !f->has_dataset && !f->dataset_path[0])
+        spec_errors_add(&err, "dataset_id",
+                        "dataset_id and dataset_ids are only accepted by the daemon; "
+                        "give the data as \"dataset\""),
+            st = SPEC_INVALID;
+    if (st == SPEC_OK && f->method == SPEC_FIT_PINN)
+        spec_errors_add(&err, "method", "method \"pinn\" is not implemented yet"),
+            st = SPEC_INVALID;
+    if (st == SPEC_OK && f->dataset_path[0] &&
+        cli_fit_read_dataset(f->dataset_path, lim, &f->dataset))
+        return -1;
+    f->has_dataset = 1;
+    const spec_dataset *ds = &f->dataset;
+    if (st == SPEC_OK) st = spec_fit_check_data(f, &ds, "dataset", &err);
+    if (st != SPEC_OK) cli_report_errors("fit", &err);
+    return st == SPEC_OK ? 0 : -1;
+}
+
+int cli_fit(int argc, char **argv)
+{
+    const char *path = NULL;
+    int residuals = 0;
+    long n;
+    spec_limits lim;
+    spec_fit f;
+    fits_outcome o;
+    spec_limits_default(&lim);
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+            cli_fit_usage(stdout);
+            return 0;
+        } else if (!strcmp(argv[i], "--residuals")) {
+            residuals = 1;
+        } else if (!strcmp(argv[i], "--max-points") && i + 1 < argc &&
+                   !cli_parse_count(argv[i + 1], 1, 100000000L, &n)) {
+            lim.max_points = (size_t)n, i++;
+        } else if ((argv[i][0] == '-' && argv[i][1]) || path) {
+            fprintf(stderr, "pendulumd fit: unexpected argument '%s'\n", argv[i]);
+            cli_fit_usage(stderr);
+            return 2;
+        } else {
+            path = argv[i];
+        }
+    }
+    if (cli_fit_load(path ? path : "-", &lim, &f)) {
+        spec_fit_free(&f);
+        return 2;
+    }
+    const spec_dataset *ds = &f.dataset;
+    fits_solve(&f, &ds, NULL, &o);
+    json_t *doc = o.ok ? json_pack("{s:s}", "status", "succeeded")
+                       : json_pack("{s:s, s:s}", "status", "failed", "error", o.error);
+    if (o.ok) json_object_update(doc, o.result);
+    if (o.ok && residuals) json_object_set(doc, "residuals", o.residuals);
+    int rc = cli_print_json(doc);
+    if (!o.ok) fprintf(stderr, "pendulumd fit: %s\n", o.error);
+    fits_outcome_free(&o);
+    spec_fit_free(&f);
+    return rc || !o.ok ? 1 : 0;
 }

@@ -31,6 +31,12 @@ int cli_train(int argc, char **argv, const atomic_int *stop);
 ** {"t": [...]} or {"t_span": [a, b], "n_points": N} on stdin. */
 int cli_predict(int argc, char **argv);
 
+/* `pendulumd fit SPEC.json|- [--residuals] [--max-points N]`: the fit
+** request with its data inline ("dataset": the dataset body, or a CSV or
+** JSON file's path), fitted offline; prints the result document of
+** GET /v1/fits/{id} (fits.h). */
+int cli_fit(int argc, char **argv);
+
 /* Write len bytes to path atomically (a temporary file, fsync, rename).
 ** Returns 0, or -1 with errno set. */
 int cli_write_file(const char *path, const void *data, size_t len);

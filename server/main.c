@@ -4,6 +4,7 @@
 **   pendulumd simulate   one RK simulation, spec in, result out (cli.c)
 **   pendulumd train      fit a PINN to a simulation, write a model file (cli.c)
 **   pendulumd predict    evaluate a model file (cli.c)
+**   pendulumd fit        fit parameters to measured data (cli.c)
 **   pendulumd serve      the daemon (serve.c)
 **
 ** main owns the process-wide state: the stop flag that SIGINT/SIGTERM set.
@@ -42,6 +43,7 @@ static void main_usage(FILE *out)
           "  simulate   run one RK simulation of the dual-spring pendulum (JSON/CSV out)\n"
           "  train      train a PINN on a simulation and write a model file\n"
           "  predict    evaluate a model file at given times\n"
+          "  fit        fit model parameters to measured data (least squares)\n"
           "  serve      run the daemon: HTTP/JSON API, SQLite store, training workers\n"
           "Run 'pendulumd COMMAND --help' for a command's options.\n",
           out);
@@ -59,6 +61,7 @@ int main(int argc, char **argv)
     }
     if (!strcmp(argv[1], "simulate")) return cli_simulate(argc - 1, argv + 1);
     if (!strcmp(argv[1], "predict")) return cli_predict(argc - 1, argv + 1);
+    if (!strcmp(argv[1], "fit")) return cli_fit(argc - 1, argv + 1);
     if (!strcmp(argv[1], "train")) {
         main_install_signals();
         return cli_train(argc - 1, argv + 1, &main_stop);

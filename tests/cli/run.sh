@@ -97,5 +97,41 @@ refuse rtol_range "{\"y0\":[0,1,0,0],$BASE,\"rtol\":0}" "rtol must be in"
 refuse atol_negative "{\"y0\":[0,1,0,0],$BASE,\"atol\":-1}" "atol must be >= 0"
 refuse bad_format '{}' "--format must be json or csv" --format xml
 
+# --- fit: the least-squares fit offline, data from a CSV file or inline -----------
+SIMSPEC='{"params":{"M":1.3,"m":0.4,"k1":3.0,"k2":5.1,"c_x":0.05,"c_theta":0.03},"y0":{"x":0.1,"theta":0.55,"v":0,"omega":0},"t_span":[0,8],"n_points":161,"method":"dop853","rtol":1e-11,"atol":1e-13}'
+printf '%s' "$SIMSPEC" | "$BIN" simulate > "$TMP/truth.json" 2> "$TMP/err"
+/usr/bin/python3 - "$TMP/truth.json" "$TMP/run.csv" <<'PY'
+import json, sys, random
+d = json.load(open(sys.argv[1])); random.seed(3)
+with open(sys.argv[2], "w") as f:
+    f.write("t,x,theta\n")
+    for i, t in enumerate(d["t"]):
+        if 3.0 < t < 4.0: continue  # a gap
+        x = "" if i % 13 == 4 else repr(d["y"]["x"][i] + random.gauss(0, 0.001))
+        f.write("%r,%s,%r\n" % (t, x, d["y"]["theta"][i] + random.gauss(0, 0.002)))
+PY
+FIT='"params":{"M":1.3,"m":0.4,"k2":5.1},"y0":{"x":0.1,"theta":0.55,"v":0,"omega":0},"initial":{"k1":2.8,"c_x":0.04,"c_theta":0.02}'
+printf '{"dataset":"%s",%s,"free":["k1","c_x","c_theta","y0.theta"]}' "$TMP/run.csv" "$FIT" > "$TMP/fit.json"
+if "$BIN" fit "$TMP/fit.json" --residuals > "$TMP/out" 2> "$TMP/err" && /usr/bin/python3 - "$TMP/out" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["status"] == "succeeded" and d["identifiable"], d
+e = d["estimates"]
+assert abs(e["k1"]["value"] - 3.0) < 5 * e["k1"]["stderr"] + 1e-3, e["k1"]
+assert abs(e["c_x"]["value"] - 0.05) < 0.01 and set(d["residual_rms"]) == {"x", "theta"}
+assert d["ci95"]["distribution"] == "student_t" and len(d["residuals"]["runs"][0]["x"]) > 100
+PY
+then ok fit_csv_file; else bad fit_csv_file "$(cat "$TMP/err") $(head -c 300 "$TMP/out")"; fi
+printf '{"dataset":{"t":[0,1,2],"y":{"x":[0,0.1,0.2]}},"free":["k1","k2"]}' > "$TMP/bad.json"
+"$BIN" fit "$TMP/bad.json" > /dev/null 2> "$TMP/err"
+[ $? -eq 2 ] && grep -q "k1 and k2 enter the model only as k1 + k2" "$TMP/err" && ok fit_k1_k2_refused || bad fit_k1_k2_refused "$(cat "$TMP/err")"
+printf '{"dataset_id":"ds_1","free":["k1"]}' | "$BIN" fit - > /dev/null 2> "$TMP/err"
+[ $? -eq 2 ] && grep -q "only accepted by the daemon" "$TMP/err" && ok fit_needs_inline_data || bad fit_needs_inline_data "$(cat "$TMP/err")"
+printf '{"dataset":"/nonexistent.csv","free":["k1"]}' | "$BIN" fit - > /dev/null 2> "$TMP/err"
+[ $? -eq 2 ] && grep -q "cannot open" "$TMP/err" && ok fit_missing_file || bad fit_missing_file "$(cat "$TMP/err")"
+printf 't,x\n0,1\n1,1\n' > "$TMP/flat.csv"
+printf '{"dataset":"%s","free":["k1","c_x","y0.x","y0.v"]}' "$TMP/flat.csv" | "$BIN" fit - > /dev/null 2> "$TMP/err"
+[ $? -eq 2 ] && grep -q "free values" "$TMP/err" && ok fit_too_few_samples || bad fit_too_few_samples "$(cat "$TMP/err")"
+
 echo "cli: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]
