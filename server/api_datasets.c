@@ -16,6 +16,7 @@
 #include <strings.h>
 
 #include "api.h"
+#include "api_page.h"
 #include "fits.h"
 #include "jobs.h"
 #include "jtext.h"
@@ -208,16 +209,10 @@ void api_datasets_get(http_request *req, http_response *res)
 
 void api_datasets_list(http_request *req, http_response *res)
 {
-    spec_errors err = {0};
     int limit, count = 0, more = 0;
     long long before;
     store_dataset rows[SPEC_PAGE_MAX];
-    spec_status st =
-        spec_parse_page(http_query(req, "limit"), http_query(req, "cursor"), &limit, &before, &err);
-    if (st != SPEC_OK) {
-        serve_spec_error(res, st, &err);
-        return;
-    }
+    if (api_page_or_reply(req, &limit, &before, res)) return;
     store *s = api_db(req);
     store_rc rc = store_dataset_list(s, before, limit, rows, &count, &more);
     if (rc != STORE_OK) {
@@ -225,13 +220,11 @@ void api_datasets_list(http_request *req, http_response *res)
         return;
     }
     json_t *items = json_array();
-    for (int i = 0; i < count; i++) json_array_append_new(items, api_ds_document(&rows[i], 0));
-    char cur[32];
-    if (more && count) spec_format_cursor(rows[count - 1].seq, cur, sizeof cur);
-    for (int i = 0; i < count; i++) store_dataset_free(&rows[i]);
-    http_reply_json(res, 200,
-                    json_pack("{s:o, s:o}", "items", items, "next_cursor",
-                              more && count ? json_string(cur) : json_null()));
+    for (int i = 0; i < count; i++) {
+        json_array_append_new(items, api_ds_document(&rows[i], 0));
+        store_dataset_free(&rows[i]);
+    }
+    api_page_reply(res, items, more && count, count ? rows[count - 1].seq : 0);
 }
 
 /* Stop every fit that uses dataset id (a cascading delete). */

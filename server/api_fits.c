@@ -15,6 +15,7 @@
 
 #include "api.h"
 #include "api_datasets.h"
+#include "api_page.h"
 #include "fits.h"
 #include "jobs.h"
 #include "jtext.h"
@@ -199,16 +200,10 @@ void api_fits_get(http_request *req, http_response *res)
 
 void api_fits_list(http_request *req, http_response *res)
 {
-    spec_errors err = {0};
     int limit, count = 0, more = 0;
     long long before;
     store_fit rows[SPEC_PAGE_MAX];
-    spec_status st =
-        spec_parse_page(http_query(req, "limit"), http_query(req, "cursor"), &limit, &before, &err);
-    if (st != SPEC_OK) {
-        serve_spec_error(res, st, &err);
-        return;
-    }
+    if (api_page_or_reply(req, &limit, &before, res)) return;
     store *s = api_db(req);
     store_rc rc = store_fit_list(s, before, limit, rows, &count, &more);
     if (rc != STORE_OK) {
@@ -221,13 +216,9 @@ void api_fits_list(http_request *req, http_response *res)
         json_object_del(d, "spec"); /* lists stay small: GET the fit for its spec */
         json_object_del(d, "correlation");
         json_array_append_new(items, d);
+        store_fit_free(&rows[i]);
     }
-    char cur[32];
-    if (more && count) spec_format_cursor(rows[count - 1].seq, cur, sizeof cur);
-    for (int i = 0; i < count; i++) store_fit_free(&rows[i]);
-    http_reply_json(res, 200,
-                    json_pack("{s:o, s:o}", "items", items, "next_cursor",
-                              more && count ? json_string(cur) : json_null()));
+    api_page_reply(res, items, more && count, count ? rows[count - 1].seq : 0);
 }
 
 void api_fits_cancel(http_request *req, http_response *res)

@@ -287,7 +287,9 @@ def test_durability():
     d.start()
     same = all(d.request("GET", "/v1/simulations/" + i)[2] == b for i, b in bodies.items())
     check("and a clean restart", same)
-    check("migrations not re-applied", d.log_text().count("schema_from=1 schema_to=1") == 2, d.log_text()[-800:])
+    latest = len([f for f in os.listdir(os.path.join(ROOT, "migrations")) if f.endswith(".sql")])
+    check("migrations not re-applied", d.log_text().count("schema_from=%d schema_to=%d" % (latest, latest)) == 2,
+          d.log_text()[-800:])
     d.stop()
     # A database from a newer binary is refused.
     con = sqlite3.connect(d.db)
