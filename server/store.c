@@ -86,6 +86,8 @@ enum {
     ST_JOB_CHECKPOINT,
     ST_JOB_REQUEUE,
     ST_JOB_FINISH,
+    ST_JOB_CHECKPOINT_AT,
+    ST_JOB_CHECKPOINT_DROP,
     ST_MODEL_FINISH,
     ST_JOB_CANCEL_REQ,
     ST_JOB_COUNTS,
@@ -189,7 +191,8 @@ enum {
 
 /* ST_JOB_NEXT: the oldest queued job with its model's spec. */
 #define NEXT_COLS                                                                                  \
-    "j.id, j.model_id, m.spec, j.checkpoint, coalesce(j.checkpoint_epoch, -1), j.attempts"
+    "j.id, j.model_id, m.spec, (SELECT c.state FROM checkpoints c WHERE c.job_id = j.id),"         \
+    " coalesce(j.checkpoint_epoch, -1), j.attempts"
 enum {
     NEXT_COL_ID,
     NEXT_COL_MODEL_ID,
@@ -338,13 +341,15 @@ static const struct {
                                 " WHERE id = (SELECT model_id FROM jobs WHERE id = ?1)",
                                 0},
     [ST_JOB_PROGRESS] = {"UPDATE jobs SET progress = ?2, losses = ?3 WHERE id = ?1", 0},
-    [ST_JOB_CHECKPOINT] = {"UPDATE jobs SET checkpoint = ?2, checkpoint_epoch = ?3,"
-                           " checkpoint_at = ?4 WHERE id = ?1",
+    [ST_JOB_CHECKPOINT] = {"INSERT INTO checkpoints (job_id, state) VALUES (?1, ?2)"
+                           " ON CONFLICT (job_id) DO UPDATE SET state = excluded.state",
                            0},
+    [ST_JOB_CHECKPOINT_AT] = {"UPDATE jobs SET checkpoint_epoch = ?2, checkpoint_at = ?3"
+                              " WHERE id = ?1",
+                              0},
+    [ST_JOB_CHECKPOINT_DROP] = {"DELETE FROM checkpoints WHERE job_id = ?1", 0},
     [ST_JOB_REQUEUE] = {"UPDATE jobs SET state = 'queued' WHERE id = ?1 AND state = 'running'", 0},
-    [ST_JOB_FINISH] = {"UPDATE jobs SET state = ?2, error = ?3, finished_at = ?4,"
-                       " checkpoint = NULL WHERE id = ?1",
-                       0},
+    [ST_JOB_FINISH] = {"UPDATE jobs SET state = ?2, error = ?3, finished_at = ?4 WHERE id = ?1", 0},
     [ST_MODEL_FINISH] = {"UPDATE models SET status = ?2, error = ?3, updated_at = ?4,"
                          " weights = ?5, normalisation = ?6, metrics = ?7, timings = ?8"
                          " WHERE id = (SELECT model_id FROM jobs WHERE id = ?1)",
@@ -1399,13 +1404,21 @@ store_rc store_job_checkpoint(store *s, const char *job_id, const unsigned char 
                               long long epoch)
 {
     char now[STORE_TIME_MAX];
+    store_rc r = store_begin(s);
+    if (r != STORE_OK) return r;
     store_now(now);
     store_q q = store_query(s, ST_JOB_CHECKPOINT);
     store_bind_text(&q, 1, job_id);
     store_bind_blob(&q, 2, buf, len);
-    store_bind_int64(&q, 3, epoch);
-    store_bind_text(&q, 4, now);
-    return store_run(s, &q);
+    r = store_run(s, &q);
+    if (r == STORE_OK) {
+        q = store_query(s, ST_JOB_CHECKPOINT_AT);
+        store_bind_text(&q, 1, job_id);
+        store_bind_int64(&q, 2, epoch);
+        store_bind_text(&q, 3, now);
+        r = store_run(s, &q);
+    }
+    return store_end(s, r);
 }
 
 store_rc store_job_requeue(store *s, const char *job_id)
@@ -1438,6 +1451,7 @@ store_rc store_job_finish(store *s, const char *job_id, const store_job_outcome 
     store_q q = store_query(s, ST_JOB_FINISH);
     store_bind_end(&q, job_id, o, now);
     r = store_run(s, &q);
+    if (r == STORE_OK) r = store_run_id(s, ST_JOB_CHECKPOINT_DROP, job_id);
     if (r == STORE_OK) {
         q = store_query(s, ST_MODEL_FINISH);
         store_bind_end(&q, job_id, o, now);

@@ -542,7 +542,8 @@ TEST(store_job_checkpoint_round_trip_and_finish)
          !strcmp(got.timings, tim) && got.error == NULL && got.finished_at[0];
     store_model_free(&got);
     CHECK(ok);
-    CHECK(test_peek(t.path, "SELECT checkpoint IS NULL FROM jobs WHERE id = ?1", m.job_id) == 1);
+    CHECK(test_peek(t.path, "SELECT count(*) = 0 FROM checkpoints WHERE job_id = ?1", m.job_id) ==
+          1);
     test_close(s, &t);
 }
 
