@@ -12,10 +12,12 @@
 
 #include <assert.h>
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 
 #include "bytebuf.h"
 #include "mlp.h"
+#include "msg.h"
 
 #define D PENDULUM_DIM
 
@@ -119,54 +121,146 @@ int pinn_config_preset(const char *name, pinn_config *cfg)
     return -1;
 }
 
-/* NULL, or the first bad field of *c with its constraint in *why. */
-const char *pinn_config_validate(const pinn_config *c, const char **why)
+/* ---- the field table ---- */
+
+#define PINN_INF HUGE_VAL
+#define PINN_F(sec, field, kind, lo, hi, lo_open, hi_open, what)                                   \
+    {                                                                                              \
+        sec, #field, kind, offsetof(pinn_config, field), lo, hi, lo_open, hi_open, what            \
+    }
+#define PINN_COUNT(sec, field, kind, lo, hi, what) PINN_F(sec, field, kind, lo, hi, 0, 0, what)
+#define PINN_FLAG(field, what)                     PINN_F("training", field, PINN_FIELD_BOOL, 0, 1, 0, 0, what)
+#define PINN_REAL(field, lo, hi, lo_open, hi_open, what)                                           \
+    PINN_F("training", field, PINN_FIELD_REAL, lo, hi, lo_open, hi_open, what)
+
+/* The service-safe limits: what a client of the daemon may ask for. The
+** memory a whole config needs is bounded separately (server/spec.c). */
+static const pinn_config_field pinn_config_table[] = {
+    PINN_COUNT("network", hidden_layers, PINN_FIELD_INT, 1, MLP_MAX_LAYERS - 1, "hidden layers"),
+    PINN_COUNT("network", width, PINN_FIELD_INT, 1, 4096, "units per hidden layer"),
+    PINN_COUNT("network", time_features, PINN_FIELD_INT, 0, PINN_MAX_FREQ / 2,
+               "sin/cos harmonics of each normal mode as inputs (0: time only)"),
+    PINN_COUNT("training", pretrain_epochs, PINN_FIELD_LONG, 0, PINN_MAX_EPOCHS,
+               "AdamW epochs on the data loss"),
+    PINN_COUNT("training", physics_epochs, PINN_FIELD_LONG, 0, PINN_MAX_EPOCHS,
+               "AdamW epochs on the total loss"),
+    PINN_COUNT("training", lbfgs_iterations, PINN_FIELD_LONG, 0, PINN_MAX_EPOCHS,
+               "L-BFGS iterations on the total loss"),
+    PINN_REAL(lr, 0, PINN_INF, 1, 0, "AdamW learning rate of the pretrain phase"),
+    PINN_REAL(physics_lr, 0, PINN_INF, 1, 0, "AdamW learning rate of the physics phase"),
+    PINN_REAL(lr_decay, 0, 1, 1, 0, "final / initial learning rate of each AdamW phase"),
+    PINN_REAL(weight_decay, 0, PINN_INF, 0, 0, "AdamW decoupled weight decay"),
+    PINN_REAL(beta1, 0, 1, 0, 1, "AdamW first-moment decay"),
+    PINN_REAL(beta2, 0, 1, 0, 1, "AdamW second-moment decay"),
+    PINN_REAL(adam_eps, 0, PINN_INF, 1, 0, "AdamW epsilon"),
+    PINN_REAL(lambda_data, 0, PINN_INF, 0, 0, "weight of the data loss"),
+    PINN_REAL(lambda_physics, 0, PINN_INF, 0, 0, "weight of the physics loss"),
+    PINN_REAL(lambda_ic, 0, PINN_INF, 0, 0, "weight of the initial-condition loss"),
+    PINN_COUNT("training", n_collocation, PINN_FIELD_INT, 1, 1000000,
+               "collocation points per window"),
+    PINN_FLAG(hard_ic, "output transform that satisfies the initial condition exactly"),
+    PINN_COUNT("training", windows, PINN_FIELD_INT, 1, PINN_MAX_WINDOWS,
+               "time windows, one network each"),
+    PINN_FLAG(residual_scaling, "scale the physics residual by the RMS of f per component"),
+    PINN_FLAG(grad_balance, "balance the physics gradient against the data gradient"),
+    PINN_COUNT("training", lbfgs_history, PINN_FIELD_INT, 1, 1000, "L-BFGS memory"),
+    PINN_COUNT("training", seed, PINN_FIELD_U64, 0, 9007199254740991.0,
+               "initialisation and collocation sampling"),
+    PINN_COUNT("training", threads, PINN_FIELD_INT, 0, PINN_MAX_THREADS,
+               "windows trained side by side (0: as many as there are cores)"),
+    PINN_COUNT("training", progress_every, PINN_FIELD_LONG, 0, PINN_MAX_EPOCHS,
+               "progress every N epochs (0: at phase ends only)"),
+    PINN_COUNT("training", checkpoint_every, PINN_FIELD_LONG, 0, PINN_MAX_EPOCHS,
+               "checkpoint every N epochs (0: never)"),
+};
+#undef PINN_REAL
+#undef PINN_FLAG
+#undef PINN_COUNT
+#undef PINN_F
+
+#define PINN_N_FIELDS (sizeof pinn_config_table / sizeof pinn_config_table[0])
+
+const pinn_config_field *pinn_config_fields(size_t *n)
 {
-#define BAD(field, text)                                                                           \
-    do {                                                                                           \
-        if (why) *why = text;                                                                      \
-        return field;                                                                              \
-    } while (0)
-    static const char *const pos = "must be a finite number greater than 0";
-    static const char *const nonneg = "must be a finite number greater than or equal to 0";
-    if (c->hidden_layers < 1 || c->hidden_layers + 1 > MLP_MAX_LAYERS)
-        BAD("hidden_layers", "must be an integer from 1 to 15");
-    if (c->width < 1 || c->width > 4096) BAD("width", "must be an integer from 1 to 4096");
-    if (c->time_features < 0 || 2 * c->time_features > PINN_MAX_FREQ)
-        BAD("time_features", "must be an integer from 0 to 8");
-    if (c->pretrain_epochs < 0 || c->pretrain_epochs > 100000000L)
-        BAD("pretrain_epochs", "must be an integer from 0 to 1e8");
-    if (c->physics_epochs < 0 || c->physics_epochs > 100000000L)
-        BAD("physics_epochs", "must be an integer from 0 to 1e8");
-    if (c->lbfgs_iterations < 0 || c->lbfgs_iterations > 100000000L)
-        BAD("lbfgs_iterations", "must be an integer from 0 to 1e8");
-    if (!(isfinite(c->lr) && c->lr > 0)) BAD("lr", pos);
-    if (!(isfinite(c->physics_lr) && c->physics_lr > 0)) BAD("physics_lr", pos);
-    if (!(c->lr_decay > 0 && c->lr_decay <= 1)) BAD("lr_decay", "must be in (0, 1]");
-    if (!(isfinite(c->weight_decay) && c->weight_decay >= 0)) BAD("weight_decay", nonneg);
-    if (!(c->beta1 >= 0 && c->beta1 < 1)) BAD("beta1", "must be in [0, 1)");
-    if (!(c->beta2 >= 0 && c->beta2 < 1)) BAD("beta2", "must be in [0, 1)");
-    if (!(isfinite(c->adam_eps) && c->adam_eps > 0)) BAD("adam_eps", pos);
-    if (!(isfinite(c->lambda_data) && c->lambda_data >= 0)) BAD("lambda_data", nonneg);
-    if (!(isfinite(c->lambda_physics) && c->lambda_physics >= 0)) BAD("lambda_physics", nonneg);
-    if (!(isfinite(c->lambda_ic) && c->lambda_ic >= 0)) BAD("lambda_ic", nonneg);
-    if (c->lambda_data == 0 && c->lambda_physics == 0 && (c->hard_ic || c->lambda_ic == 0))
-        BAD("lambda_data", "and the other loss weights must not all be 0");
-    if (c->n_collocation < 1 || c->n_collocation > 1000000)
-        BAD("n_collocation", "must be an integer from 1 to 1000000");
-    if (c->hard_ic != 0 && c->hard_ic != 1) BAD("hard_ic", "must be 0 or 1");
-    if (c->windows < 1 || c->windows > PINN_MAX_WINDOWS)
-        BAD("windows", "must be an integer from 1 to 64");
-    if (c->residual_scaling != 0 && c->residual_scaling != 1)
-        BAD("residual_scaling", "must be 0 or 1");
-    if (c->grad_balance != 0 && c->grad_balance != 1) BAD("grad_balance", "must be 0 or 1");
-    if (c->lbfgs_history < 1 || c->lbfgs_history > 1000)
-        BAD("lbfgs_history", "must be an integer from 1 to 1000");
-    if (c->threads < 0 || c->threads > 1024) BAD("threads", "must be an integer from 0 to 1024");
-    if (c->progress_every < 0) BAD("progress_every", "must be an integer >= 0");
-    if (c->checkpoint_every < 0) BAD("checkpoint_every", "must be an integer >= 0");
+    *n = PINN_N_FIELDS;
+    return pinn_config_table;
+}
+
+const pinn_config_field *pinn_config_field_find(const char *section, const char *name)
+{
+    for (size_t i = 0; i < PINN_N_FIELDS; i++) {
+        const pinn_config_field *f = &pinn_config_table[i];
+        if ((!section || !strcmp(f->section, section)) && !strcmp(f->name, name)) return f;
+    }
     return NULL;
-#undef BAD
+}
+
+double pinn_config_field_get(const pinn_config *c, const pinn_config_field *f)
+{
+    const char *p = (const char *)c + f->offset;
+    switch (f->kind) {
+    case PINN_FIELD_INT:
+    case PINN_FIELD_BOOL: return *(const int *)(const void *)p;
+    case PINN_FIELD_LONG: return (double)*(const long *)(const void *)p;
+    case PINN_FIELD_REAL: return *(const double *)(const void *)p;
+    case PINN_FIELD_U64: return (double)*(const uint64_t *)(const void *)p;
+    }
+    return NAN;
+}
+
+void pinn_config_field_set(pinn_config *c, const pinn_config_field *f, double v)
+{
+    char *p = (char *)c + f->offset;
+    switch (f->kind) {
+    case PINN_FIELD_INT:
+    case PINN_FIELD_BOOL: *(int *)(void *)p = (int)v; break;
+    case PINN_FIELD_LONG: *(long *)(void *)p = (long)v; break;
+    case PINN_FIELD_REAL: *(double *)(void *)p = v; break;
+    case PINN_FIELD_U64: *(uint64_t *)(void *)p = (uint64_t)v; break;
+    }
+}
+
+int pinn_config_field_ok(const pinn_config_field *f, double v)
+{
+    if (!isfinite(v)) return 0;
+    if (f->kind != PINN_FIELD_REAL && v != floor(v)) return 0;
+    if (f->min_open ? !(v > f->min) : !(v >= f->min)) return 0;
+    return f->max_open ? v < f->max : v <= f->max;
+}
+
+void pinn_config_field_rule(const pinn_config_field *f, char *buf, size_t size)
+{
+    if (f->kind == PINN_FIELD_BOOL) {
+        msg_format(buf, size, "must be 0 or 1");
+    } else if (f->kind != PINN_FIELD_REAL) {
+        msg_format(buf, size, "must be an integer from %lld to %lld", (long long)f->min,
+                   (long long)f->max);
+    } else if (isfinite(f->min) && isfinite(f->max)) {
+        msg_format(buf, size, "must be in %s%g, %g%s", f->min_open ? "(" : "[", f->min, f->max,
+                   f->max_open ? ")" : "]");
+    } else if (isfinite(f->min) || isfinite(f->max)) {
+        int lo = isfinite(f->min), open = lo ? f->min_open : f->max_open;
+        msg_format(buf, size, "must be a finite number %s than %s%g", lo ? "greater" : "less",
+                   open ? "" : "or equal to ", lo ? f->min : f->max);
+    } else {
+        msg_format(buf, size, "must be a finite number");
+    }
+}
+
+/* NULL, or the first bad field of *c with its constraint in why. */
+const char *pinn_config_validate(const pinn_config *c, char *why, size_t size)
+{
+    for (size_t i = 0; i < PINN_N_FIELDS; i++) {
+        const pinn_config_field *f = &pinn_config_table[i];
+        if (pinn_config_field_ok(f, pinn_config_field_get(c, f))) continue;
+        if (why) pinn_config_field_rule(f, why, size);
+        return f->name;
+    }
+    if (c->lambda_data == 0 && c->lambda_physics == 0 && (c->hard_ic || c->lambda_ic == 0)) {
+        if (why) msg_format(why, size, "and the other loss weights must not all be 0");
+        return "lambda_data";
+    }
+    return NULL;
 }
 
 /* Epochs of phase p (PINN_PRETRAIN, PINN_PHYSICS, else the L-BFGS iterations). */

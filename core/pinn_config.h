@@ -76,6 +76,58 @@ typedef struct pinn_config {
                               except on cancellation) */
 } pinn_config;
 
+/* ---- the field table: every limit of a training config, in one place */
+
+typedef enum {
+    PINN_FIELD_INT,  /* int */
+    PINN_FIELD_LONG, /* long */
+    PINN_FIELD_REAL, /* double, always finite */
+    PINN_FIELD_BOOL, /* int, 0 or 1 */
+    PINN_FIELD_U64   /* uint64_t, at most 2^53 - 1 so that JSON keeps it exact */
+} pinn_field_kind;
+
+/* One pinn_config field as the training spec names it (network.NAME or
+** training.NAME), with its bounds: a value v is valid when it lies between
+** min and max, each bound included unless its *_open flag is set. An
+** infinite bound means "no bound" (v must still be finite). Everything that
+** checks, documents or parses a config field reads it from here:
+** pinn_config_validate, server/spec.c, `pendulumd train --help-fields` and
+** the unit test that holds server/openapi.json to it. */
+typedef struct pinn_config_field {
+    const char *section; /* "network" or "training" */
+    const char *name;    /* as in pinn_config and in the spec */
+    pinn_field_kind kind;
+    size_t offset; /* offsetof(pinn_config, name) */
+    double min, max;
+    int min_open, max_open; /* 1: the bound itself is refused */
+    const char *what;       /* a short description, for --help-fields */
+} pinn_config_field;
+
+#define PINN_MAX_EPOCHS  10000000L /* per phase, also the hook intervals */
+#define PINN_MAX_THREADS 256
+
+/* The table, in spec order (network.* first); *n receives its length.
+** Static, read-only. */
+const pinn_config_field *pinn_config_fields(size_t *n);
+
+/* The field called name in section (NULL: any section), or NULL. */
+const pinn_config_field *pinn_config_field_find(const char *section, const char *name);
+
+/* Field f of *cfg as a double (bools and integers exactly: all are below
+** 2^53), and the reverse (v must be valid for f: see
+** pinn_config_field_check). */
+double pinn_config_field_get(const pinn_config *cfg, const pinn_config_field *f);
+void pinn_config_field_set(pinn_config *cfg, const pinn_config_field *f, double v);
+
+/* 1 when v is a valid value of f: finite, within the bounds, and whole for
+** the integer kinds (0 or 1 for a bool); 0 otherwise. */
+int pinn_config_field_ok(const pinn_config_field *f, double v);
+
+/* The rule of f as the end of a sentence that starts with its name, e.g.
+** "must be an integer from 1 to 15", "must be a finite number greater than
+** 0", "must be in [0, 1)", into buf (always NUL-terminated). */
+void pinn_config_field_rule(const pinn_config_field *f, char *buf, size_t size);
+
 /* Names of the presets: "paper", "accurate"; NULL-terminated. */
 extern const char *const pinn_preset_names[];
 
@@ -84,10 +136,13 @@ extern const char *const pinn_preset_names[];
 int pinn_config_preset(const char *name, pinn_config *cfg);
 void pinn_config_default(pinn_config *cfg);
 
-/* Check every field. Returns NULL when *cfg is valid, else the field name
-** (as in pinn_config) of the first bad one, with a static description of
-** the constraint in *why (if not NULL). server/spec.c reports it. */
-const char *pinn_config_validate(const pinn_config *cfg, const char **why);
+/* Check every field against the table, then the rules between fields (the
+** loss weights must not all be 0). Returns NULL when *cfg is valid, else
+** the field name (as in pinn_config) of the first bad one, with the
+** constraint it breaks written into why[size] (if why is not NULL) as the
+** end of a sentence: "must be an integer from 1 to 64". server/spec.c
+** reports it. */
+const char *pinn_config_validate(const pinn_config *cfg, char *why, size_t size);
 
 /* The reference trajectory to train on (sim_result's layout). Borrowed:
 ** pinn_train copies what it keeps. */

@@ -305,7 +305,8 @@ static void pinn_train_zero(pinn_trainer *t, char *err, size_t err_size)
 static pinn_status pinn_train_setup(pinn_trainer *t, const pinn_data *data, const pinn_config *cfg,
                                     const pinn_hooks *hooks)
 {
-    const char *why = NULL, *field = pinn_config_validate(cfg, &why);
+    char why[96];
+    const char *field = pinn_config_validate(cfg, why, sizeof why);
     if (field) {
         msg_format(t->err, t->err_size, "config field %s %s", field, why);
         return PINN_EINVAL;

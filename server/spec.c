@@ -465,97 +465,41 @@ spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, si
 
 /* ---- training specs ---------------------------------------------------- */
 
-typedef enum { SPEC_INT, SPEC_LONG, SPEC_REAL, SPEC_BOOL, SPEC_U64 } spec_kind;
-
-/* One overridable pinn_config field: its JSON section and name, its C type
-** and where it lives. pinn_config_validate checks the values; the table only
-** maps names and types, and caps sizes a client could use to exhaust us. */
-typedef struct {
-    const char *section, *name;
-    spec_kind kind;
-    size_t offset;
-    double max; /* 0: no cap beyond pinn_config_validate */
-} spec_field;
-
-#define SPEC_F(sec, field, kind, max)                                                              \
-    {                                                                                              \
-        sec, #field, kind, offsetof(pinn_config, field), max                                       \
-    }
-static const spec_field spec_training_fields[] = {
-    SPEC_F("network", hidden_layers, SPEC_INT, MLP_MAX_LAYERS - 1),
-    SPEC_F("network", width, SPEC_INT, SPEC_MAX_WIDTH),
-    SPEC_F("network", time_features, SPEC_INT, PINN_MAX_FREQ / 2.0),
-    SPEC_F("training", pretrain_epochs, SPEC_LONG, SPEC_MAX_EPOCHS),
-    SPEC_F("training", physics_epochs, SPEC_LONG, SPEC_MAX_EPOCHS),
-    SPEC_F("training", lbfgs_iterations, SPEC_LONG, SPEC_MAX_EPOCHS),
-    SPEC_F("training", lr, SPEC_REAL, 0),
-    SPEC_F("training", physics_lr, SPEC_REAL, 0),
-    SPEC_F("training", lr_decay, SPEC_REAL, 0),
-    SPEC_F("training", weight_decay, SPEC_REAL, 0),
-    SPEC_F("training", beta1, SPEC_REAL, 0),
-    SPEC_F("training", beta2, SPEC_REAL, 0),
-    SPEC_F("training", adam_eps, SPEC_REAL, 0),
-    SPEC_F("training", lambda_data, SPEC_REAL, 0),
-    SPEC_F("training", lambda_physics, SPEC_REAL, 0),
-    SPEC_F("training", lambda_ic, SPEC_REAL, 0),
-    SPEC_F("training", n_collocation, SPEC_INT, SPEC_MAX_COLLOCATION),
-    SPEC_F("training", hard_ic, SPEC_BOOL, 0),
-    SPEC_F("training", windows, SPEC_INT, PINN_MAX_WINDOWS),
-    SPEC_F("training", residual_scaling, SPEC_BOOL, 0),
-    SPEC_F("training", grad_balance, SPEC_BOOL, 0),
-    SPEC_F("training", lbfgs_history, SPEC_INT, 1000),
-    SPEC_F("training", seed, SPEC_U64, 0),
-    SPEC_F("training", threads, SPEC_INT, 256),
-    SPEC_F("training", progress_every, SPEC_LONG, SPEC_MAX_EPOCHS),
-    SPEC_F("training", checkpoint_every, SPEC_LONG, SPEC_MAX_EPOCHS),
-};
-#undef SPEC_F
-#define SPEC_N_TRAINING_FIELDS (sizeof spec_training_fields / sizeof spec_training_fields[0])
-
-static const spec_field *spec_training_field(const char *section, const char *name)
+/* network.* and training.* are the fields of core's table
+** (pinn_config_fields): their names, types and bounds. Each value is
+** checked against its bounds as it is read, so that every bad field is
+** reported at once; pinn_config_validate then checks the rules between
+** fields. */
+static int spec_set_field(const pinn_config_field *f, const json_t *v, pinn_config *cfg,
+                          spec_errors *err)
 {
-    for (size_t i = 0; i < SPEC_N_TRAINING_FIELDS; i++) {
-        const spec_field *f = &spec_training_fields[i];
-        if ((!section || !strcmp(f->section, section)) && !strcmp(f->name, name)) return f;
-    }
-    return NULL;
-}
-
-static int spec_set_field(const spec_field *f, const json_t *v, pinn_config *cfg, spec_errors *err)
-{
-    char field[SPEC_FIELD_MAX];
-    char *p = (char *)cfg + f->offset;
+    char field[SPEC_FIELD_MAX], rule[SPEC_MESSAGE_MAX];
     long n;
     double d;
     snprintf(field, sizeof field, "%s.%s", f->section, f->name);
     switch (f->kind) {
-    case SPEC_BOOL:
+    case PINN_FIELD_BOOL:
         if (!json_is_boolean(v)) {
             spec_errors_add(err, field, "%s must be true or false", field);
             return -1;
         }
-        *(int *)(void *)p = json_is_true(v);
-        return 0;
-    case SPEC_REAL:
+        d = json_is_true(v);
+        break;
+    case PINN_FIELD_REAL:
         if (spec_number(v, field, &d, err)) return -1;
-        *(double *)(void *)p = d;
-        return 0;
-    case SPEC_U64:
-        if (spec_count(v, field, 0, 9007199254740991L, &n, err)) return -1; /* 2^53 - 1 */
-        *(uint64_t *)(void *)p = (uint64_t)n;
-        return 0;
-    case SPEC_INT:
-    case SPEC_LONG:
-        if (spec_count(v, field, f->kind == SPEC_INT ? -2147483647L : -SPEC_MAX_EPOCHS,
-                       f->max > 0 ? (long)f->max : 2147483647L, &n, err))
+        if (!pinn_config_field_ok(f, d)) {
+            pinn_config_field_rule(f, rule, sizeof rule);
+            spec_errors_add(err, field, "%s %s, got %g", field, rule, d);
             return -1;
-        if (f->kind == SPEC_INT)
-            *(int *)(void *)p = (int)n;
-        else
-            *(long *)(void *)p = n;
-        return 0;
+        }
+        break;
+    default: /* the integer kinds: closed bounds */
+        if (spec_count(v, field, (long)f->min, (long)f->max, &n, err)) return -1;
+        d = (double)n;
+        break;
     }
-    return -1;
+    pinn_config_field_set(cfg, f, d);
+    return 0;
 }
 
 /* network.* or training.*: every key must be a field of that section. */
@@ -572,7 +516,7 @@ static int spec_parse_section(const json_t *root, const char *section, pinn_conf
         return -1;
     }
     json_object_foreach((json_t *)obj, key, v) {
-        const spec_field *f = spec_training_field(section, key);
+        const pinn_config_field *f = pinn_config_field_find(section, key);
         if (!f) {
             char field[SPEC_FIELD_MAX];
             snprintf(field, sizeof field, "%s.%s", section, key);
@@ -705,7 +649,6 @@ spec_status spec_parse_training(const json_t *root, const spec_limits *lim, int 
     }
     static const char *const keys[] = {"simulation", "simulation_id", "preset",     "network",
                                        "training",   "name",          "request_id", NULL};
-    const char *why = NULL;
     int bad = 0;
     memset(out, 0, sizeof *out);
     sim_spec_default(&out->simulation);
@@ -731,12 +674,13 @@ spec_status spec_parse_training(const json_t *root, const spec_limits *lim, int 
     bad |= spec_parse_request_id(root, out->request_id, err);
     if (bad) return SPEC_INVALID;
     if (spec_check_training_memory(out, err)) return SPEC_INVALID;
-    const char *name = pinn_config_validate(&out->config, &why);
+    char why[SPEC_MESSAGE_MAX];
+    const char *name = pinn_config_validate(&out->config, why, sizeof why);
     if (name) {
-        const spec_field *f = spec_training_field(NULL, name);
+        const pinn_config_field *f = pinn_config_field_find(NULL, name);
         char field[SPEC_FIELD_MAX];
         snprintf(field, sizeof field, "%s.%s", f ? f->section : "training", name);
-        spec_errors_add(err, field, "%s %s", field, why ? why : "is out of range");
+        spec_errors_add(err, field, "%s %s", field, why);
         return SPEC_INVALID;
     }
     return SPEC_OK;
@@ -753,17 +697,14 @@ json_t *spec_training_to_json(const spec_training *t)
         json_decref(tr);
         return NULL;
     }
-    for (size_t i = 0; i < SPEC_N_TRAINING_FIELDS; i++) {
-        const spec_field *f = &spec_training_fields[i];
-        const char *p = (const char *)&t->config + f->offset;
-        json_t *v = NULL;
-        switch (f->kind) {
-        case SPEC_INT: v = json_integer(*(const int *)(const void *)p); break;
-        case SPEC_LONG: v = json_integer(*(const long *)(const void *)p); break;
-        case SPEC_REAL: v = json_real(*(const double *)(const void *)p); break;
-        case SPEC_BOOL: v = json_boolean(*(const int *)(const void *)p); break;
-        case SPEC_U64: v = json_integer((json_int_t) * (const uint64_t *)(const void *)p); break;
-        }
+    size_t nf;
+    const pinn_config_field *fields = pinn_config_fields(&nf);
+    for (size_t i = 0; i < nf; i++) {
+        const pinn_config_field *f = &fields[i];
+        double d = pinn_config_field_get(&t->config, f);
+        json_t *v = f->kind == PINN_FIELD_REAL   ? json_real(d)
+                    : f->kind == PINN_FIELD_BOOL ? json_boolean(d != 0)
+                                                 : json_integer((json_int_t)d);
         json_object_set_new(!strcmp(f->section, "network") ? net : tr, f->name, v);
     }
     json_object_set_new(doc, "preset", json_string(t->preset));

@@ -80,11 +80,9 @@ typedef struct spec_training {
     char request_id[SPEC_REQUEST_ID_MAX + 1];
 } spec_training;
 
-/* Largest training a client may ask for: epochs and iterations per phase,
-** network width, collocation points. */
-#define SPEC_MAX_EPOCHS      10000000L
-#define SPEC_MAX_WIDTH       4096
-#define SPEC_MAX_COLLOCATION 1000000
+/* The largest training a client may ask for is in core's field table
+** (pinn_config_fields: epochs, width, collocation points, threads...); the
+** memory of the whole is bounded by spec_parse_training. */
 
 /* Validate `root` as a training spec. allow_simulation_id: the daemon
 ** accepts a stored simulation's id in place of the inline spec; the command

@@ -55,7 +55,7 @@ static void fuzz_parse(const json_t *root, const spec_limits *lim, spec_errors *
         spec_training t;
         spec_status st = spec_parse_training(root, lim, 1, &t, err);
         if (st == SPEC_OK) {
-            assert(!pinn_config_validate(&t.config, NULL));
+            assert(!pinn_config_validate(&t.config, NULL, 0));
             json_decref(spec_training_to_json(&t));
         }
         spec_training_free(&t);

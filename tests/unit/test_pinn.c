@@ -468,22 +468,23 @@ TEST(pinn_presets_and_validation)
     pinn_config c;
     for (int i = 0; pinn_preset_names[i]; i++) {
         CHECK(pinn_config_preset(pinn_preset_names[i], &c) == 0);
-        CHECK(pinn_config_validate(&c, NULL) == NULL);
+        CHECK(pinn_config_validate(&c, NULL, 0) == NULL);
     }
     CHECK(pinn_config_preset("nope", &c) == -1);
     pinn_config_default(&c);
     CHECK(c.hidden_layers == 4 && c.width == 256 && c.pretrain_epochs == 5000 &&
           c.physics_epochs == 5000 && c.lr == 1e-3 && c.physics_lr == 1e-4 && !c.hard_ic &&
           c.n_collocation == 2000 && c.windows == 1);
-    const char *why = NULL;
+    char why[96];
     c.width = 0;
-    CHECK(strcmp(pinn_config_validate(&c, &why), "width") == 0 && why);
+    CHECK(strcmp(pinn_config_validate(&c, why, sizeof why), "width") == 0 &&
+          !strcmp(why, "must be an integer from 1 to 4096"));
     pinn_config_default(&c);
     c.lambda_physics = NAN;
-    CHECK(strcmp(pinn_config_validate(&c, &why), "lambda_physics") == 0);
+    CHECK(strcmp(pinn_config_validate(&c, why, sizeof why), "lambda_physics") == 0);
     pinn_config_default(&c);
     c.windows = 65;
-    CHECK(strcmp(pinn_config_validate(&c, &why), "windows") == 0);
+    CHECK(strcmp(pinn_config_validate(&c, why, sizeof why), "windows") == 0);
     /* bad data is refused with a message */
     ref_data rd;
     CHECK(ref_make(&rd) == 0);
