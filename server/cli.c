@@ -8,6 +8,7 @@
 #include <cblas.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <math.h>
 #include <time.h>
 #include <unistd.h>
 #include <stdlib.h>
@@ -259,7 +260,7 @@ static void cli_train_usage(FILE *out)
           "                       [--checkpoint FILE] [--resume FILE]\n"
           "  Trains a PINN on the RK reference of the spec's simulation. The spec:\n"
           "  {\"simulation\": {...}, \"preset\": \"accurate\"|\"paper\", \"network\": {...},\n"
-          "   \"training\": {...}} (fields override the preset; see README).\n"
+          "   \"training\": {...}} (fields override the preset: see below).\n"
           "  Progress goes to stderr, the JSON report (metrics, timing) to stdout.\n"
           "  --threads N        windows trained side by side, one BLAS thread each (a\n"
           "                     one-window run gives them to BLAS); default training.threads,\n"
@@ -271,6 +272,49 @@ static void cli_train_usage(FILE *out)
           out);
 }
 
+/* A field's value of *c as the spec writes it. */
+static void cli_field_value(const pinn_config_field *f, const pinn_config *c, char *buf,
+                            size_t size)
+{
+    double v = pinn_config_field_get(c, f);
+    if (f->kind == PINN_FIELD_BOOL)
+        snprintf(buf, size, "%s", v != 0 ? "true" : "false");
+    else
+        snprintf(buf, size, f->kind == PINN_FIELD_REAL ? "%g" : "%.0f", v);
+}
+
+/* A field's bounds as an interval: "1..15", "(0, inf)", "[0, 1)". */
+static void cli_field_bounds(const pinn_config_field *f, char *buf, size_t size)
+{
+    if (f->kind == PINN_FIELD_BOOL)
+        snprintf(buf, size, "true|false");
+    else if (f->kind != PINN_FIELD_REAL)
+        snprintf(buf, size, "%.0f..%.0f", f->min, f->max);
+    else
+        snprintf(buf, size, "%c%g, %g%c", f->min_open || isinf(f->min) ? '(' : '[', f->min,
+                 f->max, f->max_open || isinf(f->max) ? ')' : ']');
+}
+
+/* Every network.* and training.* field (core's table): bounds, defaults. */
+static void cli_train_fields(FILE *out)
+{
+    size_t n;
+    const pinn_config_field *fields = pinn_config_fields(&n);
+    pinn_config acc, paper;
+    pinn_config_preset("accurate", &acc);
+    pinn_config_preset("paper", &paper);
+    fputs("Fields (bounds; default with the accurate / paper preset):\n", out);
+    for (size_t i = 0; i < n; i++) {
+        const pinn_config_field *f = &fields[i];
+        char name[64], bounds[48], a[32], p[32];
+        snprintf(name, sizeof name, "%s.%s", f->section, f->name);
+        cli_field_bounds(f, bounds, sizeof bounds);
+        cli_field_value(f, &acc, a, sizeof a);
+        cli_field_value(f, &paper, p, sizeof p);
+        fprintf(out, "  %-27s %-20s %8s / %-8s %s\n", name, bounds, a, p, f->what);
+    }
+}
+
 static int cli_train_parse_args(int argc, char **argv, cli_train_args *a)
 {
     memset(a, 0, sizeof *a);
@@ -279,6 +323,7 @@ static int cli_train_parse_args(int argc, char **argv, cli_train_args *a)
         const char *arg = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(arg, "--help") || !strcmp(arg, "-h")) {
             cli_train_usage(stdout);
+            cli_train_fields(stdout);
             exit(0);
         } else if (!strcmp(arg, "--out") && val) {
             a->out_path = argv[++i];
@@ -288,8 +333,9 @@ static int cli_train_parse_args(int argc, char **argv, cli_train_args *a)
             a->resume_path = argv[++i];
         } else if (!strcmp(arg, "--threads") && val) {
             long n;
-            if (cli_parse_count(argv[++i], 1, 256, &n)) {
-                fprintf(stderr, "pendulumd train: --threads must be an integer from 1 to 256\n");
+            if (cli_parse_count(argv[++i], 1, PINN_MAX_THREADS, &n)) {
+                fprintf(stderr, "pendulumd train: --threads must be an integer from 1 to %d\n",
+                        PINN_MAX_THREADS);
                 return -1;
             }
             a->threads = (int)n;
@@ -513,6 +559,7 @@ int cli_train(int argc, char **argv, const atomic_int *stop)
     ** the threads to BLAS. 0 (the accurate preset's) means every core. */
     int threads = a.threads ? a.threads : spec.config.threads;
     if (threads <= 0) threads = cli_cores();
+    if (threads > PINN_MAX_THREADS) threads = PINN_MAX_THREADS;
     openblas_set_num_threads(spec.config.windows > 1 ? 1 : threads);
     int status = cli_train_run(&a, &spec, threads, stop);
     spec_training_free(&spec);

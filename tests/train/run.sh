@@ -118,5 +118,19 @@ echo '{"t": [1]}' | "$BIN" predict --model "$TMP/foreign.bin" > /dev/null 2> "$T
 echo '{"t": [1, "x"]}' | "$BIN" predict --model "$TMP/m.bin" > /dev/null 2> "$TMP/err"
 [ $? -eq 2 ] && grep -q "t\[1\] must be a number" "$TMP/err" && ok predict_bad_request || bad predict_bad_request "$(cat "$TMP/err")"
 
+# --help lists every field of the spec (core's table, which the unit tests
+# hold server/openapi.json to) with its bounds and both presets' defaults.
+"$BIN" train --help > "$TMP/help" 2>&1
+if /usr/bin/python3 - "$TMP/help" server/openapi.json <<'PY'
+import json, re, sys
+listed = {m.group(1): m.group(2) for m in
+          re.finditer(r"^  ((?:network|training)\.\w+) +(\S+(?:, \S+)?) +\S+ / \S+ ", open(sys.argv[1]).read(), re.M)}
+spec = json.load(open(sys.argv[2]))["components"]["schemas"]["TrainingSpec"]["properties"]
+want = {s + "." + k for s in ("network", "training") for k in spec[s]["properties"]}
+assert set(listed) == want, set(listed) ^ want
+assert listed["training.threads"] == "0..256" and listed["training.beta1"] == "[0, 1)", listed
+PY
+then ok train_help_lists_fields; else bad train_help_lists_fields "$(cat "$TMP/help")"; fi
+
 echo "train: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]
