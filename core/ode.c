@@ -75,11 +75,9 @@ const char *ode_method_name(ode_method m)
 
 int ode_method_parse(const char *name, ode_method *out)
 {
-    static const ode_method all[] = {ODE_DOPRI5, ODE_RKF45, ODE_DOP853,
-                                     ODE_TSIT5,  ODE_VERN7, ODE_VERN9};
-    for (size_t i = 0; i < sizeof all / sizeof all[0]; i++) {
-        if (strcmp(name, ode_method_name(all[i])) == 0) {
-            *out = all[i];
+    for (int m = 0; m < ODE_N_METHODS; m++) {
+        if (strcmp(name, ode_method_name((ode_method)m)) == 0) {
+            *out = (ode_method)m;
             return 0;
         }
     }

@@ -37,6 +37,7 @@ typedef enum {
     ODE_VERN7 = 4,
     ODE_VERN9 = 5
 } ode_method;
+#define ODE_N_METHODS 6 /* the methods are 0 .. ODE_N_METHODS - 1 */
 
 typedef enum {
     ODE_SUCCESS = 0,    /* reached the end of the span */

@@ -23,8 +23,8 @@
 
 void spec_limits_default(spec_limits *lim)
 {
-    lim->max_points = 100000;
-    lim->max_steps = 10000000L;
+    lim->max_points = SPEC_MAX_POINTS_DEFAULT;
+    lim->max_steps = SPEC_MAX_STEPS_DEFAULT;
 }
 
 void spec_errors_add(spec_errors *err, const char *field, const char *fmt, ...)
@@ -366,9 +366,13 @@ static int spec_parse_solver(const json_t *root, const spec_limits *lim, sim_spe
     int bad = 0;
     if ((v = json_object_get(root, "method"))) {
         if (!json_is_string(v) || ode_method_parse(json_string_value(v), &s->method)) {
-            spec_errors_add(err, "method",
-                            "method must be one of \"dopri5\", \"rkf45\", "
-                            "\"dop853\"%s%s%s",
+            char list[128] = "";
+            for (int m = 0; m < ODE_N_METHODS; m++) {
+                size_t used = strlen(list);
+                snprintf(list + used, sizeof list - used, "%s\"%s\"", m ? ", " : "",
+                         ode_method_name((ode_method)m));
+            }
+            spec_errors_add(err, "method", "method must be one of %s%s%s%s", list,
                             json_is_string(v) ? ", got \"" : "",
                             json_is_string(v) ? json_string_value(v) : "",
                             json_is_string(v) ? "\"" : "");
@@ -379,9 +383,8 @@ static int spec_parse_solver(const json_t *root, const spec_limits *lim, sim_spe
         double r;
         if (spec_number(v, "rtol", &r, err)) {
             bad = 1;
-        } else if (r < 100.0 * DBL_EPSILON || r >= 1.0) {
-            spec_errors_add(err, "rtol", "rtol must be in [%.3g, 1), got %g", 100.0 * DBL_EPSILON,
-                            r);
+        } else if (r < SPEC_RTOL_MIN || r >= 1.0) {
+            spec_errors_add(err, "rtol", "rtol must be in [%.3g, 1), got %g", SPEC_RTOL_MIN, r);
             bad = 1;
         } else {
             s->rtol = r;
@@ -887,7 +890,7 @@ spec_status spec_parse_model_name(const char *value, char *name, spec_errors *er
     size_t n = value ? strlen(value) : 0;
     name[0] = '\0';
     if (!value) return SPEC_OK;
-    int bad = n == 0 || n > 64 || !strncmp(value, "mdl_", 4);
+    int bad = n == 0 || n > SPEC_NAME_MAX || !strncmp(value, "mdl_", 4);
     for (size_t i = 0; i < n && !bad; i++) {
         char c = value[i];
         bad = !((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
@@ -895,8 +898,9 @@ spec_status spec_parse_model_name(const char *value, char *name, spec_errors *er
     }
     if (bad) {
         spec_errors_add(err, "name",
-                        "name must be 1 to 64 characters of A-Z a-z 0-9 . _ - and "
-                        "must not start with \"mdl_\"");
+                        "name must be 1 to %d characters of A-Z a-z 0-9 . _ - and "
+                        "must not start with \"mdl_\"",
+                        SPEC_NAME_MAX);
         return SPEC_INVALID;
     }
     memcpy(name, value, n + 1);

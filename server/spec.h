@@ -10,6 +10,7 @@
 #ifndef SPEC_H
 #define SPEC_H
 
+#include <float.h>
 #include <jansson.h>
 #include <stddef.h>
 
@@ -43,8 +44,14 @@ typedef struct spec_limits {
     long max_steps;    /* largest max_steps a client may ask for, and the default */
 } spec_limits;
 
-/* Defaults: 100000 points, 10^7 steps. Every parser takes lim == NULL as
-** these defaults. */
+#define SPEC_MAX_POINTS_DEFAULT 100000
+#define SPEC_MAX_STEPS_DEFAULT  10000000L
+/* The fixed bounds of a simulation spec: rtol in [SPEC_RTOL_MIN, 1), atol
+** >= 0, method one of ode_method_name(0 .. ODE_N_METHODS - 1). */
+#define SPEC_RTOL_MIN (100.0 * DBL_EPSILON)
+
+/* Defaults: SPEC_MAX_POINTS_DEFAULT points, SPEC_MAX_STEPS_DEFAULT steps.
+** Every parser takes lim == NULL as these defaults. */
 void spec_limits_default(spec_limits *lim);
 
 /* Parse a request body. Strict JSON (duplicate keys are an error) with one
@@ -63,7 +70,7 @@ spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, si
 
 /* ---- training specs ---- */
 
-#define SPEC_NAME_MAX 64 /* model names: see spec_parse_model_name */
+#define SPEC_NAME_MAX 64 /* model names (and STORE_NAME_MAX): spec_parse_model_name */
 #define SPEC_ID_MAX   64
 
 /* The body of `pendulumd train` and POST /v1/models:
@@ -149,9 +156,10 @@ extern const char *const spec_model_states[]; /* NULL-terminated */
 ** (*out = NULL). */
 spec_status spec_parse_model_status(const char *value, const char **out, spec_errors *err);
 
-/* ?name=N of POST /v1/models/import: 1..64 of [A-Za-z0-9._-], not
-** starting with "mdl_" (ids and names share the /v2/models/{name} path);
-** absent gives "". name needs 65 bytes. */
+/* ?name=N of POST /v1/models/import (and a training spec's name):
+** 1..SPEC_NAME_MAX of [A-Za-z0-9._-], not starting with "mdl_" (ids and
+** names share the /v2/models/{name} path); absent gives "". name needs
+** SPEC_NAME_MAX + 1 bytes. */
 spec_status spec_parse_model_name(const char *value, char *name, spec_errors *err);
 
 /* ?n_points=N of GET /v1/models/{id}/compare: 2..max_points; absent keeps

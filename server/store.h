@@ -155,7 +155,7 @@ store_rc store_count(store *s, const char *table, int64_t *n);
 
 /* ---- models and their training jobs ---- */
 
-#define STORE_NAME_MAX  129 /* model names: up to 128 characters */
+#define STORE_NAME_MAX  (SPEC_NAME_MAX + 1) /* model names: spec_parse_model_name's */
 #define STORE_STATE_MAX 16
 
 /* A model row with its job (when it has one: imported models have none). */

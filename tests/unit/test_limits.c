@@ -2,13 +2,16 @@
 ** test_limits.c: every limit of a training field comes from core's table
 ** (pinn_config_fields), and the layers agree with it: server/openapi.json
 ** states the same bounds, and the spec parser accepts each bound and
-** refuses one step beyond it with a message that names the field.
+** refuses one step beyond it with a message that names the field. Also the
+** simulation spec's fixed bounds (rtol, atol, the methods) and the lengths
+** of names and request ids.
 */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "spec.h"
+#include "store.h"
 #include "unit.h"
 
 /* components.schemas.NAME of server/openapi.json (tests run from the
@@ -214,4 +217,74 @@ TEST(limits_validate_names_the_field_with_the_tables_bounds)
     c.lambda_data = c.lambda_physics = c.lambda_ic = 0;
     CHECK(!strcmp(pinn_config_validate(&c, why, sizeof why), "lambda_data") &&
           strstr(why, "must not all be 0"));
+}
+
+/* ---- the simulation spec's fixed bounds and the name lengths ---- */
+
+/* 1 when the simulation spec {y0, t_span, key: text} parses. */
+static int sim_accepts(const char *key, const char *text)
+{
+    char body[256];
+    spec_errors err = {0};
+    sim_spec s;
+    snprintf(body, sizeof body, "{\"y0\":[0,1,0,0],\"t_span\":[0,1],\"%s\":%s}", key, text);
+    json_t *root = spec_load(body, strlen(body), &err);
+    spec_status st = root ? spec_parse_simulation(root, NULL, &s, NULL, &err) : SPEC_MALFORMED;
+    json_decref(root);
+    if (root) sim_spec_free(&s);
+    return st == SPEC_OK;
+}
+
+TEST(limits_openapi_simulation_bounds_and_name_lengths)
+{
+    json_t *doc;
+    const json_t *sim = json_object_get(openapi_schema("SimulationSpec", &doc), "properties");
+    const json_t *methods = json_object_get(json_object_get(sim, "method"), "enum");
+    int same = json_array_size(methods) == ODE_N_METHODS;
+    for (int m = 0; same && m < ODE_N_METHODS; m++) {
+        const char *name = json_string_value(json_array_get(methods, (size_t)m));
+        same = name && !strcmp(name, ode_method_name((ode_method)m));
+    }
+    const json_t *rtol = json_object_get(sim, "rtol");
+    const json_t *atol = json_object_get(json_object_get(sim, "atol"), "oneOf");
+    int rtol_ok = openapi_bound(rtol, "minimum", 1, SPEC_RTOL_MIN) &&
+                  openapi_bound(rtol, "exclusiveMaximum", 1, 1.0);
+    int atol_ok = openapi_bound(json_array_get(atol, 0), "minimum", 1, 0.0) &&
+                  openapi_bound(json_object_get(json_array_get(atol, 1), "items"), "minimum", 1,
+                                0.0);
+    int rid_ok = openapi_bound(json_object_get(sim, "request_id"), "maxLength", 1,
+                               SPEC_REQUEST_ID_MAX);
+    json_decref(doc);
+    const json_t *tr = json_object_get(openapi_schema("TrainingSpec", &doc), "properties");
+    int name_ok = openapi_bound(json_object_get(tr, "name"), "maxLength", 1, SPEC_NAME_MAX);
+    rid_ok = rid_ok && openapi_bound(json_object_get(tr, "request_id"), "maxLength", 1,
+                                     SPEC_REQUEST_ID_MAX);
+    json_decref(doc);
+    CHECK_MSG(same, "server/openapi.json SimulationSpec.method: enum differs from ode's methods");
+    CHECK_MSG(rtol_ok, "server/openapi.json SimulationSpec.rtol: bounds differ from spec.h");
+    CHECK_MSG(atol_ok, "server/openapi.json SimulationSpec.atol: minimum must be 0");
+    CHECK_MSG(rid_ok, "server/openapi.json request_id: maxLength differs from spec.h");
+    CHECK_MSG(name_ok, "server/openapi.json TrainingSpec.name: maxLength differs from spec.h");
+    /* the parser at the same bounds */
+    char text[64];
+    snprintf(text, sizeof text, "%.17g", SPEC_RTOL_MIN);
+    CHECK(sim_accepts("rtol", text));
+    snprintf(text, sizeof text, "%.17g", nextafter(SPEC_RTOL_MIN, 0));
+    CHECK(!sim_accepts("rtol", text));
+    snprintf(text, sizeof text, "%.17g", nextafter(1.0, 0));
+    CHECK(sim_accepts("rtol", text) && !sim_accepts("rtol", "1"));
+    CHECK(sim_accepts("atol", "0") && !sim_accepts("atol", "-5e-324"));
+    for (int m = 0; m < ODE_N_METHODS; m++) {
+        snprintf(text, sizeof text, "\"%s\"", ode_method_name((ode_method)m));
+        CHECK_MSG(sim_accepts("method", text), "method %s refused", text);
+    }
+    /* a model name: SPEC_NAME_MAX characters, as the store keeps them */
+    char name[SPEC_NAME_MAX + 2], out[SPEC_NAME_MAX + 1];
+    spec_errors err = {0};
+    memset(name, 'a', SPEC_NAME_MAX);
+    name[SPEC_NAME_MAX] = '\0';
+    CHECK(STORE_NAME_MAX == SPEC_NAME_MAX + 1);
+    CHECK(spec_parse_model_name(name, out, &err) == SPEC_OK && !strcmp(out, name));
+    strcat(name, "a");
+    CHECK(spec_parse_model_name(name, out, &err) == SPEC_INVALID && !strcmp(err.e[0].field, "name"));
 }

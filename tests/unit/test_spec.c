@@ -318,7 +318,8 @@ TEST(spec_t_eval_outside_span)
 TEST(spec_unknown_method)
 {
     CHECK_REFUSED("{" BASE ", \"method\": \"rk4\"}", SPEC_INVALID, "method",
-                  "method must be one of \"dopri5\", \"rkf45\", \"dop853\", got \"rk4\"");
+                  "method must be one of \"dopri5\", \"rkf45\", \"dop853\", \"tsit5\", "
+                  "\"vern7\", \"vern9\", got \"rk4\"");
     CHECK_REFUSED("{" BASE ", \"method\": 5}", SPEC_INVALID, "method", "must be one of");
 }
 
