@@ -138,7 +138,7 @@ int pinn_config_preset(const char *name, pinn_config *cfg)
 static const pinn_config_field pinn_config_table[] = {
     PINN_COUNT("network", hidden_layers, PINN_FIELD_INT, 1, MLP_MAX_LAYERS - 1, "hidden layers"),
     PINN_COUNT("network", width, PINN_FIELD_INT, 1, 4096, "units per hidden layer"),
-    PINN_COUNT("network", time_features, PINN_FIELD_INT, 0, PINN_MAX_FREQ / 2,
+    PINN_COUNT("network", time_features, PINN_FIELD_INT, 0, PINN_MAX_FREQ / 2.0,
                "sin/cos harmonics of each normal mode as inputs (0: time only)"),
     PINN_COUNT("training", pretrain_epochs, PINN_FIELD_LONG, 0, PINN_MAX_EPOCHS,
                "AdamW epochs on the data loss"),

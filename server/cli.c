@@ -291,8 +291,8 @@ static void cli_field_bounds(const pinn_config_field *f, char *buf, size_t size)
     else if (f->kind != PINN_FIELD_REAL)
         snprintf(buf, size, "%.0f..%.0f", f->min, f->max);
     else
-        snprintf(buf, size, "%c%g, %g%c", f->min_open || isinf(f->min) ? '(' : '[', f->min,
-                 f->max, f->max_open || isinf(f->max) ? ')' : ']');
+        snprintf(buf, size, "%c%g, %g%c", f->min_open || isinf(f->min) ? '(' : '[', f->min, f->max,
+                 f->max_open || isinf(f->max) ? ')' : ']');
 }
 
 /* Every network.* and training.* field (core's table): bounds, defaults. */

@@ -105,7 +105,8 @@ TEST(limits_openapi_training_fields_match_the_table)
 /* A training spec that needs little memory, with one field set to text. */
 static void bound_body(const pinn_config_field *f, const char *text, char *buf, size_t size)
 {
-    static const char *const base[][2] = {{"network", "hidden_layers"}, {"network", "width"},
+    static const char *const base[][2] = {{"network", "hidden_layers"},
+                                          {"network", "width"},
                                           {"training", "lbfgs_history"},
                                           {"training", "n_collocation"}};
     static const char *const base_value[] = {"1", "8", "1", "10"};
@@ -249,16 +250,16 @@ TEST(limits_openapi_simulation_bounds_and_name_lengths)
     const json_t *atol = json_object_get(json_object_get(sim, "atol"), "oneOf");
     int rtol_ok = openapi_bound(rtol, "minimum", 1, SPEC_RTOL_MIN) &&
                   openapi_bound(rtol, "exclusiveMaximum", 1, 1.0);
-    int atol_ok = openapi_bound(json_array_get(atol, 0), "minimum", 1, 0.0) &&
-                  openapi_bound(json_object_get(json_array_get(atol, 1), "items"), "minimum", 1,
-                                0.0);
-    int rid_ok = openapi_bound(json_object_get(sim, "request_id"), "maxLength", 1,
-                               SPEC_REQUEST_ID_MAX);
+    int atol_ok =
+        openapi_bound(json_array_get(atol, 0), "minimum", 1, 0.0) &&
+        openapi_bound(json_object_get(json_array_get(atol, 1), "items"), "minimum", 1, 0.0);
+    int rid_ok =
+        openapi_bound(json_object_get(sim, "request_id"), "maxLength", 1, SPEC_REQUEST_ID_MAX);
     json_decref(doc);
     const json_t *tr = json_object_get(openapi_schema("TrainingSpec", &doc), "properties");
     int name_ok = openapi_bound(json_object_get(tr, "name"), "maxLength", 1, SPEC_NAME_MAX);
-    rid_ok = rid_ok && openapi_bound(json_object_get(tr, "request_id"), "maxLength", 1,
-                                     SPEC_REQUEST_ID_MAX);
+    rid_ok = rid_ok &&
+             openapi_bound(json_object_get(tr, "request_id"), "maxLength", 1, SPEC_REQUEST_ID_MAX);
     json_decref(doc);
     CHECK_MSG(same, "server/openapi.json SimulationSpec.method: enum differs from ode's methods");
     CHECK_MSG(rtol_ok, "server/openapi.json SimulationSpec.rtol: bounds differ from spec.h");
@@ -286,5 +287,6 @@ TEST(limits_openapi_simulation_bounds_and_name_lengths)
     CHECK(STORE_NAME_MAX == SPEC_NAME_MAX + 1);
     CHECK(spec_parse_model_name(name, out, &err) == SPEC_OK && !strcmp(out, name));
     strcat(name, "a");
-    CHECK(spec_parse_model_name(name, out, &err) == SPEC_INVALID && !strcmp(err.e[0].field, "name"));
+    CHECK(spec_parse_model_name(name, out, &err) == SPEC_INVALID &&
+          !strcmp(err.e[0].field, "name"));
 }
