@@ -37,7 +37,8 @@ const char *pinn_status_name(pinn_status s);
 
 /* Every hyper-parameter of a training run. Field names follow the training
 ** spec of `pendulumd train` and POST /v1/models (network.* and training.*,
-** see README.md and docs/API.md). */
+** see README.md and docs/API.md); the bounds noted here are the field
+** table's (pinn_config_fields), which is what is enforced. */
 typedef struct pinn_config {
     /* network.* */
     int hidden_layers; /* >= 1, hidden layers + 1 <= MLP_MAX_LAYERS */
