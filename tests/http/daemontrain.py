@@ -5,7 +5,9 @@ threads in the daemon (--train-threads 2); `pendulumd train` trains the same
 spec on one thread. The exported model must be the offline file byte for
 byte. Then the same job is killed with -9 while windows are in training
 (checkpoints every second), restarted, resumed from its checkpoint, and must
-again give the same bytes. Loopback only; about 20 s.
+again give the same bytes. The job is long enough (60,000 pretrain epochs a
+window, ~5 s on two cores) that a checkpoint always falls inside it. Loopback
+only; about 20 s.
 """
 import json
 import os
@@ -14,7 +16,7 @@ import time
 
 SPEC = {"simulation": {"y0": [0.3, 1.0, 0, 0], "t_span": [0, 6], "n_points": 121},
         "preset": "accurate", "network": {"width": 16},
-        "training": {"windows": 3, "pretrain_epochs": 30, "physics_epochs": 30,
+        "training": {"windows": 3, "pretrain_epochs": 60000, "physics_epochs": 30,
                      "lbfgs_iterations": 1500, "n_collocation": 64, "seed": 11}}
 
 
@@ -57,7 +59,7 @@ def test_daemon_training(start, check, binary, work):
     # kill -9 with windows in training, then resume from the checkpoint
     st, _, doc = d.json("POST", "/v1/models", dict(SPEC, name="again"))
     mid = doc["id"]
-    doc = wait(d, mid, lambda m: (m["job"]["checkpoint_epoch"] or 0) > 600 or done(m), 300)
+    doc = wait(d, mid, lambda m: (m["job"]["checkpoint_epoch"] or 0) > 20000 or done(m), 300)
     check("a checkpoint with windows in training", not done(doc) and doc["job"]["checkpoint_epoch"] > 0, doc)
     d.kill9()
     d.start()
