@@ -83,7 +83,7 @@ EOF2
 # other way round) to the same bytes as a run that never stopped.
 WIN='{"simulation": {"y0": [0.3, 1.0, 0, 0], "t_span": [0, 6], "n_points": 121},
  "preset": "accurate", "network": {"width": 16},
- "training": {"windows": 3, "pretrain_epochs": 30, "physics_epochs": 30,
+ "training": {"windows": 3, "pretrain_epochs": 20000, "physics_epochs": 30,
               "lbfgs_iterations": 400, "n_collocation": 64, "seed": 5}}'
 printf '%s' "$WIN" > "$TMP/win.json"
 for th in 1 2 3; do "$BIN" train "$TMP/win.json" --out "$TMP/w$th.bin" --threads $th > /dev/null 2> "$TMP/werr$th"; done
@@ -94,7 +94,9 @@ for th in 2 1; do
     rm -f "$TMP/wck.bin"
     "$BIN" train "$TMP/win.json" --out "$TMP/wi.bin" --threads $th --checkpoint "$TMP/wck.bin" > /dev/null 2> "$TMP/err" &
     pid=$!
-    i=0; while [ $i -lt 200 ] && ! grep -q "phase=lbfgs" "$TMP/err"; do sleep 0.05; i=$((i + 1)); done
+    # the first physics line comes after the first windows' 20,000 pretrain
+    # epochs (about 2 s), long before the run ends
+    i=0; while [ $i -lt 600 ] && ! grep -q "phase=physics" "$TMP/err"; do sleep 0.05; i=$((i + 1)); done
     kill -INT $pid; wait $pid
     other=$((3 - th))
     if [ -s "$TMP/wck.bin" ] &&
