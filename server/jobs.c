@@ -102,15 +102,14 @@ static char *jobs_progress_json(const jobs_train_ctx *r)
     const pinn_progress *p = &r->last;
     double fraction = r->total > 0 ? (double)r->global / (double)r->total : 1.0;
     double eta = r->epochs_per_s > 0 ? (double)(r->total - r->global) / r->epochs_per_s : NAN;
-    json_t *doc =
-        json_pack("{s:s, s:i, s:i, s:i, s:I, s:I, s:I, s:I, s:f, s:o, s:o}", "phase",
-                  pinn_phase_name(p->phase), "window", p->window, "n_windows", p->n_windows,
-                  "windows_in_training", p->in_training,
-                  "epoch", (json_int_t)r->global, "epochs_total", (json_int_t)r->total,
-                  "phase_epoch", (json_int_t)p->epoch, "phase_epochs_total",
-                  (json_int_t)p->epochs_total, "fraction", fraction > 1 ? 1.0 : fraction,
-                  "epochs_per_s", jobs_num_or_null(r->epochs_per_s > 0 ? r->epochs_per_s : NAN),
-                  "eta_s", jobs_num_or_null(eta));
+    json_t *doc = json_pack(
+        "{s:s, s:i, s:i, s:i, s:I, s:I, s:I, s:I, s:f, s:o, s:o}", "phase",
+        pinn_phase_name(p->phase), "window", p->window, "n_windows", p->n_windows,
+        "windows_in_training", p->in_training, "epoch", (json_int_t)r->global, "epochs_total",
+        (json_int_t)r->total, "phase_epoch", (json_int_t)p->epoch, "phase_epochs_total",
+        (json_int_t)p->epochs_total, "fraction", fraction > 1 ? 1.0 : fraction, "epochs_per_s",
+        jobs_num_or_null(r->epochs_per_s > 0 ? r->epochs_per_s : NAN), "eta_s",
+        jobs_num_or_null(eta));
     return jobs_dump(doc);
 }
 
