@@ -1,5 +1,6 @@
 /*
-** api.h: what every resource handler (api_*.c) borrows for its request.
+** api.h: what every resource handler (api_*.c) borrows for its request,
+** and the cascading DELETE that two of them share.
 **
 ** A handler asks for the database when it first needs it; the connection
 ** comes from the request pool (serve_app.pool, --db-pool) and stays with
@@ -25,5 +26,21 @@ store *api_db(http_request *req);
 ** a later api_db borrows again. Optional: the end of the request gives it
 ** back anyway. */
 void api_db_done(http_request *req);
+
+/* A resource that others depend on (a simulation its models, a dataset
+** its fits), as DELETE /{resource}/{id}?cascade= sees it. */
+typedef struct api_owner {
+    const char *what;       /* "simulation": for serve_store_error */
+    const char *dependents; /* "models": named in the 409 */
+    /* Stop what uses row id before a cascading delete (workers, caches). */
+    void (*forget)(http_request *req, store *s, const char *id);
+    /* store_sim_delete's contract: STORE_CONFLICT when dependents block it. */
+    store_rc (*del)(store *s, const char *id, int cascade);
+} api_owner;
+
+/* DELETE of row req->param[0] of o, ?cascade=true|false: 204; 409 when
+** dependents block it (the store's count, and how to go on); 422 for a
+** bad flag; the store's error else. */
+void api_delete_owner(http_request *req, const api_owner *o, http_response *res);
 
 #endif

@@ -239,24 +239,6 @@ static void api_ds_forget_fits(http_request *req, store *s, const char *id)
 
 void api_datasets_delete(http_request *req, http_response *res)
 {
-    spec_errors err = {0};
-    int cascade;
-    spec_status st = spec_parse_flag("cascade", http_query(req, "cascade"), &cascade, &err);
-    if (st != SPEC_OK) {
-        serve_spec_error(res, st, &err);
-        return;
-    }
-    store *s = api_db(req);
-    if (cascade) api_ds_forget_fits(req, s, req->param[0]);
-    store_rc rc = store_dataset_delete(s, req->param[0], cascade);
-    if (rc == STORE_CONFLICT) {
-        char detail[256];
-        snprintf(detail, sizeof detail, "%s; delete those fits first or pass ?cascade=true",
-                 store_errmsg(s));
-        http_problem(res, 409, detail, NULL);
-    } else if (rc != STORE_OK) {
-        serve_store_error(req->app, res, rc, "dataset", s);
-    } else {
-        http_reply_body(res, 204, NULL, strdup(""), 0);
-    }
+    static const api_owner datasets = {"dataset", "fits", api_ds_forget_fits, store_dataset_delete};
+    api_delete_owner(req, &datasets, res);
 }

@@ -361,8 +361,9 @@ void api_simulations_list(http_request *req, http_response *res)
 
 /* Stop and unload every model trained on simulation sim_id (a cascading
 ** delete): all of them, however many, in a buffer that grows. */
-static void api_simulations_forget_models(serve_app *app, store *s, const char *sim_id)
+static void api_simulations_forget_models(http_request *req, store *s, const char *sim_id)
 {
+    serve_app *app = req->app;
     int cap = 64, n = 0;
     char(*ids)[STORE_ID_MAX] = NULL;
     for (;;) {
@@ -382,25 +383,7 @@ static void api_simulations_forget_models(serve_app *app, store *s, const char *
 
 void api_simulations_delete(http_request *req, http_response *res)
 {
-    serve_app *app = req->app;
-    spec_errors err = {0};
-    int cascade;
-    spec_status st = spec_parse_flag("cascade", http_query(req, "cascade"), &cascade, &err);
-    if (st != SPEC_OK) {
-        serve_spec_error(res, st, &err);
-        return;
-    }
-    store *s = api_db(req);
-    if (cascade) api_simulations_forget_models(app, s, req->param[0]);
-    store_rc rc = store_sim_delete(s, req->param[0], cascade);
-    if (rc == STORE_CONFLICT) {
-        char detail[256];
-        snprintf(detail, sizeof detail, "%s; delete those models first or pass ?cascade=true",
-                 store_errmsg(s));
-        http_problem(res, 409, detail, NULL);
-    } else if (rc != STORE_OK) {
-        serve_store_error(app, res, rc, "simulation", s);
-    } else {
-        http_reply_body(res, 204, NULL, strdup(""), 0);
-    }
+    static const api_owner simulations = {"simulation", "models", api_simulations_forget_models,
+                                          store_sim_delete};
+    api_delete_owner(req, &simulations, res);
 }

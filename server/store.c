@@ -693,6 +693,34 @@ static void store_copy_text(sqlite3_stmt *st, int col, char *dst, size_t size)
     snprintf(dst, size, "%s", t ? (const char *)t : "");
 }
 
+/* A row's text columns as tables: each copied into a char array of the row
+** (STORE_TEXT: col and the array, whose sizeof is its size), or each
+** nullable one into an owned member. */
+typedef struct store_text {
+    int col;
+    char *dst;
+    size_t size;
+} store_text;
+#define STORE_TEXT(col, array) ((store_text){(col), (array), sizeof(array)})
+typedef struct store_opt_text {
+    int col;
+    char **dst;
+} store_opt_text;
+#define STORE_N(table) (sizeof(table) / sizeof((table)[0]))
+
+static void store_copy_texts(sqlite3_stmt *st, const store_text *t, size_t n)
+{
+    for (size_t i = 0; i < n; i++) store_copy_text(st, t[i].col, t[i].dst, t[i].size);
+}
+
+/* store_text_or_null of each; -1 when memory ran out (what was read stays). */
+static int store_texts_or_null(sqlite3_stmt *st, const store_opt_text *t, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        if (store_text_or_null(st, t[i].col, t[i].dst)) return -1;
+    return 0;
+}
+
 /* A copy of a BLOB column into *out (free()), NULL when it is NULL or
 ** empty; *len its size. Returns -1 when memory ran out. */
 static int store_blob_dup(sqlite3_stmt *st, int col, unsigned char **out, size_t *len)
@@ -726,17 +754,22 @@ static double store_real_or_nan(sqlite3_stmt *st, int col)
                                                        : sqlite3_column_double(st, col);
 }
 
-/* How a list reads its items: each is size bytes in the caller's array,
-** read (0, or -1 when memory ran out) and freed by these. */
-typedef struct store_lister {
+/* How rows of one kind (a simulation, a model, ...) are read into the
+** caller's structs of size bytes. read fills one (cleared by its caller)
+** from the current row, with full = 1 also from the columns past the summary
+** (arrays, weights, residuals); it returns 0, or -1 when memory ran out or
+** the row is corrupt, and what it filled is then still free_item's to
+** release. what names a row of the kind in error messages. */
+typedef struct store_kind {
+    const char *what;
     size_t size;
-    int (*read)(sqlite3_stmt *st, void *item);
+    int (*read)(sqlite3_stmt *st, void *item, int full);
     void (*free_item)(void *item);
-} store_lister;
+} store_kind;
 
 /* Up to limit items with seq < before (0: no bound), newest first, into
 ** out[limit]; the caller has bound any parameters past ?2. */
-static store_rc store_list(store *s, store_q *q, const store_lister *l, int64_t before, int limit,
+static store_rc store_list(store *s, store_q *q, const store_kind *l, int64_t before, int limit,
                            void *out, int *count, int *more)
 {
     unsigned char *items = out;
@@ -751,7 +784,8 @@ static store_rc store_list(store *s, store_q *q, const store_lister *l, int64_t 
             break;
         }
         void *item = items + (size_t)n * l->size;
-        if (l->read(q->st, item)) {
+        memset(item, 0, l->size);
+        if (l->read(q->st, item, 0)) {
             l->free_item(item);
             snprintf(s->err, sizeof s->err, "out of memory (or a corrupt row) reading a list");
             rc = SQLITE_NOMEM;
@@ -767,6 +801,148 @@ static store_rc store_list(store *s, store_q *q, const store_lister *l, int64_t 
     }
     *count = n;
     return STORE_OK;
+}
+
+/* ---- shapes the tables share ---------------------------------------------------- */
+
+/* The row of statement k (?1 = key; summary_k or full_k, as full says)
+** read as kind into out: cleared first, the caller's to free on STORE_OK,
+** released on failure. STORE_NOT_FOUND when there is no such row;
+** STORE_ERROR when it is corrupt or memory ran out. */
+static store_rc store_get(store *s, const store_kind *kind, int summary_k, int full_k,
+                          const char *key, int full, void *out)
+{
+    assert(store_sql[full_k].cols > store_sql[summary_k].cols);
+    store_q q = store_query(s, full ? full_k : summary_k);
+    memset(out, 0, kind->size);
+    store_bind_text(&q, 1, key);
+    store_rc r = store_row(s, &q);
+    if (r == STORE_OK && kind->read(q.st, out, full)) {
+        snprintf(s->err, sizeof s->err, "%s %s: corrupt row or out of memory", kind->what, key);
+        kind->free_item(out);
+        r = STORE_ERROR;
+    }
+    store_done(&q);
+    return r;
+}
+
+/* A row others depend on (a simulation its models, a dataset its fits) as
+** its delete sees it. */
+typedef struct store_owner {
+    int count;        /* SELECT how many rows depend on ?1 */
+    int delete_deps;  /* DELETE the rows that depend on ?1 */
+    int delete_row;   /* DELETE the row ?1 */
+    const char *refs; /* "model(s) reference simulation": the conflict's message */
+} store_owner;
+
+/* Delete row id of owner o in one transaction; its dependents block it
+** (STORE_CONFLICT, s->err says how many) unless cascade, which deletes
+** them. STORE_NOT_FOUND when there is no such row. */
+static store_rc store_delete_owner(store *s, const store_owner *o, const char *id, int cascade)
+{
+    int64_t refs = 0;
+    store_rc r = store_begin(s);
+    if (r != STORE_OK) return r;
+    store_q q = store_query(s, o->count);
+    store_bind_text(&q, 1, id);
+    r = store_value(s, &q, &refs);
+    if (r == STORE_OK && refs > 0 && !cascade) {
+        snprintf(s->err, sizeof s->err, "%lld %s %s", (long long)refs, o->refs, id);
+        r = STORE_CONFLICT;
+    }
+    /* what the dependents own goes with them (ON DELETE CASCADE) */
+    if (r == STORE_OK && refs > 0) r = store_run_id(s, o->delete_deps, id);
+    if (r == STORE_OK) r = store_run_id(s, o->delete_row, id);
+    if (r == STORE_OK && sqlite3_changes(s->db) == 0) r = STORE_NOT_FOUND;
+    return store_end(s, r);
+}
+
+/* A work queue (training jobs, fits) as its claims and cancels see it. */
+typedef struct store_queue {
+    const store_kind *kind; /* what next reads; kind->what names a row in messages */
+    int next;               /* SELECT the oldest queued row */
+    int start;              /* UPDATE it running: ?1 = its id, ?2 = now */
+    int cancel_queued;      /* UPDATE row ?1 cancelled (finished at ?2) if still queued */
+    int cancel_flag;        /* UPDATE the cancel flag of row ?1 if running */
+    /* The rest of a claim (of cancelling a queued row) in its transaction,
+    ** with the row's id (the key cancel was given); NULL: nothing more. */
+    store_rc (*started)(store *s, const char *id);
+    store_rc (*cancelled)(store *s, const char *key);
+} store_queue;
+
+/* Inside a transaction: the oldest queued row of qu into out and marked
+** running; id is out's id field, which the read fills. */
+static store_rc store_claim_next(store *s, const store_queue *qu, void *out, const char *id)
+{
+    char now[STORE_TIME_MAX];
+    store_q q = store_query(s, qu->next);
+    store_rc r = store_row(s, &q);
+    if (r == STORE_OK && qu->kind->read(q.st, out, 0)) {
+        snprintf(s->err, sizeof s->err, "out of memory reading the next %s", qu->kind->what);
+        r = STORE_ERROR;
+    }
+    store_done(&q);
+    if (r != STORE_OK) return r;
+    store_now(now);
+    q = store_query(s, qu->start);
+    store_bind_text(&q, 1, id);
+    store_bind_text(&q, 2, now);
+    r = store_run(s, &q);
+    if (r == STORE_OK && qu->started) r = qu->started(s, id);
+    return r;
+}
+
+/* Take the oldest queued row of qu into out (cleared first; the caller's
+** to free on STORE_OK, released on failure) and mark it running, in one
+** transaction. id is out's id field. STORE_NOT_FOUND when none is queued. */
+static store_rc store_claim(store *s, const store_queue *qu, void *out, const char *id)
+{
+    assert(id >= (const char *)out && id < (const char *)out + qu->kind->size);
+    memset(out, 0, qu->kind->size);
+    store_rc r = store_begin(s);
+    if (r != STORE_OK) return r;
+    r = store_end(s, store_claim_next(s, qu, out, id));
+    if (r != STORE_OK) qu->kind->free_item(out);
+    return r;
+}
+
+/* Cancel row key of qu in one transaction: a queued one at once (*now = 1,
+** then qu->cancelled), a running one by its cancel flag (*now = 0), for
+** its worker. STORE_CONFLICT when it is neither: it has ended, or is not. */
+static store_rc store_cancel(store *s, const store_queue *qu, const char *key, int *now)
+{
+    char ts[STORE_TIME_MAX];
+    *now = 0;
+    store_rc r = store_begin(s);
+    if (r != STORE_OK) return r;
+    store_now(ts);
+    store_q q = store_query(s, qu->cancel_queued);
+    store_bind_text(&q, 1, key);
+    store_bind_text(&q, 2, ts);
+    r = store_run(s, &q);
+    if (r == STORE_OK && sqlite3_changes(s->db) == 1) {
+        *now = 1;
+        if (qu->cancelled) r = qu->cancelled(s, key);
+    } else if (r == STORE_OK) {
+        r = store_run_id(s, qu->cancel_flag, key);
+        if (r == STORE_OK && sqlite3_changes(s->db) == 0) {
+            snprintf(s->err, sizeof s->err, "the %s has already ended", qu->kind->what);
+            r = STORE_CONFLICT;
+        }
+    }
+    return store_end(s, r);
+}
+
+/* The cancel flag of row id (one-value SELECT k) into *cancel: 0 when
+** the row is gone (STORE_NOT_FOUND). */
+static store_rc store_cancel_flag(store *s, int k, const char *id, int *cancel)
+{
+    int64_t v = 0;
+    store_q q = store_query(s, k);
+    store_bind_text(&q, 1, id);
+    store_rc r = store_value(s, &q, &v);
+    *cancel = v != 0;
+    return r;
 }
 
 /* ---- migrations ------------------------------------------------------------ */
@@ -893,6 +1069,18 @@ void store_now(char *buf)
     snprintf(buf + n, STORE_TIME_MAX - n, ".%03dZ", (int)(tv.tv_usec / 1000) % 1000);
 }
 
+/* A new row: a fresh id ("prefix_...") into id[STORE_ID_MAX], the time
+** into created_at[STORE_TIME_MAX], and its INSERT (statement k) with ?1 =
+** id, ready for the other binds. */
+static store_q store_insert_query(store *s, int k, const char *prefix, char *id, char *created_at)
+{
+    store_new_id(prefix, id);
+    store_now(created_at);
+    store_q q = store_query(s, k);
+    store_bind_text(&q, 1, id);
+    return q;
+}
+
 /* The id column of the row whose request_id is request_id (statement k). */
 static store_rc store_id_by_request(store *s, int k, const char *request_id, char *id)
 {
@@ -988,10 +1176,7 @@ void store_sim_free(store_sim *r)
 store_rc store_sim_insert(store *s, store_sim *r)
 {
     size_t n = r->n;
-    store_new_id("sim", r->id);
-    store_now(r->created_at);
-    store_q q = store_query(s, ST_SIM_INSERT);
-    store_bind_text(&q, 1, r->id);
+    store_q q = store_insert_query(s, ST_SIM_INSERT, "sim", r->id, r->created_at);
     store_bind_text(&q, 2, r->created_at);
     store_bind_text(&q, 3, r->request_id);
     store_bind_text(&q, 4, r->spec_json);
@@ -1016,24 +1201,6 @@ store_rc store_sim_by_request(store *s, const char *request_id, char *id)
     return store_id_by_request(s, ST_SIM_BY_REQUEST, request_id, id);
 }
 
-/* The SIM_COLS of the current row into *out (arrays NULL); -1 when memory
-** ran out or the energy BLOB is not 3 doubles. */
-static int store_sim_row(sqlite3_stmt *st, store_sim *out)
-{
-    memset(out, 0, sizeof *out);
-    out->seq = sqlite3_column_int64(st, SIM_COL_SEQ);
-    store_copy_text(st, SIM_COL_ID, out->id, sizeof out->id);
-    store_copy_text(st, SIM_COL_CREATED_AT, out->created_at, sizeof out->created_at);
-    store_copy_text(st, SIM_COL_REQUEST_ID, out->request_id, sizeof out->request_id);
-    out->spec_json = store_text_dup(st, SIM_COL_SPEC);
-    out->status = sqlite3_column_int(st, SIM_COL_STATUS);
-    out->n = (size_t)sqlite3_column_int64(st, SIM_COL_N_POINTS);
-    out->stats_json = store_text_dup(st, SIM_COL_STATS);
-    out->seconds = sqlite3_column_double(st, SIM_COL_SECONDS);
-    if (!out->spec_json || !out->stats_json) return -1;
-    return store_column_doubles(st, SIM_COL_ENERGY, out->energy, 3);
-}
-
 /* The arrays of a ST_SIM_GET row (out->n points) into new t, y, e. */
 static int store_sim_arrays(sqlite3_stmt *st, store_sim *out)
 {
@@ -1048,50 +1215,49 @@ static int store_sim_arrays(sqlite3_stmt *st, store_sim *out)
     return store_column_doubles(st, SIM_COL_ENERGY_VALUES, out->e, n);
 }
 
-store_rc store_sim_get(store *s, const char *id, int with_arrays, store_sim *out)
+/* The SIM_COLS of the current row into *item, a store_sim (full: the
+** arrays after them too, else NULL); -1 when memory ran out or a BLOB has
+** the wrong size. */
+static int store_sim_row(sqlite3_stmt *st, void *item, int full)
 {
-    store_q q = store_query(s, with_arrays ? ST_SIM_GET : ST_SIM_GET_SUMMARY);
-    memset(out, 0, sizeof *out);
-    store_bind_text(&q, 1, id);
-    store_rc r = store_row(s, &q);
-    if (r == STORE_OK &&
-        (store_sim_row(q.st, out) || (with_arrays && store_sim_arrays(q.st, out)))) {
-        snprintf(s->err, sizeof s->err, "simulation %s: corrupt row or out of memory", id);
-        store_sim_free(out);
-        r = STORE_ERROR;
-    }
-    store_done(&q);
-    return r;
+    store_sim *out = item;
+    const store_text texts[] = {STORE_TEXT(SIM_COL_ID, out->id),
+                                STORE_TEXT(SIM_COL_CREATED_AT, out->created_at),
+                                STORE_TEXT(SIM_COL_REQUEST_ID, out->request_id)};
+    store_copy_texts(st, texts, STORE_N(texts));
+    out->seq = sqlite3_column_int64(st, SIM_COL_SEQ);
+    out->status = sqlite3_column_int(st, SIM_COL_STATUS);
+    out->n = (size_t)sqlite3_column_int64(st, SIM_COL_N_POINTS);
+    out->seconds = sqlite3_column_double(st, SIM_COL_SECONDS);
+    out->spec_json = store_text_dup(st, SIM_COL_SPEC);
+    out->stats_json = store_text_dup(st, SIM_COL_STATS);
+    if (!out->spec_json || !out->stats_json) return -1;
+    if (store_column_doubles(st, SIM_COL_ENERGY, out->energy, 3)) return -1;
+    return full ? store_sim_arrays(st, out) : 0;
 }
 
-static int store_sim_item(sqlite3_stmt *st, void *item) { return store_sim_row(st, item); }
 static void store_sim_item_free(void *item) { store_sim_free(item); }
+
+static const store_kind store_sims = {"simulation", sizeof(store_sim), store_sim_row,
+                                      store_sim_item_free};
+
+store_rc store_sim_get(store *s, const char *id, int with_arrays, store_sim *out)
+{
+    return store_get(s, &store_sims, ST_SIM_GET_SUMMARY, ST_SIM_GET, id, with_arrays, out);
+}
 
 store_rc store_sim_list(store *s, int64_t before, int limit, store_sim *out, int *count, int *more)
 {
-    static const store_lister sims = {sizeof(store_sim), store_sim_item, store_sim_item_free};
     store_q q = store_query(s, ST_SIM_LIST);
-    return store_list(s, &q, &sims, before, limit, out, count, more);
+    return store_list(s, &q, &store_sims, before, limit, out, count, more);
 }
 
 store_rc store_sim_delete(store *s, const char *id, int cascade)
 {
-    int64_t refs = 0;
-    store_rc r = store_begin(s);
-    if (r != STORE_OK) return r;
-    store_q q = store_query(s, ST_SIM_MODEL_COUNT);
-    store_bind_text(&q, 1, id);
-    r = store_value(s, &q, &refs);
-    if (r == STORE_OK && refs > 0 && !cascade) {
-        snprintf(s->err, sizeof s->err, "%lld model(s) reference simulation %s", (long long)refs,
-                 id);
-        r = STORE_CONFLICT;
-    }
-    /* the models' jobs and history go with them (ON DELETE CASCADE) */
-    if (r == STORE_OK && refs > 0) r = store_run_id(s, ST_SIM_DELETE_MODELS, id);
-    if (r == STORE_OK) r = store_run_id(s, ST_SIM_DELETE, id);
-    if (r == STORE_OK && sqlite3_changes(s->db) == 0) r = STORE_NOT_FOUND;
-    return store_end(s, r);
+    /* the models' jobs and history go with them */
+    static const store_owner sim = {ST_SIM_MODEL_COUNT, ST_SIM_DELETE_MODELS, ST_SIM_DELETE,
+                                    "model(s) reference simulation"};
+    return store_delete_owner(s, &sim, id, cascade);
 }
 
 /* The ids (first column) of statement k with ?1 = key, ?2 = max. */
@@ -1143,37 +1309,34 @@ void store_model_free(store_model *m)
 }
 
 /* The MODEL_COLS of the current row (and with_weights, the weights after
-** them) into *m; -1 when memory ran out. */
-static int store_model_row(sqlite3_stmt *st, store_model *m, int with_weights)
+** them) into *item, a store_model; -1 when memory ran out. */
+static int store_model_row(sqlite3_stmt *st, void *item, int with_weights)
 {
-    memset(m, 0, sizeof *m);
+    store_model *m = item;
+    const store_text texts[] = {STORE_TEXT(MODEL_COL_ID, m->id),
+                                STORE_TEXT(MODEL_COL_NAME, m->name),
+                                STORE_TEXT(MODEL_COL_CREATED_AT, m->created_at),
+                                STORE_TEXT(MODEL_COL_UPDATED_AT, m->updated_at),
+                                STORE_TEXT(MODEL_COL_REQUEST_ID, m->request_id),
+                                STORE_TEXT(MODEL_COL_SIMULATION_ID, m->simulation_id),
+                                STORE_TEXT(MODEL_COL_STATUS, m->status),
+                                STORE_TEXT(MODEL_COL_JOB_ID, m->job_id),
+                                STORE_TEXT(MODEL_COL_JOB_STATE, m->job_state),
+                                STORE_TEXT(MODEL_COL_STARTED_AT, m->started_at),
+                                STORE_TEXT(MODEL_COL_FINISHED_AT, m->finished_at)};
+    const store_opt_text optional[] = {{MODEL_COL_NORMALISATION, &m->normalisation},
+                                       {MODEL_COL_METRICS, &m->metrics},
+                                       {MODEL_COL_TIMINGS, &m->timings},
+                                       {MODEL_COL_ERROR, &m->error},
+                                       {MODEL_COL_PROGRESS, &m->progress},
+                                       {MODEL_COL_LOSSES, &m->losses}};
+    store_copy_texts(st, texts, STORE_N(texts));
     m->seq = sqlite3_column_int64(st, MODEL_COL_SEQ);
+    m->checkpoint_epoch = sqlite3_column_int64(st, MODEL_COL_CHECKPOINT_EPOCH);
     m->cancel = sqlite3_column_int(st, MODEL_COL_CANCEL);
     m->attempts = sqlite3_column_int(st, MODEL_COL_ATTEMPTS);
-    m->checkpoint_epoch = sqlite3_column_int64(st, MODEL_COL_CHECKPOINT_EPOCH);
-    store_copy_text(st, MODEL_COL_ID, m->id, sizeof m->id);
-    store_copy_text(st, MODEL_COL_NAME, m->name, sizeof m->name);
-    store_copy_text(st, MODEL_COL_CREATED_AT, m->created_at, sizeof m->created_at);
-    store_copy_text(st, MODEL_COL_UPDATED_AT, m->updated_at, sizeof m->updated_at);
-    store_copy_text(st, MODEL_COL_REQUEST_ID, m->request_id, sizeof m->request_id);
-    store_copy_text(st, MODEL_COL_SIMULATION_ID, m->simulation_id, sizeof m->simulation_id);
-    store_copy_text(st, MODEL_COL_STATUS, m->status, sizeof m->status);
-    store_copy_text(st, MODEL_COL_JOB_ID, m->job_id, sizeof m->job_id);
-    store_copy_text(st, MODEL_COL_JOB_STATE, m->job_state, sizeof m->job_state);
-    store_copy_text(st, MODEL_COL_STARTED_AT, m->started_at, sizeof m->started_at);
-    store_copy_text(st, MODEL_COL_FINISHED_AT, m->finished_at, sizeof m->finished_at);
-    const struct {
-        int col;
-        char **dst;
-    } optional[] = {{MODEL_COL_NORMALISATION, &m->normalisation},
-                    {MODEL_COL_METRICS, &m->metrics},
-                    {MODEL_COL_TIMINGS, &m->timings},
-                    {MODEL_COL_ERROR, &m->error},
-                    {MODEL_COL_PROGRESS, &m->progress},
-                    {MODEL_COL_LOSSES, &m->losses}};
     if (!(m->spec_json = store_text_dup(st, MODEL_COL_SPEC))) return -1;
-    for (size_t i = 0; i < sizeof optional / sizeof optional[0]; i++)
-        if (store_text_or_null(st, optional[i].col, optional[i].dst)) return -1;
+    if (store_texts_or_null(st, optional, STORE_N(optional))) return -1;
     if (with_weights && store_blob_dup(st, MODEL_COL_WEIGHTS, &m->weights, &m->weights_len))
         return -1;
     return 0;
@@ -1206,12 +1369,9 @@ static store_rc store_model_start(store *s, store_model *m, int *replay, int whi
     store_rc r = store_begin(s);
     if (r == STORE_OK) r = store_model_replay(s, m, replay);
     if (r != STORE_OK) return r;
-    store_new_id("mdl", m->id);
-    store_now(m->created_at);
+    *q = store_insert_query(s, which, "mdl", m->id, m->created_at);
     snprintf(m->updated_at, sizeof m->updated_at, "%s", m->created_at);
     snprintf(m->status, sizeof m->status, "%s", status);
-    *q = store_query(s, which);
-    store_bind_text(q, 1, m->id);
     store_bind_text(q, 2, m->name);
     store_bind_text(q, 3, m->created_at);
     store_bind_text(q, 4, m->request_id);
@@ -1252,32 +1412,22 @@ store_rc store_model_import(store *s, store_model *m, int *replay)
     return store_end(s, r);
 }
 
+static void store_model_item_free(void *item) { store_model_free(item); }
+
+static const store_kind store_models = {"model", sizeof(store_model), store_model_row,
+                                        store_model_item_free};
+
 store_rc store_model_get(store *s, const char *id_or_name, int with_weights, store_model *out)
 {
-    store_q q = store_query(s, with_weights ? ST_MODEL_GET_W : ST_MODEL_GET);
-    memset(out, 0, sizeof *out);
-    store_bind_text(&q, 1, id_or_name);
-    store_rc r = store_row(s, &q);
-    if (r == STORE_OK && store_model_row(q.st, out, with_weights)) {
-        store_model_free(out);
-        snprintf(s->err, sizeof s->err, "out of memory reading model %s", id_or_name);
-        r = STORE_ERROR;
-    }
-    store_done(&q);
-    return r;
+    return store_get(s, &store_models, ST_MODEL_GET, ST_MODEL_GET_W, id_or_name, with_weights, out);
 }
-
-static int store_model_item(sqlite3_stmt *st, void *item) { return store_model_row(st, item, 0); }
-static void store_model_item_free(void *item) { store_model_free(item); }
 
 store_rc store_model_list(store *s, const char *status, int64_t before, int limit, store_model *out,
                           int *count, int *more)
 {
-    static const store_lister models = {sizeof(store_model), store_model_item,
-                                        store_model_item_free};
     store_q q = store_query(s, ST_MODEL_LIST);
     store_bind_text(&q, 3, status);
-    return store_list(s, &q, &models, before, limit, out, count, more);
+    return store_list(s, &q, &store_models, before, limit, out, count, more);
 }
 
 store_rc store_model_delete(store *s, const char *id)
@@ -1297,30 +1447,6 @@ static store_rc store_set_model_status(store *s, const char *id, int by_job, con
     store_bind_text(&q, 2, status);
     store_bind_text(&q, 3, now);
     return store_run(s, &q);
-}
-
-store_rc store_job_cancel(store *s, const char *model_id, int *now)
-{
-    char ts[STORE_TIME_MAX];
-    *now = 0;
-    store_rc r = store_begin(s);
-    if (r != STORE_OK) return r;
-    store_now(ts);
-    store_q q = store_query(s, ST_JOB_CANCEL_QUEUED);
-    store_bind_text(&q, 1, model_id);
-    store_bind_text(&q, 2, ts);
-    r = store_run(s, &q);
-    if (r == STORE_OK && sqlite3_changes(s->db) == 1) {
-        *now = 1;
-        r = store_set_model_status(s, model_id, 0, "cancelled");
-    } else if (r == STORE_OK) {
-        r = store_run_id(s, ST_JOB_CANCEL_FLAG, model_id);
-        if (r == STORE_OK && sqlite3_changes(s->db) == 0) {
-            snprintf(s->err, sizeof s->err, "the job has already ended");
-            r = STORE_CONFLICT;
-        }
-    }
-    return store_end(s, r);
 }
 
 store_rc store_job_requeue_running(store *s, int *n)
@@ -1353,9 +1479,12 @@ void store_job_free(store_job *j)
     j->checkpoint = NULL;
 }
 
-/* The ST_JOB_NEXT row into *out; -1 when memory ran out. */
-static int store_job_row(sqlite3_stmt *st, store_job *out)
+/* The ST_JOB_NEXT row into *item, a store_job (there is no more to read:
+** full is ignored); -1 when memory ran out. */
+static int store_job_row(sqlite3_stmt *st, void *item, int full)
 {
+    store_job *out = item;
+    (void)full;
     store_copy_text(st, NEXT_COL_ID, out->id, sizeof out->id);
     store_copy_text(st, NEXT_COL_MODEL_ID, out->model_id, sizeof out->model_id);
     out->spec_json = store_text_dup(st, NEXT_COL_SPEC);
@@ -1365,30 +1494,34 @@ static int store_job_row(sqlite3_stmt *st, store_job *out)
     return out->spec_json ? 0 : -1;
 }
 
+static void store_job_item_free(void *item) { store_job_free(item); }
+
+/* A claimed job's model runs with it; a job cancelled while queued ends
+** its model too. */
+static store_rc store_job_started(store *s, const char *job_id)
+{
+    return store_set_model_status(s, job_id, 1, "running");
+}
+
+static store_rc store_job_cancelled(store *s, const char *model_id)
+{
+    return store_set_model_status(s, model_id, 0, "cancelled");
+}
+
+/* The job queue: cancels are keyed by model id, the job's public handle. */
+static const store_kind store_jobs = {"job", sizeof(store_job), store_job_row, store_job_item_free};
+static const store_queue store_job_queue = {
+    &store_jobs,        ST_JOB_NEXT,       ST_JOB_START,       ST_JOB_CANCEL_QUEUED,
+    ST_JOB_CANCEL_FLAG, store_job_started, store_job_cancelled};
+
+store_rc store_job_cancel(store *s, const char *model_id, int *now)
+{
+    return store_cancel(s, &store_job_queue, model_id, now);
+}
+
 store_rc store_job_claim(store *s, store_job *out)
 {
-    char now[STORE_TIME_MAX];
-    memset(out, 0, sizeof *out);
-    store_rc r = store_begin(s);
-    if (r != STORE_OK) return r;
-    store_q q = store_query(s, ST_JOB_NEXT);
-    r = store_row(s, &q);
-    if (r == STORE_OK && store_job_row(q.st, out)) {
-        snprintf(s->err, sizeof s->err, "out of memory reading the next job");
-        r = STORE_ERROR;
-    }
-    store_done(&q);
-    if (r == STORE_OK) {
-        store_now(now);
-        q = store_query(s, ST_JOB_START);
-        store_bind_text(&q, 1, out->id);
-        store_bind_text(&q, 2, now);
-        r = store_run(s, &q);
-    }
-    if (r == STORE_OK) r = store_set_model_status(s, out->id, 1, "running");
-    r = store_end(s, r);
-    if (r != STORE_OK) store_job_free(out);
-    return r;
+    return store_claim(s, &store_job_queue, out, out->id);
 }
 
 store_rc store_job_progress(store *s, const char *job_id, const char *progress, const char *losses)
@@ -1466,12 +1599,7 @@ store_rc store_job_finish(store *s, const char *job_id, const store_job_outcome 
 
 store_rc store_job_cancel_requested(store *s, const char *job_id, int *cancel)
 {
-    int64_t v = 0;
-    store_q q = store_query(s, ST_JOB_CANCEL_REQ);
-    store_bind_text(&q, 1, job_id);
-    store_rc r = store_value(s, &q, &v);
-    *cancel = v != 0;
-    return r;
+    return store_cancel_flag(s, ST_JOB_CANCEL_REQ, job_id, cancel);
 }
 
 store_rc store_job_counts(store *s, const char *const *names, long long *counts, int n)
@@ -1574,10 +1702,7 @@ void store_dataset_free(store_dataset *d)
 
 store_rc store_dataset_insert(store *s, store_dataset *d)
 {
-    store_new_id("ds", d->id);
-    store_now(d->created_at);
-    store_q q = store_query(s, ST_DS_INSERT);
-    store_bind_text(&q, 1, d->id);
+    store_q q = store_insert_query(s, ST_DS_INSERT, "ds", d->id, d->created_at);
     store_bind_text(&q, 2, d->name);
     store_bind_text(&q, 3, d->created_at);
     store_bind_text(&q, 4, d->notes);
@@ -1595,22 +1720,6 @@ store_rc store_dataset_insert(store *s, store_dataset *d)
     return r;
 }
 
-/* The DS_COLS of the current row into *d (arrays NULL); -1 when memory ran
-** out. */
-static int store_dataset_row(sqlite3_stmt *st, store_dataset *d)
-{
-    memset(d, 0, sizeof *d);
-    d->seq = sqlite3_column_int64(st, DS_COL_SEQ);
-    store_copy_text(st, DS_COL_ID, d->id, sizeof d->id);
-    store_copy_text(st, DS_COL_NAME, d->name, sizeof d->name);
-    store_copy_text(st, DS_COL_CREATED_AT, d->created_at, sizeof d->created_at);
-    d->n = (size_t)sqlite3_column_int64(st, DS_COL_N_POINTS);
-    for (int c = 0; c < 4; c++) d->has[c] = sqlite3_column_int(st, DS_COL_HAS_X + c);
-    if (store_text_or_null(st, DS_COL_NOTES, &d->notes)) return -1;
-    d->sigma_json = store_text_dup(st, DS_COL_SIGMA);
-    return d->sigma_json ? 0 : -1;
-}
-
 /* The arrays of a ST_DS_GET row (d->n points) into new t and y. */
 static int store_dataset_arrays(sqlite3_stmt *st, store_dataset *d)
 {
@@ -1626,50 +1735,45 @@ static int store_dataset_arrays(sqlite3_stmt *st, store_dataset *d)
     return 0;
 }
 
-store_rc store_dataset_get(store *s, const char *id, int with_arrays, store_dataset *out)
+/* The DS_COLS of the current row into *item, a store_dataset (full: the
+** arrays after them too, else NULL); -1 when memory ran out or an array
+** has the wrong size. */
+static int store_dataset_row(sqlite3_stmt *st, void *item, int full)
 {
-    store_q q = store_query(s, with_arrays ? ST_DS_GET : ST_DS_GET_SUMMARY);
-    memset(out, 0, sizeof *out);
-    store_bind_text(&q, 1, id);
-    store_rc r = store_row(s, &q);
-    if (r == STORE_OK &&
-        (store_dataset_row(q.st, out) || (with_arrays && store_dataset_arrays(q.st, out)))) {
-        snprintf(s->err, sizeof s->err, "dataset %s: corrupt row or out of memory", id);
-        store_dataset_free(out);
-        r = STORE_ERROR;
-    }
-    store_done(&q);
-    return r;
+    store_dataset *d = item;
+    const store_text texts[] = {STORE_TEXT(DS_COL_ID, d->id), STORE_TEXT(DS_COL_NAME, d->name),
+                                STORE_TEXT(DS_COL_CREATED_AT, d->created_at)};
+    store_copy_texts(st, texts, STORE_N(texts));
+    d->seq = sqlite3_column_int64(st, DS_COL_SEQ);
+    d->n = (size_t)sqlite3_column_int64(st, DS_COL_N_POINTS);
+    for (int c = 0; c < 4; c++) d->has[c] = sqlite3_column_int(st, DS_COL_HAS_X + c);
+    if (store_text_or_null(st, DS_COL_NOTES, &d->notes)) return -1;
+    if (!(d->sigma_json = store_text_dup(st, DS_COL_SIGMA))) return -1;
+    return full ? store_dataset_arrays(st, d) : 0;
 }
 
-static int store_dataset_item(sqlite3_stmt *st, void *item) { return store_dataset_row(st, item); }
 static void store_dataset_item_free(void *item) { store_dataset_free(item); }
+
+static const store_kind store_datasets = {"dataset", sizeof(store_dataset), store_dataset_row,
+                                          store_dataset_item_free};
+
+store_rc store_dataset_get(store *s, const char *id, int with_arrays, store_dataset *out)
+{
+    return store_get(s, &store_datasets, ST_DS_GET_SUMMARY, ST_DS_GET, id, with_arrays, out);
+}
 
 store_rc store_dataset_list(store *s, int64_t before, int limit, store_dataset *out, int *count,
                             int *more)
 {
-    static const store_lister sets = {sizeof(store_dataset), store_dataset_item,
-                                      store_dataset_item_free};
     store_q q = store_query(s, ST_DS_LIST);
-    return store_list(s, &q, &sets, before, limit, out, count, more);
+    return store_list(s, &q, &store_datasets, before, limit, out, count, more);
 }
 
 store_rc store_dataset_delete(store *s, const char *id, int cascade)
 {
-    int64_t refs = 0;
-    store_rc r = store_begin(s);
-    if (r != STORE_OK) return r;
-    store_q q = store_query(s, ST_DS_FIT_COUNT);
-    store_bind_text(&q, 1, id);
-    r = store_value(s, &q, &refs);
-    if (r == STORE_OK && refs > 0 && !cascade) {
-        snprintf(s->err, sizeof s->err, "%lld fit(s) use dataset %s", (long long)refs, id);
-        r = STORE_CONFLICT;
-    }
-    if (r == STORE_OK && refs > 0) r = store_run_id(s, ST_DS_DELETE_FITS, id);
-    if (r == STORE_OK) r = store_run_id(s, ST_DS_DELETE, id);
-    if (r == STORE_OK && sqlite3_changes(s->db) == 0) r = STORE_NOT_FOUND;
-    return store_end(s, r);
+    static const store_owner dataset = {ST_DS_FIT_COUNT, ST_DS_DELETE_FITS, ST_DS_DELETE,
+                                        "fit(s) use dataset"};
+    return store_delete_owner(s, &dataset, id, cascade);
 }
 
 store_rc store_dataset_fits(store *s, const char *ds_id, char (*ids)[STORE_ID_MAX], int max,
@@ -1694,12 +1798,9 @@ store_rc store_fit_create(store *s, store_fit *f, const char (*ids)[STORE_ID_MAX
 {
     store_rc r = store_begin(s);
     if (r != STORE_OK) return r;
-    store_new_id("fit", f->id);
-    store_now(f->created_at);
+    store_q q = store_insert_query(s, ST_FIT_INSERT, "fit", f->id, f->created_at);
     snprintf(f->updated_at, sizeof f->updated_at, "%s", f->created_at);
     snprintf(f->status, sizeof f->status, "queued");
-    store_q q = store_query(s, ST_FIT_INSERT);
-    store_bind_text(&q, 1, f->id);
     store_bind_text(&q, 2, f->created_at);
     store_bind_text(&q, 3, f->spec_json);
     r = store_run(s, &q);
@@ -1715,51 +1816,58 @@ store_rc store_fit_create(store *s, store_fit *f, const char (*ids)[STORE_ID_MAX
 }
 
 /* The FIT_COLS of the current row (and with_residuals, the residuals) into
-** *f; -1 when memory ran out. */
-static int store_fit_row(sqlite3_stmt *st, store_fit *f, int with_residuals)
+** *item, a store_fit; -1 when memory ran out. */
+static int store_fit_row(sqlite3_stmt *st, void *item, int with_residuals)
 {
-    memset(f, 0, sizeof *f);
+    store_fit *f = item;
+    const store_text texts[] = {STORE_TEXT(FIT_COL_ID, f->id),
+                                STORE_TEXT(FIT_COL_CREATED_AT, f->created_at),
+                                STORE_TEXT(FIT_COL_UPDATED_AT, f->updated_at),
+                                STORE_TEXT(FIT_COL_STATUS, f->status),
+                                STORE_TEXT(FIT_COL_SIMULATION_ID, f->simulation_id),
+                                STORE_TEXT(FIT_COL_STARTED_AT, f->started_at),
+                                STORE_TEXT(FIT_COL_FINISHED_AT, f->finished_at)};
+    const store_opt_text optional[] = {
+        {FIT_COL_PROGRESS, &f->progress}, {FIT_COL_RESULT, &f->result}, {FIT_COL_ERROR, &f->error}};
+    store_copy_texts(st, texts, STORE_N(texts));
     f->seq = sqlite3_column_int64(st, FIT_COL_SEQ);
     f->cancel = sqlite3_column_int(st, FIT_COL_CANCEL);
     f->attempts = sqlite3_column_int(st, FIT_COL_ATTEMPTS);
-    store_copy_text(st, FIT_COL_ID, f->id, sizeof f->id);
-    store_copy_text(st, FIT_COL_CREATED_AT, f->created_at, sizeof f->created_at);
-    store_copy_text(st, FIT_COL_UPDATED_AT, f->updated_at, sizeof f->updated_at);
-    store_copy_text(st, FIT_COL_STATUS, f->status, sizeof f->status);
-    store_copy_text(st, FIT_COL_SIMULATION_ID, f->simulation_id, sizeof f->simulation_id);
-    store_copy_text(st, FIT_COL_STARTED_AT, f->started_at, sizeof f->started_at);
-    store_copy_text(st, FIT_COL_FINISHED_AT, f->finished_at, sizeof f->finished_at);
     if (!(f->spec_json = store_text_dup(st, FIT_COL_SPEC))) return -1;
-    if (store_text_or_null(st, FIT_COL_PROGRESS, &f->progress) ||
-        store_text_or_null(st, FIT_COL_RESULT, &f->result) ||
-        store_text_or_null(st, FIT_COL_ERROR, &f->error))
-        return -1;
+    if (store_texts_or_null(st, optional, STORE_N(optional))) return -1;
     return with_residuals ? store_text_or_null(st, FIT_COL_RESIDUALS, &f->residuals) : 0;
 }
 
-store_rc store_fit_get(store *s, const char *id, int with_residuals, store_fit *out)
+/* A ST_FIT_NEXT row, the FIT_COLS, as its claim leaves it: this start
+** counts among the attempts. */
+static int store_fit_next_row(sqlite3_stmt *st, void *item, int full)
 {
-    store_q q = store_query(s, with_residuals ? ST_FIT_GET_R : ST_FIT_GET);
-    memset(out, 0, sizeof *out);
-    store_bind_text(&q, 1, id);
-    store_rc r = store_row(s, &q);
-    if (r == STORE_OK && store_fit_row(q.st, out, with_residuals)) {
-        store_fit_free(out);
-        snprintf(s->err, sizeof s->err, "out of memory reading fit %s", id);
-        r = STORE_ERROR;
-    }
-    store_done(&q);
-    return r;
+    store_fit *f = item;
+    assert(!full); /* ST_FIT_NEXT has no residuals */
+    int rc = store_fit_row(st, f, 0);
+    f->attempts++;
+    return rc;
 }
 
-static int store_fit_item(sqlite3_stmt *st, void *item) { return store_fit_row(st, item, 0); }
 static void store_fit_item_free(void *item) { store_fit_free(item); }
+
+static const store_kind store_fits = {"fit", sizeof(store_fit), store_fit_row, store_fit_item_free};
+static const store_kind store_fit_nexts = {"fit", sizeof(store_fit), store_fit_next_row,
+                                           store_fit_item_free};
+/* The fit queue: the fits table itself; nothing else moves with a fit. */
+static const store_queue store_fit_queue = {
+    &store_fit_nexts,   ST_FIT_NEXT, ST_FIT_START, ST_FIT_CANCEL_QUEUED,
+    ST_FIT_CANCEL_FLAG, NULL,        NULL};
+
+store_rc store_fit_get(store *s, const char *id, int with_residuals, store_fit *out)
+{
+    return store_get(s, &store_fits, ST_FIT_GET, ST_FIT_GET_R, id, with_residuals, out);
+}
 
 store_rc store_fit_list(store *s, int64_t before, int limit, store_fit *out, int *count, int *more)
 {
-    static const store_lister fits = {sizeof(store_fit), store_fit_item, store_fit_item_free};
     store_q q = store_query(s, ST_FIT_LIST);
-    return store_list(s, &q, &fits, before, limit, out, count, more);
+    return store_list(s, &q, &store_fits, before, limit, out, count, more);
 }
 
 store_rc store_fit_delete(store *s, const char *id)
@@ -1771,51 +1879,12 @@ store_rc store_fit_delete(store *s, const char *id)
 
 store_rc store_fit_cancel(store *s, const char *id, int *now)
 {
-    char ts[STORE_TIME_MAX];
-    *now = 0;
-    store_rc r = store_begin(s);
-    if (r != STORE_OK) return r;
-    store_now(ts);
-    store_q q = store_query(s, ST_FIT_CANCEL_QUEUED);
-    store_bind_text(&q, 1, id);
-    store_bind_text(&q, 2, ts);
-    r = store_run(s, &q);
-    if (r == STORE_OK && sqlite3_changes(s->db) == 1) {
-        *now = 1;
-    } else if (r == STORE_OK) {
-        r = store_run_id(s, ST_FIT_CANCEL_FLAG, id);
-        if (r == STORE_OK && sqlite3_changes(s->db) == 0) {
-            snprintf(s->err, sizeof s->err, "the fit has already ended");
-            r = STORE_CONFLICT;
-        }
-    }
-    return store_end(s, r);
+    return store_cancel(s, &store_fit_queue, id, now);
 }
 
 store_rc store_fit_claim(store *s, store_fit *out)
 {
-    char now[STORE_TIME_MAX];
-    memset(out, 0, sizeof *out);
-    store_rc r = store_begin(s);
-    if (r != STORE_OK) return r;
-    store_q q = store_query(s, ST_FIT_NEXT);
-    r = store_row(s, &q);
-    if (r == STORE_OK && store_fit_row(q.st, out, 0)) {
-        snprintf(s->err, sizeof s->err, "out of memory reading the next fit");
-        r = STORE_ERROR;
-    }
-    store_done(&q);
-    if (r == STORE_OK) {
-        store_now(now);
-        q = store_query(s, ST_FIT_START);
-        store_bind_text(&q, 1, out->id);
-        store_bind_text(&q, 2, now);
-        r = store_run(s, &q);
-        out->attempts++;
-    }
-    r = store_end(s, r);
-    if (r != STORE_OK) store_fit_free(out);
-    return r;
+    return store_claim(s, &store_fit_queue, out, out->id);
 }
 
 store_rc store_fit_progress(store *s, const char *id, const char *progress)
@@ -1828,12 +1897,7 @@ store_rc store_fit_progress(store *s, const char *id, const char *progress)
 
 store_rc store_fit_cancel_requested(store *s, const char *id, int *cancel)
 {
-    int64_t v = 0;
-    store_q q = store_query(s, ST_FIT_CANCEL_REQ);
-    store_bind_text(&q, 1, id);
-    store_rc r = store_value(s, &q, &v);
-    *cancel = v != 0;
-    return r;
+    return store_cancel_flag(s, ST_FIT_CANCEL_REQ, id, cancel);
 }
 
 store_rc store_fit_requeue(store *s, const char *id) { return store_run_id(s, ST_FIT_REQUEUE, id); }
