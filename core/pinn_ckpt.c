@@ -109,16 +109,19 @@ static pinn_status pinn_ckpt_bad(pinn_ckpt_in *in, const char *fmt, ...)
     return PINN_EBADRESUME;
 }
 
-/* The frame: length, magic, CRC; then the reader over what is inside. */
-static pinn_status pinn_ckpt_get_frame(pinn_ckpt_in *in, const unsigned char *p, size_t len)
+/* The frame: length, magic, CRC (when check_crc: the second pass reads
+** bytes the first has checked); then the reader over what is inside. */
+static pinn_status pinn_ckpt_get_frame(pinn_ckpt_in *in, const unsigned char *p, size_t len,
+                                       int check_crc)
 {
     if (len < 8 + 4 + 16 + 4 || memcmp(p, PINN_CKPT_MAGIC, 8) != 0)
         return pinn_ckpt_bad(in, "resume buffer is not a pendulumd training checkpoint");
+    bytebuf_reader_init(&in->r, p + 8, len - 8 - 4);
+    if (!check_crc) return PINN_OK;
     uint32_t want = model_crc32(0, p, len - 4);
     uint32_t got = (uint32_t)p[len - 4] | (uint32_t)p[len - 3] << 8 | (uint32_t)p[len - 2] << 16 |
                    (uint32_t)p[len - 1] << 24;
     if (want != got) return pinn_ckpt_bad(in, "checkpoint is corrupted (checksum mismatch)");
-    bytebuf_reader_init(&in->r, p + 8, len - 8 - 4);
     return PINN_OK;
 }
 
@@ -154,9 +157,9 @@ static pinn_status pinn_ckpt_get_states(pinn_ckpt_in *in, int *n_training)
 
 /* Frame, origin and states: what both passes read first. */
 static pinn_status pinn_ckpt_get_head(pinn_ckpt_in *in, const unsigned char *p, size_t len,
-                                      int *n_training)
+                                      int check_crc, int *n_training)
 {
-    pinn_status s = pinn_ckpt_get_frame(in, p, len);
+    pinn_status s = pinn_ckpt_get_frame(in, p, len, check_crc);
     if (s == PINN_OK) s = pinn_ckpt_get_origin(in);
     if (s == PINN_OK) s = pinn_ckpt_get_states(in, n_training);
     return s;
@@ -166,7 +169,7 @@ pinn_status pinn_ckpt_peek(pinn_ckpt_run *run, const unsigned char *p, size_t le
                            char *err, size_t err_size)
 {
     pinn_ckpt_in in = {{NULL, 0, 0, 0}, run, err, err_size};
-    return pinn_ckpt_get_head(&in, p, len, n_training);
+    return pinn_ckpt_get_head(&in, p, len, 1, n_training);
 }
 
 /* Window (in training, after the previous one), phase and epoch (in range
@@ -226,7 +229,7 @@ pinn_status pinn_ckpt_decode(pinn_ckpt_run *run, pinn_wtrain *slots, int n_train
 {
     pinn_ckpt_in in = {{NULL, 0, 0, 0}, run, err, err_size};
     int n = 0;
-    pinn_status s = pinn_ckpt_get_head(&in, p, len, &n);
+    pinn_status s = pinn_ckpt_get_head(&in, p, len, 0, &n);
     if (s == PINN_OK && n != n_training)
         s = pinn_ckpt_bad(&in, "checkpoint changed between its two readings");
     for (int k = 0; s == PINN_OK && k < run->cfg->windows; k++)

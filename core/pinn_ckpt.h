@@ -55,7 +55,8 @@ unsigned char *pinn_ckpt_encode(const pinn_ckpt_run *run, const pinn_wtrain *con
 pinn_status pinn_ckpt_peek(pinn_ckpt_run *run, const unsigned char *p, size_t len, int *n_training,
                            char *err, size_t err_size);
 
-/* Second pass, after pinn_ckpt_peek gave n_training: the finished windows'
+/* Second pass over the same bytes, after pinn_ckpt_peek checked them and
+** gave n_training (the CRC is not computed again): the finished windows'
 ** weights into run->done and the windows in training into slots[0..
 ** n_training) (each made by pinn_wtrain_init for the same data and
 ** config), in window order. Returns PINN_OK, PINN_ENOMEM, or

@@ -91,6 +91,17 @@ static void pinn_progress_fill(const pinn_trainer *t, const pinn_wtrain *w, pinn
     }
 }
 
+/* The busy slots in increasing window order into slot[]; returns how many.
+** The hooks and the checkpoint layout see windows in this order. */
+static int pinn_train_in_order(const pinn_trainer *t, int *slot)
+{
+    int n = 0;
+    for (int k = 0; k < t->cfg.windows; k++)
+        for (int i = 0; i < t->n_slots; i++)
+            if (t->busy[i] && t->slots[i].window == k) slot[n++] = i;
+    return n;
+}
+
 /* ---------------------------------------------------------------- hooks */
 
 /* The checkpoint hook with every window's state, if there is a hook. */
@@ -98,10 +109,8 @@ static pinn_status pinn_train_checkpoint(pinn_trainer *t)
 {
     if (!t->hooks || !t->hooks->checkpoint) return PINN_OK;
     const pinn_wtrain *training[PINN_MAX_WINDOWS];
-    int n = 0;
-    for (int k = 0; k < t->cfg.windows; k++) /* in window order, as the layout wants */
-        for (int i = 0; i < t->n_slots; i++)
-            if (t->busy[i] && t->slots[i].window == k) training[n++] = &t->slots[i];
+    int slot[PINN_MAX_WINDOWS], n = pinn_train_in_order(t, slot);
+    for (int i = 0; i < n; i++) training[i] = &t->slots[slot[i]];
     pinn_ckpt_run run = {&t->cfg, t->data, t->n_params, t->state, t->done};
     size_t len;
     unsigned char *buf = pinn_ckpt_encode(&run, training, n, &len);
@@ -207,7 +216,7 @@ static pinn_status pinn_train_fill(pinn_trainer *t)
     return PINN_OK;
 }
 
-/* A round's tasks: the busy slots, in slot order. */
+/* A round's tasks: the busy slots, in window order. */
 typedef struct pinn_round {
     pinn_trainer *t;
     int slot[PINN_MAX_WINDOWS];
@@ -234,9 +243,7 @@ static void pinn_train_task(void *arg, int i)
 static int pinn_train_round(pinn_trainer *t)
 {
     pinn_round r = {.t = t};
-    int n = 0;
-    for (int i = 0; i < t->n_slots; i++)
-        if (t->busy[i]) r.slot[n++] = i;
+    int n = pinn_train_in_order(t, r.slot);
     if (t->hooks && t->hooks->parallel && n > 1)
         t->hooks->parallel(t->hooks->parallel_ctx, n, pinn_train_task, &r);
     else
@@ -272,11 +279,9 @@ static pinn_status pinn_train_windows(pinn_trainer *t)
 {
     pinn_status s = pinn_train_fill(t);
     while (s == PINN_OK && pinn_train_round(t) > 0) {
-        int ckpt = 0, cancelled = 0;
-        for (int k = 0; s == PINN_OK && k < t->cfg.windows; k++)
-            for (int i = 0; s == PINN_OK && i < t->n_slots; i++)
-                if (t->busy[i] && t->slots[i].window == k && t->state[k] == PINN_WIN_TRAINING)
-                    s = pinn_train_after(t, i, &ckpt, &cancelled);
+        int ckpt = 0, cancelled = 0, slot[PINN_MAX_WINDOWS], n = pinn_train_in_order(t, slot);
+        for (int i = 0; s == PINN_OK && i < n; i++)
+            s = pinn_train_after(t, slot[i], &ckpt, &cancelled);
         if (s == PINN_OK && cancelled) {
             if ((s = pinn_train_checkpoint(t)) == PINN_OK) {
                 msg_format(t->err, t->err_size, "cancelled");

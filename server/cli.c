@@ -372,7 +372,7 @@ static int cli_cores(void)
 /* Progress and checkpoint state of one `train` run. */
 typedef struct {
     double start, last_print, last_checkpoint;
-    long work0; /* work done when this call started (a resume starts past 0) */
+    long work0; /* work done at the first report, when start was taken */
     int started;
     const char *checkpoint_path;
     const atomic_int *stop;
@@ -388,9 +388,11 @@ static int cli_train_progress(const pinn_progress *p, void *ctx)
 {
     cli_train_watch *w = ctx;
     double now = cli_now();
-    if (!w->started) {
+    if (!w->started) { /* the pace is measured from the first report (after a resume
+                          the run starts past 0) */
         w->started = 1;
-        w->work0 = p->work_done - 1; /* the epochs up to this first report */
+        w->work0 = p->work_done;
+        w->start = now;
     }
     int last = p->epoch >= p->epochs_total;
     if (!last && now - w->last_print < 1.0) return 0;

@@ -198,8 +198,8 @@ static int jobs_on_progress(const pinn_progress *p, void *ctx)
 ** (shutdown or cancel): the trainer builds the state only then. */
 static int jobs_checkpoint_due(const pinn_progress *p, void *ctx)
 {
+    (void)p; /* the progress hook has tracked it; jobs_on_checkpoint tracks it again */
     jobs_train_ctx *r = ctx;
-    jobs_track(r, p);
     int due = atomic_load(&r->slot->cancel) != 0 ||
               jobs_since(&r->t_ckpt) >= r->slot->owner->cfg.checkpoint_s;
     if (due) clock_gettime(CLOCK_MONOTONIC, &r->t_due); /* the cost is timed from here */
