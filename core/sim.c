@@ -35,7 +35,7 @@ void sim_spec_times(const sim_spec *s, double *t)
         return;
     }
     for (size_t k = 0; k < n; k++)
-        t[k] = n == 1 ? s->t1 : s->t0 + (s->t1 - s->t0) * ((double)k / (double)(n - 1));
+        t[k] = n == 1 ? s->t1 : s->t0 + (s->t1 - s->t0) * (double)k / (double)(n - 1);
     if (n > 1) t[n - 1] = s->t1; /* exact end point, free of rounding */
 }
 

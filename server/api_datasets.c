@@ -58,11 +58,11 @@ static json_t *api_ds_document(const store_dataset *r, int with_arrays)
     return doc;
 }
 
-/* One CSV cell: 17 significant digits, empty when missing. */
+/* One CSV cell (render.h: shortest round-trip text), empty when missing. */
 static int api_ds_cell(FILE *f, double v, int first)
 {
     if (!first && fputc(',', f) == EOF) return -1;
-    return isfinite(v) ? (fprintf(f, "%.17g", v) < 0 ? -1 : 0) : 0;
+    return render_csv_cell(f, v, "");
 }
 
 static int api_ds_write_csv(const store_dataset *r, FILE *f)

@@ -8,7 +8,7 @@
 ** cached powers of ten, no allocation, no locale, no global state. Its
 ** output always reads back (strtod) to exactly the same double; it is the
 ** shortest such text for all but about 0.1% of doubles, where it may carry
-** one digit more. Python's repr and JavaScript print the same kind of text
+** a digit or two more. Python's repr and JavaScript print the same kind of text
 ** (0.1, not 0.10000000000000001), so notebooks see the numbers they expect.
 */
 #ifndef DTOA_H

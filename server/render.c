@@ -90,9 +90,10 @@ json_t *render_sim_result(const sim_spec *s, const sim_result *r, int with_array
     return doc;
 }
 
-static int render_csv_cell(FILE *out, double v, const char *sep)
+int render_csv_cell(FILE *out, double v, const char *sep)
 {
-    if (isfinite(v)) return fprintf(out, "%.17g%s", v, sep) < 0 ? -1 : 0;
+    char buf[DTOA_BUF];
+    if (isfinite(v) && fwrite(buf, 1, (size_t)dtoa_shortest(v, buf), out) == 0) return -1;
     return fputs(sep, out) < 0 ? -1 : 0;
 }
 

@@ -41,6 +41,12 @@ int render_sim_csv(const sim_result *r, FILE *out);
 ** trajectory y (4 columns of n: y[c * n + k]). */
 json_t *render_columns(const double *y, size_t n, size_t *nonfinite);
 
+/* One CSV cell and the separator after it (",", "\n" or ""): the shortest
+** text that reads back to v, as the JSON replies print it (dtoa.h), or
+** nothing when v is not finite (a missing value). Returns 0 or -1 on a
+** write error. */
+int render_csv_cell(FILE *out, double v, const char *sep);
+
 /* CSV "t,x,theta,v,omega" (plus ",energy" when energy is not NULL). */
 int render_trajectory_csv(const double *t, const double *y, const double *energy, size_t n,
                           FILE *out);

@@ -52,6 +52,32 @@ if expect csv_result 0 '{"y0":[0.5,2,0,0],"t_span":[0,1],"n_points":11}' --forma
     else bad csv_result "lines=$lines header=$head"; fi
 fi
 
+# A decimal grid comes out as the nearest doubles of its decimals
+# (t0 + (t1 - t0) i / (n - 1)), and CSV prints them as the JSON does: the
+# shortest text that reads back (0.11, not 0.10999999999999999; dtoa.h:
+# Grisu2 carries a digit or two more than the shortest for about 0.1% of
+# doubles, so the states are held to that rate).
+GRID='{"y0":[0.1,0.5,0,0],"t_span":[0,10],"n_points":1001}'
+if expect csv_decimal_grid 0 "$GRID" --format csv &&
+    printf '%s' "$GRID" | "$BIN" simulate - > "$TMP/grid.json"; then
+    if /usr/bin/python3 - "$TMP/out" "$TMP/grid.json" <<'PY'
+import csv, json, sys
+rows = list(csv.reader(open(sys.argv[1])))[1:]
+doc = json.load(open(sys.argv[2]))
+assert len(rows) == 1001
+for i, r in enumerate(rows):
+    want = repr(round(i / 100, 2)) if i % 100 else repr(float(i // 100))
+    assert r[0] == want, (i, r[0], want)
+for j, name in enumerate(["x", "theta", "v", "omega"]):
+    assert [float(r[j + 1]) for r in rows] == doc["y"][name], name
+assert [float(r[5]) for r in rows] == doc["energy"]["values"]
+cells = [c for r in rows for c in r[1:]]
+longer = sum(c != repr(float(c)) for c in cells)
+assert longer <= 0.002 * len(cells), longer
+PY
+    then ok csv_decimal_grid; else bad csv_decimal_grid "times or cells not shortest round-trip"; fi
+fi
+
 printf '%s' "$CASE4" > "$TMP/spec.json"
 if "$BIN" simulate "$TMP/spec.json" > "$TMP/a" && printf '%s' "$CASE4" | "$BIN" simulate - > "$TMP/b" &&
     cmp -s "$TMP/a" "$TMP/b"; then ok file_and_stdin_agree; else bad file_and_stdin_agree "outputs differ"; fi
