@@ -92,8 +92,11 @@ json_t *render_sim_result(const sim_spec *s, const sim_result *r, int with_array
 
 int render_csv_cell(FILE *out, double v, const char *sep)
 {
-    char buf[DTOA_BUF];
-    if (isfinite(v) && fwrite(buf, 1, (size_t)dtoa_shortest(v, buf), out) == 0) return -1;
+    if (isfinite(v)) {
+        char buf[DTOA_BUF];
+        size_t len = (size_t)dtoa_shortest(v, buf);
+        if (fwrite(buf, 1, len, out) != len) return -1;
+    }
     return fputs(sep, out) < 0 ? -1 : 0;
 }
 
