@@ -1804,6 +1804,10 @@ store_rc store_fit_create(store *s, store_fit *f, const char (*ids)[STORE_ID_MAX
     store_bind_text(&q, 2, f->created_at);
     store_bind_text(&q, 3, f->spec_json);
     r = store_run(s, &q);
+    /* The fit's own rowid, read before the run rows: that fit_datasets is
+    ** WITHOUT ROWID (and so leaves the last rowid alone) is the schema's
+    ** choice, not a property this function may lean on. */
+    if (r == STORE_OK) f->seq = sqlite3_last_insert_rowid(s->db);
     for (int i = 0; i < n && r == STORE_OK; i++) {
         q = store_query(s, ST_FIT_RUN_INSERT);
         store_bind_text(&q, 1, f->id);
@@ -1811,7 +1815,6 @@ store_rc store_fit_create(store *s, store_fit *f, const char (*ids)[STORE_ID_MAX
         store_bind_text(&q, 3, ids[i]);
         r = store_run(s, &q);
     }
-    if (r == STORE_OK) f->seq = sqlite3_last_insert_rowid(s->db);
     return store_end(s, r);
 }
 

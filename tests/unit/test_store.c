@@ -2,8 +2,9 @@
 ** test_store.c: server/store.c against a real SQLite file in a temporary
 ** folder: migrations (fresh, from every older version, a newer database
 ** refused), idempotent inserts, cascading deletes, the job queue (claim,
-** requeue, cancel, finish), checkpoints, history, and a bind that fails
-** for real (a connection's length limit lowered below a BLOB's size).
+** requeue, cancel, finish), checkpoints, history, a fit's own seq, and a
+** bind that fails for real (a connection's length limit lowered below a
+** BLOB's size).
 ** SQLite itself is never mocked; the tests open the file directly only to
 ** build old databases and to look at what the store cannot show.
 */
@@ -619,6 +620,56 @@ TEST(store_history_round_trip)
     CHECK(ok);
     CHECK(store_history_get(s, "mdl_none", &out, &n) == STORE_OK && n == 0);
     free(out);
+    test_close(s, &t);
+}
+
+/* ---- fits ---- */
+
+/* A dataset of TEST_N points measuring x only; *d keeps no pointer here. */
+static store_rc test_dataset_insert(store *s, store_dataset *d)
+{
+    double t[TEST_N], x[TEST_N];
+    for (int i = 0; i < TEST_N; i++) {
+        t[i] = 0.1 * i;
+        x[i] = cos(0.2 * i);
+    }
+    memset(d, 0, sizeof *d);
+    d->n = TEST_N;
+    d->has[0] = 1;
+    d->t = t;
+    d->y[0] = x;
+    store_rc r = store_dataset_insert(s, d);
+    d->t = d->y[0] = NULL;
+    return r;
+}
+
+/* The seq a fit's create reports is its own row's, as a read gives it back
+** and as the list's cursor needs it: not the rowid of the run rows written
+** after it, nor of the datasets written before. (With today's WITHOUT ROWID
+** fit_datasets the old order gave the same number by luck; with a rowid
+** table, as tried by hand, this test fails on it.) */
+TEST(store_fit_create_reports_its_own_seq)
+{
+    tmpdb t;
+    store_dataset d[3];
+    char ids[3][STORE_ID_MAX];
+    char spec[] = "{\"dataset_ids\":[]}";
+    store *s = test_open(&t);
+    CHECK(s != NULL);
+    for (int i = 0; i < 3; i++) {
+        CHECK(test_dataset_insert(s, &d[i]) == STORE_OK);
+        snprintf(ids[i], sizeof ids[i], "%s", d[i].id);
+    }
+    for (int k = 1; k <= 3; k++) { /* fits of 1, 2 and 3 runs */
+        store_fit f, got;
+        memset(&f, 0, sizeof f);
+        f.spec_json = spec;
+        CHECK(store_fit_create(s, &f, (const char(*)[STORE_ID_MAX])ids, k) == STORE_OK);
+        CHECK(store_fit_get(s, f.id, 0, &got) == STORE_OK);
+        CHECK(got.seq == f.seq);
+        CHECK(test_peek(t.path, "SELECT seq FROM fits WHERE id = ?1", f.id) == f.seq);
+        store_fit_free(&got);
+    }
     test_close(s, &t);
 }
 
