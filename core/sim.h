@@ -20,14 +20,16 @@
 #include "ode.h"
 #include "pendulum.h"
 
-#define SIM_MAX_EVENTS 16
+#define SIM_MAX_EVENTS     16
+#define SIM_EVENT_NAME_MAX 32             /* characters of sim_event.name */
 enum { SIM_EVENT_ENERGY = PENDULUM_DIM }; /* sim_event.quantity beside 0..3 */
 
 typedef struct sim_event {
-    int quantity;  /* PENDULUM_X .. PENDULUM_OMEGA, or SIM_EVENT_ENERGY */
-    double value;  /* the event is quantity = value */
-    int direction; /* 1: rising through value only, -1: falling only, 0: both */
-    long terminal; /* 0: never stops; N > 0: stop at the N-th occurrence */
+    int quantity;                      /* PENDULUM_X .. PENDULUM_OMEGA, or SIM_EVENT_ENERGY */
+    double value;                      /* the event is quantity = value */
+    int direction;                     /* 1: rising through value only, -1: falling only, 0: both */
+    long terminal;                     /* 0: never stops; N > 0: stop at the N-th occurrence */
+    char name[SIM_EVENT_NAME_MAX + 1]; /* the client's label ("" when unnamed): not used here */
 } sim_event;
 
 typedef struct sim_spec {

@@ -25,6 +25,65 @@
 /* Stored specs were valid when stored: no limits apply when reading them. */
 static const spec_limits api_restore_limits = {SIZE_MAX / 64, 0x7fffffffL};
 
+/* ---- the events BLOB -------------------------------------------------------
+** float64 values: n_events, stop_event (-1: none), t_end, then per event
+** its count k, k times and k states of PENDULUM_DIM values (the rows of
+** ode_event_hits.y), so that a stored run's events are read back without
+** copying: the hits point into the row's array. */
+
+/* r's events in that layout into a new array (*n values); NULL when r has
+** none (*n = 0) or memory ran out (*n = 1). */
+static double *api_sim_events_pack(const sim_result *r, size_t *n)
+{
+    size_t total = 3;
+    *n = 0;
+    if (!r->n_events) return NULL;
+    for (size_t i = 0; i < r->n_events; i++) total += 1 + r->events[i].count * (1 + PENDULUM_DIM);
+    double *v = malloc(total * sizeof *v);
+    if (!v) {
+        *n = 1;
+        return NULL;
+    }
+    double *p = v + 3;
+    v[0] = (double)r->n_events;
+    v[1] = (double)r->stop_event;
+    v[2] = r->t_end;
+    for (size_t i = 0; i < r->n_events; i++) {
+        const ode_event_hits *h = &r->events[i];
+        *p++ = (double)h->count;
+        memcpy(p, h->t, h->count * sizeof *p);
+        p += h->count;
+        memcpy(p, h->y, h->count * PENDULUM_DIM * sizeof *p);
+        p += h->count * PENDULUM_DIM;
+    }
+    *n = total;
+    return v;
+}
+
+/* The events of row r into res (hits borrowed from r->events) for a spec
+** of n_events events. 0, or -1 when the BLOB does not match the spec. */
+static int api_sim_events_view(const store_sim *r, size_t n_events, sim_result *res)
+{
+    const double *v = r->events;
+    res->stop_event = -1;
+    res->n_events = 0;
+    if (!v) return n_events && r->t ? -1 : 0; /* a summary has no arrays at all */
+    const double *end = v + r->n_events_values;
+    if (r->n_events_values < 3 || v[0] != (double)n_events || n_events > SIM_MAX_EVENTS) return -1;
+    res->stop_event = (long)v[1];
+    res->t_end = v[2];
+    v += 3;
+    for (size_t i = 0; i < n_events; i++) {
+        if (v >= end || !(v[0] >= 0) || v[0] > (double)(end - v)) return -1;
+        size_t k = (size_t)*v++;
+        if ((size_t)(end - v) < k * (1 + PENDULUM_DIM)) return -1;
+        res->events[i] = (ode_event_hits){k, (double *)v, (double *)v + k, k};
+        v += k * (1 + PENDULUM_DIM);
+    }
+    res->n_events = n_events;
+    return v == end ? 0 : -1;
+}
+
 /* The stored spec and stats into spec and res (arrays borrowed from r: do
 ** not sim_result_free res). */
 static int api_sim_view(const store_sim *r, sim_spec *spec, sim_result *res)
@@ -55,6 +114,8 @@ static int api_sim_view(const store_sim *r, sim_spec *spec, sim_result *res)
     res->stats.nreject = (long)nrej;
     res->status = (ode_status)r->status;
     res->seconds = r->seconds;
+    res->t_end = spec->t1;
+    if (!bad && api_sim_events_view(r, spec->n_events, res)) bad = 1;
     return bad ? -1 : 0;
 }
 
@@ -74,6 +135,7 @@ int api_simulation_restore(const store_sim *r, sim_spec *spec, sim_result *res)
         return -1;
     }
     *res = view;
+    res->n_events = 0; /* the hits stay the row's: training needs the trajectory only */
     res->t = api_copy(r->t, r->n);
     res->y = api_copy(r->y, 4 * r->n);
     res->energy = api_copy(r->e, r->n);
@@ -120,7 +182,8 @@ static json_t *api_sim_document(serve_app *app, const api_sim *s, int with_array
     return doc;
 }
 
-static void api_sim_csv(const api_sim *s, http_response *res)
+/* Reply with the CSV of s: its trajectory, or (events) its events table. */
+static void api_sim_csv(const api_sim *s, int events, http_response *res)
 {
     char *buf = NULL;
     size_t len = 0;
@@ -129,14 +192,15 @@ static void api_sim_csv(const api_sim *s, http_response *res)
         http_problem(res, 500, "cannot render the CSV", NULL);
         return;
     }
-    int bad = render_sim_csv(s->res, f);
+    int bad = events ? render_sim_events_csv(s->spec, s->res, f) : render_sim_csv(s->res, f);
     if (fclose(f) || bad) {
         free(buf);
         http_problem(res, 500, "cannot render the CSV", NULL);
         return;
     }
     char disp[256];
-    snprintf(disp, sizeof disp, "attachment; filename=\"%s.csv\"", s->id);
+    snprintf(disp, sizeof disp, "attachment; filename=\"%s%s.csv\"", s->id,
+             events ? "-events" : "");
     http_reply_body(res, 200, "text/csv; charset=utf-8", buf, len);
     http_set_header(res, "Content-Disposition", disp);
 }
@@ -147,7 +211,7 @@ static void api_sim_render(serve_app *app, const api_sim *s, spec_view view, int
                            int located, http_response *res)
 {
     if (view == SPEC_VIEW_CSV) {
-        api_sim_csv(s, res);
+        api_sim_csv(s, 0, res);
         if (res->status == 200) res->status = status;
     } else {
         http_reply_json(res, status, api_sim_document(app, s, view == SPEC_VIEW_FULL));
@@ -220,16 +284,20 @@ static int api_sim_store_or_reply(http_request *req, const sim_spec *spec, const
     rec->t = out->t;
     rec->y = out->y;
     rec->e = out->energy;
+    rec->events = api_sim_events_pack(out, &rec->n_events_values);
+    int packed = rec->spec_json && rec->stats_json && (rec->events || !rec->n_events_values);
     store *db = api_db(req);
-    store_rc rc = rec->spec_json && rec->stats_json ? store_sim_insert(db, rec) : STORE_ERROR;
+    store_rc rc = packed ? store_sim_insert(db, rec) : STORE_ERROR;
     int status = rc == STORE_OK ? 201 : rc == STORE_CONFLICT ? 200 : 0;
-    if (!rec->spec_json || !rec->stats_json)
+    if (!packed)
         http_problem(res, 500, "out of memory storing the simulation", NULL);
     else if (!status)
         serve_store_error(req->app, res, rc, "simulation", db);
     free(rec->spec_json);
     free(rec->stats_json);
+    free(rec->events);
     rec->spec_json = rec->stats_json = NULL;
+    rec->events = NULL;
     return status;
 }
 
@@ -313,6 +381,54 @@ void api_simulations_get(http_request *req, http_response *res)
         return;
     }
     api_sim_reply_stored(req, req->param[0], view, 200, 0, res);
+}
+
+/* {"simulation_id", "status", "events": {...}, "nonfinite"} (plus "t_end"
+** and "stop_event" after a terminal stop). */
+static json_t *api_sim_events_document(serve_app *app, const api_sim *s)
+{
+    const sim_result *r = s->res;
+    size_t nonfinite = 0;
+    json_t *doc =
+        json_pack("{s:s, s:s, s:o}", "simulation_id", s->id, "status", ode_status_name(r->status),
+                  "events", render_sim_events(s->spec, r, &nonfinite));
+    if (doc && r->status == ODE_EVENT && r->stop_event >= 0 &&
+        (size_t)r->stop_event < s->spec->n_events) {
+        json_object_set_new(doc, "t_end", render_real(r->t_end, &nonfinite));
+        json_object_set_new(doc, "stop_event", json_string(s->spec->events[r->stop_event].name));
+    }
+    if (doc) json_object_set_new(doc, "nonfinite", json_integer((json_int_t)nonfinite));
+    metrics_add_nonfinite(app->metrics, (long)nonfinite);
+    return doc;
+}
+
+void api_simulations_events(http_request *req, http_response *res)
+{
+    spec_errors err = {0};
+    spec_view view;
+    store_sim r;
+    sim_spec spec;
+    sim_result sr;
+    api_sim s;
+    spec_status st = api_sim_view_of(req, &view, &err);
+    if (st != SPEC_OK) {
+        serve_spec_error(res, st, &err);
+        return;
+    }
+    store *db = api_db(req);
+    store_rc rc = store_sim_get(db, req->param[0], 1, &r);
+    if (rc != STORE_OK) {
+        serve_store_error(req->app, res, rc, "simulation", db);
+        return;
+    }
+    if (api_sim_of_row(&r, &spec, &sr, &s))
+        http_problem(res, 500, "the stored simulation does not read back", NULL);
+    else if (view == SPEC_VIEW_CSV)
+        api_sim_csv(&s, 1, res);
+    else
+        http_reply_json(res, 200, api_sim_events_document(req->app, &s));
+    sim_spec_free(&spec);
+    store_sim_free(&r);
 }
 
 /* The summary document of stored row r, or NULL when it does not read

@@ -18,6 +18,9 @@ void api_simulations_create(http_request *req, http_response *res);
 void api_simulations_get(http_request *req, http_response *res);
 void api_simulations_list(http_request *req, http_response *res);
 void api_simulations_delete(http_request *req, http_response *res);
+/* GET /v1/simulations/{id}/events: the stored events as JSON, or as one
+** long CSV table (?format=csv or Accept: text/csv; render_sim_events_csv). */
+void api_simulations_events(http_request *req, http_response *res);
 
 /* A stored simulation back into the spec and result it came from (for the
 ** models side: training data and references). sim_spec_free and

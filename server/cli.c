@@ -69,19 +69,22 @@ static int cli_parse_count(const char *text, long lo, long hi, long *out)
 
 static void cli_simulate_usage(FILE *out)
 {
-    fputs("usage: pendulumd simulate [SPEC.json | -] [--format json|csv] [--max-points N]\n"
+    fputs("usage: pendulumd simulate [SPEC.json | -] [--format json|csv|events-csv]\n"
+          "                          [--max-points N]\n"
           "  Runs one RK simulation of the dual-spring pendulum. The spec (the body of\n"
           "  POST /v1/simulations) is read from SPEC.json, or stdin when absent or '-'.\n"
-          "  --format json   the result document (default)\n"
-          "  --format csv    t,x,theta,v,omega,energy with a header row\n"
-          "  --max-points N  refuse specs asking for more than N output times (100000)\n"
-          "Exit status: 0 success, 1 the solver stopped early, 2 invalid spec or usage.\n",
+          "  --format json        the result document (default), events included\n"
+          "  --format csv         t,x,theta,v,omega,energy with a header row\n"
+          "  --format events-csv  event,t,x,theta,v,omega: every event's occurrences\n"
+          "  --max-points N       refuse specs asking for more than N output times (100000)\n"
+          "Exit status: 0 success or a terminal event's stop (status \"event\"), 1 the\n"
+          "solver stopped early, 2 invalid spec or usage.\n",
           out);
 }
 
 typedef struct {
     const char *path;
-    int csv;
+    int csv; /* 1: the trajectory as CSV, 2: the events as CSV */
     spec_limits lim;
 } cli_simulate_args;
 
@@ -97,11 +100,13 @@ static int cli_simulate_parse_args(int argc, char **argv, cli_simulate_args *a)
             exit(0);
         } else if (!strcmp(arg, "--format") && i + 1 < argc) {
             const char *f = argv[++i];
-            if (strcmp(f, "json") != 0 && strcmp(f, "csv") != 0) {
-                fprintf(stderr, "pendulumd simulate: --format must be json or csv, got '%s'\n", f);
+            if (strcmp(f, "json") != 0 && strcmp(f, "csv") != 0 && strcmp(f, "events-csv") != 0) {
+                fprintf(stderr,
+                        "pendulumd simulate: --format must be json, csv or events-csv, got '%s'\n",
+                        f);
                 return -1;
             }
-            a->csv = !strcmp(f, "csv");
+            a->csv = !strcmp(f, "csv") ? 1 : !strcmp(f, "events-csv") ? 2 : 0;
         } else if (!strcmp(arg, "--max-points") && i + 1 < argc) {
             long n;
             if (cli_parse_count(argv[++i], 1, 100000000L, &n)) {
@@ -182,6 +187,7 @@ static int cli_print_json(json_t *doc)
 
 static int cli_write_result(const sim_spec *spec, const sim_result *res, int csv)
 {
+    if (csv == 2) return render_sim_events_csv(spec, res, stdout);
     if (csv) return render_sim_csv(res, stdout);
     return cli_print_json(render_sim_result(spec, res, 1));
 }
@@ -203,10 +209,12 @@ int cli_simulate(int argc, char **argv)
     }
     int rc = cli_write_result(&spec, &res, a.csv);
     if (rc || fflush(stdout)) fprintf(stderr, "pendulumd simulate: error writing the result\n");
-    if (res.status != ODE_SUCCESS)
+    /* a terminal event's stop is the run the spec asked for */
+    int ended = res.status == ODE_SUCCESS || res.status == ODE_EVENT;
+    if (!ended)
         fprintf(stderr, "pendulumd simulate: solver stopped early: %s\n",
                 ode_status_name(res.status));
-    int status = (rc || res.status != ODE_SUCCESS) ? 1 : 0;
+    int status = (rc || !ended) ? 1 : 0;
     sim_result_free(&res);
     sim_spec_free(&spec);
     return status;

@@ -30,6 +30,16 @@ json_t *render_array(const double *v, size_t n, size_t *nonfinite)
     return a;
 }
 
+int render_csv_cell(FILE *out, double v, const char *sep)
+{
+    if (isfinite(v)) {
+        char buf[DTOA_BUF];
+        size_t len = (size_t)dtoa_shortest(v, buf);
+        if (fwrite(buf, 1, len, out) != len) return -1;
+    }
+    return fputs(sep, out) < 0 ? -1 : 0;
+}
+
 json_t *render_sim_spec(const sim_spec *s)
 {
     json_t *params = json_object(), *y0 = json_object();
@@ -49,7 +59,68 @@ json_t *render_sim_spec(const sim_spec *s)
     if (s->first_step > 0) json_object_set_new(spec, "first_step", json_real(s->first_step));
     if (s->max_step > 0) json_object_set_new(spec, "max_step", json_real(s->max_step));
     if (s->max_steps > 0) json_object_set_new(spec, "max_steps", json_integer(s->max_steps));
+    if (s->n_events) json_object_set_new(spec, "events", render_sim_events_spec(s));
     return spec;
+}
+
+json_t *render_sim_events_spec(const sim_spec *s)
+{
+    static const char *const variables[] = {"x", "theta", "v", "omega", "energy"};
+    json_t *list = json_array();
+    for (size_t i = 0; list && i < s->n_events; i++) {
+        const sim_event *e = &s->events[i];
+        int q = e->quantity >= 0 && e->quantity <= SIM_EVENT_ENERGY ? e->quantity : 0;
+        json_array_append_new(
+            list, json_pack("{s:s, s:s, s:f, s:i, s:o}", "name", e->name, "variable", variables[q],
+                            "value", e->value, "direction", e->direction, "terminal",
+                            e->terminal ? json_integer(e->terminal) : json_false()));
+    }
+    return list;
+}
+
+/* The hits of one event: {"t": [...], "y": {"x": [...], ...}} (the states
+** of ode_event_hits are rows of 4: transposed into columns here). */
+static json_t *render_event_hits(const ode_event_hits *h, size_t *nonfinite)
+{
+    json_t *y = json_object();
+    for (int c = 0; y && c < PENDULUM_DIM; c++) {
+        json_t *col = json_array();
+        for (size_t k = 0; col && k < h->count; k++)
+            json_array_append_new(col, render_real(h->y[k * PENDULUM_DIM + (size_t)c], nonfinite));
+        json_object_set_new(y, pendulum_state_names[c], col);
+    }
+    return json_pack("{s:o, s:o}", "t", render_array(h->t, h->count, nonfinite), "y", y);
+}
+
+json_t *render_sim_events(const sim_spec *s, const sim_result *r, size_t *nonfinite)
+{
+    json_t *doc = json_object();
+    for (size_t i = 0; doc && i < s->n_events && i < r->n_events; i++)
+        json_object_set_new(doc, s->events[i].name, render_event_hits(&r->events[i], nonfinite));
+    return doc;
+}
+
+/* Rows (event, k) of every event in time order (ties: spec order). */
+int render_sim_events_csv(const sim_spec *s, const sim_result *r, FILE *out)
+{
+    size_t next[SIM_MAX_EVENTS] = {0}, n = s->n_events < r->n_events ? s->n_events : r->n_events;
+    if (fputs("event,t,x,theta,v,omega\n", out) < 0) return -1;
+    for (;;) {
+        size_t best = n;
+        for (size_t i = 0; i < n; i++)
+            if (next[i] < r->events[i].count &&
+                (best == n || r->events[i].t[next[i]] < r->events[best].t[next[best]]))
+                best = i;
+        if (best == n) return 0;
+        const ode_event_hits *h = &r->events[best];
+        size_t k = next[best]++;
+        int bad = fprintf(out, "%s,", s->events[best].name) < 0;
+        bad |= render_csv_cell(out, h->t[k], ",");
+        for (int c = 0; c < PENDULUM_DIM; c++)
+            bad |= render_csv_cell(out, h->y[k * PENDULUM_DIM + (size_t)c],
+                                   c + 1 < PENDULUM_DIM ? "," : "\n");
+        if (bad) return -1;
+    }
 }
 
 json_t *render_columns(const double *y, size_t n, size_t *nonfinite)
@@ -59,6 +130,16 @@ json_t *render_columns(const double *y, size_t n, size_t *nonfinite)
         json_object_set_new(cols, pendulum_state_names[c],
                             render_array(y + (size_t)c * n, n, nonfinite));
     return cols;
+}
+
+/* "events" (and after a terminal stop "t_end" and "stop_event") into doc. */
+static void render_sim_result_events(const sim_spec *s, const sim_result *r, json_t *doc,
+                                     size_t *nonfinite)
+{
+    json_object_set_new(doc, "events", render_sim_events(s, r, nonfinite));
+    if (r->status != ODE_EVENT || r->stop_event < 0 || (size_t)r->stop_event >= s->n_events) return;
+    json_object_set_new(doc, "t_end", render_real(r->t_end, nonfinite));
+    json_object_set_new(doc, "stop_event", json_string(s->events[r->stop_event].name));
 }
 
 json_t *render_sim_result(const sim_spec *s, const sim_result *r, int with_arrays)
@@ -85,19 +166,10 @@ json_t *render_sim_result(const sim_spec *s, const sim_result *r, int with_array
                         json_pack("{s:I, s:I, s:I}", "nfev", (json_int_t)r->stats.nfev, "naccept",
                                   (json_int_t)r->stats.naccept, "nreject",
                                   (json_int_t)r->stats.nreject));
+    if (with_arrays && s->n_events) render_sim_result_events(s, r, doc, &nonfinite);
     json_object_set_new(doc, "spec", render_sim_spec(s));
     json_object_set_new(doc, "nonfinite", json_integer((json_int_t)nonfinite));
     return doc;
-}
-
-int render_csv_cell(FILE *out, double v, const char *sep)
-{
-    if (isfinite(v)) {
-        char buf[DTOA_BUF];
-        size_t len = (size_t)dtoa_shortest(v, buf);
-        if (fwrite(buf, 1, len, out) != len) return -1;
-    }
-    return fputs(sep, out) < 0 ? -1 : 0;
 }
 
 int render_trajectory_csv(const double *t, const double *y, const double *energy, size_t n,

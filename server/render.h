@@ -28,10 +28,28 @@ json_t *render_array(const double *v, size_t n, size_t *nonfinite);
 /* The spec as it was understood, with every default filled in. */
 json_t *render_sim_spec(const sim_spec *s);
 
-/* The simulation result: status, t, y (columns), energy, stats, spec, and
-** nonfinite. with_arrays = 0 leaves out t, y and energy.values (a summary).
+/* The simulation result: status, t, y (columns), energy, events (when the
+** spec has any), stats, spec, and nonfinite. with_arrays = 0 leaves out t,
+** y, energy.values and the events (a summary).
 ** Returns a new reference or NULL when memory ran out. */
 json_t *render_sim_result(const sim_spec *s, const sim_result *r, int with_arrays);
+
+/* The spec's events as a client writes them: [{"name", "variable", "value",
+** "direction", "terminal": false | N}] (spec order). */
+json_t *render_sim_events_spec(const sim_spec *s);
+
+/* {"NAME": {"t": [...], "y": {"x": [...], "theta": [...], "v": [...],
+** "omega": [...]}}, ...}: each event's occurrences in time order. The
+** full result document holds it as "events" (with "t_end" and
+** "stop_event", the event's name, after a terminal stop); a summary does
+** not. */
+json_t *render_sim_events(const sim_spec *s, const sim_result *r, size_t *nonfinite);
+
+/* The events of r in one long CSV table, every event's occurrences merged
+** in time order (ties in spec order): header "event,t,x,theta,v,omega",
+** no comments, empty cells for non-finite values (pandas.read_csv reads it
+** as is). Returns 0, or -1 on a write error. */
+int render_sim_events_csv(const sim_spec *s, const sim_result *r, FILE *out);
 
 /* CSV with header "t,x,theta,v,omega,energy"; non-finite values are empty
 ** cells. Returns 0, or -1 on a write error. */

@@ -50,6 +50,7 @@ static const http_route serve_routes[] = {
     {"GET", "/v1/simulations", api_simulations_list, 0},
     {"GET", "/v1/simulations/{id}", api_simulations_get, 0},
     {"DELETE", "/v1/simulations/{id}", api_simulations_delete, 0},
+    {"GET", "/v1/simulations/{id}/events", api_simulations_events, 0},
     {"POST", "/v1/models", api_models_create, HTTP_JSON_BODY},
     {"GET", "/v1/models", api_models_list, 0},
     {"POST", "/v1/models/import", api_models_import, HTTP_BINARY_BODY},

@@ -416,6 +416,122 @@ static int spec_parse_request_id(const json_t *root, char *request_id, spec_erro
     return 0;
 }
 
+/* ---- events of a simulation -------------------------------------------- */
+
+/* The quantities an event may watch, in sim_event.quantity order. */
+static const char *const spec_event_variables[] = {"x", "theta", "v", "omega", "energy", NULL};
+
+/* 1..SIM_EVENT_NAME_MAX of [A-Za-z0-9_-]: names become column names
+** ("events.NAME.count") and CSV cells, so no dots, commas or quotes. */
+static int spec_event_name(const json_t *v, const char *field, char *out, spec_errors *err)
+{
+    const char *s = json_string_value(v);
+    size_t n = s ? strlen(s) : 0;
+    int ok = s && n >= 1 && n <= SIM_EVENT_NAME_MAX;
+    for (size_t i = 0; ok && i < n; i++) {
+        char c = s[i];
+        ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+             c == '_' || c == '-';
+    }
+    if (!ok) {
+        spec_errors_add(err, field, "%s must be 1 to %d characters of A-Z a-z 0-9 _ -", field,
+                        SIM_EVENT_NAME_MAX);
+        return -1;
+    }
+    snprintf(out, SIM_EVENT_NAME_MAX + 1, "%s", s);
+    return 0;
+}
+
+static int spec_event_variable(const json_t *v, const char *field, int *out, spec_errors *err)
+{
+    const char *s = json_string_value(v);
+    for (int q = 0; s && spec_event_variables[q]; q++) {
+        if (!strcmp(s, spec_event_variables[q])) {
+            *out = q;
+            return 0;
+        }
+    }
+    spec_errors_add(err, field, "%s must be one of \"x\", \"theta\", \"v\", \"omega\", \"energy\"",
+                    field);
+    return -1;
+}
+
+/* terminal: false (never), true (the first occurrence) or N >= 1. */
+static int spec_event_terminal(const json_t *v, const char *field, long *out, spec_errors *err)
+{
+    if (json_is_boolean(v)) {
+        *out = json_is_true(v) ? 1 : 0;
+        return 0;
+    }
+    if (json_is_number(v)) return spec_count(v, field, 1, 1000000000L, out, err);
+    spec_errors_add(err, field, "%s must be false, true or a whole number >= 1", field);
+    return -1;
+}
+
+/* One {"name", "variable", "value", "direction", "terminal"} of events[i]. */
+static int spec_parse_event(const json_t *v, size_t i, sim_event *e, spec_errors *err)
+{
+    static const char *const keys[] = {"name", "variable", "value", "direction", "terminal", NULL};
+    char at[SPEC_FIELD_MAX], field[SPEC_FIELD_MAX];
+    const json_t *x;
+    long dir = 0;
+    snprintf(at, sizeof at, "events[%zu]", i);
+    memset(e, 0, sizeof *e);
+    if (!json_is_object(v)) {
+        spec_errors_add(err, at,
+                        "%s must be an object {name, variable, value, direction, terminal}", at);
+        return -1;
+    }
+    int bad = spec_known_keys(v, at, keys, err);
+    snprintf(field, sizeof field, "events[%zu].name", i);
+    if (!(x = json_object_get(v, "name")))
+        spec_errors_add(err, field, "%s is required", field), bad = -1;
+    else
+        bad |= spec_event_name(x, field, e->name, err);
+    snprintf(field, sizeof field, "events[%zu].variable", i);
+    if (!(x = json_object_get(v, "variable")))
+        spec_errors_add(err, field, "%s is required", field), bad = -1;
+    else
+        bad |= spec_event_variable(x, field, &e->quantity, err);
+    snprintf(field, sizeof field, "events[%zu].value", i);
+    if ((x = json_object_get(v, "value"))) bad |= spec_number(x, field, &e->value, err);
+    snprintf(field, sizeof field, "events[%zu].direction", i);
+    if ((x = json_object_get(v, "direction"))) bad |= spec_count(x, field, -1, 1, &dir, err);
+    e->direction = (int)dir;
+    snprintf(field, sizeof field, "events[%zu].terminal", i);
+    if ((x = json_object_get(v, "terminal")))
+        bad |= spec_event_terminal(x, field, &e->terminal, err);
+    return bad ? -1 : 0;
+}
+
+/* "events": up to SIM_MAX_EVENTS events with distinct names. */
+static int spec_parse_events(const json_t *v, sim_spec *s, spec_errors *err)
+{
+    size_t n = json_array_size(v);
+    if (!json_is_array(v) || n > SIM_MAX_EVENTS) {
+        spec_errors_add(err, "events", "events must be an array of at most %d events",
+                        SIM_MAX_EVENTS);
+        return -1;
+    }
+    int bad = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (spec_parse_event(json_array_get(v, i), i, &s->events[i], err)) {
+            bad = 1;
+            continue;
+        }
+        for (size_t j = 0; j < i; j++) {
+            if (strcmp(s->events[i].name, s->events[j].name) != 0) continue;
+            char field[SPEC_FIELD_MAX];
+            snprintf(field, sizeof field, "events[%zu].name", i);
+            spec_errors_add(err, field, "%s \"%s\" is the name of events[%zu] already", field,
+                            s->events[i].name, j);
+            bad = 1;
+        }
+    }
+    s->n_events = bad ? 0 : n;
+    return bad ? -1 : 0;
+}
+
 /* Rules between fields, once each field is valid on its own. */
 static int spec_check_consistency(sim_spec *s, spec_errors *err)
 {
@@ -441,7 +557,7 @@ spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, si
     }
     static const char *const keys[] = {
         "params", "y0",         "t_span",   "n_points",  "t_eval",     "method", "rtol",
-        "atol",   "first_step", "max_step", "max_steps", "request_id", NULL};
+        "atol",   "first_step", "max_step", "max_steps", "request_id", "events", NULL};
     const json_t *v;
     int bad = 0;
     sim_spec_default(out);
@@ -462,6 +578,7 @@ spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, si
     bad |= spec_parse_times(root, lim, out, err);
     bad |= spec_parse_solver(root, lim, out, err);
     bad |= spec_parse_request_id(root, request_id, err);
+    if ((v = json_object_get(root, "events"))) bad |= spec_parse_events(v, out, err);
     if (!bad) bad |= spec_check_consistency(out, err);
     return bad ? SPEC_INVALID : SPEC_OK;
 }

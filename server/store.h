@@ -112,7 +112,10 @@ typedef struct store_sim {
     size_t n;                                 /* points */
     double energy[3];                         /* initial, final, max_rel_drift */
     double seconds;
-    double *t, *y, *e; /* owned; NULL in summaries. y holds 4 columns of n */
+    double *t, *y, *e;      /* owned; NULL in summaries. y holds 4 columns of n */
+    double *events;         /* owned: the events' occurrences (api_simulations.c's layout);
+                               NULL in summaries and without events */
+    size_t n_events_values; /* values in events */
 } store_sim;
 
 /* Frees the owned members (and sets them NULL), not r itself. */

@@ -77,6 +77,25 @@ assert longer <= 0.002 * len(cells), longer
 PY
     then ok csv_decimal_grid; else bad csv_decimal_grid "times or cells not shortest round-trip"; fi
 fi
+# a terminal event: status "event", exit 0 (the run the spec asked for), the grid cut
+EV='{"y0":[0.3,1,0,0],"t_span":[0,10],"n_points":101,"events":[{"name":"up","variable":"theta","direction":1,"terminal":2},{"name":"x0","variable":"x"}]}'
+if expect terminal_event_exit_0 0 "$EV"; then
+    if /usr/bin/python3 - "$TMP/out" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["status"] == "event" and d["stop_event"] == "up", d["status"]
+assert len(d["events"]["up"]["t"]) == 2 and d["t_end"] == d["events"]["up"]["t"][1]
+assert d["t"][-1] <= d["t_end"] < d["t"][-1] + 0.1 and len(d["t"]) == d["n_points"] < 101
+assert all(t <= d["t_end"] for t in d["events"]["x0"]["t"])
+PY
+    then ok terminal_event_exit_0; else bad terminal_event_exit_0 "document check failed"; fi
+fi
+if expect events_csv 0 "$EV" --format events-csv; then
+    head=$(head -n 1 "$TMP/out"); rows=$(($(wc -l < "$TMP/out") - 1))
+    if [ "$head" = "event,t,x,theta,v,omega" ] && [ "$rows" -ge 2 ]; then ok events_csv
+    else bad events_csv "header=$head rows=$rows"; fi
+fi
+refuse event_variable "{\"y0\":[0,1,0,0],$BASE,\"events\":[{\"name\":\"a\",\"variable\":\"q\"}]}" "events[0].variable"
 
 printf '%s' "$CASE4" > "$TMP/spec.json"
 if "$BIN" simulate "$TMP/spec.json" > "$TMP/a" && printf '%s' "$CASE4" | "$BIN" simulate - > "$TMP/b" &&
@@ -121,7 +140,7 @@ refuse t_eval_order "{\"y0\":[0,1,0,0],$BASE,\"t_eval\":[0,2,1]}" "t_eval must b
 refuse t_eval_outside "{\"y0\":[0,1,0,0],$BASE,\"t_eval\":[0,11]}" "t_eval must lie within t_span"
 refuse rtol_range "{\"y0\":[0,1,0,0],$BASE,\"rtol\":0}" "rtol must be in"
 refuse atol_negative "{\"y0\":[0,1,0,0],$BASE,\"atol\":-1}" "atol must be >= 0"
-refuse bad_format '{}' "--format must be json or csv" --format xml
+refuse bad_format '{}' "--format must be json, csv or events-csv" --format xml
 
 # --- fit: the least-squares fit offline, data from a CSV file or inline -----------
 SIMSPEC='{"params":{"M":1.3,"m":0.4,"k1":3.0,"k2":5.1,"c_x":0.05,"c_theta":0.03},"y0":{"x":0.1,"theta":0.55,"v":0,"omega":0},"t_span":[0,8],"n_points":161,"method":"dop853","rtol":1e-11,"atol":1e-13}'

@@ -23,6 +23,7 @@ from pdclient import Daemon, raw_exchange  # noqa: E402
 from slowclients import test_slow_clients  # noqa: E402
 from daemontrain import test_daemon_training  # noqa: E402
 import fits_sections  # noqa: E402
+import events_sections  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 BUILD = sys.argv[1] if len(sys.argv) > 1 else "build"
@@ -758,6 +759,7 @@ SECTIONS = [test_simulations, test_errors, test_auth, test_durability, test_conc
             test_db_pool, test_slow_idle_clients, test_models, test_resume_after_kill, test_predict_while_training, test_daemon_model,
             test_openapi]
 SECTIONS += [lambda fn=fn: fn(start, check) for fn in fits_sections.SECTIONS]  # datasets and fits
+SECTIONS += [lambda fn=fn: fn(start, check) for fn in events_sections.SECTIONS]  # events
 
 if __name__ == "__main__":
     sys.exit(main())

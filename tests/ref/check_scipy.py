@@ -6,15 +6,17 @@ tight tolerance on a right-hand side written here, independently, from the
 Lagrangian in docs/MODEL.md. A sign error or a wrong term in the C physics,
 or a solver that does not deliver its tolerance, fails here.
 
-Then events (through EVENT_DRIVER, sim_run with events): on a damped and a
-forced case, every event time of every method at rtol = atol = 1e-12 within
-1e-8 of solve_ivp DOP853 at the same tolerance, the same counts, and
-terminal stops at the N-th occurrence (SciPy 1.10's terminal is a flag: the
-N-th occurrence is taken from its non-terminal run). SciPy reports a zero
-of g at t0 (omega = 0 at rest starts); pendulumd does not, by convention,
-so those are dropped from SciPy's lists before comparing.
+Then events, through `pendulumd simulate` with the spec's "events" (the
+path of POST /v1/simulations): on a damped and a forced case, every event
+time of every method at rtol = atol = 1e-12 within 1e-8 of solve_ivp DOP853
+at the same tolerance, the same counts, the state at each event close to
+SciPy's, and terminal stops at the N-th occurrence (status "event", the
+output grid cut at the stop, exit status 0; SciPy 1.10's terminal is a
+flag: the N-th occurrence is taken from its non-terminal run). SciPy
+reports a zero of g at t0 (omega = 0 at rest starts); pendulumd does not,
+by convention, so those are dropped from SciPy's lists before comparing.
 
-usage: /usr/bin/python3 tests/ref/check_scipy.py BUILD_DIR [EVENT_DRIVER]
+usage: /usr/bin/python3 tests/ref/check_scipy.py BUILD_DIR
 Prints one line per check and "N passed, N failed" last; exit 1 on failure.
 """
 import json
@@ -66,15 +68,26 @@ def scipy_event(q, value, direction):
     return g
 
 
-def run_driver(driver, method, p, y0, t1, events):
-    args = [driver, method, repr(EVENT_TOL), repr(EVENT_TOL), repr(t1)]
-    args += [repr(float(p[k])) for k in PARAM_ORDER] + [repr(float(v)) for v in y0]
-    args += [f"{q}:{v!r}:{d}:{n}" for q, v, d, n in events]
-    out = subprocess.run(args, capture_output=True, check=True)
-    return json.loads(out.stdout)
+VARIABLES = ("x", "theta", "v", "omega", "energy")
 
 
-def check_events(driver, params):
+def run_events(bin_path, method, p, y0, t1, events):
+    """`pendulumd simulate` with events [(q, value, direction, terminal N)]."""
+    spec = {"params": p, "y0": y0, "t_span": [0.0, t1], "n_points": 201, "method": method,
+            "rtol": EVENT_TOL, "atol": EVENT_TOL,
+            "events": [{"name": "e%d" % i, "variable": VARIABLES[q], "value": v, "direction": d,
+                        "terminal": n if n else False} for i, (q, v, d, n) in enumerate(events)]}
+    out = subprocess.run([bin_path, "simulate", "-"], input=json.dumps(spec).encode(),
+                         capture_output=True)
+    doc = json.loads(out.stdout)
+    doc["exit"] = out.returncode
+    doc["times"] = [doc["events"]["e%d" % i]["t"] for i in range(len(events))]
+    doc["states"] = [np.array([doc["events"]["e%d" % i]["y"][k] for k in VARIABLES[:4]])
+                     for i in range(len(events))]
+    return doc
+
+
+def check_events(bin_path, params):
     """Event times of every method against SciPy; returns (passed, failed)."""
     damped = dict(params, c_x=0.3, c_theta=0.05)
     forced = dict(params, c_x=0.2, c_theta=0.05, F0=0.8, Omega=2.0)
@@ -90,32 +103,40 @@ def check_events(driver, params):
         ref = solve_ivp(rhs, (0.0, t1), y0, method="DOP853", rtol=EVENT_TOL, atol=EVENT_TOL,
                         args=(p,), events=[scipy_event(q, v, d) for q, v, d, _ in events])
         assert ref.success, ref.message
-        want = [[t for t in te if t > 0.0] for te in ref.t_events]
+        keep = [np.array(te) > 0.0 for te in ref.t_events]
+        want = [list(np.array(te)[k]) for te, k in zip(ref.t_events, keep)]
+        want_y = [np.array(ye).reshape(-1, 4)[k].T for ye, k in zip(ref.y_events, keep)]
         for method in EVENT_METHODS:
-            got = run_driver(driver, method, p, y0, t1, events)
-            counts = [len(a) == len(b) for a, b in zip(got["events"], want)]
-            worst = max((abs(a - b) for ga, wa in zip(got["events"], want)
+            got = run_events(bin_path, method, p, y0, t1, events)
+            counts = [len(a) == len(b) for a, b in zip(got["times"], want)]
+            worst = max((abs(a - b) for ga, wa in zip(got["times"], want)
                          for a, b in zip(ga, wa)), default=0.0)
-            ok = got["status"] == "success" and all(counts) and worst <= EVENT_BOUND
+            worst_y = max((float(np.max(np.abs(a - b))) for a, b in zip(got["states"], want_y)
+                           if a.shape == b.shape and a.size), default=0.0)
+            ok = got["status"] == "success" and got["exit"] == 0 and all(counts) and \
+                worst <= EVENT_BOUND and worst_y <= 1e-7
             print(f"{'ok  ' if ok else 'FAIL'} events {name}/{method}: counts "
-                  f"{[len(a) for a in got['events']]} vs SciPy {[len(b) for b in want]}, "
-                  f"max |dt| {worst:.2e} (bound {EVENT_BOUND:g})")
+                  f"{[len(a) for a in got['times']]} vs SciPy {[len(b) for b in want]}, "
+                  f"max |dt| {worst:.2e} (bound {EVENT_BOUND:g}), max |dy| {worst_y:.2e}")
             passed, failed = (passed + 1, failed) if ok else (passed, failed + 1)
             # terminal: the 3rd zero of theta stops; the other events' lists end there
             n_stop = 3
             stop = want[0][n_stop - 1]
             term = [(q, v, d, n_stop if i == 0 else 0) for i, (q, v, d, _) in enumerate(events)]
-            got = run_driver(driver, method, p, y0, t1, term)
+            got = run_events(bin_path, method, p, y0, t1, term)
             cut = [[t for t in wa if t <= stop] for wa in want]
-            counts = [len(a) == len(b) for a, b in zip(got["events"], cut)]
+            counts = [len(a) == len(b) for a, b in zip(got["times"], cut)]
             worst = max([abs(got["t_end"] - stop)] + [abs(a - b) for ga, wa in
-                                                      zip(got["events"], cut)
+                                                      zip(got["times"], cut)
                                                       for a, b in zip(ga, wa)])
-            ok = got["status"] == "event" and got["stop_event"] == 0 and all(counts) and \
-                worst <= EVENT_BOUND
+            grid_cut = got["t"][-1] <= got["t_end"] and \
+                len(got["t"]) == sum(1 for t in np.linspace(0.0, t1, 201) if t <= got["t_end"])
+            ok = got["status"] == "event" and got["stop_event"] == "e0" and got["exit"] == 0 \
+                and all(counts) and worst <= EVENT_BOUND and grid_cut
             print(f"{'ok  ' if ok else 'FAIL'} terminal {name}/{method}: stop at "
                   f"{got['t_end']:.12f} vs SciPy's {n_stop}rd zero {stop:.12f}, counts "
-                  f"{[len(a) for a in got['events']]}, max |dt| {worst:.2e}")
+                  f"{[len(a) for a in got['times']]}, max |dt| {worst:.2e}, "
+                  f"grid cut at {got['t'][-1]:.3f} ({len(got['t'])} points), exit {got['exit']}")
             passed, failed = (passed + 1, failed) if ok else (passed, failed + 1)
     return passed, failed
 
@@ -159,9 +180,8 @@ def main():
             print(f"{'ok  ' if ok else 'FAIL'} {label}: max abs error vs SciPy DOP853 "
                   f"{err:.2e} (bound {bound:.0e})")
             passed, failed = (passed + 1, failed) if ok else (passed, failed + 1)
-    if len(sys.argv) > 2:
-        p, f = check_events(sys.argv[2], params)
-        passed, failed = passed + p, failed + f
+    p, f = check_events(bin_path, params)
+    passed, failed = passed + p, failed + f
     print(f"scipy: {passed} passed, {failed} failed")
     return 1 if failed else 0
 

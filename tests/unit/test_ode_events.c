@@ -180,8 +180,8 @@ TEST(ode_events_through_sim_run)
     s.n_points = 1001;
     s.method = ODE_VERN9;
     s.n_events = 2;
-    s.events[0] = (sim_event){PENDULUM_THETA, 0.0, 0, 0};
-    s.events[1] = (sim_event){SIM_EVENT_ENERGY, -3.0, -1, 1};
+    s.events[0] = (sim_event){PENDULUM_THETA, 0.0, 0, 0, "theta"};
+    s.events[1] = (sim_event){SIM_EVENT_ENERGY, -3.0, -1, 1, "energy"};
     CHECK(sim_run(&s, &r) == 0);
     CHECK(r.status == ODE_EVENT && r.stop_event == 1 && r.n_events == 2);
     CHECK(r.events[1].count == 1 && r.events[0].count >= 1);
