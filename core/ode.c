@@ -37,6 +37,7 @@ struct ode_stepper {
     double *dense;                     /* RK_DENSE_ROWS rows of n, built lazily */
     double *err, *err3;                /* error sums of the last trial step */
     rk_step_io io;
+    int defers_last; /* RK_DEFERS_LAST: k_s is evaluated only for a kept step */
     int stepped, dense_ready, done;
     ode_status failed; /* sticky: a failed stepper stays failed */
     ode_stats stats;
@@ -157,13 +158,23 @@ static void ode_combine(const ode_stepper *s, const double *y, double h, const d
 }
 
 /* The stages of one step of size h from (t, y); k_0 must hold f(t, y).
-** Leaves y_new in `out`, f(t + h, y_new) in k_s and the error sums. */
+** Leaves y_new in `out` and the error sums, and f(t + h, y_new) in k_s
+** unless the method defers it (ode_rk_last). */
 static int ode_rk_stages(ode_stepper *s, double t, const double *y, double h, double *out)
 {
     s->io.nfev = 0;
     int rc = s->tab->step(&s->io, t, y, h, out, s->err, s->err3);
     s->stats.nfev += s->io.nfev;
     return rc;
+}
+
+/* k_s = f(t + h, y_new) of a step kept, for the methods whose step routine
+** leaves it out (RK_DEFERS_LAST: not in their error estimate); the same
+** arguments as inside the routine, so the same value. Returns 0 or -1. */
+static int ode_rk_last(ode_stepper *s, double t, double h, const double *y_new)
+{
+    if (!s->defers_last) return 0;
+    return ode_eval(s, t + h, y_new, ode_k(s, s->tab->stages));
 }
 
 /* Scaled error norm of the step just computed (y -> y_new, size h): the
@@ -276,6 +287,7 @@ ode_stepper *ode_stepper_new(ode_rhs_fn f, void *ctx, size_t n, double t0, const
     s->t = s->t_old = t0;
     s->t_bound = t_bound;
     s->error_exponent = -1.0 / (tab->error_order + 1);
+    s->defers_last = RK_DEFERS_LAST(tab->e, tab->e3, tab->stages);
     memcpy(s->y, y0, n * sizeof *y0);
     for (size_t i = 0; i < n; i++) s->atol[i] = ode_atol(opt, i);
     *status = ODE_RHS_FAILED;
@@ -349,10 +361,13 @@ static ode_status ode_stepper_try(ode_stepper *s)
         double h = t_new - s->t;
         if (ode_rk_stages(s, s->t, s->y, h, y_new)) return ODE_RHS_FAILED;
         double err = ode_error_norm(s, y_new, h);
-        /* f(t + h, y_new) too: rkf45 and dop853 give that stage no error
-        ** weight, and the next step would start from it. */
-        nonfinite = !isfinite(err) || !ode_all_finite(y_new, n) ||
-                    !ode_all_finite(ode_k(s, s->tab->stages), n);
+        nonfinite = !isfinite(err) || !ode_all_finite(y_new, n);
+        /* f(t + h, y_new) too (the next step starts from it): evaluated
+        ** here, for a step the error keeps, when the method defers it. */
+        if (!nonfinite && err < 1.0) {
+            if (ode_rk_last(s, s->t, h, y_new)) return ODE_RHS_FAILED;
+            nonfinite = !ode_all_finite(ode_k(s, s->tab->stages), n);
+        }
         if (!nonfinite && err < 1.0) {
             double factor = err == 0.0
                                 ? ODE_MAX_FACTOR
@@ -825,7 +840,7 @@ ode_status ode_solve_fixed(ode_method m, ode_rhs_fn f, void *ctx, size_t n, doub
     st = ODE_SUCCESS;
     for (long i = 0; i < nsteps && st == ODE_SUCCESS; i++) {
         if (i > 0) ode_fsal(s);
-        if (ode_rk_stages(s, s->t, s->y, h, s->y_new))
+        if (ode_rk_stages(s, s->t, s->y, h, s->y_new) || ode_rk_last(s, s->t, h, s->y_new))
             st = ODE_RHS_FAILED;
         else
             ode_accept(s, t0 + h * (double)(i + 1), h);

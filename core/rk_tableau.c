@@ -42,31 +42,58 @@ RK_INLINE double rk_dot(const double *w, int nrow, double *const *k, size_t m)
     return acc;
 }
 
-RK_INLINE int rk_step_template(rk_step_io *io, double t, const double *y, double h, double *y_new,
-                               double *err, double *err3, int s, const double *c,
+/* out = y + h sum_j w[j] k_j over n components. */
+RK_INLINE void rk_axpy(size_t n, double *out, const double *y, double h, const double *w, int nrow,
+                       double *const *k)
+{
+#pragma GCC unroll 4
+    for (size_t m = 0; m < n; m++) out[m] = y[m] + h * rk_dot(w, nrow, k, m);
+}
+
+/* out = sum_j w[j] k_j over n components. */
+RK_INLINE void rk_sum(size_t n, double *out, const double *w, int nrow, double *const *k)
+{
+#pragma GCC unroll 4
+    for (size_t m = 0; m < n; m++) out[m] = rk_dot(w, nrow, k, m);
+}
+
+RK_INLINE int rk_step_template(rk_step_io *io, size_t n, double t, const double *y, double h,
+                               double *y_new, double *err, double *err3, int s, const double *c,
                                const double (*a)[N], const double *b, const double *e,
                                const double *e3)
 {
     /* Locals, not io's fields: they stay in registers across the calls to f. */
-    size_t n = io->n;
     double *const *k = io->k;
     double *y_tmp = io->y_tmp;
     int (*f)(double, const double *, double *, void *) = io->f;
     void *ctx = io->ctx;
 #pragma GCC unroll 32
     for (int i = 1; i < s; i++) {
-        for (size_t m = 0; m < n; m++) y_tmp[m] = y[m] + h * rk_dot(a[i], i, k, m);
+        rk_axpy(n, y_tmp, y, h, a[i], i, k);
         io->nfev++;
         if (f(t + c[i] * h, y_tmp, k[i], ctx)) return -1;
     }
-    for (size_t m = 0; m < n; m++) y_new[m] = y[m] + h * rk_dot(b, s, k, m);
-    io->nfev++;
-    if (f(t + h, y_new, k[s], ctx)) return -1;
-    for (size_t m = 0; m < n; m++) err[m] = rk_dot(e, s + 1, k, m);
-    if (e3)
-        for (size_t m = 0; m < n; m++) err3[m] = rk_dot(e3, s + 1, k, m);
+    rk_axpy(n, y_new, y, h, b, s, k);
+    if (!RK_DEFERS_LAST(e, e3, s)) {
+        io->nfev++;
+        if (f(t + h, y_new, k[s], ctx)) return -1;
+    }
+    rk_sum(n, err, e, s + 1, k);
+    if (e3) rk_sum(n, err3, e3, s + 1, k);
     return 0;
 }
+
+/* A method's step routine: the template with its tables, instantiated
+** twice, for the pendulum's 4 components as a constant (the loops over the
+** state unroll: no loop counters, every row pointer loaded once) and for
+** any n. */
+#define RK_STEP_FN(name, ...)                                                                      \
+    static int name(rk_step_io *io, double t, const double *y, double h, double *y_new,            \
+                    double *err, double *err3)                                                     \
+    {                                                                                              \
+        if (io->n == 4) return rk_step_template(io, 4, t, y, h, y_new, err, err3, __VA_ARGS__);    \
+        return rk_step_template(io, io->n, t, y, h, y_new, err, err3, __VA_ARGS__);                \
+    }
 
 /* The tables below keep their published row layout. */
 /* clang-format off */
@@ -98,12 +125,7 @@ static const double dopri5_p[] = {
     0.0, 40617522.0 / 29380423, -110615467.0 / 29380423, 69997945.0 / 29380423,
 };
 
-static int dopri5_step(rk_step_io *io, double t, const double *y, double h, double *y_new,
-                       double *err, double *err3)
-{
-    return rk_step_template(io, t, y, h, y_new, err, err3, 6, dopri5_c, dopri5_a, dopri5_b,
-                            dopri5_e, NULL);
-}
+RK_STEP_FN(dopri5_step, 6, dopri5_c, dopri5_a, dopri5_b, dopri5_e, NULL)
 
 const rk_tableau rk_dopri5 = {
     .step = dopri5_step,
@@ -130,12 +152,7 @@ static const double rkf45_b[] = {16.0 / 135, 0.0, 6656.0 / 12825, 28561.0 / 5643
 static const double rkf45_e[] = {1.0 / 360, 0.0, -128.0 / 4275, -2197.0 / 75240, 1.0 / 50,
                                  2.0 / 55, 0.0};
 
-static int rkf45_step(rk_step_io *io, double t, const double *y, double h, double *y_new,
-                      double *err, double *err3)
-{
-    return rk_step_template(io, t, y, h, y_new, err, err3, 6, rkf45_c, rkf45_a, rkf45_b, rkf45_e,
-                            NULL);
-}
+RK_STEP_FN(rkf45_step, 6, rkf45_c, rkf45_a, rkf45_b, rkf45_e, NULL)
 
 const rk_tableau rk_rkf45 = {
     .step = rkf45_step,
@@ -244,12 +261,7 @@ static const double dop853_d[][N] = {
      -0.39177261675615439165231486172e2, -0.14972683625798562581422125276e3},
 };
 
-static int dop853_step(rk_step_io *io, double t, const double *y, double h, double *y_new,
-                       double *err, double *err3)
-{
-    return rk_step_template(io, t, y, h, y_new, err, err3, 12, dop853_c, dop853_a,
-                            dop853_a[12], dop853_e5, dop853_e3);
-}
+RK_STEP_FN(dop853_step, 12, dop853_c, dop853_a, dop853_a[12], dop853_e5, dop853_e3)
 
 const rk_tableau rk_dop853 = {
     .step = dop853_step,
@@ -302,12 +314,7 @@ static const double tsit5_p[] = {
     0.0, 1.5, -4.0, 2.5,
 };
 
-static int tsit5_step(rk_step_io *io, double t, const double *y, double h, double *y_new,
-                      double *err, double *err3)
-{
-    return rk_step_template(io, t, y, h, y_new, err, err3, 6, tsit5_c, tsit5_a, tsit5_a[6],
-                            tsit5_e, NULL);
-}
+RK_STEP_FN(tsit5_step, 6, tsit5_c, tsit5_a, tsit5_a[6], tsit5_e, NULL)
 
 const rk_tableau rk_tsit5 = {
     .step = tsit5_step,
@@ -439,12 +446,7 @@ static const double vern7_p[] = {
     -606.3044574733512377981129469949015057785, 188.0495196316683024640077644607192667895,
 };
 
-static int vern7_step(rk_step_io *io, double t, const double *y, double h, double *y_new,
-                      double *err, double *err3)
-{
-    return rk_step_template(io, t, y, h, y_new, err, err3, 10, vern7_c, vern7_a, vern7_a[10],
-                            vern7_e, NULL);
-}
+RK_STEP_FN(vern7_step, 10, vern7_c, vern7_a, vern7_a[10], vern7_e, NULL)
 
 const rk_tableau rk_vern7 = {
     .step = vern7_step,
@@ -686,12 +688,7 @@ static const double vern9_p[] = {
     3288.597775149621789973016480733216881572, -782.8483098245396412116558219612402319811,
 };
 
-static int vern9_step(rk_step_io *io, double t, const double *y, double h, double *y_new,
-                      double *err, double *err3)
-{
-    return rk_step_template(io, t, y, h, y_new, err, err3, 16, vern9_c, vern9_a, vern9_a[16],
-                            vern9_e, NULL);
-}
+RK_STEP_FN(vern9_step, 16, vern9_c, vern9_a, vern9_a[16], vern9_e, NULL)
 
 const rk_tableau rk_vern9 = {
     .step = vern9_step,

@@ -46,9 +46,18 @@ typedef struct rk_step_io {
 /* One trial step of size h from (t, y): computes k_1..k_{s-1}, y_new =
 ** y + h sum b_j k_j, k_s = f(t + h, y_new), and the unscaled error sums
 ** err[i] = sum_j e_j k_j[i] (err3 likewise with e3; untouched when the
-** method has none). Returns 0, or -1 as soon as f fails. */
+** method has none). Returns 0, or -1 as soon as f fails.
+** Exception: when k_s has no weight in the error sums (RK_DEFERS_LAST),
+** the routine does not evaluate it and leaves row s alone; the caller
+** evaluates f(t + h, y_new) itself once it keeps the step, so a rejected
+** step costs one evaluation less (rkf45, dop853, vern7, vern9). */
 typedef int (*rk_step_fn)(rk_step_io *io, double t, const double *y, double h, double *y_new,
                           double *err, double *err3);
+
+/* Whether a method's k_s = f(t + h, y_new) stays out of its error
+** estimate (e[s] and e3[s] zero): then rk_step_fn leaves that evaluation
+** to the caller. One rule for the step routines and the driver. */
+#define RK_DEFERS_LAST(e, e3, s) ((e)[s] == 0.0 && (!(e3) || (e3)[s] == 0.0))
 
 typedef struct rk_tableau {
     rk_step_fn step; /* the stages with these coefficients compiled in */

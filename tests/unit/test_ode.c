@@ -516,9 +516,16 @@ TEST(ode_dense_output)
 
 /* ---- 7. statistics and statuses --------------------------------------- */
 
-/* Evaluations per step attempt: the stages after the first, plus
-** f(t + h, y_new), which becomes the next step's first stage (FSAL). */
-static long evals_per_attempt(ode_method m) { return m == ODE_DOP853 ? 12 : 6; }
+/* Evaluations per accepted step: the stages after the first, plus
+** f(t + h, y_new), which becomes the next step's first stage (FSAL). A
+** rejected step costs one less where that stage has no error weight
+** (rkf45, dop853: it is evaluated only for a step that is kept). */
+static long evals_per_accept(ode_method m) { return m == ODE_DOP853 ? 12 : 6; }
+static long evals_per_reject(ode_method m) { return evals_per_accept(m) - (m != ODE_DOPRI5); }
+static long evals_of(ode_method m, const ode_stats *st)
+{
+    return evals_per_accept(m) * st->naccept + evals_per_reject(m) * st->nreject;
+}
 
 TEST(ode_stats_nfev_relation)
 {
@@ -534,12 +541,12 @@ TEST(ode_stats_nfev_relation)
         printf("    stats %s: nfev %ld, naccept %ld, nreject %ld\n", ode_method_name(m), st.nfev,
                st.naccept, st.nreject);
         CHECK(st.nreject > 0); /* the relation is exercised with rejections too */
-        CHECK(st.nfev == evals_per_attempt(m) * (st.naccept + st.nreject) + 2);
+        CHECK(st.nfev == evals_of(m, &st) + 2);
         /* Given first step: f(t0) only. */
         o.first_step = 1e-3;
         CHECK(ode_solve(arenstorf_rhs, NULL, 4, 0.0, arenstorf_y0, arenstorf_T, &t_end, 1, y, &o,
                         &st) == ODE_SUCCESS);
-        CHECK(st.nfev == evals_per_attempt(m) * (st.naccept + st.nreject) + 1);
+        CHECK(st.nfev == evals_of(m, &st) + 1);
     }
     /* dop853's dense output costs 3 evaluations once per step it is used in. */
     double atol = 1e-9, w = 1.0, y0[2] = {1.0, 0.0}, yd[2];
@@ -558,7 +565,7 @@ TEST(ode_stats_nfev_relation)
     }
     const ode_stats *ss = ode_stepper_stats(s);
     CHECK(dense_steps > 2);
-    CHECK(ss->nfev == 12 * (ss->naccept + ss->nreject) + 2 + 3 * dense_steps);
+    CHECK(ss->nfev == 12 * ss->naccept + 11 * ss->nreject + 2 + 3 * dense_steps);
     ode_stepper_free(s);
 }
 

@@ -267,7 +267,11 @@ TEST(ode_methods_evaluation_counts)
 {
     /* per step attempt: tsit5 6 (FSAL), vern7 10, vern9 16; and per step
     ** that uses the dense output: 0, 5, 9 extra stages, once. */
-    static const long per_attempt[N_NEW] = {6, 10, 16}, per_dense[N_NEW] = {0, 5, 9};
+    /* Per accepted step, per rejected one (vern7 and vern9 evaluate
+    ** f(t + h, y_new), which has no error weight, only for a kept step),
+    ** per step with dense output. */
+    static const long per_accept[N_NEW] = {6, 10, 16}, per_reject[N_NEW] = {6, 9, 15},
+                      per_dense[N_NEW] = {0, 5, 9};
     pendulum_params p;
     pendulum_params_default(&p);
     const double y0[4] = {0.5, 2.0, 0, 0};
@@ -290,8 +294,8 @@ TEST(ode_methods_evaluation_counts)
         printf("    counts %s: nfev %ld, naccept %ld, nreject %ld, dense steps %ld\n",
                ode_method_name(new_methods[mi]), ss->nfev, ss->naccept, ss->nreject, dense_steps);
         CHECK(ss->nreject > 0 && dense_steps > 2);
-        CHECK(ss->nfev ==
-              per_attempt[mi] * (ss->naccept + ss->nreject) + 2 + per_dense[mi] * dense_steps);
+        CHECK(ss->nfev == per_accept[mi] * ss->naccept + per_reject[mi] * ss->nreject + 2 +
+                              per_dense[mi] * dense_steps);
         ode_stepper_free(s);
     }
 }
