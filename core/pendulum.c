@@ -54,22 +54,29 @@ const char *pendulum_params_validate(const pendulum_params *p, const char **why)
 }
 
 /* The generalized forces R1, R2 of model.md and the mass-matrix determinant
-** D / l; shared by the right-hand side and the Jacobian. */
+** D / l; shared by the right-hand side and the Jacobian. Inline: the
+** right-hand side is the solver's inner loop, and a call returning the
+** struct through memory costs about as much as the arithmetic. The
+** damping and forcing terms are skipped when their coefficient is zero:
+** they would add an exact zero (the values are the same; at most the sign
+** of a zero result differs), and the c_theta term costs a division. */
 typedef struct {
     double s, c, D, R1, R2;
 } pendulum_terms;
 
-static pendulum_terms pendulum_eval_terms(const pendulum_params *p, double t, const double *y)
+static inline pendulum_terms pendulum_eval_terms(const pendulum_params *p, double t,
+                                                 const double *y)
 {
     pendulum_terms k;
     double K = p->k1 + p->k2;
-    double force = p->F0 != 0.0 ? p->F0 * cos(p->Omega * t) : 0.0;
     k.s = sin(y[PENDULUM_THETA]);
     k.c = cos(y[PENDULUM_THETA]);
     k.D = p->M + p->m * k.s * k.s;
-    k.R1 = p->m * p->l * y[PENDULUM_OMEGA] * y[PENDULUM_OMEGA] * k.s - K * y[PENDULUM_X] + force -
-           p->c_x * y[PENDULUM_V];
-    k.R2 = -p->g * k.s - p->c_theta * y[PENDULUM_OMEGA] / (p->m * p->l);
+    k.R1 = p->m * p->l * y[PENDULUM_OMEGA] * y[PENDULUM_OMEGA] * k.s - K * y[PENDULUM_X];
+    if (p->F0 != 0.0) k.R1 += p->F0 * cos(p->Omega * t);
+    if (p->c_x != 0.0) k.R1 -= p->c_x * y[PENDULUM_V];
+    k.R2 = -p->g * k.s;
+    if (p->c_theta != 0.0) k.R2 -= p->c_theta * y[PENDULUM_OMEGA] / (p->m * p->l);
     return k;
 }
 
