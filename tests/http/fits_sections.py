@@ -75,7 +75,7 @@ def test_datasets(start, check):
     st, h, raw = d.request("GET", "/v1/datasets/%s?format=csv" % jid)
     lines = raw.decode().splitlines()
     check("GET ?format=csv", st == 200 and h["content-type"].startswith("text/csv") and lines[0] == "t,x,theta"
-          and lines[2] == "0.10000000000000001,,0.48999999999999999", (st, lines))
+          and lines[2] == "0.1,,0.49", (st, lines))
     st, h, doc = d.json("POST", "/v1/datasets?name=from-csv&sigma.theta=0.002", raw, ctype="text/csv")
     check("POST CSV (the GET's own CSV) -> 201 with name and sigma from the query", st == 201 and doc["name"] == "from-csv"
           and doc["sigma"] == {"theta": 0.002} and doc["n_points"] == 4, (st, doc))
