@@ -104,6 +104,42 @@ static void sim_options(const sim_spec *s, ode_options *opt, double *unused)
     opt->max_steps = s->max_steps;
 }
 
+/* S(t0): zero for a parameter, the unit vector for a start-state component. */
+static void sim_sens_start(const sim_spec *s, size_t k, sim_result *r)
+{
+    size_t n = r->n;
+    for (size_t j = 0; j < s->n_sens; j++)
+        for (int c = 0; c < PENDULUM_DIM; c++)
+            r->sens_y[(4 * j + (size_t)c) * n + k] = s->sens[j] == SENS_Y0 + c ? 1.0 : 0.0;
+}
+
+/* The sensitivities on r's grid (r->t[0..r->n), cut or not) by sens_solve:
+** the augmented state, then its sensitivity rows moved to the front. A grid
+** that never leaves t0 needs no integration. 0, or -1 when memory ran out. */
+static int sim_sensitivities(const sim_spec *s, sim_result *r)
+{
+    size_t n = r->n, m = s->n_sens, w = sens_width((int)m);
+    r->n_sens = m;
+    memcpy(r->sens, s->sens, m * sizeof *s->sens);
+    if (!m) return 0;
+    double *z = malloc((n ? n : 1) * w * sizeof *z);
+    if (!z) return -1;
+    for (size_t i = 0; i < n * w; i++) z[i] = NAN; /* what a failed solve leaves unreached */
+    r->sens_y = z;
+    r->sens_status = ODE_SUCCESS;
+    if (!n) return 0;
+    if (r->t[n - 1] > s->t0) {
+        sens_options o = {s->method, s->rtol, s->atol[0], s->max_steps};
+        for (int c = 1; c < PENDULUM_DIM; c++) o.atol = fmin(o.atol, s->atol[c]);
+        r->sens_status =
+            sens_solve(&s->params, s->t0, s->y0, s->sens, (int)m, r->t, n, z, &o, &r->sens_stats);
+        memmove(z, z + PENDULUM_DIM * n, PENDULUM_DIM * m * n * sizeof *z);
+    } else {
+        for (size_t k = 0; k < n; k++) sim_sens_start(s, k, r);
+    }
+    return r->sens_status == ODE_NO_MEMORY ? -1 : 0;
+}
+
 int sim_run(const sim_spec *s, sim_result *r)
 {
     size_t n = s->n_points;
@@ -132,6 +168,10 @@ int sim_run(const sim_spec *s, sim_result *r)
     r->stop_event = ev.stop_event;
     if (r->status == ODE_EVENT) sim_cut(r, ev.n_done);
     sim_energy(s, r);
+    if (sim_sensitivities(s, r)) {
+        sim_result_free(r);
+        return -1;
+    }
     return 0;
 }
 
@@ -140,6 +180,9 @@ void sim_result_free(sim_result *r)
     free(r->t);
     free(r->y);
     free(r->energy);
+    free(r->sens_y);
+    r->sens_y = NULL;
+    r->n_sens = 0;
     for (size_t i = 0; i < r->n_events && i < SIM_MAX_EVENTS; i++)
         ode_event_hits_free(&r->events[i]);
     r->t = r->y = r->energy = NULL;

@@ -11,6 +11,14 @@
 ** optionally terminal; the result holds each event's times and states
 ** (ode_solve_events locates them on the solver's dense output), and a
 ** terminal stop cuts the sampled trajectory at the stop.
+**
+** Sensitivities: a spec may name any of sens.h's quantities; the result
+** then holds dy/dq on the (possibly cut) output grid, integrated by
+** sens_solve after the trajectory's own run, as one augmented system with
+** the spec's method, rtol, smallest atol and max_steps and error control
+** over every component. The trajectory is the one a spec without
+** sensitivities gives, bit for bit; the sensitivities carry the augmented
+** run's own integration error.
 */
 #ifndef SIM_H
 #define SIM_H
@@ -19,6 +27,7 @@
 
 #include "ode.h"
 #include "pendulum.h"
+#include "sens.h"
 
 #define SIM_MAX_EVENTS     16
 #define SIM_EVENT_NAME_MAX 32             /* characters of sim_event.name */
@@ -46,6 +55,10 @@ typedef struct sim_spec {
     long max_steps;            /* 0: the solver's default */
     size_t n_events;           /* 0..SIM_MAX_EVENTS */
     sim_event events[SIM_MAX_EVENTS];
+    /* Sensitivities asked for: distinct sens.h quantities (parameters and
+    ** start-state components), in the client's order. */
+    size_t n_sens; /* 0..SENS_N_QUANTITIES */
+    int sens[SENS_N_QUANTITIES];
 } sim_spec;
 
 typedef struct sim_result {
@@ -62,6 +75,14 @@ typedef struct sim_result {
     long stop_event;   /* index into spec->events of the terminal stop, else -1 */
     size_t n_events;   /* = spec->n_events */
     ode_event_hits events[SIM_MAX_EVENTS]; /* per event: count, t[count], y[count x 4] */
+    /* dy/dq on the output grid for the spec's n_sens quantities sens[],
+    ** from sens_solve (a run of its own: see sim_run):
+    ** sens_y[(4 j + c) * n + k] = d y_c(t_k) / d q_j; NULL when n_sens is 0. */
+    size_t n_sens;
+    int sens[SENS_N_QUANTITIES];
+    double *sens_y;
+    ode_status sens_status; /* whether that run reached t[n-1]; NaN samples after */
+    ode_stats sens_stats;
 } sim_result;
 
 /* Standard spec: standard params, y0 = 0, t in [0, 10], 1001 points,
@@ -74,7 +95,8 @@ void sim_spec_times(const sim_spec *s, double *t);
 
 /* Run the spec. Returns 0 with *r filled (r->status says whether the solver
 ** reached t1; samples after a failure are NaN; after a terminal event r->n
-** is cut to the samples at or before the stop), or -1 when memory ran out.
+** is cut to the samples at or before the stop; r->sens_status likewise for
+** the sensitivities), or -1 when memory ran out.
 ** The spec must be valid (spec_parse_simulation or equivalent checks; an
 ** event with a quantity outside 0..SIM_EVENT_ENERGY, a direction outside
 ** -1..1 or terminal < 0 gives r->status ODE_BAD_INPUT). */

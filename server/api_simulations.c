@@ -84,6 +84,53 @@ static int api_sim_events_view(const store_sim *r, size_t n_events, sim_result *
     return v == end ? 0 : -1;
 }
 
+/* ---- the sensitivities BLOB ------------------------------------------------
+** float64 values: the status of their run, its nfev, naccept and nreject,
+** then sim_result.sens_y (4 columns of n per quantity, the spec's order), so
+** that a stored run's sensitivities are read back without copying. */
+enum { API_SENS_HEAD = 4 };
+
+/* r's sensitivities in that layout into a new array (*n values); NULL when
+** r has none (*n = 0) or memory ran out (*n = 1). */
+static double *api_sim_sens_pack(const sim_result *r, size_t *n)
+{
+    size_t m = PENDULUM_DIM * r->n_sens * r->n;
+    *n = 0;
+    if (!r->n_sens) return NULL;
+    double *v = malloc((API_SENS_HEAD + m) * sizeof *v);
+    if (!v) {
+        *n = 1;
+        return NULL;
+    }
+    v[0] = (double)r->sens_status;
+    v[1] = (double)r->sens_stats.nfev;
+    v[2] = (double)r->sens_stats.naccept;
+    v[3] = (double)r->sens_stats.nreject;
+    memcpy(v + API_SENS_HEAD, r->sens_y, m * sizeof *v);
+    *n = API_SENS_HEAD + m;
+    return v;
+}
+
+/* The sensitivities of row r into res (sens_y borrowed from r->sens) for
+** spec. 0, or -1 when the BLOB does not match the spec. */
+static int api_sim_sens_view(const store_sim *r, const sim_spec *spec, sim_result *res)
+{
+    res->n_sens = 0;
+    if (!spec->n_sens) return r->sens ? -1 : 0;
+    if (!r->t) return 0; /* a summary reads no arrays and shows no sensitivities */
+    if (!r->sens || r->n_sens_values != API_SENS_HEAD + PENDULUM_DIM * spec->n_sens * r->n)
+        return -1;
+    const double *v = r->sens;
+    res->sens_status = (ode_status)v[0];
+    res->sens_stats.nfev = (long)v[1];
+    res->sens_stats.naccept = (long)v[2];
+    res->sens_stats.nreject = (long)v[3];
+    res->sens_y = (double *)v + API_SENS_HEAD;
+    res->n_sens = spec->n_sens;
+    memcpy(res->sens, spec->sens, spec->n_sens * sizeof *spec->sens);
+    return 0;
+}
+
 /* The stored spec and stats into spec and res (arrays borrowed from r: do
 ** not sim_result_free res). */
 static int api_sim_view(const store_sim *r, sim_spec *spec, sim_result *res)
@@ -116,6 +163,7 @@ static int api_sim_view(const store_sim *r, sim_spec *spec, sim_result *res)
     res->seconds = r->seconds;
     res->t_end = spec->t1;
     if (!bad && api_sim_events_view(r, spec->n_events, res)) bad = 1;
+    if (!bad && api_sim_sens_view(r, spec, res)) bad = 1;
     return bad ? -1 : 0;
 }
 
@@ -136,6 +184,8 @@ int api_simulation_restore(const store_sim *r, sim_spec *spec, sim_result *res)
     }
     *res = view;
     res->n_events = 0; /* the hits stay the row's: training needs the trajectory only */
+    res->n_sens = 0;
+    res->sens_y = NULL;
     res->t = api_copy(r->t, r->n);
     res->y = api_copy(r->y, 4 * r->n);
     res->energy = api_copy(r->e, r->n);
@@ -285,7 +335,9 @@ static int api_sim_store_or_reply(http_request *req, const sim_spec *spec, const
     rec->y = out->y;
     rec->e = out->energy;
     rec->events = api_sim_events_pack(out, &rec->n_events_values);
-    int packed = rec->spec_json && rec->stats_json && (rec->events || !rec->n_events_values);
+    rec->sens = api_sim_sens_pack(out, &rec->n_sens_values);
+    int packed = rec->spec_json && rec->stats_json && (rec->events || !rec->n_events_values) &&
+                 (rec->sens || !rec->n_sens_values);
     store *db = api_db(req);
     store_rc rc = packed ? store_sim_insert(db, rec) : STORE_ERROR;
     int status = rc == STORE_OK ? 201 : rc == STORE_CONFLICT ? 200 : 0;
@@ -296,8 +348,9 @@ static int api_sim_store_or_reply(http_request *req, const sim_spec *spec, const
     free(rec->spec_json);
     free(rec->stats_json);
     free(rec->events);
+    free(rec->sens);
     rec->spec_json = rec->stats_json = NULL;
-    rec->events = NULL;
+    rec->events = rec->sens = NULL;
     return status;
 }
 

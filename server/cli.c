@@ -77,8 +77,10 @@ static void cli_simulate_usage(FILE *out)
           "  --format csv         t,x,theta,v,omega,energy with a header row\n"
           "  --format events-csv  event,t,x,theta,v,omega: every event's occurrences\n"
           "  --max-points N       refuse specs asking for more than N output times (100000)\n"
+          "  \"sensitivities\": [\"k1\", \"y0.theta\"] in the spec adds dy/dq (JSON\n"
+          "  \"sensitivities\", CSV columns dx/dk1, dtheta/dk1, ...).\n"
           "Exit status: 0 success or a terminal event's stop (status \"event\"), 1 the\n"
-          "solver stopped early, 2 invalid spec or usage.\n",
+          "solver (or the sensitivities' run) stopped early, 2 invalid spec or usage.\n",
           out);
 }
 
@@ -192,6 +194,15 @@ static int cli_write_result(const sim_spec *spec, const sim_result *res, int csv
     return cli_print_json(render_sim_result(spec, res, 1));
 }
 
+/* Whether the sensitivities' own run stopped early (said on stderr). */
+static int cli_sensitivities_short(const sim_result *res)
+{
+    if (!res->n_sens || res->sens_status == ODE_SUCCESS) return 0;
+    fprintf(stderr, "pendulumd simulate: the sensitivities stopped early: %s\n",
+            ode_status_name(res->sens_status));
+    return 1;
+}
+
 int cli_simulate(int argc, char **argv)
 {
     cli_simulate_args a;
@@ -215,6 +226,7 @@ int cli_simulate(int argc, char **argv)
         fprintf(stderr, "pendulumd simulate: solver stopped early: %s\n",
                 ode_status_name(res.status));
     int status = (rc || !ended) ? 1 : 0;
+    if (cli_sensitivities_short(&res)) status = 1;
     sim_result_free(&res);
     sim_spec_free(&spec);
     return status;

@@ -60,6 +60,7 @@ json_t *render_sim_spec(const sim_spec *s)
     if (s->max_step > 0) json_object_set_new(spec, "max_step", json_real(s->max_step));
     if (s->max_steps > 0) json_object_set_new(spec, "max_steps", json_integer(s->max_steps));
     if (s->n_events) json_object_set_new(spec, "events", render_sim_events_spec(s));
+    if (s->n_sens) json_object_set_new(spec, "sensitivities", render_sim_sens_names(s));
     return spec;
 }
 
@@ -123,6 +124,47 @@ int render_sim_events_csv(const sim_spec *s, const sim_result *r, FILE *out)
     }
 }
 
+
+/* ---- sensitivities ---- */
+
+json_t *render_sim_sens_names(const sim_spec *s)
+{
+    json_t *list = json_array();
+    for (size_t j = 0; list && j < s->n_sens; j++)
+        json_array_append_new(list, json_string(sens_quantity_name(s->sens[j])));
+    return list;
+}
+
+/* {"k1": {"x": [...], "theta": [...], "v": [...], "omega": [...]}, ...} */
+static json_t *render_sim_sensitivities(const sim_result *r, size_t *nonfinite)
+{
+    json_t *doc = json_object();
+    for (size_t j = 0; doc && j < r->n_sens; j++)
+        json_object_set_new(doc, sens_quantity_name(r->sens[j]),
+                            render_columns(r->sens_y + PENDULUM_DIM * j * r->n, r->n, nonfinite));
+    return doc;
+}
+
+/* "sensitivities" and "sensitivity_stats" into doc (a summary has neither:
+** both live with the arrays). */
+static void render_sim_result_sens(const sim_result *r, json_t *doc, size_t *nonfinite)
+{
+    json_object_set_new(doc, "sensitivities", render_sim_sensitivities(r, nonfinite));
+    json_object_set_new(doc, "sensitivity_stats",
+                        json_pack("{s:s, s:I, s:I, s:I}", "status", ode_status_name(r->sens_status),
+                                  "nfev", (json_int_t)r->sens_stats.nfev, "naccept",
+                                  (json_int_t)r->sens_stats.naccept, "nreject",
+                                  (json_int_t)r->sens_stats.nreject));
+}
+
+int render_sens_column_name(const sim_result *r, size_t i, char *buf, size_t size)
+{
+    if (i >= PENDULUM_DIM * r->n_sens) return -1;
+    int w = snprintf(buf, size, "d%s/d%s", pendulum_state_names[i % PENDULUM_DIM],
+                     sens_quantity_name(r->sens[i / PENDULUM_DIM]));
+    return w < 0 || (size_t)w >= size ? -1 : 0;
+}
+
 json_t *render_columns(const double *y, size_t n, size_t *nonfinite)
 {
     json_t *cols = json_object();
@@ -167,6 +209,7 @@ json_t *render_sim_result(const sim_spec *s, const sim_result *r, int with_array
                                   (json_int_t)r->stats.naccept, "nreject",
                                   (json_int_t)r->stats.nreject));
     if (with_arrays && s->n_events) render_sim_result_events(s, r, doc, &nonfinite);
+    if (with_arrays && r->n_sens) render_sim_result_sens(r, doc, &nonfinite);
     json_object_set_new(doc, "spec", render_sim_spec(s));
     json_object_set_new(doc, "nonfinite", json_integer((json_int_t)nonfinite));
     return doc;
@@ -187,8 +230,31 @@ int render_trajectory_csv(const double *t, const double *y, const double *energy
     return 0;
 }
 
+/* The trajectory CSV with the sensitivity columns after energy:
+** t,x,theta,v,omega,energy,dx/dQ,dtheta/dQ,dv/dQ,domega/dQ,... per quantity Q. */
+static int render_sim_sens_csv(const sim_result *r, FILE *out)
+{
+    size_t n = r->n, cols = PENDULUM_DIM * r->n_sens;
+    char name[64];
+    if (fputs("t,x,theta,v,omega,energy", out) < 0) return -1;
+    for (size_t i = 0; i < cols; i++)
+        if (render_sens_column_name(r, i, name, sizeof name) || fprintf(out, ",%s", name) < 0)
+            return -1;
+    if (fputc('\n', out) == EOF) return -1;
+    for (size_t k = 0; k < n; k++) {
+        int bad = render_csv_cell(out, r->t[k], ",");
+        for (int c = 0; c < PENDULUM_DIM; c++) bad |= render_csv_cell(out, r->y[c * n + k], ",");
+        bad |= render_csv_cell(out, r->energy[k], cols ? "," : "\n");
+        for (size_t i = 0; i < cols; i++)
+            bad |= render_csv_cell(out, r->sens_y[i * n + k], i + 1 < cols ? "," : "\n");
+        if (bad) return -1;
+    }
+    return 0;
+}
+
 int render_sim_csv(const sim_result *r, FILE *out)
 {
+    if (r->n_sens) return render_sim_sens_csv(r, out);
     return render_trajectory_csv(r->t, r->y, r->energy, r->n, out);
 }
 

@@ -29,8 +29,11 @@ json_t *render_array(const double *v, size_t n, size_t *nonfinite);
 json_t *render_sim_spec(const sim_spec *s);
 
 /* The simulation result: status, t, y (columns), energy, events (when the
-** spec has any), stats, spec, and nonfinite. with_arrays = 0 leaves out t,
-** y, energy.values and the events (a summary).
+** spec has any), stats, spec, and nonfinite; with sensitivities also
+** "sensitivities" ({"k1": {columns}, ...}, in the spec's order) and
+** "sensitivity_stats" ({status, nfev, naccept, nreject} of their run).
+** with_arrays = 0 leaves out t, y, energy.values, the events and both
+** sensitivity fields (a summary).
 ** Returns a new reference or NULL when memory ran out. */
 json_t *render_sim_result(const sim_spec *s, const sim_result *r, int with_arrays);
 
@@ -51,9 +54,19 @@ json_t *render_sim_events(const sim_spec *s, const sim_result *r, size_t *nonfin
 ** as is). Returns 0, or -1 on a write error. */
 int render_sim_events_csv(const sim_spec *s, const sim_result *r, FILE *out);
 
-/* CSV with header "t,x,theta,v,omega,energy"; non-finite values are empty
-** cells. Returns 0, or -1 on a write error. */
+/* CSV with header "t,x,theta,v,omega,energy" and, with sensitivities, one
+** column per quantity Q and component after it, named as
+** render_sens_column_name says; non-finite values are empty cells.
+** Returns 0, or -1 on a write error. */
 int render_sim_csv(const sim_result *r, FILE *out);
+
+/* The spec's sensitivities as a list of names (["k1", "y0.theta"]). */
+json_t *render_sim_sens_names(const sim_spec *s);
+
+/* The name of sensitivity column i (0 .. 4 n_sens - 1: quantity i / 4,
+** component i % 4) into buf: "dx/dk1", "dtheta/dk1", ..., "domega/dy0.theta".
+** 0, or -1 when i is out of range or buf too small. */
+int render_sens_column_name(const sim_result *r, size_t i, char *buf, size_t size);
 
 /* Columns {"x": [...], "theta": [...], "v": [...], "omega": [...]} of a
 ** trajectory y (4 columns of n: y[c * n + k]). */

@@ -532,6 +532,62 @@ static int spec_parse_events(const json_t *v, sim_spec *s, spec_errors *err)
     return bad ? -1 : 0;
 }
 
+/* ---- quantities: parameters and start-state components ---------------- */
+
+int spec_quantity_list(const json_t *v, const char *key, int *q, size_t *n, spec_errors *err)
+{
+    char field[SPEC_FIELD_MAX];
+    int seen[SENS_N_QUANTITIES] = {0}, bad = 0;
+    size_t len = json_array_size(v);
+    *n = 0;
+    if (!json_is_array(v) || len > SENS_N_QUANTITIES) {
+        spec_errors_add(err, key, "%s must be an array of at most %d names", key,
+                        SENS_N_QUANTITIES);
+        return -1;
+    }
+    for (size_t i = 0; i < len; i++) {
+        const char *name = json_string_value(json_array_get(v, i));
+        int k = name ? sens_quantity_parse(name) : -1;
+        snprintf(field, sizeof field, "%s[%zu]", key, i);
+        if (k < 0) {
+            spec_errors_add(err, field,
+                            "%s: '%.32s' is not a parameter (M, m, l, k1, k2, g, c_x, "
+                            "c_theta, F0, Omega) or a start-state component (y0.x, y0.theta, y0.v, "
+                            "y0.omega)",
+                            field, name ? name : "?");
+            bad = 1;
+        } else if (seen[k]++) {
+            spec_errors_add(err, field, "%s: %s is listed twice", field, name);
+            bad = 1;
+        } else {
+            q[(*n)++] = k;
+        }
+    }
+    return bad ? -1 : 0;
+}
+
+/* "sensitivities": the quantities whose dy/dq the result adds. */
+static int spec_parse_sensitivities(const json_t *v, sim_spec *s, spec_errors *err)
+{
+    if (spec_quantity_list(v, "sensitivities", s->sens, &s->n_sens, err)) {
+        s->n_sens = 0;
+        return -1;
+    }
+    return 0;
+}
+
+/* The sensitivity columns count against the output limit: n_points
+** samples of the state and of each sensitivity. */
+static int spec_check_sensitivity_size(const sim_spec *s, const spec_limits *lim, spec_errors *err)
+{
+    if (!s->n_sens || s->n_points <= lim->max_points / (1 + s->n_sens)) return 0;
+    spec_errors_add(err, "sensitivities",
+                    "sensitivities: %zu output times x (1 + %zu sensitivities) is more than the "
+                    "limit of %zu points",
+                    s->n_points, s->n_sens, lim->max_points);
+    return -1;
+}
+
 /* Rules between fields, once each field is valid on its own. */
 static int spec_check_consistency(sim_spec *s, spec_errors *err)
 {
@@ -556,8 +612,9 @@ spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, si
         lim = &defaults;
     }
     static const char *const keys[] = {
-        "params", "y0",         "t_span",   "n_points",  "t_eval",     "method", "rtol",
-        "atol",   "first_step", "max_step", "max_steps", "request_id", "events", NULL};
+        "params",    "y0",        "t_span",     "n_points", "t_eval",        "method",
+        "rtol",      "atol",      "first_step", "max_step", "max_steps",     "request_id",
+        "events",    "sensitivities", NULL};
     const json_t *v;
     int bad = 0;
     sim_spec_default(out);
@@ -579,7 +636,9 @@ spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, si
     bad |= spec_parse_solver(root, lim, out, err);
     bad |= spec_parse_request_id(root, request_id, err);
     if ((v = json_object_get(root, "events"))) bad |= spec_parse_events(v, out, err);
+    if ((v = json_object_get(root, "sensitivities"))) bad |= spec_parse_sensitivities(v, out, err);
     if (!bad) bad |= spec_check_consistency(out, err);
+    if (!bad) bad |= spec_check_sensitivity_size(out, lim, err);
     return bad ? SPEC_INVALID : SPEC_OK;
 }
 
@@ -1574,36 +1633,21 @@ static int spec_fit_source(const json_t *root, const spec_limits *lim, int allow
 /* The free list into f (param_free, y0_free, free_order). */
 static int spec_fit_free_list(const json_t *v, spec_fit *f, spec_errors *err)
 {
-    char field[SPEC_FIELD_MAX];
-    int seen[SENS_N_QUANTITIES] = {0}, bad = 0;
     size_t n = json_array_size(v);
-    if (!json_is_array(v) || n < 1 || n > SENS_N_QUANTITIES) {
+    if (!json_is_array(v) || n < 1) {
         spec_errors_add(err, "free", "free must be an array of 1 to %d names", SENS_N_QUANTITIES);
         return -1;
     }
-    for (size_t i = 0; i < n; i++) {
-        const char *name = json_string_value(json_array_get(v, i));
-        int q = name ? sens_quantity_parse(name) : -1;
-        snprintf(field, sizeof field, "free[%zu]", i);
-        if (q < 0) {
-            spec_errors_add(err, field,
-                            "%s: '%.32s' is not a parameter (M, m, l, k1, k2, g, c_x, "
-                            "c_theta, F0, Omega) or a start-state component (y0.x, y0.theta, y0.v, "
-                            "y0.omega)",
-                            field, name ? name : "?");
-            bad = 1;
-        } else if (seen[q]++) {
-            spec_errors_add(err, field, "%s: %s is listed twice", field, name);
-            bad = 1;
-        } else {
-            f->free_order[f->nfree++] = q;
-            if (q < SENS_N_PARAMS)
-                f->param_free[q] = 1;
-            else
-                f->y0_free[q - SENS_Y0] = 1;
-        }
+    if (spec_quantity_list(v, "free", f->free_order, &n, err)) return -1;
+    f->nfree = (int)n;
+    for (int j = 0; j < f->nfree; j++) {
+        int q = f->free_order[j];
+        if (q < SENS_N_PARAMS)
+            f->param_free[q] = 1;
+        else
+            f->y0_free[q - SENS_Y0] = 1;
     }
-    return bad ? -1 : 0;
+    return 0;
 }
 
 /* initial: start values of free parameters ("y0.*" keys: of every run). */

@@ -68,6 +68,13 @@ json_t *spec_load(const char *buf, size_t len, spec_errors *err);
 spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, sim_spec *out,
                                   char *request_id, spec_errors *err);
 
+/* The names of JSON array v under key (a parameter of pendulum_param_names
+** or y0.x|theta|v|omega, sens.h's quantities) into q[SENS_N_QUANTITIES]
+** in order, *n of them. Refuses a non-array, more than SENS_N_QUANTITIES
+** names, and each unknown or repeated name (naming key[i]). A simulation
+** spec's "sensitivities" and a fit's "free" are read by it. */
+int spec_quantity_list(const json_t *v, const char *key, int *q, size_t *n, spec_errors *err);
+
 /* ---- training specs ---- */
 
 #define SPEC_NAME_MAX 64 /* model names (and STORE_NAME_MAX): spec_parse_model_name */

@@ -129,7 +129,7 @@ enum { VALUE_COL, VALUE_COL__N };
 #define SIM_COLS                                                                                   \
     "seq, id, created_at, coalesce(request_id, ''), spec, status, n_points, stats, "               \
     "energy, seconds"
-#define SIM_ARRAY_COLS ", t, x, theta, v, omega, energy_values, events"
+#define SIM_ARRAY_COLS ", t, x, theta, v, omega, energy_values, events, sensitivities"
 enum {
     SIM_COL_SEQ,
     SIM_COL_ID,
@@ -149,6 +149,7 @@ enum {
     SIM_COL_OMEGA,
     SIM_COL_ENERGY_VALUES,
     SIM_COL_EVENTS,
+    SIM_COL_SENS,
     SIM_COL__N
 };
 
@@ -283,9 +284,9 @@ static const struct {
 } store_sql[ST__N] = {
     [ST_SIM_INSERT] = {"INSERT INTO simulations (id, created_at, request_id, spec, status,"
                        " n_points, stats, energy, seconds, t, x, theta, v, omega, energy_values,"
-                       " events)"
+                       " events, sensitivities)"
                        " VALUES (?1, ?2, nullif(?3, ''), ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12,"
-                       " ?13, ?14, ?15, ?16)",
+                       " ?13, ?14, ?15, ?16, ?17)",
                        0},
     [ST_SIM_BY_REQUEST] = {"SELECT id FROM simulations WHERE request_id = ?1", VALUE_COL__N},
     [ST_SIM_GET] = {"SELECT " SIM_COLS SIM_ARRAY_COLS " FROM simulations WHERE id = ?1",
@@ -1172,9 +1173,10 @@ void store_sim_free(store_sim *r)
     free(r->y);
     free(r->e);
     free(r->events);
+    free(r->sens);
     r->spec_json = r->stats_json = NULL;
-    r->t = r->y = r->e = r->events = NULL;
-    r->n_events_values = 0;
+    r->t = r->y = r->e = r->events = r->sens = NULL;
+    r->n_events_values = r->n_sens_values = 0;
 }
 
 store_rc store_sim_insert(store *s, store_sim *r)
@@ -1196,6 +1198,10 @@ store_rc store_sim_insert(store *s, store_sim *r)
         store_bind_doubles(&q, 16, r->events, r->n_events_values);
     else
         store_bind_blob(&q, 16, NULL, 0); /* NULL: no events */
+    if (r->sens)
+        store_bind_doubles(&q, 17, r->sens, r->n_sens_values);
+    else
+        store_bind_blob(&q, 17, NULL, 0); /* NULL: no sensitivities */
     store_rc res = store_run(s, &q);
     if (res == STORE_CONFLICT && r->request_id[0])
         return store_sim_by_request(s, r->request_id, r->id) == STORE_OK ? STORE_CONFLICT
@@ -1209,20 +1215,21 @@ store_rc store_sim_by_request(store *s, const char *request_id, char *id)
     return store_id_by_request(s, ST_SIM_BY_REQUEST, request_id, id);
 }
 
-/* The events BLOB of a ST_SIM_GET row into new out->events (NULL: none). */
-static int store_sim_events(sqlite3_stmt *st, store_sim *out)
+/* The float64 BLOB in column col of a ST_SIM_GET row into new *v (*n
+** values; NULL and 0 when the column is NULL). */
+static int store_sim_blob(sqlite3_stmt *st, int col, double **v, size_t *n)
 {
-    if (sqlite3_column_type(st, SIM_COL_EVENTS) == SQLITE_NULL) return 0;
-    size_t len = (size_t)sqlite3_column_bytes(st, SIM_COL_EVENTS);
-    if (len % 8) return -1;
-    out->n_events_values = len / 8;
-    out->events = malloc(len ? len : 1);
-    if (!out->events) return -1;
-    return store_column_doubles(st, SIM_COL_EVENTS, out->events, out->n_events_values);
+    if (sqlite3_column_type(st, col) == SQLITE_NULL) return 0;
+    size_t len = (size_t)sqlite3_column_bytes(st, col);
+    if (len % sizeof(double)) return -1;
+    *n = len / sizeof(double);
+    *v = malloc(len ? len : 1);
+    if (!*v) return -1;
+    return store_column_doubles(st, col, *v, *n);
 }
 
-/* The arrays of a ST_SIM_GET row (out->n points) into new t, y, e and the
-** events. */
+/* The arrays of a ST_SIM_GET row (out->n points) into new t, y, e, the
+** events and the sensitivities. */
 static int store_sim_arrays(sqlite3_stmt *st, store_sim *out)
 {
     size_t n = out->n;
@@ -1234,7 +1241,8 @@ static int store_sim_arrays(sqlite3_stmt *st, store_sim *out)
     for (int c = 0; c < 4; c++)
         if (store_column_doubles(st, SIM_COL_X + c, out->y + (size_t)c * n, n)) return -1;
     if (store_column_doubles(st, SIM_COL_ENERGY_VALUES, out->e, n)) return -1;
-    return store_sim_events(st, out);
+    if (store_sim_blob(st, SIM_COL_EVENTS, &out->events, &out->n_events_values)) return -1;
+    return store_sim_blob(st, SIM_COL_SENS, &out->sens, &out->n_sens_values);
 }
 
 /* The SIM_COLS of the current row into *item, a store_sim (full: the

@@ -116,6 +116,9 @@ typedef struct store_sim {
     double *events;         /* owned: the events' occurrences (api_simulations.c's layout);
                                NULL in summaries and without events */
     size_t n_events_values; /* values in events */
+    double *sens;           /* owned: the sensitivities (api_simulations.c's layout);
+                               NULL in summaries and without sensitivities */
+    size_t n_sens_values;   /* values in sens */
 } store_sim;
 
 /* Frees the owned members (and sets them NULL), not r itself. */
