@@ -4,10 +4,12 @@
 */
 #include "ctl_cmd.h"
 
+#include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "ctl_render.h"
 
@@ -139,11 +141,92 @@ const ctl_command ctl_cmd_status = {"status",
                                     NULL,
                                     ctl_cmd_status_run};
 
+/* ---- waiting on jobs -------------------------------------------------------- */
+
+#define CTL_BUSY_RETRIES 60 /* 503s in a row before a fetch gives up (~1 s apart) */
+
+void ctl_cmd_sleep(double s)
+{
+    struct timespec ts = {(time_t)s, (long)((s - floor(s)) * 1e9)};
+    while (nanosleep(&ts, &ts)) {
+    }
+}
+
+double ctl_cmd_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+int ctl_cmd_fetch(ctl *c, const char *path, json_t **doc)
+{
+    for (int tries = 0;; tries++) {
+        ctl_response res;
+        int rc = ctl_cmd_send(c, "GET", path, NULL, NULL, 0, &res);
+        if (rc) return rc;
+        if (res.status == 503 && tries < CTL_BUSY_RETRIES) {
+            ctl_response_free(&res);
+            ctl_cmd_sleep(1.0);
+            continue;
+        }
+        rc = res.status >= 200 && res.status < 300 ? ctl_cmd_doc(c, &res, doc)
+                                                   : ctl_cmd_report(c, &res);
+        ctl_response_free(&res);
+        return rc;
+    }
+}
+
+int ctl_cmd_job_done(const char *status)
+{
+    return !strcmp(status, "succeeded") || !strcmp(status, "failed") ||
+           !strcmp(status, "cancelled");
+}
+
+int ctl_cmd_follow(ctl *c, const ctl_job *job, const char *id, double interval, double timeout,
+                   json_t **last)
+{
+    char path[512];
+    json_t *doc = NULL;
+    double t0 = ctl_cmd_now();
+    int rc = ctl_cmd_path(c, path, sizeof path, job->prefix, id, "");
+    *last = NULL;
+    while (!rc && !(rc = ctl_cmd_fetch(c, path, &doc))) {
+        const char *status = json_string_value(json_object_get(doc, "status"));
+        if (!status) status = "?";
+        job->progress(c, id, doc, *last);
+        json_decref(*last);
+        *last = doc;
+        doc = NULL;
+        if (ctl_cmd_job_done(status)) break;
+        if (timeout > 0 && ctl_cmd_now() - t0 >= timeout) {
+            fprintf(stderr, "pendulumctl %s: gave up after %gs; %s %s is still %s\n", c->cmd,
+                    timeout, job->kind, id, status);
+            rc = CTL_EFAIL;
+            break;
+        }
+        ctl_cmd_sleep(interval);
+    }
+    return rc;
+}
+
+int ctl_cmd_wait_opts(ctl *c, const ctl_args *a, double *interval, double *timeout)
+{
+    char err[256];
+    *interval = 0.5;
+    *timeout = 0;
+    if (ctl_args_real(a, "interval", interval, err, sizeof err) ||
+        ctl_args_real(a, "timeout", timeout, err, sizeof err))
+        return ctl_cmd_usage_error(c, "%s", err);
+    if (*interval < 0.01 || *interval > 3600)
+        return ctl_cmd_usage_error(c, "--interval: 0.01 to 3600");
+    if (*timeout < 0) return ctl_cmd_usage_error(c, "--timeout must not be negative");
+    return CTL_OK;
+}
+
 /* ---- list ------------------------------------------------------------------- */
 
-/* Up to want items (0: all) of a collection, following next_cursor. */
-static int ctl_cmd_collect(ctl *c, const char *base, const char *filter, long long want,
-                           json_t *items)
+int ctl_cmd_collect(ctl *c, const char *base, const char *filter, long long want, json_t *items)
 {
     char path[1024];
     json_t *doc = NULL;

@@ -70,6 +70,41 @@ int ctl_cmd_path(ctl *c, char *buf, size_t len, const char *prefix, const char *
 /* Is id a simulation's (sim_...) rather than a model's id or name? */
 int ctl_cmd_is_simulation(const char *id);
 
+/* Up to want items (0: all) of the collection at base (filter: "&k=v..."
+** or ""), following next_cursor, appended to items. */
+int ctl_cmd_collect(ctl *c, const char *base, const char *filter, long long want, json_t *items);
+
+/* ---- waiting on jobs (models, fits) ---- */
+
+void ctl_cmd_sleep(double seconds);
+double ctl_cmd_now(void); /* a monotonic clock, in seconds */
+
+/* GET path as a document (*doc, caller decrefs), retrying 503s quietly
+** (a busy database, a daemon restarting: a job survives both, so does a
+** wait). CTL_OK, or the code after the error was reported. */
+int ctl_cmd_fetch(ctl *c, const char *path, json_t **doc);
+
+/* Is a job status final (succeeded, failed, cancelled)? */
+int ctl_cmd_job_done(const char *status);
+
+/* What a wait follows: the collection ("/v1/models/"), the word for
+** messages ("model") and how each poll's document is shown (last: the
+** previous poll's, NULL at first). */
+typedef struct {
+    const char *prefix, *kind;
+    void (*progress)(ctl *c, const char *id, const json_t *doc, const json_t *last);
+} ctl_job;
+
+/* Poll the job's document every interval seconds until its status is
+** final (or timeout seconds pass, 0: never: CTL_EFAIL after a message).
+** *last receives the final document (caller decrefs; may be set on error). */
+int ctl_cmd_follow(ctl *c, const ctl_job *job, const char *id, double interval, double timeout,
+                   json_t **last);
+
+/* --interval (0.5 s by default, 0.01 to 3600) and --timeout (0: never)
+** from a, checked: CTL_OK or CTL_EUSAGE after a message. */
+int ctl_cmd_wait_opts(ctl *c, const ctl_args *a, double *interval, double *timeout);
+
 /* The flag tables every command accepts, and the shared subcommands. */
 extern const ctl_flag ctl_cmd_global_flags[];
 extern const ctl_command ctl_cmd_status, ctl_cmd_list, ctl_cmd_delete, ctl_cmd_health;

@@ -21,24 +21,9 @@
 #include "ctl_sim.h"
 #include "ctl_spec.h"
 
-#define CTL_BUSY_RETRIES 60 /* 503s in a row before wait gives up (~1 s apart) */
-#define CTL_BAR_WIDTH    30
+#define CTL_BAR_WIDTH 30
 
 static const ctl_flag ctl_model_no_flags[] = {{NULL, CTL_BOOL, NULL, NULL, NULL}};
-
-static void ctl_sleep(double s)
-{
-    struct timespec ts = {(time_t)s, (long)((s - floor(s)) * 1e9)};
-    while (nanosleep(&ts, &ts)) {
-    }
-}
-
-static double ctl_now(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
-}
 
 /* Print a model document: as it came with --json, else as a summary. */
 static int ctl_model_print(ctl *c, const ctl_response *res)
@@ -53,32 +38,7 @@ static int ctl_model_print(ctl *c, const ctl_response *res)
     return rc;
 }
 
-/* GET a model as a document, retrying 503s quietly. */
-static int ctl_model_fetch(ctl *c, const char *path, json_t **doc)
-{
-    for (int tries = 0;; tries++) {
-        ctl_response res;
-        int rc = ctl_cmd_send(c, "GET", path, NULL, NULL, 0, &res);
-        if (rc) return rc;
-        if (res.status == 503 && tries < CTL_BUSY_RETRIES) {
-            ctl_response_free(&res);
-            ctl_sleep(1.0);
-            continue;
-        }
-        rc = res.status >= 200 && res.status < 300 ? ctl_cmd_doc(c, &res, doc)
-                                                   : ctl_cmd_report(c, &res);
-        ctl_response_free(&res);
-        return rc;
-    }
-}
-
 /* ---- wait ------------------------------------------------------------------------ */
-
-static int ctl_model_done(const char *status)
-{
-    return !strcmp(status, "succeeded") || !strcmp(status, "failed") ||
-           !strcmp(status, "cancelled");
-}
 
 /* Has the job moved since last (status, phase or epoch)? Plain-line mode
 ** prints only then, so a log of a long job is not a line per poll. */
@@ -108,58 +68,34 @@ static int ctl_model_outcome(ctl *c, const char *id, const json_t *doc)
     return CTL_EFAIL;
 }
 
+/* A poll's progress: a bar redrawn on a terminal, else a line when it moved. */
+static void ctl_model_progress(ctl *c, const char *id, const json_t *doc, const json_t *last)
+{
+    (void)id;
+    if (!c->json && c->tty)
+        ctl_render_progress_bar(stdout, doc, CTL_BAR_WIDTH);
+    else if (!c->json && ctl_model_moved(doc, last))
+        ctl_render_progress_line(stdout, doc);
+}
+
+static const ctl_job ctl_model_job = {"/v1/models/", "model", ctl_model_progress};
+
 /* Follow model id until it ends (or timeout seconds pass, 0: never). */
 static int ctl_model_follow(ctl *c, const char *id, double interval, double timeout)
 {
-    char path[512];
-    json_t *last = NULL, *doc = NULL;
-    double t0 = ctl_now();
-    int rc = ctl_cmd_path(c, path, sizeof path, "/v1/models/", id, "");
-    while (!rc && !(rc = ctl_model_fetch(c, path, &doc))) {
-        const char *status = json_string_value(json_object_get(doc, "status"));
-        if (!status) status = "?";
-        if (!c->json && c->tty)
-            ctl_render_progress_bar(stdout, doc, CTL_BAR_WIDTH);
-        else if (!c->json && ctl_model_moved(doc, last))
-            ctl_render_progress_line(stdout, doc);
-        json_decref(last);
-        last = doc;
-        doc = NULL;
-        if (ctl_model_done(status)) break;
-        if (timeout > 0 && ctl_now() - t0 >= timeout) {
-            fprintf(stderr, "pendulumctl %s: gave up after %gs; model %s is still %s\n", c->cmd,
-                    timeout, id, status);
-            rc = CTL_EFAIL;
-            break;
-        }
-        ctl_sleep(interval);
-    }
+    json_t *last = NULL;
+    int rc = ctl_cmd_follow(c, &ctl_model_job, id, interval, timeout, &last);
     if (!c->json && c->tty && last) fputc('\n', stdout); /* leave the bar's line */
     if (!rc) rc = ctl_model_outcome(c, id, last);
     json_decref(last);
     return rc;
 }
 
-/* --interval and --timeout, checked. */
-static int ctl_model_wait_opts(ctl *c, const ctl_args *a, double *interval, double *timeout)
-{
-    char err[256];
-    *interval = 0.5;
-    *timeout = 0;
-    if (ctl_args_real(a, "interval", interval, err, sizeof err) ||
-        ctl_args_real(a, "timeout", timeout, err, sizeof err))
-        return ctl_cmd_usage_error(c, "%s", err);
-    if (*interval < 0.01 || *interval > 3600)
-        return ctl_cmd_usage_error(c, "--interval: 0.01 to 3600");
-    if (*timeout < 0) return ctl_cmd_usage_error(c, "--timeout must not be negative");
-    return CTL_OK;
-}
-
 static int ctl_model_wait_run(ctl *c, const ctl_args *a)
 {
     double interval, timeout;
     if (a->npos != 1) return ctl_cmd_usage_error(c, "give one model id or name");
-    int rc = ctl_model_wait_opts(c, a, &interval, &timeout);
+    int rc = ctl_cmd_wait_opts(c, a, &interval, &timeout);
     return rc ? rc : ctl_model_follow(c, a->pos[0], interval, timeout);
 }
 
@@ -253,7 +189,7 @@ static json_t *ctl_model_train_body(ctl *c, const ctl_args *a)
 static int ctl_model_train_run(ctl *c, const ctl_args *a)
 {
     double interval, timeout;
-    int rc = ctl_model_wait_opts(c, a, &interval, &timeout);
+    int rc = ctl_cmd_wait_opts(c, a, &interval, &timeout);
     json_t *body = rc ? NULL : ctl_model_train_body(c, a), *doc = NULL;
     if (!body) return CTL_EUSAGE;
     ctl_response res;
@@ -305,7 +241,7 @@ static int ctl_model_span(ctl *c, const char *id, double *t_end, long long *n)
     char path[512];
     json_t *doc = NULL;
     int rc = ctl_cmd_path(c, path, sizeof path, "/v1/models/", id, "");
-    if (rc || (rc = ctl_model_fetch(c, path, &doc))) return rc;
+    if (rc || (rc = ctl_cmd_fetch(c, path, &doc))) return rc;
     const json_t *sim = json_object_get(json_object_get(doc, "spec"), "simulation");
     const json_t *end = json_array_get(json_object_get(sim, "t_span"), 1);
     const json_t *np = json_object_get(sim, "n_points");

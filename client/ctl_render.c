@@ -176,6 +176,77 @@ void ctl_render_sim(FILE *out, const json_t *sim)
     ctl_kv(out, "seconds", ctl_get(sim, "seconds", a));
     if (json_integer_value(json_object_get(sim, "nonfinite")) > 0)
         ctl_kv(out, "nonfinite", ctl_get(sim, "nonfinite", a));
+    ctl_render_sim_extras(out, sim);
+}
+
+/* The names of a JSON list joined by ", " into buf. */
+static void ctl_join(const json_t *list, char *buf, size_t len)
+{
+    size_t i, o = 0;
+    json_t *v;
+    buf[0] = '\0';
+    json_array_foreach(list, i, v) {
+        char cell[CTL_CELL];
+        int w = snprintf(buf + o, len - o, "%s%s", i ? ", " : "",
+                         ctl_render_value(v, cell, sizeof cell));
+        if (w < 0 || (size_t)w >= len - o) break;
+        o += (size_t)w;
+    }
+}
+
+void ctl_render_sim_extras(FILE *out, const json_t *sim)
+{
+    char a[CTL_CELL], b[CTL_CELL], line[4 * CTL_CELL];
+    const json_t *names = json_object_get(json_object_get(sim, "spec"), "sensitivities");
+    const json_t *events = json_object_get(sim, "events"), *ev;
+    const char *name;
+    if (json_array_size(names)) {
+        ctl_join(names, line, sizeof line);
+        ctl_kv(out, "sensitivities", line);
+    }
+    json_object_foreach((json_t *)events, name, ev) {
+        const json_t *t = json_object_get(ev, "t");
+        size_t n = json_array_size(t);
+        if (n)
+            snprintf(line, sizeof line, "%s: %zu, first at t=%s, last at t=%s", name, n,
+                     ctl_render_value(json_array_get(t, 0), a, sizeof a),
+                     ctl_render_value(json_array_get(t, n - 1), b, sizeof b));
+        else
+            snprintf(line, sizeof line, "%s: none", name);
+        ctl_kv(out, "event", line);
+    }
+    if (json_object_get(sim, "stop_event"))
+        ctl_kv(out, "stopped by", ctl_get(sim, "stop_event", a));
+}
+
+void ctl_render_dataset(FILE *out, const json_t *ds)
+{
+    char a[CTL_CELL], b[CTL_CELL], line[4 * CTL_CELL];
+    const json_t *span = json_object_get(ds, "t_span"), *sigma = json_object_get(ds, "sigma");
+    const json_t *missing = json_object_get(ds, "missing"), *v;
+    const char *key;
+    ctl_kv(out, "id", ctl_get(ds, "id", a));
+    ctl_kv(out, "name", ctl_get(ds, "name", a));
+    ctl_kv(out, "created", ctl_get(ds, "created_at", a));
+    ctl_kv(out, "points", ctl_get(ds, "n_points", a));
+    ctl_join(json_object_get(ds, "columns"), line, sizeof line);
+    ctl_kv(out, "columns", line);
+    if (json_is_array(span)) {
+        snprintf(line, sizeof line, "%s .. %s",
+                 ctl_render_value(json_array_get(span, 0), a, sizeof a),
+                 ctl_render_value(json_array_get(span, 1), b, sizeof b));
+        ctl_kv(out, "t_span", line);
+    }
+    json_object_foreach((json_t *)sigma, key, v) {
+        snprintf(line, sizeof line, "%s=%s", key, ctl_render_value(v, a, sizeof a));
+        ctl_kv(out, "sigma", line);
+    }
+    json_object_foreach((json_t *)missing, key, v) {
+        if (!json_integer_value(v)) continue;
+        snprintf(line, sizeof line, "%s: %s", key, ctl_render_value(v, a, sizeof a));
+        ctl_kv(out, "missing", line);
+    }
+    if (json_is_string(json_object_get(ds, "notes"))) ctl_kv(out, "notes", ctl_get(ds, "notes", a));
 }
 
 /* "45% physics, epoch 292/650" from a model's progress. */
@@ -292,6 +363,28 @@ void ctl_render_model_list(FILE *out, const json_t *items)
         row[3] = c[3];
         row[4] = ctl_get(m, "simulation_id", c[4]);
         row[5] = ctl_get(m, "updated_at", c[5]);
+        if (ctl_table_row(&t, row)) break;
+    }
+    ctl_table_print(&t, out);
+    ctl_table_free(&t);
+}
+
+void ctl_render_dataset_list(FILE *out, const json_t *items)
+{
+    static const char *const head[] = {"ID", "NAME", "CREATED", "POINTS", "COLUMNS"};
+    char c[5][4 * CTL_CELL];
+    const char *row[5];
+    size_t i;
+    json_t *d;
+    ctl_table t;
+    if (ctl_table_init(&t, 5, head)) return;
+    json_array_foreach(items, i, d) {
+        row[0] = ctl_get(d, "id", c[0]);
+        row[1] = ctl_get(d, "name", c[1]);
+        row[2] = ctl_get(d, "created_at", c[2]);
+        row[3] = ctl_get(d, "n_points", c[3]);
+        ctl_join(json_object_get(d, "columns"), c[4], sizeof c[4]);
+        row[4] = c[4];
         if (ctl_table_row(&t, row)) break;
     }
     ctl_table_print(&t, out);

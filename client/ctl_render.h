@@ -41,8 +41,18 @@ void ctl_render_problem(FILE *out, long status, const char *body, size_t len);
 ** body is text without one. */
 void ctl_render_raw(FILE *out, const char *body, size_t len);
 
-/* One stored simulation, as "key  value" lines. */
+/* One stored simulation, as "key  value" lines (ctl_render_sim_extras
+** included). */
 void ctl_render_sim(FILE *out, const json_t *sim);
+
+/* What a simulation has beyond the trajectory, when present: the names of
+** its sensitivities, and per event "NAME: COUNT, first at t=.., last at
+** t=.." (plus the event that stopped the run). */
+void ctl_render_sim_extras(FILE *out, const json_t *sim);
+
+/* One dataset (id, name, points, columns, span, sigma, missing samples). */
+void ctl_render_dataset(FILE *out, const json_t *ds);
+void ctl_render_dataset_list(FILE *out, const json_t *items);
 
 /* One model: status, progress, losses, metrics, error. */
 void ctl_render_model(FILE *out, const json_t *model);

@@ -79,10 +79,12 @@ static int ctl_sim_simulate_run(ctl *c, const ctl_args *a)
         json_decref(spec);
         return ctl_cmd_usage_error(c, "%s", err);
     }
-    /* Ask for what will be printed: CSV, the full document, or a summary. */
-    const char *path = c->csv    ? "/v1/simulations?format=csv"
-                       : c->json ? "/v1/simulations"
-                                 : "/v1/simulations?fields=summary";
+    /* Ask for what will be printed: CSV, the full document, or a summary
+    ** (events are in the full document only: their summary needs it). */
+    int full = c->json || json_object_get(spec, "events");
+    const char *path = c->csv ? "/v1/simulations?format=csv"
+                       : full ? "/v1/simulations"
+                              : "/v1/simulations?fields=summary";
     ctl_response res;
     json_t *doc = NULL;
     int rc = ctl_cmd_call(c, "POST", path, spec, &res);

@@ -6,8 +6,8 @@
 ** main finds the subcommand, parses its flags (ctl_args), sets up the HTTP
 ** layer (ctl_http) from flags over environment over defaults, and runs it.
 ** The subcommands live in ctl_sim.c (simulate, cases), ctl_model.c
-** (train, wait, predict, compare, cancel, export, import) and ctl_cmd.c
-** (status, list, delete). See docs/CLIENT.md.
+** (train, wait, predict, compare, cancel, export, import), ctl_data.c
+** (dataset, fit) and ctl_cmd.c (status, list, delete). See docs/CLIENT.md.
 */
 #include <stdio.h>
 #include <stdlib.h>
@@ -15,15 +15,16 @@
 #include <unistd.h>
 
 #include "ctl_cmd.h"
+#include "ctl_data.h"
 #include "ctl_model.h"
 #include "ctl_sim.h"
 
 #define CTL_DEFAULT_URL "http://127.0.0.1:8080"
 
 static const ctl_command *const ctl_commands[] = {
-    &ctl_sim_simulate,  &ctl_model_train, &ctl_cmd_status,   &ctl_model_wait, &ctl_model_predict,
-    &ctl_model_compare, &ctl_cmd_list,    &ctl_model_cancel, &ctl_cmd_delete, &ctl_model_export,
-    &ctl_model_import,  &ctl_sim_cases,   &ctl_cmd_health,
+    &ctl_sim_simulate,  &ctl_model_train,  &ctl_cmd_status,   &ctl_model_wait, &ctl_model_predict,
+    &ctl_model_compare, &ctl_cmd_list,     &ctl_model_cancel, &ctl_cmd_delete, &ctl_model_export,
+    &ctl_model_import,  &ctl_data_dataset, &ctl_data_fit,     &ctl_sim_cases,  &ctl_cmd_health,
 };
 #define CTL_NCOMMANDS ((int)(sizeof ctl_commands / sizeof ctl_commands[0]))
 

@@ -14,6 +14,8 @@ installed.
     m = c.train({"simulation_id": sim["id"], "network": {"hidden_layers": 2, "width": 16}})
     m = c.wait(m["id"], progress=True)
     cmp = c.compare(m["id"]).to_pandas()
+    ds = c.upload_dataset(t, {"x": x, "theta": theta}, sigma={"x": 1e-3, "theta": 2e-3})
+    fit = c.fit({"dataset_id": ds["id"], "free": ["k1", "l", "y0.theta"]}, wait=True)
 
 Every error answer of the daemon raises PendulumdError, which carries the
 problem document (RFC 9457); str() gives its title, detail and each field
@@ -76,15 +78,16 @@ class PendulumdError(Exception):
 
 
 class JobFailed(PendulumdError):
-    """wait(): the training job ended failed or cancelled. .model is the
-    model document as last seen."""
+    """wait(): the job (a model's training or a fit) ended failed or
+    cancelled. .job is its document as last seen (.model too, for a model)."""
 
-    def __init__(self, model):
-        self.model = model
-        status = model.get("status")
-        why = model.get("error") or ("cancelled" if status == "cancelled" else "no reason given")
-        super().__init__(0, {"title": "Training %s" % status,
-                             "detail": "model %s: %s" % (model.get("id"), why)})
+    def __init__(self, doc):
+        self.job = self.model = doc
+        status = doc.get("status")
+        kind = "fit" if str(doc.get("id", "")).startswith("fit_") else "model"
+        why = doc.get("error") or ("cancelled" if status == "cancelled" else "no reason given")
+        super().__init__(0, {"title": "%s %s" % ("Fit" if kind == "fit" else "Training", status),
+                             "detail": "%s %s: %s" % (kind, doc.get("id"), why)})
 
 
 # ---- numpy / pandas helpers ------------------------------------------------------
@@ -104,7 +107,7 @@ def _columns(result):
     """The series of a result as an ordered {name: list}: one index column
     first (t or epoch), then one list per quantity."""
     r = result
-    if "columns" in r:                                   # loss history
+    if isinstance(r.get("columns"), dict):               # loss history (a dataset's is a list)
         return dict(r["columns"])
     if "t" not in r:
         raise ValueError("this result holds no series (ask with fields='all')")
@@ -115,7 +118,8 @@ def _columns(result):
                 cols["%s_%s" % (k, part)] = r[part][k]
         return cols
     for k in STATE:
-        cols[k] = r["y"][k]
+        if k in r["y"]:                                  # a dataset holds its measured ones
+            cols[k] = r["y"][k]
     if isinstance(r.get("energy"), dict) and "values" in r["energy"]:
         cols["energy"] = r["energy"]["values"]
     return cols
@@ -250,10 +254,19 @@ class Client:
 
     # -- simulations --
 
-    def simulate(self, spec, fields=None):
+    def simulate(self, spec, fields=None, events=None, sensitivities=None):
         """POST /v1/simulations: run RK45 now on a SimulationSpec dict
         ({"params": {...}, "y0": [...], "t_span": [...], "n_points": N, ...}).
-        fields="summary" leaves out the series."""
+        fields="summary" leaves out the series. events (a list of
+        {"name", "variable", "value", "direction", "terminal"}) and
+        sensitivities (names such as "k1", "y0.theta") are written into a
+        copy of spec: the result then has "events" ({name: {"t", "y"}}) and
+        "sensitivities" ({name: {"x": [...], ...}}: dy/dq on the grid)."""
+        spec = dict(spec)
+        if events is not None:
+            spec["events"] = list(events)
+        if sensitivities is not None:
+            spec["sensitivities"] = list(sensitivities)
         return Result(self.request("POST", "/v1/simulations", spec, {"fields": fields}))
 
     def get_simulation(self, sim_id, fields=None, format=None):
@@ -295,16 +308,18 @@ class Client:
         """Every model, newest first, page after page."""
         return self._pages(lambda limit, cursor: self.models(limit, cursor, status), limit)
 
-    def wait(self, model_id, progress=None, interval=0.5, timeout=None):
-        """Poll a model until its job ends. progress: None, True (one
-        updating line on stderr) or a callable given each model document.
-        Returns the model when it succeeded; raises JobFailed when it failed
-        or was cancelled, TimeoutError after timeout seconds."""
+    def wait(self, job_id, progress=None, interval=0.5, timeout=None):
+        """Poll a job until it ends: a model (id or name) or a fit (fit_...).
+        progress: None, True (one updating line on stderr) or a callable
+        given each document. Returns the document when it succeeded; raises
+        JobFailed when it failed or was cancelled, TimeoutError after
+        timeout seconds."""
         if progress is True:
             progress = _print_progress
+        get = self.get_fit if str(job_id).startswith("fit_") else self.model
         deadline = None if timeout is None else time.monotonic() + timeout
         while True:
-            m = self.model(model_id)
+            m = get(job_id)
             if progress:
                 progress(m)
             if m["status"] in TERMINAL:
@@ -314,7 +329,7 @@ class Client:
                     raise JobFailed(m)
                 return m
             if deadline is not None and time.monotonic() > deadline:
-                raise TimeoutError("model %s still %s after %gs" % (model_id, m["status"], timeout))
+                raise TimeoutError("%s still %s after %gs" % (job_id, m["status"], timeout))
             time.sleep(interval)
 
     def history(self, model_id):
@@ -358,6 +373,84 @@ class Client:
                 data = f.read()
         return self.request("POST", "/v1/models/import", bytes(data), {"name": name})
 
+    # -- datasets --
+
+    def upload_dataset(self, t, y=None, sigma=None, name=None, notes=None):
+        """POST /v1/datasets: a measured run. Either t (times) and y
+        ({"x": [...], "theta": [...]}: any of x, theta, v, omega; None or
+        NaN marks a missing sample; lists or NumPy arrays); or t alone as
+        the body of POST /v1/datasets (a dict), or as the path of a CSV
+        file (header t and any of the four columns, an empty cell for a
+        missing sample) or of a JSON file with that body. sigma ({"x":
+        0.001, ...}), name and notes (not with a CSV file) are added or
+        replace the body's.
+        Returns the dataset's summary (id, n_points, columns, sigma)."""
+        extra = {"sigma": sigma, "name": name, "notes": notes}
+        if isinstance(t, (str, bytes, os.PathLike)) and not str(t).endswith(".json"):
+            if notes is not None:
+                raise ValueError("notes go with a JSON upload: the CSV form takes name and sigma only")
+            with open(t, "rb") as f:
+                data = f.read()
+            query = {"name": name}
+            query.update({"sigma." + k: v for k, v in (sigma or {}).items()})
+            return self.request("POST", "/v1/datasets", data, query, ctype="text/csv")
+        if isinstance(t, (str, bytes, os.PathLike)):
+            with open(t) as f:
+                body = json.load(f)
+        elif isinstance(t, dict):
+            body = dict(t)
+        else:
+            body = {"t": _floats(t), "y": {k: _floats(v) for k, v in (y or {}).items()}}
+        body.update({k: v for k, v in extra.items() if v is not None})
+        return self.request("POST", "/v1/datasets", body)
+
+    def dataset(self, ds_id, fields=None, format=None):
+        """GET /v1/datasets/{id}: the samples (t, y with None where missing,
+        missing counts) as a Result; format="csv" returns the CSV text."""
+        doc = self.request("GET", "/v1/datasets/" + _q(ds_id), query={"fields": fields, "format": format})
+        return doc if isinstance(doc, str) else Result(doc)
+
+    def datasets(self, limit=None, cursor=None):
+        """GET /v1/datasets: one page of summaries, newest first."""
+        return self.request("GET", "/v1/datasets", query={"limit": limit, "cursor": cursor})
+
+    def iter_datasets(self, limit=100):
+        """Every dataset, newest first, page after page."""
+        return self._pages(self.datasets, limit)
+
+    def delete_dataset(self, ds_id, cascade=False):
+        """DELETE /v1/datasets/{id}; cascade=True also deletes the fits that
+        use it (else a dataset in use is a 409)."""
+        self.request("DELETE", "/v1/datasets/" + _q(ds_id), query={"cascade": True if cascade else None})
+
+    # -- fits --
+
+    def fit(self, spec, wait=False, progress=None, timeout=None):
+        """POST /v1/fits: queue a least-squares fit ({"dataset_id": ... |
+        "dataset_ids": [...] | "dataset": {...}, "free": [...], "params",
+        "y0", "initial", "bounds"}). Returns the fit document (its "id" for
+        wait() and get_fit()); wait=True waits for it and returns the result
+        (estimates, correlation, chi2_reduced, simulation_id, ...)."""
+        doc = self.request("POST", "/v1/fits", spec)
+        return self.wait(doc["id"], progress=progress, timeout=timeout) if wait else doc
+
+    def get_fit(self, fit_id, residuals=False):
+        """GET /v1/fits/{id}: status, progress and, once succeeded, the
+        estimates; residuals=True adds the residuals per run."""
+        return self.request("GET", "/v1/fits/" + _q(fit_id), query={"residuals": True if residuals else None})
+
+    def fits(self, limit=None, cursor=None):
+        """GET /v1/fits: one page, newest first."""
+        return self.request("GET", "/v1/fits", query={"limit": limit, "cursor": cursor})
+
+    def cancel_fit(self, fit_id):
+        """POST /v1/fits/{id}/cancel."""
+        return self.request("POST", "/v1/fits/%s/cancel" % _q(fit_id))
+
+    def delete_fit(self, fit_id):
+        """DELETE /v1/fits/{id}."""
+        self.request("DELETE", "/v1/fits/" + _q(fit_id))
+
     # -- helpers --
 
     @staticmethod
@@ -371,8 +464,23 @@ class Client:
                 return
 
 
+def _floats(v):
+    """A list of floats (None for None or NaN: a missing sample) from any
+    sequence, a NumPy array included, without needing NumPy."""
+    out = []
+    for x in v:
+        x = None if x is None else float(x)
+        out.append(None if x is None or x != x else x)
+    return out
+
+
 def _print_progress(m):
     p = m.get("progress") or {}
+    if str(m.get("id", "")).startswith("fit_"):
+        sys.stderr.write("\r%s %-9s iteration %s  cost %s   " % (
+            m.get("id"), m.get("status"), p.get("iteration", "-"), p.get("cost", "-")))
+        sys.stderr.flush()
+        return
     frac = p.get("fraction") or 0.0
     bar = "#" * int(frac * 30)
     eta = p.get("eta_s")

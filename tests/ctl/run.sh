@@ -189,6 +189,10 @@ expect 1 "$C" delete "$SIM" && grep -q "Conflict (409)" "$TMP/err" && grep -q --
 expect 0 "$C" delete "$SIM" --cascade --json && jcheck "d == {'deleted': ['$SIM']}" && ok delete_cascade || bad delete_cascade "$(cat "$TMP/out") $(cat "$TMP/err")"
 expect 1 "$C" status ctl-tiny && ok cascade_deleted_models || bad cascade_deleted_models "ctl-tiny survived"
 
+# ---- datasets and fits ---------------------------------------------------------------
+
+. "$HERE/data.sh"
+
 # ---- valgrind: a few subcommands, no leaks, no errors ------------------------------------
 
 if ldd "$C" 2> /dev/null | grep -q libasan; then

@@ -313,6 +313,141 @@ class Offline(unittest.TestCase):
         self.assertIn("needs numpy", str(e.exception))
 
 
+TRUTH = {"M": 1.3, "m": 0.4, "k1": 3.0, "k2": 5.1, "l": 1.0, "g": 9.81, "c_x": 0.05, "c_theta": 0.03}
+Y0 = {"x": 0.1, "theta": 0.55, "v": 0.0, "omega": 0.0}
+FREE = {"k1": 3.0, "l": 1.0, "c_x": 0.05, "c_theta": 0.03, "y0.x": 0.1, "y0.theta": 0.55}
+
+
+class MeasuredData(DaemonCase):
+    """Datasets, fits and the generic wait, on a noisy run made here: the
+    daemon's own simulation is the truth, the standard library's random
+    adds noise of known sigma (no NumPy needed)."""
+
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
+        import random
+        rng = random.Random(5)
+        t = [0.0] + sorted(rng.uniform(0.01, 8.0) for _ in range(199))
+        sim = cls.c.simulate({"params": TRUTH, "y0": Y0, "t_span": [0, t[-1]], "t_eval": t,
+                              "method": "dop853", "rtol": 1e-11, "atol": 1e-13})
+        cls.t = t
+        cls.x = [v + rng.gauss(0, 0.001) for v in sim["y"]["x"]]
+        cls.theta = [v + rng.gauss(0, 0.002) for v in sim["y"]["theta"]]
+        cls.x[7] = float("nan")  # a missing sample
+        cls.x[8] = None  # and another
+
+    def request(self, ds_id, **kw):
+        body = {"dataset_id": ds_id, "params": {"M": 1.3, "m": 0.4, "k2": 5.1, "g": 9.81}, "y0": Y0,
+                "free": list(FREE), "initial": {"k1": 2.9, "l": 1.05, "c_x": 0.04, "c_theta": 0.025},
+                "bounds": {"l": [0.1, 5]}}
+        body.update(kw)
+        return body
+
+    def upload(self, **kw):
+        return self.c.upload_dataset(self.t, {"x": self.x, "theta": self.theta},
+                                     sigma={"x": 0.001, "theta": 0.002}, **kw)
+
+    def test_upload_from_lists_with_missing_samples(self):
+        ds = self.upload(name="lists", notes="made by tests/pyclient")
+        self.assertTrue(ds["id"].startswith("ds_"))
+        self.assertEqual((ds["n_points"], ds["columns"], ds["name"]), (200, ["x", "theta"], "lists"))
+        full = self.c.dataset(ds["id"])
+        self.assertIsInstance(full, pc.Result)
+        self.assertEqual(full["y"]["x"][7:9], [None, None])
+        self.assertEqual(full["missing"]["x"], 2)
+        self.assertEqual(full["y"]["theta"], self.theta)
+        if have("numpy"):
+            cols = full.to_numpy()
+            self.assertEqual(sorted(cols), ["t", "theta", "x"])
+            self.assertTrue(cols["x"][7] != cols["x"][7])  # NaN where missing
+
+    @unittest.skipUnless(have("numpy"), "numpy is not installed")
+    def test_upload_from_numpy_arrays(self):
+        import numpy as np
+        ds = self.c.upload_dataset(np.array(self.t), {"theta": np.array(self.theta)})
+        self.assertEqual(self.c.dataset(ds["id"])["y"]["theta"], self.theta)
+
+    def test_upload_from_dict_csv_and_json_files(self):
+        ds = self.c.upload_dataset({"t": [0, 0.1, 0.2], "y": {"v": [1, None, 2]}}, name="dict")
+        self.assertEqual((ds["name"], ds["columns"]), ("dict", ["v"]))
+        csv = self.c.dataset(ds["id"], format="csv")
+        self.assertEqual(csv.splitlines()[0], "t,v")
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "run.csv")
+            with open(path, "w") as f:
+                f.write("t,x,theta\n0,0.1,0.5\n0.1,,0.49\n0.2,0.08,0.47\n")
+            ds = self.c.upload_dataset(path, sigma={"theta": 0.002}, name="csv")
+            self.assertEqual((ds["n_points"], ds["sigma"], ds["name"]), (3, {"theta": 0.002}, "csv"))
+            with self.assertRaises(ValueError):
+                self.c.upload_dataset(path, notes="no")
+            jpath = os.path.join(tmp, "run.json")
+            with open(jpath, "w") as f:
+                f.write('{"name": "file", "t": [0, 1], "y": {"omega": [0, 0.5]}}')
+            ds = self.c.upload_dataset(jpath, name="renamed")
+            self.assertEqual((ds["name"], ds["columns"]), ("renamed", ["omega"]))
+        with self.assertRaises(pc.PendulumdError) as e:
+            self.c.upload_dataset([0, 0.2, 0.1], {"x": [1, 2, 3]})
+        self.assertEqual(e.exception.status, 422)
+        self.assertIn("t[2]", e.exception.fields)
+
+    def test_fit_wait_recovers_the_truth(self):
+        ds = self.upload()
+        doc = self.c.fit(self.request(ds["id"]))
+        self.assertTrue(doc["id"].startswith("fit_"))
+        seen = []
+        res = self.c.wait(doc["id"], progress=seen.append, interval=0.1, timeout=120)
+        self.assertEqual(res["status"], "succeeded")
+        self.assertTrue(seen and seen[-1]["status"] == "succeeded")
+        for k, v in FREE.items():
+            e = res["estimates"][k]
+            self.assertLess(abs(e["value"] - v), 3 * e["stderr"], (k, e))
+        got = self.c.get_fit(doc["id"], residuals=True)
+        self.assertIn("residuals", got)
+        self.assertTrue(self.c.get_simulation(got["simulation_id"], fields="summary")["id"].startswith("sim_"))
+        again = self.c.fit(self.request(ds["id"]), wait=True, timeout=120)
+        self.assertEqual(again["estimates"]["k1"]["value"], res["estimates"]["k1"]["value"])
+        self.assertIn(doc["id"], [f["id"] for f in self.c.fits(limit=100)["items"]])
+
+    def test_failed_fit_raises_job_failed(self):
+        ds = self.upload()
+        with self.assertRaises(pc.JobFailed) as e:
+            self.c.fit(self.request(ds["id"], max_iter=1), wait=True, timeout=120)
+        self.assertEqual(e.exception.job["status"], "failed")
+        self.assertIn("fit fit_", str(e.exception))
+
+    def test_bad_fit_names_the_field_and_delete_cascades(self):
+        ds = self.upload()
+        with self.assertRaises(pc.PendulumdError) as e:
+            self.c.fit(self.request(ds["id"], free=["k1", "k2"], initial={}))
+        self.assertIn("free", e.exception.fields)
+        self.c.fit(self.request(ds["id"]), wait=True, timeout=120)
+        with self.assertRaises(pc.PendulumdError) as e:
+            self.c.delete_dataset(ds["id"])
+        self.assertEqual(e.exception.status, 409)
+        self.c.delete_dataset(ds["id"], cascade=True)
+        with self.assertRaises(pc.PendulumdError) as e:
+            self.c.dataset(ds["id"])
+        self.assertEqual(e.exception.status, 404)
+        self.assertNotIn(ds["id"], [d["id"] for d in self.c.iter_datasets(limit=2)])
+
+    def test_simulate_passes_sensitivities_and_events_through(self):
+        r = self.c.simulate(SIM, sensitivities=["k1", "y0.theta"])
+        self.assertEqual(list(r["sensitivities"]), ["k1", "y0.theta"])
+        self.assertEqual(r["sensitivities"]["y0.theta"]["theta"][0], 1.0)
+        self.assertNotIn("sensitivities", SIM)  # the caller's spec is left alone
+        events = [{"name": "theta_up", "variable": "theta", "value": 0, "direction": 1, "terminal": False}]
+        spec_schema = self.c.request("GET", "/openapi.json")["components"]["schemas"]["SimulationSpec"]
+        if "events" in spec_schema["properties"]:  # the daemon locates events
+            r = self.c.simulate(SIM, events=events)
+            self.assertIn("theta_up", r["events"])
+            self.assertEqual(len(r["events"]["theta_up"]["t"]), len(r["events"]["theta_up"]["y"]["x"]))
+        else:  # not yet: the field reaches the daemon, which names it
+            with self.assertRaises(pc.PendulumdError) as e:
+                self.c.simulate(SIM, events=events)
+            self.assertIn("events", e.exception.fields)
+
+
 def main():
     global BUILD
     BUILD = sys.argv[1] if len(sys.argv) > 1 else "build"
