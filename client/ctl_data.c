@@ -64,7 +64,7 @@ static json_t *ctl_data_sigma(const char *text, char *err, size_t errlen)
     while (sigma && *p) {
         const char *eq = strchr(p, '='), *end = strchr(p, ',');
         if (!end) end = p + strlen(p);
-        char *stop;
+        char *stop = NULL;
         double v = eq && eq < end ? strtod(eq + 1, &stop) : 0;
         if (!eq || eq >= end || eq == p || stop != end || eq + 1 == end) {
             snprintf(err, errlen, "--sigma: '%.*s' is not NAME=NUMBER (e.g. x=0.001,theta=0.002)",
@@ -284,7 +284,7 @@ static int ctl_data_fit_follow(ctl *c, const char *id, double interval, double t
     const char *error = json_string_value(json_object_get(last, "error"));
     if (!rc) {
         ctl_data_fit_print(last);
-        if (!status || strcmp(status, "succeeded")) {
+        if (!status || strcmp(status, "succeeded") != 0) {
             fprintf(stderr, "pendulumctl %s: fit %s %s%s%s\n", c->cmd, id,
                     status && !strcmp(status, "failed") ? "failed" : "was cancelled",
                     error ? ": " : "", error ? error : "");
