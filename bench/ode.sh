@@ -6,7 +6,7 @@
 # bench/ode_scipy.py over the same tolerance sweep, one after the other so
 # that they never share the CPU, then bench/ode_report.py joins the two
 # JSON files into the table, the ratios and PASS/MISSED per target.
-# Outputs and progress logs stay in BUILD_DIR/bench/. About 40 s.
+# Outputs and progress logs stay in BUILD_DIR/bench/. About 90 s.
 # Exit status: non-zero when a program fails (not when a target is missed).
 set -u
 [ $# -eq 1 ] || { echo "usage: sh bench/ode.sh BUILD_DIR" >&2; exit 2; }
@@ -14,8 +14,10 @@ BUILD=$1
 OUT=$BUILD/bench
 PY=/usr/bin/python3
 # The sweep feeds the work-precision interpolation; the table shows 1e-6,
-# 1e-9 and 1e-12 of it.
-TOLS="1e-5 1e-6 1e-7 1e-8 1e-9 1e-10 1e-11 1e-12 1e-13"
+# 1e-9 and 1e-12 of it. 3e-10 and 3e-13 halve the decades in which the
+# high-order methods reach the errors rk8pd reaches at 1e-9 and 1e-12, so
+# that the interpolation there spans half a decade, not a whole one.
+TOLS="1e-5 1e-6 1e-7 1e-8 1e-9 3e-10 1e-10 1e-11 1e-12 3e-13 1e-13"
 
 fail() {
     echo "ode bench: $1 FAILED; its log:" >&2
@@ -36,3 +38,8 @@ echo "running ode_scipy.py (SciPy) ..."
 $PY bench/ode_scipy.py $TOLS > "$OUT/ode_scipy.json" 2> "$OUT/ode_scipy.log" ||
     fail ode_scipy.py "$OUT/ode_scipy.log"
 $PY bench/ode_report.py "$OUT/ode_c.json" "$OUT/ode_scipy.json"
+# The default method's case: the product's own use (data/cases.json's five
+# standard cases, 1001 output points, rtol 1e-6 .. 1e-9); see docs/MODEL.md.
+echo "running ode_cases (standard cases, dense output) ..."
+"$OUT/ode_cases" > "$OUT/ode_cases.txt" 2> "$OUT/ode_cases.log" || fail ode_cases "$OUT/ode_cases.log"
+cat "$OUT/ode_cases.txt"

@@ -5,8 +5,9 @@
 ** point only) with our six methods (ode_solve) and with GSL odeiv2's
 ** rkf45, rkck and rk8pd, at every tolerance given on the command line
 ** (rtol = atol = TOL), and prints one JSON document on stdout: per solver
-** and tolerance the median time per solve, RHS evaluations, accepted and
-** rejected steps, the end point and its error against a reference. The
+** and tolerance the median time per solve (CPU time of the solving
+** thread), RHS evaluations, accepted and rejected steps, the end point and
+** its error against a reference. The
 ** report (ode_report.py) joins this with SciPy's numbers and prints the
 ** tables, ratios and PASS/MISSED lines; ode.sh runs both.
 **
@@ -42,7 +43,7 @@
 #define REF_AGREE 1e-11     /* the two references must agree to this (max abs) */
 #define RK4_LOG2_STEPS 20   /* coarse long-double run: 2^20 steps, fine: 2^21 */
 #define MIN_REPEATS 5
-#define MAX_REPEATS 100000
+#define MAX_REPEATS 20000 /* per cell; 0.3 s of the fastest solve is ~1500 */
 #define GSL_HSTART 1e-6     /* GSL has no automatic first step; see bench_gsl */
 
 static const double bench_y0[PENDULUM_DIM] = {0.5, 1.2, 0.0, 0.0};
@@ -172,10 +173,15 @@ static int bench_solve(const bench_solver *sv, double tol, bench_run *r)
 
 /* ---- timing ------------------------------------------------------------- */
 
+/* CPU time of this thread, not wall time: the machine is shared, and a
+** solve that outlasts the scheduler's slice (a few ms) is otherwise timed
+** with the other processes' turns in it (measured: the cells above ~2 ms
+** came out 5-8 times slower per evaluation than their neighbours). GSL's
+** solves and ours are timed the same way. */
 static double bench_now(void)
 {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
@@ -191,40 +197,50 @@ static double bench_median(double *v, long n)
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-/* One tolerance, every solver: a first (untimed) solve per solver gives
-** runs[s] and warms caches, then rounds in which each solver that still
-** needs samples solves once, until each has MIN_REPEATS solves and min_time
-** seconds. Interleaving the solvers means that a change in the machine's
-** load (it is shared) hits all of them alike instead of whichever cell
-** happened to be running. times: nsolvers rows of MAX_REPEATS. Writes the
-** median into med[s] and the count into reps[s]; returns -1 on a failed
-** solve. */
-static int bench_time_tol(const bench_solver *solvers, size_t nsolvers, double tol,
-                          double min_time, double *times, bench_run *runs, double *med,
-                          long *reps)
+/* Every cell (solver x tolerance) of the sweep: a first (untimed) solve
+** per cell gives runs[c] and warms caches, then rounds in which each cell
+** that still needs samples solves once, until each has MIN_REPEATS solves
+** and min_time seconds. Interleaving all the cells, not only the solvers of
+** one tolerance, means that a change in the machine's load (it is shared)
+** hits every cell alike, also the ones at other tolerances that the
+** work-precision interpolation (ode_report.py) joins with this one. Cell
+** c = tolerance index * nsolvers + solver. times: ncells rows of
+** MAX_REPEATS. Writes the medians into med[c] and the counts into reps[c];
+** returns -1 on a failed solve. */
+static int bench_time_all(const bench_solver *solvers, size_t nsolvers, const double *tols,
+                          size_t ntol, double min_time, double *times, bench_run *runs,
+                          double *med, long *reps)
 {
     bench_run scratch;
-    double total[16] = {0};
-    if (nsolvers > sizeof total / sizeof total[0]) return -1;
-    for (size_t s = 0; s < nsolvers; s++) {
-        if (bench_solve(&solvers[s], tol, &runs[s])) return -1;
-        reps[s] = 0;
+    size_t ncells = nsolvers * ntol;
+    double *total = calloc(ncells, sizeof *total);
+    if (!total) return -1;
+    int rc = 0;
+    for (size_t c = 0; c < ncells && !rc; c++) {
+        rc = bench_solve(&solvers[c % nsolvers], tols[c / nsolvers], &runs[c]);
+        reps[c] = 0;
     }
-    for (int busy = 1; busy;) {
+    for (int busy = !rc; busy;) {
         busy = 0;
-        for (size_t s = 0; s < nsolvers; s++) {
-            if ((reps[s] >= MIN_REPEATS && total[s] >= min_time) || reps[s] >= MAX_REPEATS)
+        for (size_t c = 0; c < ncells; c++) {
+            if ((reps[c] >= MIN_REPEATS && total[c] >= min_time) || reps[c] >= MAX_REPEATS)
                 continue;
             busy = 1;
             double t0 = bench_now();
-            if (bench_solve(&solvers[s], tol, &scratch)) return -1;
+            if (bench_solve(&solvers[c % nsolvers], tols[c / nsolvers], &scratch)) {
+                rc = -1;
+                busy = 0;
+                break;
+            }
             double dt = bench_now() - t0;
-            times[s * MAX_REPEATS + (size_t)reps[s]++] = dt;
-            total[s] += dt;
+            times[c * MAX_REPEATS + (size_t)reps[c]++] = dt;
+            total[c] += dt;
         }
     }
-    for (size_t s = 0; s < nsolvers; s++) med[s] = bench_median(times + s * MAX_REPEATS, reps[s]);
-    return 0;
+    for (size_t c = 0; c < ncells && !rc; c++)
+        med[c] = bench_median(times + c * MAX_REPEATS, reps[c]);
+    free(total);
+    return rc;
 }
 
 /* ---- the long-double cross-check ------------------------------------------ */
@@ -334,12 +350,17 @@ int main(int argc, char **argv)
         {"gsl_rk8pd", "gsl", ODE_DOPRI5, gsl_odeiv2_step_rk8pd},
     };
     size_t nsolvers = sizeof solvers / sizeof solvers[0];
-    double *times = malloc(nsolvers * MAX_REPEATS * sizeof *times);
-    if (!times) return 1;
+    size_t ntol = (size_t)(argc - first_tol), ncells = nsolvers * ntol;
+    double *tols = malloc(ntol * sizeof *tols), *med = malloc(ncells * sizeof *med);
+    double *times = malloc(ncells * MAX_REPEATS * sizeof *times);
+    bench_run *runs = malloc(ncells * sizeof *runs);
+    long *reps = malloc(ncells * sizeof *reps);
+    int failed = !tols || !med || !times || !runs || !reps;
+    for (size_t a = 0; a < ntol && !failed; a++) tols[a] = atof(argv[first_tol + (int)a]);
 
     bench_ref ref;
-    if (bench_reference(&ref)) {
-        free(times);
+    if (failed || bench_reference(&ref)) {
+        free(tols), free(med), free(times), free(runs), free(reps);
         return 1;
     }
     fprintf(stderr, "event=reference agreement=%.3g rk4_richardson=%.3g seconds=%.2f\n",
@@ -356,35 +377,27 @@ int main(int argc, char **argv)
            REF_RTOL, REF_ATOL, ref.nfev, RK4_LOG2_STEPS, RK4_LOG2_STEPS + 1, ref.rk4_richardson,
            ref.agreement, REF_AGREE);
     printf("\"min_time\": %g,\n\"results\": [", min_time);
-    int failed = !(ref.agreement <= REF_AGREE);
+    failed = !(ref.agreement <= REF_AGREE);
     if (failed)
         fprintf(stderr, "event=reference_disagrees agreement=%.3g required=%.3g\n", ref.agreement,
                 REF_AGREE);
-    bench_run runs[sizeof solvers / sizeof solvers[0]];
-    double med[sizeof solvers / sizeof solvers[0]];
-    long reps[sizeof solvers / sizeof solvers[0]];
-    int nout = 0;
-    for (int a = first_tol; a < argc && !failed; a++) {
-        double tol = atof(argv[a]);
-        if (bench_time_tol(solvers, nsolvers, tol, min_time, times, runs, med, reps)) {
-            failed = 1;
-            break;
-        }
-        for (size_t s = 0; s < nsolvers; s++) {
-            const bench_run *r = &runs[s];
-            printf("%s\n{\"solver\": \"%s\", \"impl\": \"%s\", \"tol\": %g, \"time\": %.6g, "
-                   "\"repeats\": %ld, \"nfev\": %ld, \"naccept\": %ld, \"nreject\": %ld, "
-                   "\"err\": %.6g, ",
-                   nout++ ? "," : "", solvers[s].name, solvers[s].impl, tol, med[s], reps[s],
-                   r->nfev, r->naccept, r->nreject, bench_max_abs_diff(r->y, ref.y));
-            bench_print_vec("y", r->y);
-            printf("}");
-            fprintf(stderr, "event=cell solver=%s tol=%g time_us=%.1f repeats=%ld nfev=%ld\n",
-                    solvers[s].name, tol, 1e6 * med[s], reps[s], r->nfev);
-        }
-        fflush(stdout);
+    if (!failed && bench_time_all(solvers, nsolvers, tols, ntol, min_time, times, runs, med, reps))
+        failed = 1;
+    for (size_t c = 0; c < ncells && !failed; c++) {
+        const bench_solver *sv = &solvers[c % nsolvers];
+        const bench_run *r = &runs[c];
+        double tol = tols[c / nsolvers];
+        printf("%s\n{\"solver\": \"%s\", \"impl\": \"%s\", \"tol\": %g, \"time\": %.6g, "
+               "\"repeats\": %ld, \"nfev\": %ld, \"naccept\": %ld, \"nreject\": %ld, "
+               "\"err\": %.6g, ",
+               c ? "," : "", sv->name, sv->impl, tol, med[c], reps[c], r->nfev, r->naccept,
+               r->nreject, bench_max_abs_diff(r->y, ref.y));
+        bench_print_vec("y", r->y);
+        printf("}");
+        fprintf(stderr, "event=cell solver=%s tol=%g time_us=%.1f repeats=%ld nfev=%ld\n",
+                sv->name, tol, 1e6 * med[c], reps[c], r->nfev);
     }
     printf("\n]\n}\n");
-    free(times);
+    free(tols), free(med), free(times), free(runs), free(reps);
     return failed ? 1 : 0;
 }

@@ -135,8 +135,10 @@ def target_b(cells):
             if t is None:
                 print(f"  T {tol:.0e}: E {g['err']:.2e}: {name} {note}")
                 continue
+            n, _ = time_at_error(sweep(cells, name), g["err"], key="nfev")
             print(f"  T {tol:.0e}: E {g['err']:.2e}: {name} {fmt_time(t)} {note}vs rk8pd "
-                  f"{fmt_time(g['time'])}: x{t / g['time']:.2f} of rk8pd's time")
+                  f"{fmt_time(g['time'])}: x{t / g['time']:.2f} of rk8pd's time "
+                  f"({n:.0f} vs {g['nfev']} RHS evaluations: x{n / g['nfev']:.2f})")
             if best is None or t < best[1]:
                 best = (name, t)
         if best is None:
@@ -216,7 +218,8 @@ def main(argv):
     tols = [t for t in TABLE_TOLS if any(k[1] == t for k in cells)]
     print(f"ODE bench: standard pendulum, y0 = {c['y0']}, t = 0..{c['t_end']:g}, end point "
           f"only; rtol = atol = tol; SciPy {s['scipy']}, NumPy {s['numpy']}")
-    print(f"time/solve: median over repeats (C: >= {c['min_time']:g} s of repeats per cell; "
+    print(f"time/solve: median over repeats of the solving thread's CPU time "
+          f"(C: >= {c['min_time']:g} s of repeats per cell, all cells interleaved; "
           f"SciPy: >= 3 repeats, >= {s['min_time']:g} s)")
     print_reference(c)
     print_table(cells, c["reference"]["agreement"], tols)

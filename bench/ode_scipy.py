@@ -3,8 +3,8 @@
 Solves the problem ode_bench.c solves (standard pendulum, y0 = [0.5, 1.2,
 0, 0], t = 0..100, end point only, rtol = atol = TOL) with solve_ivp's RK45
 and DOP853 and prints JSON on stdout: per method and tolerance the median
-wall time of a few solves, nfev, accepted and rejected steps and the end
-point. The error is computed by ode_report.py against ode_bench's reference.
+CPU time (time.thread_time, as ode_bench.c times its solves) of a few
+solves, nfev, accepted and rejected steps and the end point. The error is computed by ode_report.py against ode_bench's reference.
 
 usage: /usr/bin/python3 bench/ode_scipy.py [--min-time SECONDS] TOL...
 
@@ -50,9 +50,9 @@ def cell(method, tol, min_time):
     sol = solve(method, tol)  # also warms up
     times = []
     while len(times) < MIN_REPEATS or (sum(times) < min_time and len(times) < MAX_REPEATS):
-        t0 = time.perf_counter()
+        t0 = time.thread_time()
         solve(method, tol)
-        times.append(time.perf_counter() - t0)
+        times.append(time.thread_time() - t0)
     naccept = len(sol.t) - 1
     # solve_ivp reports no rejections: nfev = 2 (f(t0), first-step guess)
     # + stages * (accepted + rejected).

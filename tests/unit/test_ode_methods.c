@@ -13,6 +13,7 @@
 
 #include "ode.h"
 #include "pendulum.h"
+#include "rk_tableau.h"
 #include "unit.h"
 
 static const ode_method new_methods[] = {ODE_TSIT5, ODE_VERN7, ODE_VERN9};
@@ -297,5 +298,62 @@ TEST(ode_methods_evaluation_counts)
         CHECK(ss->nfev == per_accept[mi] * ss->naccept + per_reject[mi] * ss->nreject + 2 +
                               per_dense[mi] * dense_steps);
         ode_stepper_free(s);
+    }
+}
+
+/* Two copies of the pendulum side by side: 8 components, through the step
+** routines' general-n code, where the pendulum alone (n = 4) takes their
+** 4-component instantiation. */
+static int pendulum_twice(double t, const double *y, double *dydt, void *ctx)
+{
+    pendulum_rhs(ctx, t, y, dydt);
+    pendulum_rhs(ctx, t, y + 4, dydt + 4);
+    return 0;
+}
+
+/* One trial step with a tableau's compiled routine over n components (the
+** state y0 repeated n / 4 times); rows k (n values each) and the outputs. */
+static int trial_step(const rk_tableau *tb, size_t n, double h, double *kmem, double *y_new,
+                      double *err, double *err3, long *nfev)
+{
+    static const double y0[4] = {0.5, 2.0, 0.1, -0.3};
+    pendulum_params p;
+    pendulum_params_default(&p);
+    double y[8], y_tmp[8];
+    for (size_t i = 0; i < n; i++) y[i] = y0[i % 4];
+    rk_step_io io = {n == 4 ? pendulum_f : pendulum_twice, &p, n, 0, {0}, y_tmp};
+    for (int r = 0; r < RK_MAX_STAGES; r++) io.k[r] = kmem + (size_t)r * n;
+    io.f(0.3, y, io.k[0], io.ctx);
+    int rc = tb->step(&io, 0.3, y, h, y_new, err, err3);
+    *nfev = io.nfev;
+    return rc;
+}
+
+/* The 4-component instantiation of every step routine computes the same
+** bits as the general one: stages, solution, error sums, for a few step
+** sizes. (A whole solve cannot show it: the RMS norm over two copies sums
+** in another order.) */
+TEST(ode_methods_four_components_same_bits_as_general_n)
+{
+    const rk_tableau *tabs[] = {&rk_dopri5, &rk_rkf45, &rk_dop853, &rk_tsit5, &rk_vern7, &rk_vern9};
+    for (size_t ti = 0; ti < sizeof tabs / sizeof tabs[0]; ti++) {
+        const rk_tableau *tb = tabs[ti];
+        for (double h = 0.01; h < 1.0; h *= 4.0) {
+            double k4[RK_MAX_STAGES * 4] = {0}, k8[RK_MAX_STAGES * 8] = {0};
+            double yn4[4], yn8[8], e4[4], e8[8], e34[4] = {0}, e38[8] = {0};
+            long nf4, nf8;
+            CHECK(trial_step(tb, 4, h, k4, yn4, e4, e34, &nf4) == 0);
+            CHECK(trial_step(tb, 8, h, k8, yn8, e8, e38, &nf8) == 0);
+            int same = nf4 == nf8;
+            for (int r = 0; r <= tb->stages; r++)
+                for (int half = 0; half < 2; half++)
+                    same &= memcmp(k4 + r * 4, k8 + r * 8 + half * 4, 4 * sizeof(double)) == 0;
+            for (int half = 0; half < 2; half++) {
+                same &= memcmp(yn4, yn8 + half * 4, sizeof yn4) == 0;
+                same &= memcmp(e4, e8 + half * 4, sizeof e4) == 0;
+                same &= memcmp(e34, e38 + half * 4, sizeof e34) == 0;
+            }
+            CHECK_MSG(same, "%s h %g: n = 4 and n = 8 differ", tb->name, h);
+        }
     }
 }
