@@ -32,13 +32,19 @@
 #define RK_INLINE static inline __attribute__((always_inline))
 
 /* sum_{j < nrow} w[j] k_j[m], skipping zero weights (folded away once w is
-** a constant). */
+** a constant), in stage order from the first nonzero term: starting from
+** 0.0 would add an exact zero per sum (its only effect, a -0.0 term
+** summing to +0.0). */
 RK_INLINE double rk_dot(const double *w, int nrow, double *const *k, size_t m)
 {
     double acc = 0.0;
+    int first = 1;
 #pragma GCC unroll 32
-    for (int j = 0; j < nrow; j++)
-        if (w[j] != 0.0) acc += w[j] * k[j][m];
+    for (int j = 0; j < nrow; j++) {
+        if (w[j] == 0.0) continue;
+        acc = first ? w[j] * k[j][m] : acc + w[j] * k[j][m];
+        first = 0;
+    }
     return acc;
 }
 
@@ -131,7 +137,7 @@ const rk_tableau rk_dopri5 = {
     .step = dopri5_step,
     .name = "dopri5", .stages = 6, .order = 5, .error_order = 4,
     .c = dopri5_c, .a = &dopri5_a[0][0], .b = dopri5_b, .e = dopri5_e,
-    .dense = RK_DENSE_POLY, .dense_degree = 4, .p = dopri5_p,
+    .dense = RK_DENSE_POWERS, .dense_degree = 4, .p = dopri5_p,
 };
 
 /* ---- Runge-Kutta-Fehlberg 4(5) ---------------------------------------- */
