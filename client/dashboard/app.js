@@ -30,16 +30,26 @@
   const state = {
     token: sessionStorage.getItem(TOKEN_KEY) || null,
     cases: null,          // data/cases.json
-    sims: [], simCursor: null,
-    models: [], modelCursor: null,
-    selected: null,       // {kind: 'sim' | 'model', id}
+    sims: null, models: null,   // pagedList()s, made at start
+    selected: null,       // {kind: 'sim' | 'model' | a kind of VIEWS, id}
     detail: null,         // the selected document
+    shown: false,         // state.detail has been drawn once
     charts: [],           // live uPlot instances of the detail view
     lossChart: null,
     historyN: -1,
     compareFor: null,     // model id whose comparison is drawn
     up: null,
   };
+
+  /* Views the other scripts add (data.js, sweeps.js), through
+   * window.pendulumd.view(kind, v) and .list(l):
+   *   v.load(id) -> Promise<doc>; v.render(doc) draws #detail; v.update(doc)
+   *   (optional) refreshes it in place while the status stays; v.active(doc)
+   *   asks for polling; v.what names it in errors ("the fit").
+   *   l.refresh() -> Promise (fetches and draws its sidebar list); l.render()
+   *   redraws it (the selection moved); l.busy() asks for fast polling. */
+  const VIEWS = {};
+  const LISTS = [];
 
   /* ---- DOM helpers ------------------------------------------------------ */
 
@@ -152,8 +162,9 @@
       if (state.token) headers.Authorization = 'Bearer ' + state.token;
       let init = { method, headers };
       if (body !== undefined) {
-        headers['Content-Type'] = 'application/json';
-        init.body = JSON.stringify(body);
+        // opts.type: a raw body of that type (a CSV upload); else JSON.
+        headers['Content-Type'] = opts.type || 'application/json';
+        init.body = opts.type ? body : JSON.stringify(body);
       }
       let res;
       try {
@@ -361,25 +372,32 @@
   /* ---- lists -------------------------------------------------------------- */
 
   async function refreshLists() {
-    const limit = (n) => Math.min(100, Math.max(25, n));
-    const [sims, models] = await Promise.all([
-      api('GET', '/v1/simulations?limit=' + limit(state.sims.length)),
-      api('GET', '/v1/models?limit=' + limit(state.models.length)),
-    ]);
-    state.sims = sims.items;
-    state.simCursor = sims.next_cursor;
-    state.models = models.items;
-    state.modelCursor = models.next_cursor;
+    await Promise.all([state.sims.refresh(), state.models.refresh()].concat(LISTS.map((l) => l.refresh())));
     renderLists();
   }
 
-  async function loadMore(kind) {
-    const path = kind === 'sim' ? '/v1/simulations' : '/v1/models';
-    const cursor = kind === 'sim' ? state.simCursor : state.modelCursor;
+  /* A list of the API, newest first, as the sidebar shows it: refresh()
+   * reloads at least as many items as are shown (25 to 100), more() adds
+   * the next page. */
+  function pagedList(path) {
+    const l = { items: [], cursor: null };
+    l.refresh = async () => {
+      const page = await api('GET', path + '?limit=' + Math.min(100, Math.max(25, l.items.length)));
+      l.items = page.items;
+      l.cursor = page.next_cursor;
+    };
+    l.more = async () => {
+      const page = await api('GET', path + '?limit=25&cursor=' + encodeURIComponent(l.cursor));
+      l.items = l.items.concat(page.items);
+      l.cursor = page.next_cursor;
+    };
+    return l;
+  }
+
+  /* The "Load more" button of a list. */
+  async function loadMore(list) {
     try {
-      const page = await api('GET', path + '?limit=25&cursor=' + encodeURIComponent(cursor));
-      if (kind === 'sim') { state.sims = state.sims.concat(page.items); state.simCursor = page.next_cursor; }
-      else { state.models = state.models.concat(page.items); state.modelCursor = page.next_cursor; }
+      await list.more();
       renderLists();
     } catch (err) { showError(err, 'load more'); }
   }
@@ -411,18 +429,18 @@
   function renderLists() {
     const sel = state.selected || {};
     const sl = $('#sim-list');
-    sl.replaceChildren(...state.sims.map((s) => h('li', {
+    sl.replaceChildren(...state.sims.items.map((s) => h('li', {
       class: 'item' + (sel.kind === 'sim' && sel.id === s.id ? ' selected' : ''), 'data-id': s.id,
       onclick: () => select('sim', s.id) },
       h('div', { class: 'item-title' }, h('span', { text: simTitle(s) }), h('span', { class: 'mono', style: 'color:var(--faint);font-weight:400', text: shortId(s.id) }),
-        s.status !== 'success' ? h('span', { class: 'badge bad', text: s.status }) : null),
+        s.status !== 'success' ? h('span', { class: 'badge ' + (s.status === 'event' ? 'event' : 'bad'), text: s.status }) : null),
       h('div', { class: 'item-sub', text: simSub(s) }),
       h('div', { class: 'item-actions' }, iconButton('trash', 'Delete simulation', () => deleteSim(s), 'danger')))));
-    $('#sim-count').textContent = state.sims.length + (state.simCursor ? '+' : '');
-    $('#sim-more').hidden = !state.simCursor;
+    $('#sim-count').textContent = state.sims.items.length + (state.sims.cursor ? '+' : '');
+    $('#sim-more').hidden = !state.sims.cursor;
 
     const ml = $('#model-list');
-    ml.replaceChildren(...state.models.map((m) => {
+    ml.replaceChildren(...state.models.items.map((m) => {
       const active = ACTIVE.includes(m.status);
       return h('li', {
         class: 'item' + (sel.kind === 'model' && sel.id === m.id ? ' selected' : ''), 'data-id': m.id, 'data-status': m.status,
@@ -434,8 +452,9 @@
           active ? iconButton('stop', 'Cancel training', () => cancelModel(m)) : null,
           iconButton('trash', 'Delete model', () => deleteModel(m), 'danger')));
     }));
-    $('#model-count').textContent = state.models.length + (state.modelCursor ? '+' : '');
-    $('#model-more').hidden = !state.modelCursor;
+    $('#model-count').textContent = state.models.items.length + (state.models.cursor ? '+' : '');
+    $('#model-more').hidden = !state.models.cursor;
+    for (const l of LISTS) l.render();
   }
 
   function modelSub(m) {
@@ -447,33 +466,38 @@
     return bits.join(' · ');
   }
 
-  async function deleteSim(s) {
-    const models = state.models.filter((m) => m.simulation_id === s.id);
-    if (!(await confirmDialog('Delete simulation?', 'Simulation ' + s.id + ' will be deleted' +
-      (models.length ? ', with the ' + models.length + ' model(s) trained on it.' : '.')))) return;
-    try {
-      try {
-        await api('DELETE', '/v1/simulations/' + s.id + (models.length ? '?cascade=true' : ''));
-      } catch (err) {
-        if (err.status !== 409) throw err;
-        if (!(await confirmDialog('Delete its models too?', err.problem.detail + '.', 'Delete all'))) return;
-        await api('DELETE', '/v1/simulations/' + s.id + '?cascade=true');
-      }
-      toast('ok', 'Simulation deleted', s.id);
-      if (state.selected && (state.selected.id === s.id || models.some((m) => m.id === state.selected.id))) select(null);
-      await refreshLists();
-    } catch (err) { showError(err, 'delete the simulation'); }
+  function deleteSim(s) {
+    const models = state.models.items.filter((m) => m.simulation_id === s.id);
+    return removeItem({ what: 'simulation', id: s.id, path: '/v1/simulations/' + s.id, dependents: 'models', also: models.map((m) => m.id),
+      text: 'Simulation ' + s.id + ' will be deleted' + (models.length ? ', with the ' + models.length + ' model(s) trained on it.' : '.') });
   }
 
-  async function deleteModel(m) {
-    if (!(await confirmDialog('Delete model?', 'Model ' + (m.name || m.id) + ' will be deleted' +
-      (ACTIVE.includes(m.status) ? ' and its training stopped.' : '.')))) return;
+  /* Delete one item after a confirmation: o = {what: 'model', id, label,
+   * path, text}. Items others depend on name o.dependents ('models') and
+   * o.also (the ids known to go with it): those go with ?cascade=true, and
+   * a 409 (one the list did not know) asks once more. The view of anything
+   * deleted closes. */
+  async function removeItem(o) {
+    const What = o.what.charAt(0).toUpperCase() + o.what.slice(1);
+    const also = o.also || [];
+    if (!(await confirmDialog('Delete ' + o.what + '?', o.text))) return;
     try {
-      await api('DELETE', '/v1/models/' + m.id);
-      toast('ok', 'Model deleted', m.name || m.id);
-      if (state.selected && state.selected.id === m.id) select(null);
+      try {
+        await api('DELETE', o.path + (also.length ? '?cascade=true' : ''));
+      } catch (err) {
+        if (err.status !== 409 || !o.dependents) throw err;
+        if (!(await confirmDialog('Delete its ' + o.dependents + ' too?', err.problem.detail + '.', 'Delete all'))) return;
+        await api('DELETE', o.path + '?cascade=true');
+      }
+      toast('ok', What + ' deleted', o.label || o.id);
+      if (state.selected && (state.selected.id === o.id || also.includes(state.selected.id))) select(null);
       await refreshLists();
-    } catch (err) { showError(err, 'delete the model'); }
+    } catch (err) { showError(err, 'delete the ' + o.what); }
+  }
+
+  function deleteModel(m) {
+    return removeItem({ what: 'model', id: m.id, label: m.name, path: '/v1/models/' + m.id,
+      text: 'Model ' + (m.name || m.id) + ' will be deleted' + (ACTIVE.includes(m.status) ? ' and its training stopped.' : '.') });
   }
 
   async function cancelModel(m) {
@@ -534,6 +558,7 @@
       series: [{ label: 't', value: (u, v) => fmt(v) }].concat(cols.map((c) => series(c.label, c.color, c.opts))),
       cursor: { sync, drag: { x: true, y: false } },
       legend: { live: true },
+      hooks: opts.draw ? { draw: [opts.draw] } : {},
     }, [t].concat(cols.map((c) => (opts.log ? positive(c.data) : clean(c.data)))), opts.height);
   }
 
@@ -562,7 +587,7 @@
     return [lo - pad, hi + pad];
   }
 
-  function phaseChart(el, curves, xLabel, yLabel) {
+  function phaseChart(el, curves, xLabel, yLabel, draw) {
     const xr = padRange(curves.map((c) => c.x)), yr = padRange(curves.map((c) => c.y));
     return mount(el, {
       mode: 2,
@@ -573,6 +598,7 @@
         facets: [{ scale: 'x', auto: false }, { scale: 'y', auto: false }] }, c.opts || {}))),
       cursor: { show: false },
       legend: { live: false, show: curves.length > 1 },
+      hooks: draw ? { draw: [draw] } : {},
     }, [null].concat(curves.map((c) => [clean(c.x), clean(c.y)])), 260);
   }
 
@@ -589,6 +615,7 @@
     destroyCharts();
     state.selected = kind ? { kind, id } : null;
     state.detail = doc || null;
+    state.shown = false;
     state.historyN = -1;
     state.compareFor = null;
     if (kind) history.replaceState(null, '', '#' + kind + '/' + id);
@@ -597,7 +624,7 @@
     const main = $('#detail');
     if (!kind) {
       main.replaceChildren(h('div', { class: 'placeholder' }, h('h1', { text: 'No selection' }),
-        h('p', { text: 'Run a simulation with the form, or pick a simulation or a model from the lists.' })));
+        h('p', { text: 'Run a simulation with the form, upload a dataset, or pick an item from the lists.' })));
       return;
     }
     main.replaceChildren(h('div', { class: 'placeholder' }, h('p', { text: 'Loading…' })));
@@ -613,6 +640,8 @@
         if (state.selected !== sel) return;
         state.detail = doc;
         renderSim(doc);
+      } else if (VIEWS[sel.kind]) {
+        await refreshView(sel, VIEWS[sel.kind]);
       } else {
         const doc = await api('GET', '/v1/models/' + sel.id);
         if (state.selected !== sel) return;
@@ -624,11 +653,24 @@
       }
     } catch (err) {
       if (err.status === 404) {
-        toast('error', 'No longer there', (sel.kind === 'sim' ? 'Simulation ' : 'Model ') + sel.id + ' was deleted.');
+        toast('error', 'No longer there', whatOf(sel.kind).replace(/^the (.)/, (_, c) => c.toUpperCase()) + ' ' + sel.id + ' was deleted.');
         select(null);
         refreshLists().catch(() => {});
-      } else showError(err, 'load ' + (sel.kind === 'sim' ? 'the simulation' : 'the model'));
+      } else showError(err, 'load ' + whatOf(sel.kind));
     }
+  }
+
+  const whatOf = (kind) => (kind === 'sim' ? 'the simulation' : kind === 'model' ? 'the model' : (VIEWS[kind] && VIEWS[kind].what) || 'the item');
+
+  /* A view of VIEWS: the document handed to select() is drawn first, then
+   * each poll loads it again; a changed status redraws the whole view. */
+  async function refreshView(sel, v) {
+    const doc = state.detail && !state.shown ? state.detail : await v.load(sel.id);
+    if (state.selected !== sel) return;
+    const changed = !state.shown || !state.detail || state.detail.id !== doc.id || state.detail.status !== doc.status;
+    state.detail = doc;
+    state.shown = true;
+    if (changed || !v.update) await v.render(doc); else await v.update(doc);
   }
 
   function kpi(k, v, small) {
@@ -657,46 +699,137 @@
     } catch (err) { showError(err, 'download ' + filename); }
   }
 
-  function renderSim(s) {
+  /* -- events on the plots -- */
+
+  const EVENT_COLORS = ['#c11574', '#0e7490', '#8a5a00', '#4338ca', '#b93815', '#3f6212'];
+
+  /* A result's events as [{name, color, t, y}], in the document's order. */
+  function eventsOf(s) {
+    return Object.entries(s.events || {}).map(([name, e], i) =>
+      ({ name, color: EVENT_COLORS[i % EVENT_COLORS.length], t: (e && e.t) || [], y: (e && e.y) || {} }));
+  }
+
+  function marker(ctx, x, y) {
+    const r = 4.5 * devicePixelRatio;
+    ctx.beginPath();
+    ctx.moveTo(x, y - r); ctx.lineTo(x + r, y); ctx.lineTo(x, y + r); ctx.lineTo(x - r, y);
+    ctx.closePath();
+    ctx.fill();
+    ctx.stroke();
+  }
+
+  /* Draw hook of a time plot: a dashed line at each event time and a
+   * marker on the curve where the event's state `key` is known. */
+  function eventLines(evs, key) {
+    return (u) => {
+      const ctx = u.ctx, b = u.bbox, dpr = devicePixelRatio;
+      ctx.save();
+      for (const e of evs) {
+        ctx.fillStyle = e.color;
+        e.t.forEach((t, k) => {
+          const x = Math.round(u.valToPos(t, 'x', true));
+          if (t == null || x < b.left || x > b.left + b.width) return;
+          ctx.strokeStyle = e.color;
+          ctx.lineWidth = 1.2 * dpr;
+          ctx.setLineDash([5 * dpr, 4 * dpr]);
+          ctx.beginPath(); ctx.moveTo(x, b.top); ctx.lineTo(x, b.top + b.height); ctx.stroke();
+          const v = key && e.y[key] ? e.y[key][k] : null;
+          ctx.setLineDash([]);
+          ctx.strokeStyle = '#fff';
+          if (v != null) marker(ctx, x, u.valToPos(v, 'y', true));
+        });
+      }
+      ctx.restore();
+    };
+  }
+
+  /* Draw hook of a phase portrait: a marker at each event's (kx, ky). */
+  function eventPoints(evs, kx, ky) {
+    return (u) => {
+      const ctx = u.ctx;
+      ctx.save();
+      ctx.strokeStyle = '#fff';
+      ctx.lineWidth = 1.2 * devicePixelRatio;
+      for (const e of evs) {
+        const xs = e.y[kx] || [], ys = e.y[ky] || [];
+        ctx.fillStyle = e.color;
+        for (let k = 0; k < xs.length; k++) if (xs[k] != null && ys[k] != null) marker(ctx, u.valToPos(xs[k], 'x', true), u.valToPos(ys[k], 'y', true));
+      }
+      ctx.restore();
+    };
+  }
+
+  function eventLegend(evs, stopped) {
+    if (!evs.length) return null;
+    return h('div', { class: 'event-legend' }, evs.map((e) => h('span', { class: 'event-key', 'data-event': e.name },
+      h('i', { style: 'border-color:' + e.color + ';background:' + e.color }),
+      e.name + ' · ' + e.t.length + (stopped === e.name ? ' · stopped the run' : ''))));
+  }
+
+  /* The event that ended a run with status "event": stop_event, else the
+   * last one in time. */
+  function stoppingEvent(s, evs) {
+    if (s.status !== 'event') return null;
+    if (s.stop_event) return s.stop_event;
+    let best = null, tb = -Infinity;
+    for (const e of evs) { const t = e.t[e.t.length - 1]; if (t != null && t >= tb) { tb = t; best = e.name; } }
+    return best;
+  }
+
+  /* A simulation document: stored (s.id), or a sweep's run (opts.run =
+   * {label, back}: no train, download or delete of its own). */
+  function renderSim(s, opts) {
+    opts = opts || {};
     destroyCharts();
     const sp = s.spec || {};
     const name = caseOf(sp);
-    const head = h('section', { class: 'card', id: 'sim-view', 'data-id': s.id, 'data-drift': s.energy.max_rel_drift },
+    const en = s.energy || {};
+    const st = s.stats || {};
+    const evs = eventsOf(s);
+    const stopped = stoppingEvent(s, evs);
+    const badge = s.status === 'success' ? 'success' : s.status === 'event' ? 'event' : 'bad';
+    const actions = opts.run
+      ? [h('button', { type: 'button', class: 'btn', id: 'run-back', onclick: opts.run.back }, 'Back to the sweep')]
+      : [h('button', { type: 'button', class: 'btn primary', id: 'train-open', onclick: () => toggleTrain(s) }, 'Train a PINN…'),
+         h('button', { type: 'button', class: 'btn', onclick: () => download('/v1/simulations/' + s.id + '?format=csv', s.id + '.csv') }, icon('download'), 'CSV'),
+         h('button', { type: 'button', class: 'btn', onclick: () => deleteSim(s) }, icon('trash'), 'Delete')];
+    const head = h('section', { class: 'card', id: 'sim-view', 'data-id': s.id || '', 'data-drift': en.max_rel_drift,
+      'data-events': evs.reduce((n, e) => n + e.t.length, 0) },
       h('div', { class: 'detail-head' },
         h('div', null,
-          h('div', { class: 'title' }, h('h1', { text: 'Simulation ' + (name ? name : 'custom') }),
-            h('span', { class: 'badge ' + (s.status === 'success' ? 'success' : 'bad'), text: s.status })),
-          h('div', { class: 'sub mono', text: s.id + ' · ' + new Date(s.created_at).toLocaleString() })),
-        h('div', { class: 'detail-actions' },
-          h('button', { type: 'button', class: 'btn primary', id: 'train-open', onclick: () => toggleTrain(s) }, 'Train a PINN…'),
-          h('button', { type: 'button', class: 'btn', onclick: () => download('/v1/simulations/' + s.id + '?format=csv', s.id + '.csv') }, icon('download'), 'CSV'),
-          h('button', { type: 'button', class: 'btn', onclick: () => deleteSim(s) }, icon('trash'), 'Delete'))),
+          h('div', { class: 'title' }, h('h1', { text: opts.run ? opts.run.label : 'Simulation ' + (name ? name : 'custom') }),
+            h('span', { class: 'badge ' + badge, id: 'sim-status', text: s.status })),
+          h('div', { class: 'sub mono', text: [s.id, s.created_at && new Date(s.created_at).toLocaleString()].filter(Boolean).join(' · ') })),
+        h('div', { class: 'detail-actions' }, actions)),
       h('div', { class: 'kpis' },
         kpi('points', String(s.n_points)),
         kpi('time span', '[' + (sp.t_span || []).join(', ') + ']', 's'),
         kpi('method', sp.method || 'dopri5', 'rtol ' + fmt(sp.rtol, 0)),
-        kpi('steps', String(s.stats.naccept), s.stats.nreject + ' rejected'),
-        kpi('f evals', String(s.stats.nfev)),
-        kpi('energy drift', fmt(s.energy.max_rel_drift, 1), 'max rel.'),
+        kpi('steps', String(st.naccept), st.nreject + ' rejected'),
+        kpi('f evals', String(st.nfev)),
+        evs.length ? kpi('events', String(evs.reduce((n, e) => n + e.t.length, 0)), stopped ? 'stopped by ' + stopped : evs.length + ' kinds') : null,
+        kpi('energy drift', fmt(en.max_rel_drift, 1), 'max rel.'),
         kpi('solve time', s.seconds != null ? fmt(s.seconds * 1000, 1) : '–', 'ms')),
-      specLine(sp),
+      s.spec ? specLine(sp) : null,
       h('div', { class: 'train-panel', id: 'train-panel', hidden: true }));
+    const legend = () => eventLegend(evs, stopped);
     const c1 = chartCard('Block displacement x(t)', 'm');
     const c2 = chartCard('Pendulum angle θ(t)', 'rad');
     const c3 = chartCard('Phase portrait: block (x, v)');
     const c4 = chartCard('Phase portrait: pendulum (θ, ω)');
     const c5 = chartCard('Energy drift |E(t) − E(0)| / |E(0)|', 'log scale', true);
+    for (const c of [c1, c2, c3, c4, c5]) if (evs.length) c.card.append(legend());
     $('#detail').replaceChildren(head, h('div', { class: 'charts', id: 'sim-charts' }, c1.card, c2.card, c3.card, c4.card, c5.card));
     if (!s.t) return;
     const y = s.y;
-    timeChart(c1.body, s.t, [{ label: 'x', color: COLOR.x, data: y.x }], 'x [m]', { sync: 'sim' });
-    timeChart(c2.body, s.t, [{ label: 'θ', color: COLOR.theta, data: y.theta }], 'θ [rad]', { sync: 'sim' });
-    phaseChart(c3.body, [{ label: 'x, v', color: COLOR.x, x: y.x, y: y.v }], 'x [m]', 'v [m/s]');
-    phaseChart(c4.body, [{ label: 'θ, ω', color: COLOR.theta, x: y.theta, y: y.omega }], 'θ [rad]', 'ω [rad/s]');
-    const E = s.energy.values || [];
-    const e0 = Math.max(Math.abs(s.energy.initial), 1e-300);
-    timeChart(c5.body, s.t, [{ label: 'relative drift', color: '#475467', data: E.map((e) => (e == null ? null : Math.abs(e - s.energy.initial) / e0)) }],
-      'drift', { log: true, sync: 'sim', height: 200 });
+    timeChart(c1.body, s.t, [{ label: 'x', color: COLOR.x, data: y.x }], 'x [m]', { sync: 'sim', draw: eventLines(evs, 'x') });
+    timeChart(c2.body, s.t, [{ label: 'θ', color: COLOR.theta, data: y.theta }], 'θ [rad]', { sync: 'sim', draw: eventLines(evs, 'theta') });
+    phaseChart(c3.body, [{ label: 'x, v', color: COLOR.x, x: y.x, y: y.v }], 'x [m]', 'v [m/s]', eventPoints(evs, 'x', 'v'));
+    phaseChart(c4.body, [{ label: 'θ, ω', color: COLOR.theta, x: y.theta, y: y.omega }], 'θ [rad]', 'ω [rad/s]', eventPoints(evs, 'theta', 'omega'));
+    const E = en.values || [];
+    const e0 = Math.max(Math.abs(en.initial), 1e-300);
+    timeChart(c5.body, s.t, [{ label: 'relative drift', color: '#475467', data: E.map((e) => (e == null ? null : Math.abs(e - en.initial) / e0)) }],
+      'drift', { log: true, sync: 'sim', height: 200, draw: eventLines(evs, null) });
   }
 
   function toggleTrain(s) {
@@ -916,7 +1049,7 @@
   let timer = null;
   function schedule() {
     clearTimeout(timer);
-    const busy = state.models.some((m) => ACTIVE.includes(m.status));
+    const busy = state.models.items.some((m) => ACTIVE.includes(m.status)) || LISTS.some((l) => l.busy && l.busy());
     timer = setTimeout(tick, document.hidden ? 10000 : busy ? 1000 : 4000);
   }
   async function tick() {
@@ -924,7 +1057,8 @@
       await refreshLists();
       const sel = state.selected;
       if (sel && sel.kind === 'model' && state.detail && (ACTIVE.includes(state.detail.status)
-          || (state.models.find((m) => m.id === sel.id) || {}).status !== state.detail.status)) await refreshDetail();
+          || (state.models.items.find((m) => m.id === sel.id) || {}).status !== state.detail.status)) await refreshDetail();
+      else if (sel && VIEWS[sel.kind] && state.detail && VIEWS[sel.kind].active && VIEWS[sel.kind].active(state.detail)) await refreshDetail();
     } catch (err) {
       if (err.status !== 0 && err.status !== 401) showError(err, 'refresh the lists');
     } finally {
@@ -932,13 +1066,27 @@
     }
   }
 
+  /* ---- what the other scripts use ---------------------------------------- */
+
+  window.pendulumd = {
+    STATE, LABEL, UNIT, COLOR, REF, PINN, ACTIVE, PARAMS, state,
+    h, $, icon, iconButton, fmt, duration, ago, count, shortId, kpi, chartCard, progressBar,
+    api, pagedList, loadMore, removeItem, toast, showError, confirmDialog, formErrors, numberOrNull, download,
+    mount, axis, logAxis, series, clean, positive, padRange, timeChart, phaseChart, destroyCharts,
+    select, refreshLists, renderLists, renderSim, eventsOf,
+    view: (kind, v) => { VIEWS[kind] = v; },
+    list: (l) => { LISTS.push(l); },
+  };
+
   /* ---- start ---------------------------------------------------------- */
 
   async function start() {
     setToken(state.token);
     $('#token-button').addEventListener('click', async () => { await askToken('Enter the bearer token of this daemon (or Forget to clear it).'); tick(); });
-    $('#sim-more').addEventListener('click', () => loadMore('sim'));
-    $('#model-more').addEventListener('click', () => loadMore('model'));
+    state.sims = pagedList('/v1/simulations');
+    state.models = pagedList('/v1/models');
+    $('#sim-more').addEventListener('click', () => loadMore(state.sims));
+    $('#model-more').addEventListener('click', () => loadMore(state.models));
     window.addEventListener('resize', () => { clearTimeout(start.rz); start.rz = setTimeout(resizeCharts, 120); });
     document.addEventListener('visibilitychange', () => { if (!document.hidden) tick(); });
     try {
@@ -949,8 +1097,8 @@
     try {
       await refreshLists();
     } catch (err) { showError(err, 'load the lists'); }
-    const m = /^#(sim|model)\/([\w.-]+)$/.exec(location.hash);
-    if (m) select(m[1], m[2]);
+    const m = /^#([a-z]+)\/([\w.\/-]+)$/.exec(location.hash);
+    if (m && (m[1] === 'sim' || m[1] === 'model' || VIEWS[m[1]])) select(m[1], m[2]);
     schedule();
     document.body.dataset.ready = '1';
   }
@@ -958,6 +1106,8 @@
   if (typeof uPlot === 'undefined') {
     document.addEventListener('DOMContentLoaded', () => toast('error', 'Charts unavailable', 'uPlot did not load (/dashboard/uPlot.iife.min.js).'));
   }
-  if (document.readyState === 'loading') document.addEventListener('DOMContentLoaded', start);
-  else start();
+  // After DOMContentLoaded: the deferred scripts after this one (plots.js,
+  // data.js, sweeps.js) have added their views by then.
+  if (document.readyState === 'complete') start();
+  else document.addEventListener('DOMContentLoaded', start);
 })();

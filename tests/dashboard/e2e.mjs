@@ -6,9 +6,10 @@
 // its five charts are drawn; a long training shows a live progress bar and
 // ETA and is cancelled with its button; a short training reaches succeeded
 // with its loss, comparison and error charts and the metrics table; delete
-// with confirmation. Saves tests/artifacts/dashboard.png. Prints
-// "N passed, N failed" last.
+// with confirmation; then measured.mjs (datasets, fits, events, sweeps).
+// Saves tests/artifacts/dashboard*.png. Prints "N passed, N failed" last.
 import { chromium } from 'playwright-core';
+import { measured } from './measured.mjs';
 import { mkdtempSync, mkdirSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { dirname, join } from 'node:path';
@@ -43,6 +44,22 @@ const BLUE = [0x24, 0x57, 0xd6], AMBER = [0xd9, 0x73, 0x0d], RED = [0xe0, 0x40, 
 async function dismissToasts(page) {
   for (const b of await page.$$('.toast button')) await b.click().catch(() => {});
   await page.waitForFunction(() => !document.querySelector('.toast'));
+}
+
+// The API from here, for setting up and for the numbers the page must show.
+async function api(method, path, body) {
+  const headers = { Authorization: 'Bearer ' + token };
+  if (body !== undefined) headers['Content-Type'] = 'application/json';
+  const r = await fetch(url + path, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
+  const text = await r.text();
+  let doc = null;
+  try { doc = text ? JSON.parse(text) : null; } catch (_) { doc = text; }
+  return { status: r.status, body: doc };
+}
+
+// The lists now, not at the next poll (something made through the API).
+async function refresh(page) {
+  await page.evaluate(() => window.pendulumd.refreshLists());
 }
 
 async function fillTraining(page, values) {
@@ -191,6 +208,8 @@ async function main() {
     check('the list marks it damped and forced', /damped · forced/.test(await page.textContent('#sim-list .item:first-child')));
     await page.waitForFunction(() => document.querySelectorAll('#sim-charts canvas').length >= 5);
     check('its energy is not conserved (drift > 1e-3)', Number(await page.getAttribute('#sim-view', 'data-drift')) > 1e-3);
+
+    await measured(page, { check, ink, dismissToasts, api, artifacts, tmp: profile, refresh });
     check('no script errors in the page', pageErrors.length === 0, pageErrors);
     check('the token dialog was shown once', dialogs === 1 && !(await page.isVisible('#token-dialog[open]')));
   } catch (e) {
