@@ -90,7 +90,8 @@
     const { c, ctx, w } = canvasIn(el, height);
     const yw = Math.max(...o.yNames.map((n) => ctx.measureText(n).width)) + 10;
     const xw = Math.max(...o.xNames.map((n) => ctx.measureText(n).width)) + 8;
-    const left = Math.ceil(yw + (o.yTitle ? 18 : 4)), right = 78, top = 10;
+    const tickW = Math.max(...legendTicks(o).map((v) => ctx.measureText(P.fmt(v, 2)).width));
+    const left = Math.ceil(yw + (o.yTitle ? 18 : 4)), right = Math.ceil(16 + 12 + 4 + tickW + (o.legend ? 22 : 8)), top = 10;
     const pw = w - left - right;
     // Names wider than their cells are written slanted, under a taller margin.
     const geometry = (bottom) => {
@@ -157,7 +158,10 @@
     c.onclick = (e) => { const at = cellAt(e); if (at && o.onclick) o.onclick(at[0], at[1]); };
   }
 
-  /* The colour scale: a bar from hi (top) to lo with ticks and a title. */
+  const legendTicks = (o) => (o.hi > o.lo ? ticks(o.lo, o.hi, 4) : [o.lo]);
+
+  /* The colour scale: a bar from hi (top) to lo with ticks, its title
+   * written upwards beside them. */
   function legendBar(ctx, o, x, y, hgt) {
     const n = 64;
     for (let k = 0; k < n; k++) {
@@ -167,11 +171,18 @@
     ctx.strokeStyle = '#cfd4dc';
     ctx.strokeRect(x + 0.5, y + 0.5, 11, hgt - 1);
     const span = o.hi - o.lo;
-    for (const v of span > 0 ? ticks(o.lo, o.hi, 4) : [o.lo]) {
+    let tw = 0;
+    for (const v of legendTicks(o)) {
       const ty = y + hgt - (span > 0 ? ((v - o.lo) / span) * hgt : hgt / 2);
       label(ctx, P.fmt(v, 2), x + 16, ty, 'left');
+      tw = Math.max(tw, ctx.measureText(P.fmt(v, 2)).width);
     }
-    if (o.legend) label(ctx, o.legend, x, y + hgt + 12, 'left', 'middle', '#1d2330');
+    if (!o.legend) return;
+    ctx.save();
+    ctx.translate(x + 16 + tw + 12, y + hgt / 2);
+    ctx.rotate(-Math.PI / 2);
+    label(ctx, o.legend, 0, 0, 'center', 'middle', '#1d2330');
+    ctx.restore();
   }
 
   /*
