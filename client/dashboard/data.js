@@ -405,7 +405,7 @@
 
   function estimatesTable(f) {
     return h('table', { class: 'metrics', id: 'estimates-table' },
-      h('thead', null, h('tr', null, ['value', 'estimate', 'std. error', '95% interval', 'rel. error', 'start'].map((t) => h('th', { text: t })))),
+      h('thead', null, h('tr', null, ['free value', 'estimate', 'std. error', '95% interval', 'rel. error', 'start'].map((t) => h('th', { text: t })))),
       h('tbody', null, estimateRows(f).map((r) => h('tr', { 'data-name': r.name },
         h('td', { class: 'label', text: r.name }),
         h('td', { class: 'est-value', text: sig(r.value, 6) }),
@@ -443,6 +443,7 @@
     if (!ds) { box.replaceChildren(h('div', { class: 'chart-empty', text: 'The data was given inline; see the best-fit simulation.' })); return; }
     const cards = ds.columns.map((c) => { const cc = P.chartCard(LABEL[c] + '(t): data and best fit', UNIT[c]); cc.body.id = 'fit-' + c; return cc; });
     box.replaceChildren(...cards.map((c) => c.card));
+    box.dataset.dataset = ds.id;
     ds.columns.forEach((c, i) => {
       const tables = [[ds.t, P.clean(ds.y[c])]];
       if (sim) tables.push([sim.t, P.clean(sim.y[c])]);

@@ -30,6 +30,19 @@ function rng(seed) {
 }
 const gauss = (u) => Math.sqrt(-2 * Math.log(1 - u())) * Math.cos(2 * Math.PI * u());
 
+async function openFitForm(page) {
+  await page.click('#fit-open');
+  await page.waitForSelector('#fit-form');
+}
+
+// The values of the synthetic run: M, m, k2, g fixed at the truth, the
+// others starting a few percent off, l bounded.
+async function fillFit(page, extra) {
+  const vals = Object.assign({ 'val.M': 1.3, 'val.m': 0.4, 'val.k2': 5.1, 'val.g': 9.81, 'val.k1': 2.9, 'val.l': 1.05,
+    'val.c_x': 0.04, 'val.c_theta': 0.025, 'lo.l': 0.1, 'hi.l': 5 }, extra || {});
+  for (const [k, v] of Object.entries(vals)) await page.fill(`#fit-form input[name="${k}"]`, String(v));
+}
+
 export async function measured(page, t) {
   const { check, ink, dismissToasts, api, artifacts, tmp } = t;
   const skip = (what) => console.log('skip ' + what);
@@ -87,14 +100,10 @@ export async function measured(page, t) {
   for (let i = 0; i < 100 && (await api('GET', '/v1/models/' + blocker.body.id)).body.status !== 'running'; i++) await page.waitForTimeout(100);
 
   // -- the form: k2 free as well is refused and marked; then the real fit
-  await page.click('#fit-open');
-  await page.waitForSelector('#fit-form');
+  await openFitForm(page);
   const ticked = await page.$$eval('#fit-form input[type=checkbox]:checked', (b) => b.map((x) => x.name.slice(5)));
   check('the form ticks k1, l, c_x, c_theta and the measured start values', JSON.stringify(ticked.sort()) === JSON.stringify(FREE.slice().sort()), ticked);
-  for (const [k, v] of Object.entries({ M: 1.3, m: 0.4, k2: 5.1, g: 9.81, k1: 2.9, l: 1.05, c_x: 0.04, c_theta: 0.025 }))
-    await page.fill(`#fit-form input[name="val.${k}"]`, String(v));
-  await page.fill('#fit-form input[name="lo.l"]', '0.1');
-  await page.fill('#fit-form input[name="hi.l"]', '5');
+  await fillFit(page);
   await page.check('#fit-form input[name="free.k2"]');
   await page.click('#fit-start');
   await page.waitForSelector('#fit-form .form-errors:not([hidden])');
@@ -189,6 +198,34 @@ export async function measured(page, t) {
   await dismissToasts(page);
   await page.evaluate(() => window.scrollTo(0, 0));
   await page.screenshot({ path: join(artifacts, 'dashboard-fit.png'), fullPage: true });
+
+  // -- a fit that stops at max_iter fails, and the view says why
+  await page.click(`#dataset-list .item[data-id="${dsId}"]`);
+  await page.waitForSelector('#dataset-view');
+  check('the dataset lists its fit', (await page.textContent('#dataset-fits')).includes(fitId));
+  await openFitForm(page);
+  await fillFit(page, { max_iter: 1 });
+  await page.click('#fit-start');
+  await page.waitForSelector('#fit-view[data-status="failed"]', { timeout: 60000 });
+  const failed = (await api('GET', '/v1/fits/' + await page.getAttribute('#fit-view', 'data-id'))).body;
+  check('a failed fit shows the engine\'s message', failed.status === 'failed' && failed.error
+    && (await page.textContent('#fit-error')).includes(failed.error), failed.error);
+
+  // -- one parameter set fitted to two runs: a run picker
+  const run2 = await api('POST', '/v1/simulations', { params: TRUTH, y0: { x: -0.05, theta: 0.3, v: 0, omega: 0 }, t_span: [0, 6], n_points: 121,
+    method: 'dop853', rtol: 1e-11, atol: 1e-13 });
+  const ds2 = await api('POST', '/v1/datasets', { name: 'bench-run-08', t: run2.body.t, sigma: SIGMA,
+    y: { x: run2.body.y.x.map((v) => v + SIGMA.x * gauss(u)), theta: run2.body.y.theta.map((v) => v + SIGMA.theta * gauss(u)) } });
+  const two = await api('POST', '/v1/fits', { dataset_ids: [dsId, ds2.body.id], params: sent.params, free: sent.free, initial: sent.initial,
+    y0: { v: 0, omega: 0 } });
+  await t.refresh(page);
+  await page.click(`#fit-list .item[data-id="${two.body.id}"]`);
+  await page.waitForSelector(`#fit-view[data-id="${two.body.id}"][data-status="succeeded"]`, { timeout: 60000 });
+  await page.waitForFunction((id) => document.querySelector('#fit-curves')?.dataset.dataset === id, dsId);
+  await page.selectOption('#fit-run', '1');
+  await page.waitForFunction((id) => document.querySelector('#fit-curves')?.dataset.dataset === id, ds2.body.id);
+  check('a two-run fit: the picker draws the second run', Math.max(...await ink(page, '#fit-x', BLUE)) > 200
+    && Math.max(...await ink(page, '#fit-x', LS_GREY)) > 200 && Math.max(...await ink(page, '#fit-resid', AMBER)) > 100);
 
   // -- a PINN fit, where the daemon has the route
   const pf = await api('POST', '/v1/fits', { dataset_id: dsId, method: 'pinn', params: sent.params, y0: sent.y0, free: sent.free, initial: sent.initial, bounds: sent.bounds });
