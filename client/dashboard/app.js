@@ -46,8 +46,9 @@
    *   v.load(id) -> Promise<doc>; v.render(doc) draws #detail; v.update(doc)
    *   (optional) refreshes it in place while the status stays; v.active(doc)
    *   asks for polling; v.what names it in errors ("the fit").
-   *   l.refresh() -> Promise (fetches and draws its sidebar list); l.render()
-   *   redraws it (the selection moved); l.busy() asks for fast polling. */
+   *   l.refresh() -> Promise fetches its items (refreshLists awaits them
+   *   all); l.render() draws its sidebar list (after a refresh, or when the
+   *   selection moved); l.busy() asks for fast polling. */
   const VIEWS = {};
   const LISTS = [];
 

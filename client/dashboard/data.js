@@ -20,8 +20,8 @@
   const dsName = (id) => local.names[id] || P.shortId(id.replace(/^ds_/, ''));
   const active = (f) => ACTIVE.includes(f.status);
   const alpha = (hex, a) => 'rgba(' + [1, 3, 5].map((i) => parseInt(hex.slice(i, i + 2), 16)).join(',') + ',' + a + ')';
-  /* Significant digits for a table: the number as the daemon wrote it, to
-   * `digits` significant figures, in exponent form when small or large. */
+  /* A number for a table: `digits` significant figures, in exponent form
+   * when small or large (tests read them back against the API's). */
   function sig(v, digits) {
     if (v == null || !isFinite(v)) return '–';
     const a = Math.abs(v);
@@ -33,10 +33,13 @@
   function setupUpload() {
     const form = $('#upload-form');
     const box = $('#upload-errors');
+    const name = form.elements.name;
+    // The name follows the chosen file until the user types one.
     form.elements.file.addEventListener('change', () => {
       const f = form.elements.file.files[0];
-      if (f && !form.elements.name.value.trim()) form.elements.name.value = f.name.replace(/\.csv$/i, '');
+      if (f && (!name.value.trim() || name.dataset.auto === '1')) { name.value = f.name.replace(/\.csv$/i, ''); name.dataset.auto = '1'; }
     });
+    name.addEventListener('input', () => { name.dataset.auto = ''; });
     form.addEventListener('input', (e) => e.target.classList.remove('invalid'));
     form.addEventListener('submit', async (e) => {
       e.preventDefault();
@@ -48,8 +51,7 @@
         return;
       }
       const q = new URLSearchParams();
-      const name = form.elements.name.value.trim();
-      if (name) q.set('name', name);
+      if (name.value.trim()) q.set('name', name.value.trim());
       for (const k of STATE) {
         const v = form.elements['sigma.' + k].value.trim();
         if (v) q.set('sigma.' + k, v);

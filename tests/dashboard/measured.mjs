@@ -71,9 +71,8 @@ export async function measured(page, t) {
   check('a CSV with t going back is refused, t[2] named', /t\[2\]/.test(upErr), upErr);
 
   // -- the upload through the page
-  await page.fill('#upload-name', '');
   await page.setInputFiles('#upload-file', csvPath);
-  check('the name defaults to the file name', await page.inputValue('#upload-name') === 'bench-run-07');
+  check('the name follows the chosen file', await page.inputValue('#upload-name') === 'bench-run-07');
   await page.fill('#upload-form input[name="sigma.x"]', String(SIGMA.x));
   await page.fill('#upload-form input[name="sigma.theta"]', String(SIGMA.theta));
   await page.click('#upload-start');
