@@ -68,11 +68,12 @@
    * the order the daemon lists the runs in does not matter. */
   function gridOf(s) {
     const axes = axesOf(s);
-    if (axes.length !== 2 || !s.columns[axes[0]] || !s.columns[axes[1]]) return null;
+    const c = s.columns || {};
+    if (axes.length !== 2 || !c[axes[0]] || !c[axes[1]]) return null;
     const uniq = (a) => [...new Set(a.filter((v) => v != null))].sort((p, q) => p - q);
-    const xs = uniq(s.columns[axes[0]]), ys = uniq(s.columns[axes[1]]);
+    const xs = uniq(c[axes[0]]), ys = uniq(c[axes[1]]);
     const cell = new Map();
-    s.columns[axes[0]].forEach((a, i) => cell.set(xs.indexOf(a) + ',' + ys.indexOf(s.columns[axes[1]][i]), i));
+    c[axes[0]].forEach((a, i) => cell.set(xs.indexOf(a) + ',' + ys.indexOf(c[axes[1]][i]), i));
     return { axes, xs, ys, run: (i, j) => cell.get(i + ',' + j) };
   }
 
@@ -122,12 +123,16 @@
     let lo = Infinity, hi = -Infinity;
     raw.forEach((_, i) => { const v = val(i); if (v != null && isFinite(v)) { lo = Math.min(lo, v); hi = Math.max(hi, v); } });
     if (!isFinite(lo)) { lo = 0; hi = 1; }
+    // A column of both signs (a final displacement): a diverging scale
+    // centred on 0, so that the sign reads at a glance.
+    const signed = !useLog && lo < 0 && hi > 0;
+    if (signed) { hi = Math.max(-lo, hi); lo = -hi; }
     el.dataset.column = col;
     el.dataset.scale = useLog ? 'log' : 'linear';
     P.heatmap(el, {
       nx: g.xs.length, ny: g.ys.length, value: (i, j) => { const r = g.run(i, j); return r == null ? null : val(r); },
       xNames: g.xs.map((v) => fmt(v, 2)), yNames: g.ys.map((v) => fmt(v, 2)), xTitle: g.axes[0], yTitle: g.axes[1],
-      lo, hi, scale: 'sequential', legend: useLog ? 'log10 ' + col : col, slant: false,
+      lo, hi, scale: signed ? 'diverging' : 'sequential', legend: useLog ? 'log10 ' + col : col, slant: false,
       text: (i, j) => { const r = g.run(i, j); return r == null || raw[r] == null ? '' : fmt(raw[r], 1); },
       tip: (i, j) => { const r = g.run(i, j); return r == null ? '' : 'run ' + r + ': ' + g.axes[0] + ' = ' + fmt(g.xs[i]) + ', ' + g.axes[1] + ' = ' + fmt(g.ys[j]) + ', ' + col + ' = ' + fmt(raw[r]); },
       onclick: (i, j) => { const r = g.run(i, j); if (r != null) P.select('run', s.id + '/' + r); },
@@ -135,12 +140,11 @@
     });
   }
 
-  /* A run of a sweep: a simulation document, drawn by the simulation view. */
+  /* A run of a sweep: a simulation document (its varied fields in
+   * `values`), drawn by the simulation view. */
   function renderRun(doc) {
     const [sid, i] = P.state.selected.id.split('/');
-    const s = local.sweeps.items.find((x) => x.id === sid);
-    const axes = s ? axesOf(s) : [];
-    const where = axes.map((a) => a + ' = ' + fmt(s.columns[a][+i])).join(', ');
+    const where = Object.entries(doc.values || {}).map(([k, v]) => k + ' = ' + fmt(v)).join(', ');
     P.renderSim(doc, { run: { label: 'Sweep run ' + i + (where ? ' · ' + where : ''), back: () => P.select('sweep', sid) } });
     $('#sim-view').dataset.run = i;
   }

@@ -309,7 +309,24 @@ async function sweeps(page, t, skip, withEvents) {
   check('the heatmap has the grid of the sweep', g.nx === 7 && g.ny === 5, g);
   const col = await page.getAttribute('#sweep-map', 'data-column');
   check('it starts on the event count (else max |theta|)', col === (withEvents ? 'events.theta_up.count' : 'max_abs.theta'), col);
-  check('cells drawn', Math.max(...await ink(page, '#sweep-map', [0x44, 0x01, 0x54])) + Math.max(...await ink(page, '#sweep-map', [0xfd, 0xe7, 0x25])) > 100);
+  // Every cell the colour of its run's value: the run found by its axis
+  // values in the API's columns, the scale from the column's min and max.
+  const cells = await page.evaluate(([cols, col]) => {
+    const el = document.querySelector('#sweep-map');
+    const g = JSON.parse(el.dataset.grid);
+    const c = el.querySelector('canvas'), d = c.getContext('2d'), k = c.width / c.getBoundingClientRect().width;
+    const xs = [...new Set(cols['y0.theta'])].sort((a, b) => a - b), ys = [...new Set(cols['params.k1'])].sort((a, b) => a - b);
+    const v = cols[col], lo = Math.min(...v), hi = Math.max(...v);
+    const bad = [];
+    for (let r = 0; r < v.length; r++) {
+      const i = xs.indexOf(cols['y0.theta'][r]), j = ys.indexOf(cols['params.k1'][r]);
+      const px = d.getImageData(Math.round((g.left + i * g.cw + 3) * k), Math.round((g.top + (g.ny - 1 - j) * g.ch + 3) * k), 1, 1).data;
+      const want = window.pendulumd.colourAt('sequential', hi > lo ? (v[r] - lo) / (hi - lo) : 0.5).match(/\d+/g).map(Number);
+      if (want.some((w, q) => Math.abs(w - px[q]) > 3)) bad.push([r, [...px].slice(0, 3), want]);
+    }
+    return { n: v.length, bad };
+  }, [s.columns, col]);
+  check('every cell has the colour of its run in the API columns', cells.n === 35 && cells.bad.length === 0, cells);
   await page.selectOption('#sweep-column', 'final.x');
   check('another column from the select', await page.getAttribute('#sweep-map', 'data-column') === 'final.x');
   await dismissToasts(page);
