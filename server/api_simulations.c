@@ -23,7 +23,8 @@
 #include "serve.h"
 
 /* Stored specs were valid when stored: no limits apply when reading them. */
-static const spec_limits api_restore_limits = {SIZE_MAX / 64, 0x7fffffffL};
+static const spec_limits api_restore_limits = {.max_points = SIZE_MAX / 64,
+                                               .max_steps = 0x7fffffffL};
 
 /* ---- the events BLOB -------------------------------------------------------
 ** float64 values: n_events, stop_event (-1: none), t_end, then per event

@@ -27,6 +27,7 @@
 #include <unistd.h>
 
 #include "fits.h"
+#include "sweeps.h"
 #include "jtext.h"
 #include "metrics.h"
 #include "model_io.h"
@@ -510,6 +511,23 @@ static int jobs_run_fit(jobs_slot *slot, store *s)
     return 1;
 }
 
+/* A queued sweep (sweeps.c), after the fits and before training: its
+** share of --train-threads, at the workers' priority. Returns 1 when one
+** ran. */
+static int jobs_run_sweep(jobs_slot *slot, store *s)
+{
+    store_sweep w;
+    const jobs *j = slot->owner;
+    int workers = j->cfg.workers > 0 ? j->cfg.workers : 1;
+    int width = j->cfg.train_threads / workers;
+    if (store_sweep_claim(s, &w) != STORE_OK) return 0;
+    jobs_slot_set(slot, w.id);
+    sweeps_run_job(s, &w, &slot->cancel, width > 1 ? width : 1, JOBS_NICE, j->cfg.log);
+    jobs_slot_set(slot, NULL);
+    store_sweep_free(&w);
+    return 1;
+}
+
 static void *jobs_worker(void *arg)
 {
     jobs_slot *slot = arg;
@@ -527,7 +545,7 @@ static void *jobs_worker(void *arg)
         unsigned long seen = j->pending;
         pthread_mutex_unlock(&j->mu);
         if (stop) break;
-        if (jobs_run_fit(slot, s)) continue;
+        if (jobs_run_fit(slot, s) || jobs_run_sweep(slot, s)) continue;
         store_job job;
         store_rc rc = store_job_claim(s, &job);
         if (rc == STORE_OK) {

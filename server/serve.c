@@ -31,6 +31,7 @@
 #include "api_models.h"
 #include "api_oip.h"
 #include "api_simulations.h"
+#include "api_sweeps.h"
 #include "cache.h"
 #include "http.h"
 #include "jobs.h"
@@ -70,6 +71,12 @@ static const http_route serve_routes[] = {
     {"GET", "/v1/fits/{id}", api_fits_get, 0},
     {"DELETE", "/v1/fits/{id}", api_fits_delete, 0},
     {"POST", "/v1/fits/{id}/cancel", api_fits_cancel, 0},
+    {"POST", "/v1/sweeps", api_sweeps_create, HTTP_JSON_BODY},
+    {"GET", "/v1/sweeps", api_sweeps_list, 0},
+    {"GET", "/v1/sweeps/{id}", api_sweeps_get, 0},
+    {"DELETE", "/v1/sweeps/{id}", api_sweeps_delete, 0},
+    {"POST", "/v1/sweeps/{id}/cancel", api_sweeps_cancel, 0},
+    {"GET", "/v1/sweeps/{id}/runs/{i}", api_sweeps_run, 0},
     {"GET", "/v2", api_oip_server, HTTP_OPEN},
     {"GET", "/v2/health/live", api_oip_live, HTTP_OPEN},
     {"GET", "/v2/health/ready", api_oip_ready, HTTP_OPEN},
@@ -141,6 +148,11 @@ static void serve_usage(FILE *out)
         "                           (PENDULUMD_MAX_POINTS, 100000)\n"
         "  --max-steps N            most solver steps one simulation may take, also the\n"
         "                           default when a spec gives none (PENDULUMD_MAX_STEPS, 1000000)\n"
+        "  --max-sweep-runs N       most runs in one sweep (PENDULUMD_MAX_SWEEP_RUNS, 100000)\n"
+        "  --max-sweep-work N       most runs x (max_steps + n_points) in one sweep\n"
+        "                           (PENDULUMD_MAX_SWEEP_WORK, 2000000000)\n"
+        "  --sweep-sync-runs N      sweeps of up to N runs answer at once (201); larger ones\n"
+        "                           are jobs (202) (PENDULUMD_SWEEP_SYNC_RUNS, 1024)\n"
         "  --api-token-file PATH    require 'Authorization: Bearer <token>' on /v1 and "
         "/v2/models,\n"
         "                           the token being the file's first line "
@@ -174,6 +186,9 @@ static void serve_defaults(serve_config *c)
     c->max_body = 4u << 20;
     c->max_points = 100000;
     c->max_steps = 1000000; /* ~0.5 s of solver time: bounds one request's work */
+    c->max_sweep_runs = SPEC_MAX_SWEEP_RUNS_DEFAULT;
+    c->max_sweep_work = SPEC_MAX_SWEEP_WORK_DEFAULT;
+    c->sweep_sync_runs = SPEC_SWEEP_SYNC_RUNS_DEFAULT;
     c->token_file = NULL;
     c->level = LOG_INFO;
     c->http_threads = 0;
@@ -235,6 +250,12 @@ static int serve_set(serve_config *c, const char *name, const char *val)
         ok = !serve_parse_count(val, 1, 100000000, 0, &n), c->max_points = (size_t)n;
     else if (!strcmp(name, "max-steps"))
         ok = !serve_parse_count(val, 1000, 100000000, 0, &n), c->max_steps = (long)n;
+    else if (!strcmp(name, "max-sweep-runs"))
+        ok = !serve_parse_count(val, 1, 10000000, 0, &n), c->max_sweep_runs = (size_t)n;
+    else if (!strcmp(name, "max-sweep-work"))
+        ok = !serve_parse_count(val, 1000, 1000000000000LL, 0, &n), c->max_sweep_work = (double)n;
+    else if (!strcmp(name, "sweep-sync-runs"))
+        ok = !serve_parse_count(val, 0, 10000000, 0, &n), c->sweep_sync_runs = (size_t)n;
     else if (!strcmp(name, "conn-timeout")) /* the one timeout of older releases */
         ok = !serve_parse_count(val, 1, 3600, 0, &n),
         c->header_timeout_s = c->body_timeout_s = c->idle_timeout_s = (unsigned)n;
@@ -285,6 +306,9 @@ static const char *const serve_env_names[] = {"listen",
                                               "checkpoint-interval",
                                               "db-pool",
                                               "max-steps",
+                                              "max-sweep-runs",
+                                              "max-sweep-work",
+                                              "sweep-sync-runs",
                                               NULL};
 
 /* PENDULUMD_<NAME with - as _, upper case> for each setting that has one. */
@@ -559,6 +583,9 @@ int serve_main(int argc, char **argv)
     spec_limits_default(&app.limits);
     app.limits.max_points = app.cfg.max_points;
     app.limits.max_steps = app.cfg.max_steps;
+    app.limits.max_sweep_runs = app.cfg.max_sweep_runs;
+    app.limits.max_sweep_work = app.cfg.max_sweep_work;
+    app.limits.sweep_sync_runs = app.cfg.sweep_sync_runs;
     char *token = NULL;
     if (app.cfg.token_file && !(token = serve_read_token(&app, app.cfg.token_file))) return 1;
     int status = serve_run(&app, token);

@@ -31,6 +31,9 @@ typedef struct serve_config {
     size_t max_body;           /* --max-body: bytes */
     size_t max_points;         /* --max-points */
     long max_steps;            /* --max-steps */
+    size_t max_sweep_runs;     /* --max-sweep-runs */
+    double max_sweep_work;     /* --max-sweep-work */
+    size_t sweep_sync_runs;    /* --sweep-sync-runs */
     const char *token_file;    /* --api-token-file */
     log_level level;           /* --log-level */
     unsigned http_threads;     /* --http-threads: event loops; 0 = max(2, cores) */

@@ -25,6 +25,9 @@ void spec_limits_default(spec_limits *lim)
 {
     lim->max_points = SPEC_MAX_POINTS_DEFAULT;
     lim->max_steps = SPEC_MAX_STEPS_DEFAULT;
+    lim->max_sweep_runs = SPEC_MAX_SWEEP_RUNS_DEFAULT;
+    lim->max_sweep_work = SPEC_MAX_SWEEP_WORK_DEFAULT;
+    lim->sweep_sync_runs = SPEC_SWEEP_SYNC_RUNS_DEFAULT;
 }
 
 void spec_errors_add(spec_errors *err, const char *field, const char *fmt, ...)
@@ -1875,4 +1878,327 @@ spec_status spec_fit_check_data(const spec_fit *f, const spec_dataset *const *ds
                     "needs at least as many samples as free values",
                     field, m, nfree);
     return SPEC_INVALID;
+}
+
+/* ---- parameter sweeps -------------------------------------------------- */
+
+const char *const spec_sweep_modes[] = {"grid", "zip", "random", NULL};
+
+void spec_sweep_free(spec_sweep *s)
+{
+    sim_spec_free(&s->base);
+    for (int a = 0; a < s->n_axes; a++) {
+        free(s->axes[a].values);
+        s->axes[a].values = NULL;
+    }
+    s->n_axes = 0;
+}
+
+/* "y0.theta" -> 0..3, "params.k1" -> 4 + index; -1 when neither. */
+static int spec_sweep_target(const char *name)
+{
+    for (int i = 0; i < PENDULUM_DIM; i++)
+        if (!strncmp(name, "y0.", 3) && !strcmp(name + 3, pendulum_state_names[i])) return i;
+    for (int i = 0; i < 10; i++)
+        if (!strncmp(name, "params.", 7) && !strcmp(name + 7, pendulum_param_names[i]))
+            return PENDULUM_DIM + i;
+    return -1;
+}
+
+/* {"linspace": [a, b, n]} or {"logspace": [a, b, n]} into new values. */
+static int spec_sweep_space(const json_t *v, const char *kind, const char *field, size_t max,
+                            spec_sweep_axis *ax, spec_errors *err)
+{
+    char f[2 * SPEC_FIELD_MAX];
+    double abn[3];
+    long n;
+    snprintf(f, sizeof f, "%s.%s", field, kind);
+    if (spec_number_array(v, f, 3, 3, abn, err)) return -1;
+    snprintf(f, sizeof f, "%s.%s[2]", field, kind);
+    if (spec_count(json_array_get(v, 2), f, 1, (long)max, &n, err)) return -1;
+    if (!strcmp(kind, "logspace") && (fabs(abn[0]) > 300 || fabs(abn[1]) > 300)) {
+        spec_errors_add(err, field, "%s.logspace exponents must lie in [-300, 300]", field);
+        return -1;
+    }
+    ax->values = malloc((size_t)n * sizeof *ax->values);
+    if (!ax->values) {
+        spec_errors_add(err, field, "out of memory reading %s", field);
+        return -1;
+    }
+    ax->n = (size_t)n;
+    for (long k = 0; k < n; k++) {
+        double u = n == 1 ? abn[0] : abn[0] + (abn[1] - abn[0]) * ((double)k / (double)(n - 1));
+        if (k == n - 1 && n > 1) u = abn[1];
+        ax->values[k] = !strcmp(kind, "logspace") ? pow(10.0, u) : u;
+    }
+    return 0;
+}
+
+/* {"uniform": [a, b]}, a <= b: a random axis. */
+static int spec_sweep_uniform(const json_t *v, const char *field, spec_sweep_axis *ax,
+                              spec_errors *err)
+{
+    char f[2 * SPEC_FIELD_MAX];
+    double ab[2];
+    snprintf(f, sizeof f, "%s.uniform", field);
+    if (spec_number_array(v, f, 2, 2, ab, err)) return -1;
+    if (!(ab[1] >= ab[0])) {
+        spec_errors_add(err, f, "%s must be [low, high] with low <= high", f);
+        return -1;
+    }
+    ax->lo = ab[0];
+    ax->hi = ab[1];
+    return 0;
+}
+
+/* One axis's values: a list, a linspace or logspace, or a uniform box. */
+static int spec_sweep_axis_values(const json_t *v, const char *field, size_t max,
+                                  spec_sweep_axis *ax, spec_errors *err)
+{
+    static const char *const kinds[] = {"linspace", "logspace", "uniform", NULL};
+    if (json_is_array(v)) {
+        size_t n = json_array_size(v);
+        ax->values = calloc(n ? n : 1, sizeof *ax->values);
+        if (!ax->values) return -1;
+        ax->n = n;
+        return spec_number_array(v, field, 0, max, ax->values, err);
+    }
+    const char *key = json_is_object(v) && json_object_size(v) == 1
+                          ? json_object_iter_key(json_object_iter((json_t *)v))
+                          : NULL;
+    for (int k = 0; key && kinds[k]; k++) {
+        if (strcmp(key, kinds[k]) != 0) continue;
+        const json_t *arg = json_object_get(v, key);
+        return k == 2 ? spec_sweep_uniform(arg, field, ax, err)
+                      : spec_sweep_space(arg, key, field, max, ax, err);
+    }
+    spec_errors_add(err, field,
+                    "%s must be a list of numbers, {\"linspace\": [a, b, n]}, {\"logspace\": "
+                    "[a, b, n]} or {\"uniform\": [a, b]}",
+                    field);
+    return -1;
+}
+
+/* A value of axis ax set into spec *s. */
+static void spec_sweep_set(sim_spec *s, int target, double value)
+{
+    if (target < PENDULUM_DIM)
+        s->y0[target] = value;
+    else
+        *pendulum_param_ref(&s->params, target - PENDULUM_DIM) = value;
+}
+
+/* Every value of a parameter axis must give valid parameters with the
+** base's others (a random box: both ends, the ranges being intervals). */
+static int spec_sweep_check_values(const spec_sweep *sw, const spec_sweep_axis *ax,
+                                   const char *field, spec_errors *err)
+{
+    const char *why = NULL;
+    size_t n = ax->values ? ax->n : 2;
+    for (size_t k = 0; ax->target >= PENDULUM_DIM && k < n; k++) {
+        pendulum_params p = sw->base.params;
+        double v = ax->values ? ax->values[k] : k ? ax->hi : ax->lo;
+        *pendulum_param_ref(&p, ax->target - PENDULUM_DIM) = v;
+        if (!pendulum_params_validate(&p, &why)) continue;
+        spec_errors_add(err, field, "%s: %s = %g gives invalid parameters: %s %s", field, ax->name,
+                        v, ax->name + 7, why);
+        return -1;
+    }
+    for (size_t k = 0; ax->values && k < ax->n; k++) {
+        if (isfinite(ax->values[k])) continue;
+        spec_errors_add(err, field, "%s must hold finite values", field);
+        return -1;
+    }
+    return 0;
+}
+
+static int spec_sweep_parse_vary(const json_t *v, const spec_limits *lim, spec_sweep *sw,
+                                 spec_errors *err)
+{
+    const char *key;
+    json_t *val;
+    int bad = 0;
+    if (!json_is_object(v) || json_object_size(v) == 0 ||
+        json_object_size(v) > SPEC_SWEEP_MAX_AXES) {
+        spec_errors_add(err, "vary", "vary must be an object of 1 to %d fields to vary",
+                        SPEC_SWEEP_MAX_AXES);
+        return -1;
+    }
+    json_object_foreach((json_t *)v, key, val) {
+        char field[SPEC_FIELD_MAX];
+        snprintf(field, sizeof field, "vary.%s", key);
+        int target = spec_sweep_target(key);
+        if (target < 0) {
+            spec_errors_add(err, field,
+                            "%s: only y0.x, y0.theta, y0.v, y0.omega and params.NAME can vary",
+                            field);
+            bad = 1;
+            continue;
+        }
+        spec_sweep_axis *ax = &sw->axes[sw->n_axes++];
+        snprintf(ax->name, sizeof ax->name, "%s", key);
+        ax->target = target;
+        if (spec_sweep_axis_values(val, field, lim->max_sweep_runs, ax, err) ||
+            spec_sweep_check_values(sw, ax, field, err))
+            bad = 1;
+    }
+    return bad ? -1 : 0;
+}
+
+/* mode, n, seed, async. */
+static int spec_sweep_parse_mode(const json_t *root, const spec_limits *lim, spec_sweep *sw,
+                                 spec_errors *err)
+{
+    const json_t *v = json_object_get(root, "mode");
+    const char *m = v ? json_string_value(v) : "grid";
+    long n = 0;
+    int found = 0;
+    for (int k = 0; m && spec_sweep_modes[k]; k++)
+        if (!strcmp(m, spec_sweep_modes[k])) sw->mode = (spec_sweep_mode)k, found = 1;
+    if (!found) {
+        spec_errors_add(err, "mode", "mode must be \"grid\", \"zip\" or \"random\"");
+        return -1;
+    }
+    v = json_object_get(root, "n");
+    if (sw->mode == SPEC_SWEEP_RANDOM && !v) {
+        spec_errors_add(err, "n", "n (the number of runs) is required in random mode");
+        return -1;
+    }
+    if (v && sw->mode != SPEC_SWEEP_RANDOM) {
+        spec_errors_add(err, "n", "n goes with mode \"random\" only");
+        return -1;
+    }
+    if (v && spec_count(v, "n", 1, (long)lim->max_sweep_runs, &n, err)) return -1;
+    sw->n_runs = (size_t)n;
+    if ((v = json_object_get(root, "seed"))) {
+        double d;
+        if (spec_number(v, "seed", &d, err)) return -1;
+        if (d != floor(d) || d < 0 || d > 9007199254740992.0) {
+            spec_errors_add(err, "seed", "seed must be a whole number in [0, 2^53]");
+            return -1;
+        }
+        sw->seed = (unsigned long long)d;
+    }
+    if ((v = json_object_get(root, "async"))) {
+        if (!json_is_boolean(v)) {
+            spec_errors_add(err, "async", "async must be true or false");
+            return -1;
+        }
+        sw->async = json_is_true(v);
+    }
+    return 0;
+}
+
+/* The number of runs the axes make in their mode (0 with an error when
+** they do not fit it or the limit). */
+static int spec_sweep_count(spec_sweep *sw, const spec_limits *lim, spec_errors *err)
+{
+    double runs = sw->mode == SPEC_SWEEP_RANDOM ? (double)sw->n_runs : 1.0;
+    for (int a = 0; a < sw->n_axes; a++) {
+        const spec_sweep_axis *ax = &sw->axes[a];
+        char field[SPEC_FIELD_MAX];
+        snprintf(field, sizeof field, "vary.%s", ax->name);
+        if ((sw->mode == SPEC_SWEEP_RANDOM) != !ax->values) {
+            spec_errors_add(err, field,
+                            sw->mode == SPEC_SWEEP_RANDOM
+                                ? "%s must be {\"uniform\": [a, b]} in random mode"
+                                : "%s: {\"uniform\": [a, b]} needs mode \"random\"",
+                            field);
+            return -1;
+        }
+        if (sw->mode == SPEC_SWEEP_ZIP && ax->n != sw->axes[0].n) {
+            spec_errors_add(err, field, "%s has %zu values, %s %zu: zip needs lists as long", field,
+                            ax->n, sw->axes[0].name, sw->axes[0].n);
+            return -1;
+        }
+        if (sw->mode == SPEC_SWEEP_GRID) runs *= (double)ax->n;
+        if (sw->mode == SPEC_SWEEP_ZIP) runs = (double)ax->n;
+    }
+    if (runs > (double)lim->max_sweep_runs) {
+        spec_errors_add(err, "vary",
+                        "the sweep has %.0f runs, more than the limit of %zu (--max-sweep-runs)",
+                        runs, lim->max_sweep_runs);
+        return -1;
+    }
+    sw->n_runs = (size_t)runs;
+    return 0;
+}
+
+/* n_runs x (max_steps + n_points) within the limit; a base that gives no
+** max_steps gets the largest that fits. */
+static int spec_sweep_work(const json_t *base, const spec_limits *lim, spec_sweep *sw,
+                           spec_errors *err)
+{
+    double runs = (double)sw->n_runs, pts = (double)sw->base.n_points;
+    double fit = floor(lim->max_sweep_work / runs - pts);
+    if (!json_object_get(base, "max_steps") && fit < (double)sw->base.max_steps)
+        sw->base.max_steps = fit >= (double)SPEC_SWEEP_MIN_STEPS ? (long)fit : SPEC_SWEEP_MIN_STEPS;
+    double work = runs * ((double)sw->base.max_steps + pts);
+    if (work <= lim->max_sweep_work) return 0;
+    const char *field = json_object_get(base, "max_steps") ? "base.max_steps" : "vary";
+    spec_errors_add(err, field,
+                    "%s: the sweep's work, %.0f runs x (%ld max_steps + %zu n_points) = %.3g, "
+                    "is more than the limit of %.3g (--max-sweep-work)",
+                    field, runs, sw->base.max_steps, sw->base.n_points, work, lim->max_sweep_work);
+    return -1;
+}
+
+spec_status spec_parse_sweep(const json_t *root, const spec_limits *lim, spec_sweep *out,
+                             spec_errors *err)
+{
+    static const char *const keys[] = {"base", "vary", "mode", "n", "seed", "async", NULL};
+    spec_limits defaults;
+    if (!lim) spec_limits_default(&defaults), lim = &defaults;
+    memset(out, 0, sizeof *out);
+    sim_spec_default(&out->base);
+    if (!json_is_object(root)) {
+        spec_errors_add(err, "", "the sweep must be a JSON object");
+        return SPEC_INVALID;
+    }
+    int bad = spec_known_keys(root, "", keys, err);
+    const json_t *base = json_object_get(root, "base"), *vary = json_object_get(root, "vary");
+    int from = err->n;
+    if (!base)
+        spec_errors_add(err, "base", "base (the simulation spec of every run) is required"),
+            bad = 1;
+    else if (spec_parse_simulation(base, lim, &out->base, NULL, err) != SPEC_OK)
+        spec_errors_prefix(err, from, "base"), bad = 1;
+    bad |= spec_sweep_parse_mode(root, lim, out, err);
+    if (!vary)
+        spec_errors_add(err, "vary", "vary is required"), bad = 1;
+    else if (!bad)
+        bad |= spec_sweep_parse_vary(vary, lim, out, err);
+    if (!bad) bad |= spec_sweep_count(out, lim, err);
+    if (!bad) bad |= spec_sweep_work(base, lim, out, err);
+    return bad ? SPEC_INVALID : SPEC_OK;
+}
+
+/* A uniform number in [0, 1) for (seed, run, axis): splitmix64 of a
+** counter, so that any run is drawn on its own. */
+static double spec_sweep_uniform01(unsigned long long seed, size_t i, int a)
+{
+    uint64_t z = (uint64_t)seed * 0x9E3779B97F4A7C15ULL + (uint64_t)i * 0xBF58476D1CE4E5B9ULL +
+                 (uint64_t)a * 0x94D049BB133111EBULL + 0x2545F4914F6CDD1DULL;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    z ^= z >> 31;
+    return (double)(z >> 11) * 0x1.0p-53;
+}
+
+double spec_sweep_value(const spec_sweep *s, size_t i, int a)
+{
+    const spec_sweep_axis *ax = &s->axes[a];
+    if (s->mode == SPEC_SWEEP_RANDOM)
+        return ax->lo + (ax->hi - ax->lo) * spec_sweep_uniform01(s->seed, i, a);
+    if (s->mode == SPEC_SWEEP_ZIP) return ax->values[i];
+    size_t stride = 1;
+    for (int b = s->n_axes - 1; b > a; b--) stride *= s->axes[b].n;
+    return ax->values[(i / stride) % ax->n];
+}
+
+void spec_sweep_run(const spec_sweep *s, size_t i, sim_spec *out)
+{
+    *out = s->base;
+    for (int a = 0; a < s->n_axes; a++)
+        spec_sweep_set(out, s->axes[a].target, spec_sweep_value(s, i, a));
 }

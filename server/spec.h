@@ -40,12 +40,19 @@ typedef struct spec_errors {
 } spec_errors;
 
 typedef struct spec_limits {
-    size_t max_points; /* largest n_points / t_eval length */
-    long max_steps;    /* largest max_steps a client may ask for, and the default */
+    size_t max_points;      /* largest n_points / t_eval length */
+    long max_steps;         /* largest max_steps a client may ask for, and the default */
+    size_t max_sweep_runs;  /* most runs in one sweep (--max-sweep-runs) */
+    double max_sweep_work;  /* most runs x (max_steps + n_points) of one sweep (--max-sweep-work) */
+    size_t sweep_sync_runs; /* sweeps of at most this many runs answer at once, larger ones
+                               become jobs (--sweep-sync-runs) */
 } spec_limits;
 
-#define SPEC_MAX_POINTS_DEFAULT 100000
-#define SPEC_MAX_STEPS_DEFAULT  10000000L
+#define SPEC_MAX_POINTS_DEFAULT      100000
+#define SPEC_MAX_STEPS_DEFAULT       10000000L
+#define SPEC_MAX_SWEEP_RUNS_DEFAULT  100000
+#define SPEC_MAX_SWEEP_WORK_DEFAULT  2e9
+#define SPEC_SWEEP_SYNC_RUNS_DEFAULT 1024
 /* The fixed bounds of a simulation spec: rtol in [SPEC_RTOL_MIN, 1), atol
 ** >= 0, method one of ode_method_name(0 .. ODE_N_METHODS - 1). */
 #define SPEC_RTOL_MIN (100.0 * DBL_EPSILON)
@@ -271,5 +278,63 @@ void spec_fit_free(spec_fit *f);
 ** and a free start-state component of a run that observes nothing. */
 spec_status spec_fit_check_data(const spec_fit *f, const spec_dataset *const *ds, const char *field,
                                 spec_errors *err);
+
+/* ---- parameter sweeps ---- */
+
+#define SPEC_SWEEP_MAX_AXES 8
+#define SPEC_SWEEP_NAME_MAX 16 /* "params.c_theta" */
+/* Fewest step attempts a sweep's run may be left with when the work limit
+** lowers the default max_steps (below it the sweep is refused). */
+#define SPEC_SWEEP_MIN_STEPS 1000L
+
+typedef enum { SPEC_SWEEP_GRID = 0, SPEC_SWEEP_ZIP, SPEC_SWEEP_RANDOM } spec_sweep_mode;
+extern const char *const spec_sweep_modes[]; /* "grid", "zip", "random"; NULL-terminated */
+
+/* One varied field: a start-state component or a parameter. */
+typedef struct spec_sweep_axis {
+    char name[SPEC_SWEEP_NAME_MAX + 1]; /* "y0.theta", "params.k1" */
+    int target;     /* 0..3: y0 component; 4 + i: parameter i (pendulum_param_names) */
+    size_t n;       /* values (grid, zip; 0 for random) */
+    double *values; /* owned: n values */
+    double lo, hi;  /* random: the uniform box [lo, hi] */
+} spec_sweep_axis;
+
+/* The body of POST /v1/sweeps:
+**   {"base": SIM_SPEC, "vary": {"y0.theta": [0.1, 0.2] | {"linspace": [a, b, n]}
+**    | {"logspace": [a, b, n]} | {"uniform": [a, b]}, "params.k1": ...},
+**    "mode": "grid" | "zip" | "random", "n": N, "seed": S, "async": false}
+** grid (default): every combination, the first axis varying slowest
+** (run i = i0 * n1 * n2 ... + i1 * n2 ... + ...); zip: the lists side by
+** side (all as long); random: n runs, each axis uniform in its box
+** (only "uniform" axes), drawn from seed (default 0) by run and axis, so
+** run i is the same however the sweep is computed. logspace is NumPy's:
+** 10^a .. 10^b. The runs' work is bounded: n_runs <= max_sweep_runs and
+** n_runs x (max_steps + n_points) <= max_sweep_work; a base without
+** max_steps gets the largest that fits (at most lim->max_steps, at least
+** SPEC_SWEEP_MIN_STEPS). async: become a job even when small. */
+typedef struct spec_sweep {
+    sim_spec base; /* validated; its max_steps is the per-run limit */
+    spec_sweep_mode mode;
+    int n_axes;
+    spec_sweep_axis axes[SPEC_SWEEP_MAX_AXES];
+    size_t n_runs;
+    unsigned long long seed;
+    int async; /* 1: asked to run as a job */
+} spec_sweep;
+
+/* Validate root as a sweep. Errors name the field ("base.t_span",
+** "vary.params.k1", "vary.y0.theta[2]", "n"); a sweep past the work
+** limits is refused naming "vary" or "base.max_steps" and the limit.
+** spec_sweep_free it, also on error. */
+spec_status spec_parse_sweep(const json_t *root, const spec_limits *lim, spec_sweep *out,
+                             spec_errors *err);
+void spec_sweep_free(spec_sweep *s);
+
+/* The value of axis a in run i (< n_runs). */
+double spec_sweep_value(const spec_sweep *s, size_t i, int a);
+
+/* Run i's simulation spec: the base with the axes' values. *out borrows
+** the base's t_eval: do not sim_spec_free it. */
+void spec_sweep_run(const spec_sweep *s, size_t i, sim_spec *out);
 
 #endif

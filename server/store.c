@@ -116,6 +116,20 @@ enum {
     ST_FIT_CANCEL_REQ,
     ST_FIT_REQUEUE,
     ST_FIT_FINISH,
+    ST_SWEEP_INSERT,
+    ST_SWEEP_GET,
+    ST_SWEEP_GET_R,
+    ST_SWEEP_LIST,
+    ST_SWEEP_DELETE,
+    ST_SWEEP_CANCEL_QUEUED,
+    ST_SWEEP_CANCEL_FLAG,
+    ST_SWEEP_REQUEUE_ALL,
+    ST_SWEEP_NEXT,
+    ST_SWEEP_START,
+    ST_SWEEP_PROGRESS,
+    ST_SWEEP_CANCEL_REQ,
+    ST_SWEEP_REQUEUE,
+    ST_SWEEP_FINISH,
     ST__N
 };
 
@@ -275,6 +289,30 @@ enum {
     FIT_COL__N
 };
 
+/* ST_SWEEP_GET, _LIST and _NEXT read SWEEP_COLS; ST_SWEEP_GET_R adds the
+** result. */
+#define SWEEP_COLS                                                                                 \
+    "seq, id, created_at, updated_at, status, n_runs, spec, progress, error, cancel, attempts,"    \
+    " coalesce(started_at, ''), coalesce(finished_at, '')"
+enum {
+    SWEEP_COL_SEQ,
+    SWEEP_COL_ID,
+    SWEEP_COL_CREATED_AT,
+    SWEEP_COL_UPDATED_AT,
+    SWEEP_COL_STATUS,
+    SWEEP_COL_N_RUNS,
+    SWEEP_COL_SPEC,
+    SWEEP_COL_PROGRESS,
+    SWEEP_COL_ERROR,
+    SWEEP_COL_CANCEL,
+    SWEEP_COL_ATTEMPTS,
+    SWEEP_COL_STARTED_AT,
+    SWEEP_COL_FINISHED_AT,
+    SWEEP_COL__SUMMARY,
+    SWEEP_COL_RESULT = SWEEP_COL__SUMMARY,
+    SWEEP_COL__N
+};
+
 /* ---- statements ------------------------------------------------------------- */
 
 /* Lists bind ?1 = page size + 1 and ?2 = the seq to stay below (store_list). */
@@ -411,6 +449,39 @@ static const struct {
                        " result = ?5, residuals = ?6, progress = coalesce(?7, progress),"
                        " simulation_id = nullif(?8, '') WHERE id = ?1",
                        0},
+    [ST_SWEEP_INSERT] = {"INSERT INTO sweeps (id, created_at, updated_at, spec, status, n_runs,"
+                         " progress, result, started_at, finished_at) VALUES (?1, ?2, ?2, ?3, ?4,"
+                         " ?5, ?6, ?7, CASE WHEN ?7 IS NULL THEN NULL ELSE ?2 END,"
+                         " CASE WHEN ?7 IS NULL THEN NULL ELSE ?2 END)",
+                         0},
+    [ST_SWEEP_GET] = {"SELECT " SWEEP_COLS " FROM sweeps WHERE id = ?1", SWEEP_COL__SUMMARY},
+    [ST_SWEEP_GET_R] = {"SELECT " SWEEP_COLS ", result FROM sweeps WHERE id = ?1", SWEEP_COL__N},
+    [ST_SWEEP_LIST] = {"SELECT " SWEEP_COLS " FROM sweeps WHERE seq < ?2 ORDER BY seq DESC"
+                       " LIMIT ?1",
+                       SWEEP_COL__SUMMARY},
+    [ST_SWEEP_DELETE] = {"DELETE FROM sweeps WHERE id = ?1", 0},
+    [ST_SWEEP_CANCEL_QUEUED] = {"UPDATE sweeps SET status = 'cancelled', cancel = 1,"
+                                " finished_at = ?2, updated_at = ?2 WHERE id = ?1"
+                                " AND status = 'queued'",
+                                0},
+    [ST_SWEEP_CANCEL_FLAG] = {"UPDATE sweeps SET cancel = 1 WHERE id = ?1 AND status = 'running'",
+                              0},
+    [ST_SWEEP_REQUEUE_ALL] = {"UPDATE sweeps SET status = 'queued' WHERE status = 'running'", 0},
+    [ST_SWEEP_NEXT] = {"SELECT " SWEEP_COLS " FROM sweeps WHERE status = 'queued' ORDER BY seq"
+                       " LIMIT 1",
+                       SWEEP_COL__SUMMARY},
+    [ST_SWEEP_START] = {"UPDATE sweeps SET status = 'running', attempts = attempts + 1,"
+                        " started_at = coalesce(started_at, ?2), updated_at = ?2 WHERE id = ?1",
+                        0},
+    [ST_SWEEP_PROGRESS] = {"UPDATE sweeps SET progress = ?2, updated_at = ?3 WHERE id = ?1", 0},
+    [ST_SWEEP_CANCEL_REQ] = {"SELECT cancel FROM sweeps WHERE id = ?1", VALUE_COL__N},
+    [ST_SWEEP_REQUEUE] = {"UPDATE sweeps SET status = 'queued' WHERE id = ?1"
+                          " AND status = 'running'",
+                          0},
+    [ST_SWEEP_FINISH] = {"UPDATE sweeps SET status = ?2, error = ?3, finished_at = ?4,"
+                         " updated_at = ?4, result = ?5, progress = coalesce(?6, progress)"
+                         " WHERE id = ?1",
+                         0},
 };
 
 struct store {
@@ -1496,6 +1567,11 @@ store_rc store_job_requeue_running(store *s, int *n)
         r = store_run(s, &q);
         if (r == STORE_OK) *n += sqlite3_changes(s->db);
     }
+    if (r == STORE_OK) {
+        q = store_query(s, ST_SWEEP_REQUEUE_ALL);
+        r = store_run(s, &q);
+        if (r == STORE_OK) *n += sqlite3_changes(s->db);
+    }
     r = store_end(s, r);
     if (r != STORE_OK) *n = 0;
     return r;
@@ -1949,5 +2025,144 @@ store_rc store_fit_finish(store *s, const char *id, const store_fit_outcome *o)
     store_bind_text(&q, 6, o->residuals);
     store_bind_text(&q, 7, o->progress);
     store_bind_text(&q, 8, o->simulation_id ? o->simulation_id : "");
+    return store_run(s, &q);
+}
+
+/* ---- sweeps ------------------------------------------------------------------------ */
+
+void store_sweep_free(store_sweep *w)
+{
+    free(w->spec_json);
+    free(w->progress);
+    free(w->error);
+    free(w->result);
+    w->spec_json = w->progress = w->error = w->result = NULL;
+}
+
+store_rc store_sweep_create(store *s, store_sweep *w, const char *result, const char *progress)
+{
+    store_q q = store_insert_query(s, ST_SWEEP_INSERT, "swp", w->id, w->created_at);
+    snprintf(w->updated_at, sizeof w->updated_at, "%s", w->created_at);
+    snprintf(w->status, sizeof w->status, "%s", result ? "succeeded" : "queued");
+    store_bind_text(&q, 2, w->created_at);
+    store_bind_text(&q, 3, w->spec_json);
+    store_bind_text(&q, 4, w->status);
+    store_bind_int64(&q, 5, (int64_t)w->n_runs);
+    store_bind_text(&q, 6, progress ? progress : "{}");
+    store_bind_text(&q, 7, result);
+    store_rc r = store_run(s, &q);
+    if (r == STORE_OK) w->seq = sqlite3_last_insert_rowid(s->db);
+    return r;
+}
+
+/* The SWEEP_COLS of the current row (full: the result too) into *item, a
+** store_sweep; -1 when memory ran out. */
+static int store_sweep_row(sqlite3_stmt *st, void *item, int full)
+{
+    store_sweep *w = item;
+    const store_text texts[] = {STORE_TEXT(SWEEP_COL_ID, w->id),
+                                STORE_TEXT(SWEEP_COL_CREATED_AT, w->created_at),
+                                STORE_TEXT(SWEEP_COL_UPDATED_AT, w->updated_at),
+                                STORE_TEXT(SWEEP_COL_STATUS, w->status),
+                                STORE_TEXT(SWEEP_COL_STARTED_AT, w->started_at),
+                                STORE_TEXT(SWEEP_COL_FINISHED_AT, w->finished_at)};
+    const store_opt_text optional[] = {{SWEEP_COL_PROGRESS, &w->progress},
+                                       {SWEEP_COL_ERROR, &w->error}};
+    store_copy_texts(st, texts, STORE_N(texts));
+    w->seq = sqlite3_column_int64(st, SWEEP_COL_SEQ);
+    w->n_runs = (size_t)sqlite3_column_int64(st, SWEEP_COL_N_RUNS);
+    w->cancel = sqlite3_column_int(st, SWEEP_COL_CANCEL);
+    w->attempts = sqlite3_column_int(st, SWEEP_COL_ATTEMPTS);
+    if (!(w->spec_json = store_text_dup(st, SWEEP_COL_SPEC))) return -1;
+    if (store_texts_or_null(st, optional, STORE_N(optional))) return -1;
+    return full ? store_text_or_null(st, SWEEP_COL_RESULT, &w->result) : 0;
+}
+
+/* A ST_SWEEP_NEXT row as its claim leaves it: this start counts. */
+static int store_sweep_next_row(sqlite3_stmt *st, void *item, int full)
+{
+    store_sweep *w = item;
+    assert(!full);
+    int rc = store_sweep_row(st, w, 0);
+    w->attempts++;
+    return rc;
+}
+
+static void store_sweep_item_free(void *item) { store_sweep_free(item); }
+
+static const store_kind store_sweeps = {"sweep", sizeof(store_sweep), store_sweep_row,
+                                        store_sweep_item_free};
+static const store_kind store_sweep_nexts = {"sweep", sizeof(store_sweep), store_sweep_next_row,
+                                             store_sweep_item_free};
+static const store_queue store_sweep_queue = {&store_sweep_nexts,
+                                              ST_SWEEP_NEXT,
+                                              ST_SWEEP_START,
+                                              ST_SWEEP_CANCEL_QUEUED,
+                                              ST_SWEEP_CANCEL_FLAG,
+                                              NULL,
+                                              NULL};
+
+store_rc store_sweep_get(store *s, const char *id, int with_result, store_sweep *out)
+{
+    return store_get(s, &store_sweeps, ST_SWEEP_GET, ST_SWEEP_GET_R, id, with_result, out);
+}
+
+store_rc store_sweep_list(store *s, int64_t before, int limit, store_sweep *out, int *count,
+                          int *more)
+{
+    store_q q = store_query(s, ST_SWEEP_LIST);
+    return store_list(s, &q, &store_sweeps, before, limit, out, count, more);
+}
+
+store_rc store_sweep_delete(store *s, const char *id)
+{
+    store_rc r = store_run_id(s, ST_SWEEP_DELETE, id);
+    if (r == STORE_OK && sqlite3_changes(s->db) == 0) r = STORE_NOT_FOUND;
+    return r;
+}
+
+store_rc store_sweep_cancel(store *s, const char *id, int *now)
+{
+    return store_cancel(s, &store_sweep_queue, id, now);
+}
+
+store_rc store_sweep_claim(store *s, store_sweep *out)
+{
+    return store_claim(s, &store_sweep_queue, out, out->id);
+}
+
+store_rc store_sweep_progress(store *s, const char *id, const char *progress)
+{
+    char now[STORE_TIME_MAX];
+    store_now(now);
+    store_q q = store_query(s, ST_SWEEP_PROGRESS);
+    store_bind_text(&q, 1, id);
+    store_bind_text(&q, 2, progress);
+    store_bind_text(&q, 3, now);
+    return store_run(s, &q);
+}
+
+store_rc store_sweep_cancel_requested(store *s, const char *id, int *cancel)
+{
+    return store_cancel_flag(s, ST_SWEEP_CANCEL_REQ, id, cancel);
+}
+
+store_rc store_sweep_requeue(store *s, const char *id)
+{
+    return store_run_id(s, ST_SWEEP_REQUEUE, id);
+}
+
+store_rc store_sweep_finish(store *s, const char *id, const char *state, const char *error,
+                            const char *result, const char *progress)
+{
+    char now[STORE_TIME_MAX];
+    store_now(now);
+    store_q q = store_query(s, ST_SWEEP_FINISH);
+    store_bind_text(&q, 1, id);
+    store_bind_text(&q, 2, state);
+    store_bind_text(&q, 3, error);
+    store_bind_text(&q, 4, now);
+    store_bind_text(&q, 5, result);
+    store_bind_text(&q, 6, progress);
     return store_run(s, &q);
 }

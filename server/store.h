@@ -400,4 +400,62 @@ typedef struct store_fit_outcome {
 /* End fit id as *o says. An unknown id changes nothing. */
 store_rc store_fit_finish(store *s, const char *id, const store_fit_outcome *o);
 
+/* ---- sweeps (many runs of one spec; a large one is a job: its row is its
+** queue entry, as fits are) ---- */
+
+typedef struct store_sweep {
+    int64_t seq;
+    char id[STORE_ID_MAX];
+    char created_at[STORE_TIME_MAX], updated_at[STORE_TIME_MAX];
+    char status[STORE_STATE_MAX]; /* queued running succeeded failed cancelled */
+    size_t n_runs;
+    char *spec_json;        /* owned: the request as it is re-read */
+    char *progress, *error; /* owned JSON / text, NULL when unset */
+    char *result;           /* owned JSON, only when asked for and set */
+    int cancel, attempts;
+    char started_at[STORE_TIME_MAX], finished_at[STORE_TIME_MAX]; /* "" when unset */
+} store_sweep;
+
+/* Frees the owned members (and sets them NULL), not w itself. */
+void store_sweep_free(store_sweep *w);
+
+/* Insert a sweep (spec_json, n_runs read from *w; id, times and status
+** filled in): succeeded with result when result is not NULL (a sweep
+** answered at once), else queued. progress may be NULL ("{}"). */
+store_rc store_sweep_create(store *s, store_sweep *w, const char *result, const char *progress);
+
+/* One sweep into *out (cleared first; store_sweep_free it on STORE_OK);
+** with_result loads the result document too. */
+store_rc store_sweep_get(store *s, const char *id, int with_result, store_sweep *out);
+
+/* Newest first, without results; paging as store_sim_list. */
+store_rc store_sweep_list(store *s, int64_t before, int limit, store_sweep *out, int *count,
+                          int *more);
+
+/* Delete a sweep. STORE_NOT_FOUND when there is no such id. */
+store_rc store_sweep_delete(store *s, const char *id);
+
+/* Cancel a sweep: queued ones at once (*now = 1), running ones by flag
+** (*now = 0); STORE_CONFLICT when it has ended. */
+store_rc store_sweep_cancel(store *s, const char *id, int *now);
+
+/* Take the oldest queued sweep (cleared first; store_sweep_free it on
+** STORE_OK) and mark it running. STORE_NOT_FOUND when none is queued. */
+store_rc store_sweep_claim(store *s, store_sweep *out);
+
+/* Latest progress (JSON) of a running sweep. */
+store_rc store_sweep_progress(store *s, const char *id, const char *progress);
+
+/* Whether cancellation was requested (0 when the sweep is gone). */
+store_rc store_sweep_cancel_requested(store *s, const char *id, int *cancel);
+
+/* Put a running sweep back in the queue (shutdown). */
+store_rc store_sweep_requeue(store *s, const char *id);
+
+/* End sweep id: state ("succeeded", "failed", "cancelled"), error, result
+** and progress (borrowed; NULL stores NULL, a NULL progress keeps it). An
+** unknown id changes nothing. */
+store_rc store_sweep_finish(store *s, const char *id, const char *state, const char *error,
+                            const char *result, const char *progress);
+
 #endif

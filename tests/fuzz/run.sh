@@ -49,7 +49,7 @@ if [ ! -f "$stamp" ] || [ -n "$newer" ]; then
         # shellcheck disable=SC2086
         $CC $CFLAGS $extra -fsanitize=fuzzer -o "$OUT/$name" "$HERE/$src" "$@" $LIBS || exit 1
     }
-    for p in simulation training predict oip; do
+    for p in simulation training predict oip sweep; do
         target "spec_$p" spec.c "-DFUZZ_PARSE=$p" "$OUT/obj/server_spec.o" $CORE
     done
     target model_load model_load.c "" $CORE

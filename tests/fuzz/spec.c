@@ -1,13 +1,14 @@
 /*
 ** spec.c (fuzz): request bodies through spec_load and one parser.
 **
-** Built once per parser with -DFUZZ_PARSE=simulation|training|predict|oip;
+** Built once per parser with -DFUZZ_PARSE=simulation|training|predict|oip|sweep;
 ** the input is the raw body, exactly as a client sends it. Whatever the
 ** body, the parser returns a status, fills its errors within bounds and
 ** frees what it allocated. A valid simulation spec is also run (with at
 ** most 300 steps), so that the solver sees every spec the parser lets by.
 */
 #include <assert.h>
+#include <math.h>
 #include <stdio.h>
 
 #include "fuzz.h"
@@ -46,7 +47,9 @@ static void fuzz_parse(const json_t *root, const spec_limits *lim, spec_errors *
             sim_result r;
             if (!s.max_steps || s.max_steps > 300) s.max_steps = 300;
             if (sim_run(&s, &r) == 0) {
-                assert(r.n == s.n_points && r.stats.naccept + r.stats.nreject <= s.max_steps);
+                /* a terminal event cuts the grid at its stop */
+                assert((r.status == ODE_EVENT ? r.n <= s.n_points : r.n == s.n_points) &&
+                       r.stats.naccept + r.stats.nreject <= s.max_steps);
                 sim_result_free(&r);
             }
         }
@@ -63,6 +66,19 @@ static void fuzz_parse(const json_t *root, const spec_limits *lim, spec_errors *
         spec_errors e2 = {0};
         spec_parse_training(root, lim, 0, &t2, &e2);
         spec_training_free(&t2);
+    } else if (!strcmp(which, "sweep")) {
+        spec_sweep w;
+        if (spec_parse_sweep(root, lim, &w, err) == SPEC_OK) {
+            assert(w.n_runs >= 1 && w.n_runs <= lim->max_sweep_runs);
+            assert((double)w.n_runs * ((double)w.base.max_steps + (double)w.base.n_points) <=
+                   lim->max_sweep_work);
+            for (size_t i = 0; i < w.n_runs; i += w.n_runs / 8 + 1) {
+                sim_spec run;
+                spec_sweep_run(&w, i, &run);
+                for (int a = 0; a < w.n_axes; a++) assert(!isnan(spec_sweep_value(&w, i, a)));
+            }
+        }
+        spec_sweep_free(&w);
     } else if (!strcmp(which, "predict")) {
         spec_predict p;
         if (spec_parse_predict(root, lim, &p, err) == SPEC_OK)
@@ -84,6 +100,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     spec_limits lim;
     spec_limits_default(&lim);
     lim.max_points = 1000; /* keep each input cheap */
+    lim.max_sweep_runs = 10000;
     json_t *root = spec_load((const char *)data, size, &err);
     if (root) fuzz_parse(root, &lim, &err);
     fuzz_check_errors(&err);

@@ -25,6 +25,7 @@ from daemontrain import test_daemon_training  # noqa: E402
 import fits_sections  # noqa: E402
 import events_sections  # noqa: E402
 import sens_sections  # noqa: E402
+import sweeps_sections  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 BUILD = sys.argv[1] if len(sys.argv) > 1 else "build"
@@ -762,6 +763,7 @@ SECTIONS = [test_simulations, test_errors, test_auth, test_durability, test_conc
 SECTIONS += [lambda fn=fn: fn(start, check) for fn in fits_sections.SECTIONS]  # datasets and fits
 SECTIONS += [lambda fn=fn: fn(start, check) for fn in events_sections.SECTIONS]  # events
 SECTIONS += [lambda fn=fn: fn(start, check) for fn in sens_sections.SECTIONS]  # sensitivities
+SECTIONS += [lambda fn=fn: fn(start, check) for fn in sweeps_sections.SECTIONS]  # sweeps
 
 if __name__ == "__main__":
     sys.exit(main())

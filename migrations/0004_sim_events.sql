@@ -1,5 +1,4 @@
--- 0004_events_sweeps.sql: the events of a simulation, and parameter sweeps
--- (server/store.c).
+-- 0004_sim_events.sql: the events of a simulation (server/store.c).
 --
 -- A simulation whose spec names events keeps their occurrences in one
 -- BLOB of little-endian float64 values (NULL without events), laid out by
