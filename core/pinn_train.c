@@ -41,6 +41,7 @@ typedef struct pinn_trainer {
     int busy[PINN_MAX_WINDOWS];          /* slot i trains a window (its ->window) */
     int next;                            /* the lowest window not started yet */
     pinn_progress last;                  /* the state the hooks saw last */
+    const pinn_model *init;              /* a warm start's weights, or NULL */
     pinn_status round[PINN_MAX_WINDOWS]; /* each busy slot's advance in this round */
     /* this call */
     pinn_report *rep;
@@ -207,6 +208,7 @@ static pinn_status pinn_train_fill(pinn_trainer *t)
         w->epoch = 0;
         pinn_status s = pinn_wtrain_begin(w);
         if (s != PINN_OK) return s;
+        w->init = t->init ? t->init->windows[w->window].net.params : NULL;
         pinn_wtrain_fresh(w);
         t->state[w->window] = PINN_WIN_TRAINING;
         t->busy[i] = 1;
@@ -426,16 +428,50 @@ static pinn_status pinn_train_finish(pinn_trainer *t, pinn_status s)
     return s;
 }
 
-/* Setup, the resume state if any, the windows from there, the model. */
+const char *pinn_init_check(const pinn_model *init, const pinn_config *cfg,
+                            const pendulum_params *p, char *why, size_t size)
+{
+    double freq[PINN_MAX_FREQ];
+    int n_freq = pinn_config_features(cfg, p, freq);
+    const struct {
+        const char *what;
+        int have, want;
+    } dims[] = {{"windows", init->n_windows, cfg->windows},
+                {"hidden_layers", init->hidden_layers, cfg->hidden_layers},
+                {"width", init->width, cfg->width},
+                {"time features", init->n_freq, n_freq},
+                {"hard_ic", init->hard_ic, cfg->hard_ic}};
+    for (size_t i = 0; i < sizeof dims / sizeof dims[0]; i++)
+        if (dims[i].have != dims[i].want) {
+            msg_format(why, size, "%s %d is not %d", dims[i].what, dims[i].have, dims[i].want);
+            return why;
+        }
+    return NULL;
+}
+
 pinn_status pinn_train(const pinn_data *data, const pinn_config *cfg, const pinn_hooks *hooks,
                        const unsigned char *resume, size_t resume_len, pinn_model **out,
                        pinn_report *report, char *err, size_t err_size)
 {
+    return pinn_train_from(data, cfg, hooks, NULL, resume, resume_len, out, report, err, err_size);
+}
+
+/* Setup, the resume state if any, the windows from there, the model. */
+pinn_status pinn_train_from(const pinn_data *data, const pinn_config *cfg, const pinn_hooks *hooks,
+                            const pinn_model *init, const unsigned char *resume, size_t resume_len,
+                            pinn_model **out, pinn_report *report, char *err, size_t err_size)
+{
     pinn_trainer tr;
+    char why[96];
     pinn_train_zero(&tr, err, err_size);
     *out = NULL;
     if (report) memset(report, 0, sizeof *report);
     tr.rep = report;
+    if (init && pinn_init_check(init, cfg, &data->params, why, sizeof why)) {
+        msg_format(err, err_size, "init model: %s", why);
+        return PINN_EINVAL;
+    }
+    tr.init = init;
     pinn_status s = pinn_train_setup(&tr, data, cfg, hooks);
     if (s == PINN_OK)
         s = resume ? pinn_train_resume(&tr, resume, resume_len) : pinn_train_slots(&tr, 1);

@@ -89,6 +89,24 @@ pinn_status pinn_train(const pinn_data *data, const pinn_config *cfg, const pinn
                        const unsigned char *resume, size_t resume_len, pinn_model **out,
                        pinn_report *report, char *err, size_t err_size);
 
+/* A warm start: pinn_train with every window starting from the weights of
+** the same window of init (borrowed for the call) instead of Glorot draws;
+** init NULL is pinn_train. init must have the architecture cfg gives
+** (pinn_init_check; else PINN_EINVAL); its physics, spans and
+** normalisation may differ (the weights are taken as they are, in network
+** units). A resume must pass the same init: a checkpoint does not record
+** it, and windows not started yet start from it. */
+pinn_status pinn_train_from(const pinn_data *data, const pinn_config *cfg, const pinn_hooks *hooks,
+                            const pinn_model *init, const unsigned char *resume, size_t resume_len,
+                            pinn_model **out, pinn_report *report, char *err, size_t err_size);
+
+/* NULL when init's networks fit a run of *cfg on physics *p (the same
+** windows, hidden layers, width, time features and hard_ic); else a
+** message (in why[size]) naming the first mismatch, e.g. "width 16 is not
+** 32". */
+const char *pinn_init_check(const pinn_model *init, const pinn_config *cfg,
+                            const pendulum_params *p, char *why, size_t size);
+
 /* The model as it stands in a checkpoint of a run on *data with *cfg:
 ** windows 0..k, the current window k as trained so far (a preview; also
 ** how the accuracy script measures the "paper" preset after each phase, by

@@ -171,6 +171,7 @@ void pinn_wtrain_fresh(pinn_wtrain *w)
 {
     mlp_rng_seed(&w->rng, pinn_wtrain_seed(w->cfg->seed, w->window));
     mlp_init_glorot(&w->net, &w->rng);
+    if (w->init) memcpy(w->net.params, w->init, w->n_params * sizeof(double));
     adamw_reset(&w->opt);
     w->lam_p = w->cfg->lambda_physics;
 }

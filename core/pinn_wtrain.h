@@ -74,6 +74,9 @@ typedef struct pinn_wtrain {
     pinn_eval *ev;
     double *tc;   /* collocation times of an AdamW epoch */
     double *grad; /* n_params */
+    /* a warm start: the weights window w->window starts from (borrowed, n_params),
+       NULL for Glorot draws; set by pinn_train before pinn_wtrain_fresh */
+    const double *init;
     /* work done, for pinn_report (summed over the windows this slot trained) */
     long epochs[PINN_N_PHASES], evaluations[PINN_N_PHASES];
     double seconds[PINN_N_PHASES];
@@ -93,8 +96,10 @@ pinn_status pinn_wtrain_begin(pinn_wtrain *w);
 
 /* A fresh start of window w->window: its own generator seeded from the
 ** config's seed and the window index (so that windows can train in any
-** order or side by side), Glorot weights drawn from it, AdamW state
-** cleared, lambda_physics back to the config's. */
+** order or side by side), Glorot weights drawn from it (then replaced by
+** w->init when set: the draws still advance the generator, so the
+** collocation stream is the same as a cold start's), AdamW state cleared,
+** lambda_physics back to the config's. */
 void pinn_wtrain_fresh(pinn_wtrain *w);
 
 /* End of a phase: AdamW state cleared, L-BFGS state dropped. */
