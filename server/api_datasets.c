@@ -16,6 +16,7 @@
 #include <strings.h>
 
 #include "api.h"
+#include "api_tags.h"
 #include "api_page.h"
 #include "fits.h"
 #include "jobs.h"
@@ -98,6 +99,14 @@ static void api_ds_reply_csv(const store_dataset *r, http_response *res)
 }
 
 /* Reply with stored dataset id in view (Location when status is 201). */
+/* The document with its tags and notes. */
+static json_t *api_ds_tagged(http_request *req, const store_dataset *r, int with_arrays)
+{
+    json_t *doc = api_ds_document(r, with_arrays);
+    api_tags_add(req, STORE_T_DATASET, r->id, doc);
+    return doc;
+}
+
 static void api_ds_reply(http_request *req, const char *id, spec_view view, int status,
                          http_response *res)
 {
@@ -111,7 +120,7 @@ static void api_ds_reply(http_request *req, const char *id, spec_view view, int 
     if (view == SPEC_VIEW_CSV)
         api_ds_reply_csv(&r, res);
     else
-        http_reply_json(res, status, api_ds_document(&r, view == SPEC_VIEW_FULL));
+        http_reply_json(res, status, api_ds_tagged(req, &r, view == SPEC_VIEW_FULL));
     if (status == 201 && res->status == 201) {
         char loc[256];
         snprintf(loc, sizeof loc, "/v1/datasets/%s", r.id);
@@ -212,16 +221,20 @@ void api_datasets_list(http_request *req, http_response *res)
     int limit, count = 0, more = 0;
     long long before;
     store_dataset rows[SPEC_PAGE_MAX];
+    spec_filter f;
+    store_filter sf;
     if (api_page_or_reply(req, &limit, &before, res)) return;
+    if (api_tags_filter_or_reply(req, SPEC_FILTER_NAME, &f, &sf, res)) return;
     store *s = api_db(req);
-    store_rc rc = store_dataset_list(s, before, limit, rows, &count, &more);
+    store_rc rc = store_dataset_find(s, &sf, before, limit, rows, &count, &more);
+    spec_filter_free(&f);
     if (rc != STORE_OK) {
         serve_store_error(req->app, res, rc, "dataset", s);
         return;
     }
     json_t *items = json_array();
     for (int i = 0; i < count; i++) {
-        json_array_append_new(items, api_ds_document(&rows[i], 0));
+        json_array_append_new(items, api_ds_tagged(req, &rows[i], 0));
         store_dataset_free(&rows[i]);
     }
     api_page_reply(res, items, more && count, count ? rows[count - 1].seq : 0);

@@ -14,6 +14,7 @@
 #include <string.h>
 
 #include "api.h"
+#include "api_tags.h"
 #include "api_datasets.h"
 #include "api_page.h"
 #include "fits.h"
@@ -71,7 +72,9 @@ static void api_fit_reply(http_request *req, const char *id, int with_residuals,
         serve_store_error(req->app, res, rc, "fit", s);
         return;
     }
-    http_reply_json(res, status, api_fit_document(&f));
+    json_t *doc = api_fit_document(&f);
+    api_tags_add(req, STORE_T_FIT, f.id, doc);
+    http_reply_json(res, status, doc);
     store_fit_free(&f);
     if (located && res->status == status) {
         char loc[256];
@@ -203,9 +206,13 @@ void api_fits_list(http_request *req, http_response *res)
     int limit, count = 0, more = 0;
     long long before;
     store_fit rows[SPEC_PAGE_MAX];
+    spec_filter f;
+    store_filter sf;
     if (api_page_or_reply(req, &limit, &before, res)) return;
+    if (api_tags_filter_or_reply(req, SPEC_FILTER_STATE, &f, &sf, res)) return;
     store *s = api_db(req);
-    store_rc rc = store_fit_list(s, before, limit, rows, &count, &more);
+    store_rc rc = store_fit_find(s, &sf, before, limit, rows, &count, &more);
+    spec_filter_free(&f);
     if (rc != STORE_OK) {
         serve_store_error(req->app, res, rc, "fit", s);
         return;
@@ -215,6 +222,7 @@ void api_fits_list(http_request *req, http_response *res)
         json_t *d = api_fit_document(&rows[i]);
         json_object_del(d, "spec"); /* lists stay small: GET the fit for its spec */
         json_object_del(d, "correlation");
+        api_tags_add(req, STORE_T_FIT, rows[i].id, d);
         json_array_append_new(items, d);
         store_fit_free(&rows[i]);
     }

@@ -16,6 +16,8 @@
 #include <string.h>
 
 #include "api.h"
+#include "api_compare.h"
+#include "api_tags.h"
 #include "jobs.h"
 #include "jtext.h"
 #include "model_io.h"
@@ -101,6 +103,43 @@ static json_t *api_model_document(serve_app *app, const store_model *m)
     return doc;
 }
 
+/* {"model_id", "name", "version"} of the model a warm start began from
+** (the stored spec's init_from, a resolved id), with "deleted": true
+** when it is gone; NULL when the model started from random weights. */
+static json_t *api_model_origin(http_request *req, const store_model *m)
+{
+    json_t *spec = m->spec_json ? json_loads(m->spec_json, 0, NULL) : NULL;
+    const char *from = json_string_value(json_object_get(spec, "init_from"));
+    json_t *doc = NULL;
+    store_model o;
+    if (from && store_model_get(api_db(req), from, 0, &o) == STORE_OK) {
+        doc = json_pack("{s:s, s:o, s:i}", "model_id", o.id, "name", api_str_or_null(o.name),
+                        "version", o.version);
+        store_model_free(&o);
+    } else if (from) {
+        doc = json_pack("{s:s, s:b}", "model_id", from, "deleted", 1);
+    }
+    json_decref(spec);
+    return doc;
+}
+
+json_t *api_models_document(http_request *req, const store_model *m)
+{
+    json_t *doc = api_model_document(req->app, m);
+    char *aliases = NULL;
+    if (!doc) return NULL;
+    json_object_set_new(doc, "version", json_integer(m->version));
+    json_t *a = store_model_aliases(api_db(req), m->id, &aliases) == STORE_OK
+                    ? json_loads(aliases, 0, NULL)
+                    : NULL;
+    free(aliases);
+    json_object_set_new(doc, "aliases", a ? a : json_array());
+    json_t *origin = api_model_origin(req, m);
+    json_object_set_new(doc, "init_from", origin ? origin : json_null());
+    api_tags_add(req, STORE_T_MODEL, m->id, doc);
+    return doc;
+}
+
 static void api_model_location(http_response *res, const char *id)
 {
     char loc[256];
@@ -126,7 +165,7 @@ static void api_reply_model(http_request *req, const char *id, int status, int l
 {
     store_model m;
     if (api_model_load_or_reply(req, id, &m, res)) return;
-    http_reply_json(res, status, api_model_document(req->app, &m));
+    http_reply_json(res, status, api_models_document(req, &m));
     store_model_free(&m);
     if (located && res->status == status) api_model_location(res, id);
 }
@@ -135,8 +174,16 @@ static void api_reply_model(http_request *req, const char *id, int status, int l
 static void api_reply_name_taken(http_response *res, const char *name)
 {
     spec_errors err = {0};
-    spec_errors_add(&err, "name", "name: a model named %s exists already", name);
-    http_problem(res, 409, "a model with this name exists already", &err);
+    char detail[200];
+    spec_errors_add(&err, "name",
+                    "name: a model named %s exists already; train a new version of it with "
+                    "POST /v1/models/%s/versions",
+                    name, name);
+    snprintf(detail, sizeof detail,
+             "a model with this name exists already: POST /v1/models/%.64s/versions trains its "
+             "next version",
+             name);
+    http_problem(res, 409, detail, &err);
 }
 
 /* ---- create -------------------------------------------------------------------- */
@@ -183,10 +230,84 @@ static json_t *api_training_doc_or_reply(http_request *req, const spec_training 
     return doc;
 }
 
+/* 422 naming init_from with why. */
+static int api_init_refused(http_response *res, const char *ref, const char *why)
+{
+    spec_errors err = {0};
+    spec_errors_add(&err, "init_from", "init_from: %.130s: %.200s", ref, why);
+    serve_spec_error(res, SPEC_INVALID, &err);
+    return -1;
+}
+
+/* The warm start of the training spec doc (its simulation inline): the
+** model init_from names must have succeeded and have the architecture doc
+** asks for (pinn_init_check), else a 422 naming init_from and the
+** mismatch; doc's init_from becomes that model's id, so that the job
+** starts from the same weights whatever the name points at later. */
+static int api_init_from_or_reply(http_request *req, json_t *doc, http_response *res)
+{
+    serve_app *app = req->app;
+    const char *ref = json_string_value(json_object_get(doc, "init_from"));
+    store_model m;
+    pinn_model *pm = NULL;
+    spec_training t;
+    spec_errors err = {0};
+    char why[256];
+    spec_limits lim = app->limits;
+    if (!ref) return 0;
+    store *s = api_db(req);
+    store_rc rc = store_model_get(s, ref, 1, &m);
+    if (rc == STORE_NOT_FOUND) return api_init_refused(res, ref, "no such model");
+    if (rc != STORE_OK) {
+        serve_store_error(app, res, rc, "model", s);
+        return -1;
+    }
+    int bad = 0;
+    lim.max_points = SIZE_MAX / 64; /* checked already */
+    if (strcmp(m.status, "succeeded") != 0 || !m.weights) {
+        snprintf(why, sizeof why, "the model is %s: a warm start needs a succeeded model",
+                 m.status);
+        bad = api_init_refused(res, ref, why);
+    } else if (model_load(m.weights, m.weights_len, &pm, why, sizeof why) != MODEL_OK) {
+        bad = api_init_refused(res, ref, "its model file does not load");
+    } else if (spec_parse_training(doc, &lim, 0, &t, &err) != SPEC_OK) {
+        bad = api_init_refused(res, ref, "the spec does not read back");
+    } else {
+        char mismatch[128];
+        if (pinn_init_check(pm, &t.config, &t.simulation.params, mismatch, sizeof mismatch)) {
+            snprintf(why, sizeof why, "not the same architecture: %s", mismatch);
+            bad = api_init_refused(res, ref, why);
+        }
+        spec_training_free(&t);
+    }
+    if (!bad) json_object_set_new(doc, "init_from", json_string(m.id));
+    pinn_model_free(pm);
+    store_model_free(&m);
+    return bad;
+}
+
+/* The name of a new model: the body's, or for a next version of
+** version_of that one (a body naming another is a 422). */
+static int api_model_name_or_reply(const char *version_of, spec_training *t, http_response *res)
+{
+    if (!version_of) return 0;
+    if (t->name[0] && strcmp(t->name, version_of) != 0) {
+        spec_errors err = {0};
+        spec_errors_add(&err, "name", "name: %s is not %s, the model this version belongs to",
+                        t->name, version_of);
+        serve_spec_error(res, SPEC_INVALID, &err);
+        return -1;
+    }
+    snprintf(t->name, sizeof t->name, "%s", version_of);
+    return 0;
+}
+
 /* The model to create from the body: name, request_id, simulation_id and
 ** the training spec as text into *m (zeroed here; free m->spec_json); or
-** -1 with res filled. */
-static int api_model_from_body_or_reply(http_request *req, store_model *m, http_response *res)
+** -1 with res filled. version_of: the name of the model this is the next
+** version of, NULL for a new model. */
+static int api_model_from_body_or_reply(http_request *req, const char *version_of, store_model *m,
+                                        http_response *res)
 {
     serve_app *app = req->app;
     spec_errors err = {0};
@@ -202,8 +323,12 @@ static int api_model_from_body_or_reply(http_request *req, store_model *m, http_
     json_t *doc = NULL;
     if (st != SPEC_OK)
         serve_spec_error(res, st, &err);
-    else
+    else if (!api_model_name_or_reply(version_of, &t, res))
         doc = api_training_doc_or_reply(req, &t, res);
+    if (doc && api_init_from_or_reply(req, doc, res)) {
+        json_decref(doc);
+        doc = NULL;
+    }
     if (doc) {
         snprintf(m->name, sizeof m->name, "%s", t.name);
         snprintf(m->request_id, sizeof m->request_id, "%s", t.request_id);
@@ -216,14 +341,22 @@ static int api_model_from_body_or_reply(http_request *req, store_model *m, http_
     return m->spec_json ? 0 : -1;
 }
 
-void api_models_create(http_request *req, http_response *res)
+void api_models_create(http_request *req, http_response *res) { api_models_submit(req, NULL, res); }
+
+void api_models_submit(http_request *req, const char *version_of, http_response *res)
 {
     serve_app *app = req->app;
     store_model m;
     int replay = 0;
-    if (api_model_from_body_or_reply(req, &m, res)) return;
-    store_rc rc = store_model_create(api_db(req), &m, &replay);
-    if (rc == STORE_OK) {
+    if (api_model_from_body_or_reply(req, version_of, &m, res)) return;
+    store_rc rc = version_of ? store_model_create_version(api_db(req), &m, &replay)
+                             : store_model_create(api_db(req), &m, &replay);
+    if (rc == STORE_NOT_FOUND) {
+        char msg[200];
+        snprintf(msg, sizeof msg, "no model named %.64s: POST /v1/models creates its version 1",
+                 version_of);
+        http_problem(res, 404, msg, NULL);
+    } else if (rc == STORE_OK) {
         log_event(&app->log, LOG_INFO, "job_state", "job=%s model=%s state=queued", m.job_id, m.id);
         jobs_notify(app->jobs);
         api_reply_model(req, m.id, 202, 1, res);
@@ -248,27 +381,34 @@ void api_models_list(http_request *req, http_response *res)
 {
     serve_app *app = req->app;
     spec_errors err = {0};
-    const char *status = NULL;
-    int limit, count = 0, more = 0;
+    int limit, count = 0, more = 0, compare = 0;
     long long before;
     store_model rows[API_MODELS_PAGE];
+    spec_filter f;
+    store_filter sf;
     spec_status st =
         spec_parse_page(http_query(req, "limit"), http_query(req, "cursor"), &limit, &before, &err);
-    if (spec_parse_model_status(http_query(req, "status"), &status, &err) != SPEC_OK)
-        st = SPEC_INVALID;
+    if (api_compare_view_of(req, &compare, &err)) st = SPEC_INVALID;
     if (st != SPEC_OK) {
         serve_spec_error(res, st, &err);
         return;
     }
+    if (api_tags_filter_or_reply(req, SPEC_FILTER_NAME | SPEC_FILTER_STATE, &f, &sf, res)) return;
     store *s = api_db(req);
-    store_rc rc = store_model_list(s, status, before, limit, rows, &count, &more);
+    store_rc rc = store_model_find(s, &sf, before, limit, rows, &count, &more);
+    spec_filter_free(&f);
     if (rc != STORE_OK) {
         serve_store_error(app, res, rc, "model", s);
         return;
     }
+    if (compare) {
+        api_compare_view(req, rows, count, more, res);
+        for (int i = 0; i < count; i++) store_model_free(&rows[i]);
+        return;
+    }
     json_t *items = json_array();
     for (int i = 0; i < count; i++) {
-        json_t *d = api_model_document(app, &rows[i]);
+        json_t *d = api_models_document(req, &rows[i]);
         json_object_del(d, "spec"); /* lists stay small: GET the model for its spec */
         json_array_append_new(items, d);
     }
@@ -315,11 +455,12 @@ void api_models_history(http_request *req, http_response *res)
         return;
     }
     json_t *columns = api_history_columns(rows, n, &nonfinite);
+    json_t *origin = api_model_origin(req, &m); /* where a warm start began */
     free(rows);
     http_reply_json(res, 200,
-                    json_pack("{s:s, s:s, s:I, s:o, s:I}", "model_id", m.id, "status", m.status,
-                              "n", (json_int_t)n, "columns", columns, "nonfinite",
-                              (json_int_t)nonfinite));
+                    json_pack("{s:s, s:s, s:I, s:o, s:I, s:o}", "model_id", m.id, "status",
+                              m.status, "n", (json_int_t)n, "columns", columns, "nonfinite",
+                              (json_int_t)nonfinite, "init_from", origin ? origin : json_null()));
     store_model_free(&m);
 }
 
@@ -391,16 +532,18 @@ void api_models_reply_lookup_error(http_request *req, http_response *res, store_
 
 /* Model req->param[0] into *m, with its file unless it is succeeded and
 ** cached (then *e pins the cached model); or -1 with res filled. */
-static int api_model_fetch_or_reply(http_request *req, store_model *m, cache_entry **e,
-                                    http_response *res)
+static int api_model_fetch_or_reply(http_request *req, const char *ref, store_model *m,
+                                    cache_entry **e, http_response *res)
 {
     serve_app *app = req->app;
     store *s = api_db(req);
-    store_rc rc = store_model_get(s, req->param[0], 0, m);
+    store_rc rc = store_model_get(s, ref, 0, m);
     if (rc == STORE_OK && !strcmp(m->status, "succeeded") &&
         !(*e = cache_acquire(app->cache, m->id))) {
+        char id[STORE_ID_MAX];
+        snprintf(id, sizeof id, "%s", m->id); /* the same version, whatever ref says now */
         store_model_free(m);
-        rc = store_model_get(s, req->param[0], 1, m);
+        rc = store_model_get(s, id, 1, m);
     }
     if (rc == STORE_OK) return 0;
     api_models_reply_lookup_error(req, res, rc);
@@ -427,15 +570,22 @@ static cache_entry *api_model_cache_or_reply(http_request *req, const store_mode
 
 cache_entry *api_models_acquire_or_reply(http_request *req, char *id, http_response *res)
 {
+    return api_models_acquire_ref_or_reply(req, req->param[0], id, res, NULL);
+}
+
+cache_entry *api_models_acquire_ref_or_reply(http_request *req, const char *ref, char *id,
+                                             http_response *res, int *version)
+{
     serve_app *app = req->app;
-    cache_entry *e = cache_acquire(app->cache, req->param[0]); /* by id: no database at all */
+    cache_entry *e = version ? NULL : cache_acquire(app->cache, ref); /* by id: no database */
     if (e) {
-        snprintf(id, STORE_ID_MAX, "%s", req->param[0]);
+        snprintf(id, STORE_ID_MAX, "%s", ref);
         return e;
     }
     store_model m;
     unsigned long long generation = cache_generation(app->cache);
-    int bad = api_model_fetch_or_reply(req, &m, &e, res);
+    int bad = api_model_fetch_or_reply(req, ref, &m, &e, res);
+    if (!bad && version) *version = m.version;
     api_db_done(req); /* what follows computes */
     if (bad) return NULL;
     snprintf(id, STORE_ID_MAX, "%s", m.id);
@@ -497,7 +647,7 @@ void api_models_predict(http_request *req, http_response *res)
 /* The reference simulation for a model: the one it was trained on, else
 ** (imported models) one built from the file: its physics, the first
 ** window's anchor and the span of its windows, at tight tolerance. */
-static int api_reference_spec(serve_app *app, const store_model *m, const pinn_model *pm,
+int api_models_reference_spec(serve_app *app, const store_model *m, const pinn_model *pm,
                               sim_spec *out)
 {
     spec_errors err = {0};
@@ -535,7 +685,7 @@ static int api_compare_spec_or_reply(http_request *req, const char *id, const pi
     store_model m;
     if (api_model_load_or_reply(req, id, &m, res)) return -1;
     api_db_done(req); /* the reference run needs no database */
-    int bad = api_reference_spec(app, &m, pm, spec);
+    int bad = api_models_reference_spec(app, &m, pm, spec);
     store_model_free(&m);
     if (bad) {
         http_problem(res, 500, "the model has no usable reference span", NULL);

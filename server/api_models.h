@@ -11,10 +11,18 @@
 #define API_MODELS_H
 
 #include "cache.h"
+#include "serve.h"
 #include "http.h"
 #include "store.h"
 
 void api_models_create(http_request *req, http_response *res);
+/* POST /v1/models (version_of NULL: version 1 of a new name, 409 when the
+** name is taken) or POST /v1/models/{name}/versions (the next version of
+** version_of, 404 when it has none); 202 with the model document. */
+void api_models_submit(http_request *req, const char *version_of, http_response *res);
+/* The document of model m as GET shows it: status, progress, job, spec,
+** version, aliases, init_from, tags and notes (NULL on no memory). */
+json_t *api_models_document(http_request *req, const store_model *m);
 void api_models_get(http_request *req, http_response *res);
 void api_models_list(http_request *req, http_response *res);
 void api_models_delete(http_request *req, http_response *res);
@@ -34,6 +42,12 @@ void api_models_import(http_request *req, http_response *res);
 ** 500, 503) and NULL is returned. */
 cache_entry *api_models_acquire_or_reply(http_request *req, char *id, http_response *res);
 
+/* api_models_acquire_or_reply of model reference ref (any of
+** store_model_resolve's forms); *version (may be NULL) receives its
+** version number (asking for it always reads the row). */
+cache_entry *api_models_acquire_ref_or_reply(http_request *req, const char *ref, char *id,
+                                             http_response *res, int *version);
+
 /* The model's state at t[n] (4 columns of n, malloc'd: free it); or NULL
 ** with a 500 in the request's protocol in res. */
 double *api_models_predict_or_reply(http_request *req, const pinn_model *pm, const double *t,
@@ -44,6 +58,12 @@ double *api_models_predict_or_reply(http_request *req, const pinn_model *pm, con
 ** Inference Protocol error on /v2 (whose clients know no problem
 ** documents). */
 void api_models_reply_lookup_error(http_request *req, http_response *res, store_rc rc);
+
+/* The reference simulation of model m (its training simulation; for an
+** imported model one built from its file pm) into *out (sim_spec_free
+** it); -1 when it has no usable span. */
+int api_models_reference_spec(serve_app *app, const store_model *m, const pinn_model *pm,
+                              sim_spec *out);
 
 /* Forget a model that is going away: cancel its job if running here and
 ** evict it from the cache (DELETE of a model or a cascading simulation). */

@@ -1,5 +1,10 @@
 /*
 ** api_oip.c: Open Inference Protocol v2 handlers (see api_oip.h).
+**
+** A route's model is a reference as everywhere (store_model_resolve); the
+** versioned routes address {name}@{v}. Asking for the version number
+** always reads the model's row, so infer pays one indexed lookup even for
+** a cached model: the reply must name the version that answered.
 */
 #include "api_oip.h"
 
@@ -12,8 +17,6 @@
 #include "pinn.h"
 #include "render.h"
 #include "serve.h"
-
-#define API_OIP_VERSION "1"
 
 void api_oip_server(http_request *req, http_response *res)
 {
@@ -40,24 +43,60 @@ static json_t *api_oip_tensor_meta(const char *name, int width)
     return json_pack("{s:s, s:s, s:[i, i]}", "name", name, "datatype", "FP64", "shape", -1, width);
 }
 
-/* The model of /v2/models/{name} (metadata) into *m; or -1 with the error
-** in res. */
-static int api_oip_lookup_or_reply(http_request *req, http_response *res, store_model *m)
+/* The reference of the route: {name}, or {name}@{v} on the versioned
+** routes (/v2/models/{name}/versions/{v}/...), into ref[SPEC_REF_MAX + 1]. */
+static const char *api_oip_ref(const http_request *req, char *ref)
 {
-    store_rc rc = store_model_get(api_db(req), req->param[0], 0, m);
+    if (!strstr(req->path, "/versions/")) return req->param[0];
+    snprintf(ref, SPEC_REF_MAX + 1, "%.64s@%.64s", req->param[0], req->param[1]);
+    return ref;
+}
+
+/* The model of the route (metadata) into *m; or -1 with the error in res. */
+static int api_oip_lookup_or_reply(http_request *req, const char *ref, http_response *res,
+                                   store_model *m)
+{
+    store_rc rc = store_model_get(api_db(req), ref, 0, m);
     if (rc == STORE_OK) return 0;
     api_models_reply_lookup_error(req, res, rc);
     return -1;
 }
 
+/* The versions /v2/models/{name} serves: every succeeded version of the
+** name (newest first, as strings), or just the one a reference with a
+** version, an alias or an id addresses. */
+static json_t *api_oip_versions(http_request *req, const char *ref, const store_model *m)
+{
+    json_t *list = json_array();
+    store_model rows[SPEC_PAGE_MAX];
+    int count = 0, more = 0;
+    char v[16];
+    if (!m->name[0] || strcmp(ref, m->name) != 0 ||
+        store_model_versions(api_db(req), m->name, 0, SPEC_PAGE_MAX, rows, &count, &more) !=
+            STORE_OK) {
+        snprintf(v, sizeof v, "%d", m->version);
+        json_array_append_new(list, json_string(v));
+        return list;
+    }
+    for (int i = 0; i < count; i++) {
+        snprintf(v, sizeof v, "%d", rows[i].version);
+        if (!strcmp(rows[i].status, "succeeded")) json_array_append_new(list, json_string(v));
+        store_model_free(&rows[i]);
+    }
+    return list;
+}
+
 void api_oip_model(http_request *req, http_response *res)
 {
     store_model m;
-    if (api_oip_lookup_or_reply(req, res, &m)) return;
-    json_t *doc = json_pack("{s:s, s:[s], s:s, s:[o], s:[o], s:{s:s, s:s}}", "name", req->param[0],
-                            "versions", API_OIP_VERSION, "platform", "pendulumd-pinn", "inputs",
-                            api_oip_tensor_meta("t", 1), "outputs", api_oip_tensor_meta("state", 4),
-                            "parameters", "id", m.id, "status", m.status);
+    char buf[SPEC_REF_MAX + 1];
+    const char *ref = api_oip_ref(req, buf);
+    if (api_oip_lookup_or_reply(req, ref, res, &m)) return;
+    json_t *doc =
+        json_pack("{s:s, s:o, s:s, s:[o], s:[o], s:{s:s, s:s, s:i}}", "name", req->param[0],
+                  "versions", api_oip_versions(req, ref, &m), "platform", "pendulumd-pinn",
+                  "inputs", api_oip_tensor_meta("t", 1), "outputs", api_oip_tensor_meta("state", 4),
+                  "parameters", "id", m.id, "status", m.status, "version", m.version);
     store_model_free(&m);
     http_reply_json(res, 200, doc);
 }
@@ -65,7 +104,8 @@ void api_oip_model(http_request *req, http_response *res)
 void api_oip_model_ready(http_request *req, http_response *res)
 {
     store_model m;
-    if (api_oip_lookup_or_reply(req, res, &m)) return;
+    char buf[SPEC_REF_MAX + 1];
+    if (api_oip_lookup_or_reply(req, api_oip_ref(req, buf), res, &m)) return;
     int ready = !strcmp(m.status, "succeeded");
     store_model_free(&m);
     http_reply_json(res, ready ? 200 : 503,
@@ -90,7 +130,9 @@ void api_oip_infer(http_request *req, http_response *res)
     char id[STORE_ID_MAX], rid[SPEC_REQUEST_ID_MAX + 1], msg[1024];
     double *t = NULL;
     size_t n = 0;
-    cache_entry *e = api_models_acquire_or_reply(req, id, res);
+    int version = 0;
+    char buf[SPEC_REF_MAX + 1], vtext[16];
+    cache_entry *e = api_models_acquire_ref_or_reply(req, api_oip_ref(req, buf), id, res, &version);
     if (!e) return;
     json_t *root = spec_load(req->body, req->body_len, &err);
     spec_status st =
@@ -107,8 +149,9 @@ void api_oip_infer(http_request *req, http_response *res)
     free(t);
     if (!y) return;
     size_t nonfinite = 0;
+    snprintf(vtext, sizeof vtext, "%d", version);
     json_t *doc = json_pack("{s:s, s:s, s:[o]}", "model_name", req->param[0], "model_version",
-                            API_OIP_VERSION, "outputs", api_oip_state(y, n, &nonfinite));
+                            vtext, "outputs", api_oip_state(y, n, &nonfinite));
     free(y);
     if (doc && rid[0]) json_object_set_new(doc, "id", json_string(rid));
     metrics_add_nonfinite(app->metrics, (long)nonfinite);

@@ -17,6 +17,7 @@
 #include <time.h>
 
 #include "api.h"
+#include "api_tags.h"
 #include "api_models.h"
 #include "jtext.h"
 #include "render.h"
@@ -258,14 +259,16 @@ static void api_sim_csv(const api_sim *s, int events, http_response *res)
 
 /* Reply with simulation s in the given view (Location: its URL when
 ** located). */
-static void api_sim_render(serve_app *app, const api_sim *s, spec_view view, int status,
+static void api_sim_render(http_request *req, const api_sim *s, spec_view view, int status,
                            int located, http_response *res)
 {
     if (view == SPEC_VIEW_CSV) {
         api_sim_csv(s, 0, res);
         if (res->status == 200) res->status = status;
     } else {
-        http_reply_json(res, status, api_sim_document(app, s, view == SPEC_VIEW_FULL));
+        json_t *doc = api_sim_document(req->app, s, view == SPEC_VIEW_FULL);
+        api_tags_add(req, STORE_T_SIM, s->id, doc);
+        http_reply_json(res, status, doc);
     }
     if (located && res->status == status) {
         char loc[256];
@@ -291,7 +294,7 @@ static void api_sim_reply_stored(http_request *req, const char *id, spec_view vi
     if (api_sim_of_row(&r, &spec, &sr, &s))
         http_problem(res, 500, "the stored simulation does not read back", NULL);
     else
-        api_sim_render(req->app, &s, view, status, located, res);
+        api_sim_render(req, &s, view, status, located, res);
     sim_spec_free(&spec);
     store_sim_free(&r);
 }
@@ -374,7 +377,7 @@ static void api_sim_run_reply(http_request *req, const sim_spec *spec, const cha
     int status = api_sim_store_or_reply(req, spec, rid, &out, &rec, res);
     if (status == 201) {
         api_sim s = {rec.id, rec.created_at, rec.request_id, spec, &out};
-        api_sim_render(req->app, &s, view, 201, 1, res);
+        api_sim_render(req, &s, view, 201, 1, res);
     } else if (status == 200) {
         api_sim_reply_stored(req, rec.id, view, 200, 1, res);
     }
@@ -487,13 +490,14 @@ void api_simulations_events(http_request *req, http_response *res)
 
 /* The summary document of stored row r, or NULL when it does not read
 ** back (a list skips it). */
-static json_t *api_sim_row_document(serve_app *app, const store_sim *r)
+static json_t *api_sim_row_document(http_request *req, const store_sim *r)
 {
     sim_spec spec;
     sim_result sr;
     api_sim s;
-    json_t *doc = api_sim_of_row(r, &spec, &sr, &s) ? NULL : api_sim_document(app, &s, 0);
+    json_t *doc = api_sim_of_row(r, &spec, &sr, &s) ? NULL : api_sim_document(req->app, &s, 0);
     sim_spec_free(&spec);
+    api_tags_add(req, STORE_T_SIM, r->id, doc);
     return doc;
 }
 
@@ -504,21 +508,25 @@ void api_simulations_list(http_request *req, http_response *res)
     int limit, count = 0, more = 0;
     long long before;
     store_sim rows[SPEC_PAGE_MAX];
+    spec_filter f;
+    store_filter sf;
     spec_status st =
         spec_parse_page(http_query(req, "limit"), http_query(req, "cursor"), &limit, &before, &err);
     if (st != SPEC_OK) {
         serve_spec_error(res, st, &err);
         return;
     }
+    if (api_tags_filter_or_reply(req, SPEC_FILTER_SIM_STATUS, &f, &sf, res)) return;
     store *s = api_db(req);
-    store_rc rc = store_sim_list(s, before, limit, rows, &count, &more);
+    store_rc rc = store_sim_find(s, &sf, before, limit, rows, &count, &more);
+    spec_filter_free(&f);
     if (rc != STORE_OK) {
         serve_store_error(app, res, rc, "simulation", s);
         return;
     }
     json_t *items = json_array();
     for (int i = 0; i < count; i++) {
-        json_t *d = api_sim_row_document(app, &rows[i]);
+        json_t *d = api_sim_row_document(req, &rows[i]);
         if (d) json_array_append_new(items, d);
         store_sim_free(&rows[i]);
     }

@@ -269,7 +269,7 @@ fail:;
 /* ---- train ------------------------------------------------------------- */
 
 typedef struct {
-    const char *spec_path, *out_path, *checkpoint_path, *resume_path;
+    const char *spec_path, *out_path, *checkpoint_path, *resume_path, *init_path;
     int threads;
     spec_limits lim;
 } cli_train_args;
@@ -277,7 +277,7 @@ typedef struct {
 static void cli_train_usage(FILE *out)
 {
     fputs("usage: pendulumd train SPEC.json|- --out MODEL.bin [--threads N]\n"
-          "                       [--checkpoint FILE] [--resume FILE]\n"
+          "                       [--checkpoint FILE] [--resume FILE] [--init MODEL.bin]\n"
           "  Trains a PINN on the RK reference of the spec's simulation. The spec:\n"
           "  {\"simulation\": {...}, \"preset\": \"accurate\"|\"paper\", \"network\": {...},\n"
           "   \"training\": {...}} (fields override the preset: see below).\n"
@@ -288,6 +288,8 @@ static void cli_train_usage(FILE *out)
           "  --checkpoint FILE  save the training state at most every 30 s (asked every\n"
           "                     training.checkpoint_every epochs) and on SIGINT/SIGTERM\n"
           "  --resume FILE      continue from a checkpoint of the same spec\n"
+          "  --init MODEL.bin   start from this model's weights (same architecture): a\n"
+          "                     warm start, as \"init_from\" in the daemon\n"
           "Exit status: 0 trained, 1 training failed or was interrupted, 2 invalid input.\n",
           out);
 }
@@ -351,6 +353,8 @@ static int cli_train_parse_args(int argc, char **argv, cli_train_args *a)
             a->checkpoint_path = argv[++i];
         } else if (!strcmp(arg, "--resume") && val) {
             a->resume_path = argv[++i];
+        } else if (!strcmp(arg, "--init") && val) {
+            a->init_path = argv[++i];
         } else if (!strcmp(arg, "--threads") && val) {
             long n;
             if (cli_parse_count(argv[++i], 1, PINN_MAX_THREADS, &n)) {
@@ -504,6 +508,22 @@ static json_t *cli_train_report(const spec_training *spec, const cli_train_args 
     return doc;
 }
 
+/* The model file of --init into *m; PINN_EINVAL with why filled. */
+static pinn_status cli_train_init(const char *path, pinn_model **m, char *why, size_t size)
+{
+    char *buf = NULL, msg[256];
+    size_t len = 0;
+    if (cli_slurp("train", path, &buf, &len)) {
+        snprintf(why, size, "cannot read --init %s", path);
+        return PINN_EINVAL;
+    }
+    model_status ms = model_load((const unsigned char *)buf, len, m, msg, sizeof msg);
+    free(buf);
+    if (ms == MODEL_OK) return PINN_OK;
+    snprintf(why, size, "--init %s is not a usable model file: %s", path, msg);
+    return PINN_EINVAL;
+}
+
 /* Train, evaluate and save; returns the exit status. */
 static int cli_train_run(const cli_train_args *a, const spec_training *spec, int threads,
                          const atomic_int *stop)
@@ -539,8 +559,12 @@ static int cli_train_run(const cli_train_args *a, const spec_training *spec, int
                         .cancel = stop,
                         .parallel = tm ? cli_train_parallel : NULL,
                         .parallel_ctx = tm};
-    pinn_status st =
-        pinn_train(&data, &cfg, &hooks, resume, resume_len, &model, &rep, why, sizeof why);
+    pinn_model *init = NULL;
+    pinn_status st = a->init_path ? cli_train_init(a->init_path, &init, why, sizeof why) : PINN_OK;
+    if (st == PINN_OK)
+        st = pinn_train_from(&data, &cfg, &hooks, init, resume, resume_len, &model, &rep, why,
+                             sizeof why);
+    pinn_model_free(init);
     team_free(tm);
     if (st != PINN_OK) {
         fprintf(stderr, "pendulumd train: training %s: %s\n",
@@ -572,6 +596,12 @@ int cli_train(int argc, char **argv, const atomic_int *stop)
     if (!root) return 2;
     spec_status st = spec_parse_training(root, &a.lim, 0, &spec, &err);
     json_decref(root);
+    if (st == SPEC_OK && spec.init_from[0]) {
+        spec_errors_add(&err, "init_from",
+                        "init_from names a stored model of the daemon; offline, give the model "
+                        "file with --init");
+        st = SPEC_INVALID;
+    }
     if (st != SPEC_OK) {
         cli_report_errors("train", &err);
         spec_training_free(&spec);

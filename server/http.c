@@ -108,6 +108,32 @@ const char *http_query(const http_request *req, const char *key)
     return MHD_lookup_connection_value(req->conn, MHD_GET_ARGUMENT_KIND, key);
 }
 
+/* The collector of http_query_all. */
+typedef struct http_values {
+    const char *key;
+    const char **out;
+    int max, n;
+} http_values;
+
+static enum MHD_Result http_collect(void *cls, enum MHD_ValueKind kind, const char *key,
+                                    const char *value)
+{
+    http_values *v = cls;
+    (void)kind;
+    if (key && !strcmp(key, v->key)) {
+        if (v->n < v->max) v->out[v->n] = value ? value : "";
+        v->n++;
+    }
+    return MHD_YES;
+}
+
+int http_query_all(const http_request *req, const char *key, const char **out, int max)
+{
+    http_values v = {key, out, max, 0};
+    (void)MHD_get_connection_values(req->conn, MHD_GET_ARGUMENT_KIND, http_collect, &v);
+    return v.n;
+}
+
 const char *http_header(const http_request *req, const char *key)
 {
     return MHD_lookup_connection_value(req->conn, MHD_HEADER_KIND, key);

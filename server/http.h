@@ -117,6 +117,10 @@ int http_check_listen(const char *listen, char *err, size_t errsize);
 
 /* A query parameter or request header, or NULL. */
 const char *http_query(const http_request *req, const char *key);
+/* Every value of a repeated query parameter (?tag=a&tag=b) in order, up to
+** max of them into out[] (borrowed from the request); returns how many
+** there are in all (more than max when some did not fit). */
+int http_query_all(const http_request *req, const char *key, const char **out, int max);
 const char *http_header(const http_request *req, const char *key);
 
 /* Add a response header (at most HTTP_MAX_HEADERS; copies both). */

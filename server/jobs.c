@@ -383,7 +383,7 @@ static void jobs_parallel(void *ctx, int n, pinn_task_fn task, void *arg)
 ** settings, resuming from the job's checkpoint (from scratch when it
 ** cannot be used). */
 static void jobs_train(jobs_train_ctx *r, const spec_training *t, const sim_result *ref,
-                       jobs_trained *out)
+                       const pinn_model *init, jobs_trained *out)
 {
     const jobs *j = r->slot->owner;
     const store_job *job = r->job;
@@ -410,14 +410,14 @@ static void jobs_train(jobs_train_ctx *r, const spec_training *t, const sim_resu
                         .parallel = tm ? jobs_parallel : NULL,
                         .parallel_ctx = tm};
     jobs_poll_cancel(r);
-    out->st = pinn_train(&data, &cfg, &hooks, job->checkpoint, job->checkpoint_len, &out->model,
-                         &out->rep, out->why, sizeof out->why);
+    out->st = pinn_train_from(&data, &cfg, &hooks, init, job->checkpoint, job->checkpoint_len,
+                              &out->model, &out->rep, out->why, sizeof out->why);
     if (out->st == PINN_EBADRESUME && job->checkpoint) {
         log_event(j->cfg.log, LOG_WARN, "job_checkpoint_unusable", "job=%s action=restart",
                   job->id);
         r->global = r->rate_epoch = 0;
-        out->st = pinn_train(&data, &cfg, &hooks, NULL, 0, &out->model, &out->rep, out->why,
-                             sizeof out->why);
+        out->st = pinn_train_from(&data, &cfg, &hooks, init, NULL, 0, &out->model, &out->rep,
+                                  out->why, sizeof out->why);
     }
     team_free(tm);
 }
@@ -449,6 +449,28 @@ static void jobs_conclude(jobs_train_ctx *r, const sim_result *ref, const jobs_t
     }
 }
 
+/* A warm start's weights: the model the spec's init_from names (an id,
+** resolved when the job was accepted) loaded into *init; NULL when the
+** spec has none. -1 with why filled when it is gone or does not load. */
+static int jobs_init_model(store *s, const spec_training *t, pinn_model **init, char *why,
+                           size_t size)
+{
+    store_model m;
+    char msg[256];
+    *init = NULL;
+    if (!t->init_from[0]) return 0;
+    if (store_model_get(s, t->init_from, 1, &m) != STORE_OK) {
+        snprintf(why, size, "init_from: the model %s is gone", t->init_from);
+        return -1;
+    }
+    model_status ms =
+        m.weights ? model_load(m.weights, m.weights_len, init, msg, sizeof msg) : MODEL_ETRUNCATED;
+    store_model_free(&m);
+    if (ms == MODEL_OK) return 0;
+    snprintf(why, size, "init_from: the model file of %s does not load", t->init_from);
+    return -1;
+}
+
 /* Run a claimed job to its end (or back to the queue at shutdown). */
 static void jobs_run_one(jobs_slot *slot, store *s, const store_job *job)
 {
@@ -462,12 +484,15 @@ static void jobs_run_one(jobs_slot *slot, store *s, const store_job *job)
               "job=%s model=%s state=running attempt=%d "
               "resume_epoch=%lld",
               job->id, job->model_id, job->attempts, job->checkpoint ? job->checkpoint_epoch : 0LL);
-    if (jobs_prepare(slot->owner, job, &t, &ref, res.why, sizeof res.why)) {
+    pinn_model *init = NULL;
+    if (jobs_prepare(slot->owner, job, &t, &ref, res.why, sizeof res.why) ||
+        jobs_init_model(s, &t, &init, res.why, sizeof res.why)) {
         jobs_end(&r, "failed", res.why);
     } else {
-        jobs_train(&r, &t, &ref, &res);
+        jobs_train(&r, &t, &ref, init, &res);
         jobs_conclude(&r, &ref, &res);
     }
+    pinn_model_free(init);
     pinn_model_free(res.model);
     spec_training_free(&t);
     sim_result_free(&ref);

@@ -30,6 +30,9 @@
 #include "api_meta.h"
 #include "api_models.h"
 #include "api_oip.h"
+#include "api_compare.h"
+#include "api_tags.h"
+#include "api_versions.h"
 #include "api_simulations.h"
 #include "api_sweeps.h"
 #include "cache.h"
@@ -62,6 +65,17 @@ static const http_route serve_routes[] = {
     {"POST", "/v1/models/{id}/predict", api_models_predict, HTTP_JSON_BODY},
     {"GET", "/v1/models/{id}/compare", api_models_compare, 0},
     {"GET", "/v1/models/{id}/export", api_models_export, 0},
+    {"PATCH", "/v1/models/{id}", api_models_patch, HTTP_JSON_BODY},
+    {"POST", "/v1/models/{id}/versions", api_versions_create, HTTP_JSON_BODY},
+    {"GET", "/v1/models/{id}/versions", api_versions_list, 0},
+    {"GET", "/v1/models/{id}/aliases", api_aliases_list, 0},
+    {"GET", "/v1/models/{id}/aliases/{alias}", api_aliases_get, 0},
+    {"PUT", "/v1/models/{id}/aliases/{alias}", api_aliases_put, HTTP_JSON_BODY},
+    {"DELETE", "/v1/models/{id}/aliases/{alias}", api_aliases_delete, 0},
+    {"POST", "/v1/comparisons", api_comparisons_create, HTTP_JSON_BODY},
+    {"PATCH", "/v1/simulations/{id}", api_simulations_patch, HTTP_JSON_BODY},
+    {"PATCH", "/v1/datasets/{id}", api_datasets_patch, HTTP_JSON_BODY},
+    {"PATCH", "/v1/fits/{id}", api_fits_patch, HTTP_JSON_BODY},
     {"POST", "/v1/datasets", api_datasets_create, 0}, /* JSON or CSV: the handler checks */
     {"GET", "/v1/datasets", api_datasets_list, 0},
     {"GET", "/v1/datasets/{id}", api_datasets_get, 0},
@@ -83,6 +97,9 @@ static const http_route serve_routes[] = {
     {"GET", "/v2/models/{name}", api_oip_model, 0},
     {"GET", "/v2/models/{name}/ready", api_oip_model_ready, 0},
     {"POST", "/v2/models/{name}/infer", api_oip_infer, HTTP_JSON_BODY},
+    {"GET", "/v2/models/{name}/versions/{version}", api_oip_model, 0},
+    {"GET", "/v2/models/{name}/versions/{version}/ready", api_oip_model_ready, 0},
+    {"POST", "/v2/models/{name}/versions/{version}/infer", api_oip_infer, HTTP_JSON_BODY},
 };
 #define SERVE_NROUTES ((int)(sizeof serve_routes / sizeof serve_routes[0]))
 

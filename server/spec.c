@@ -821,6 +821,21 @@ static int spec_check_training_memory(const spec_training *t, spec_errors *err)
     return -1;
 }
 
+/* "init_from": a model reference (spec_parse_model_ref), "" when absent. */
+static int spec_parse_init_from(const json_t *root, char *ref, spec_errors *err)
+{
+    const json_t *v = json_object_get(root, "init_from");
+    ref[0] = '\0';
+    if (!v) return 0;
+    if (!json_is_string(v)) {
+        spec_errors_add(err, "init_from",
+                        "init_from must be a model id, name, name@version or "
+                        "name@alias");
+        return -1;
+    }
+    return spec_parse_model_ref("init_from", json_string_value(v), ref, err) ? -1 : 0;
+}
+
 spec_status spec_parse_training(const json_t *root, const spec_limits *lim, int allow_simulation_id,
                                 spec_training *out, spec_errors *err)
 {
@@ -829,8 +844,9 @@ spec_status spec_parse_training(const json_t *root, const spec_limits *lim, int 
         spec_limits_default(&defaults);
         lim = &defaults;
     }
-    static const char *const keys[] = {"simulation", "simulation_id", "preset",     "network",
-                                       "training",   "name",          "request_id", NULL};
+    static const char *const keys[] = {"simulation", "simulation_id", "preset",
+                                       "network",    "training",      "name",
+                                       "request_id", "init_from",     NULL};
     int bad = 0;
     memset(out, 0, sizeof *out);
     sim_spec_default(&out->simulation);
@@ -854,6 +870,7 @@ spec_status spec_parse_training(const json_t *root, const spec_limits *lim, int 
         bad = -1;
     }
     bad |= spec_parse_request_id(root, out->request_id, err);
+    bad |= spec_parse_init_from(root, out->init_from, err);
     if (bad) return SPEC_INVALID;
     if (spec_check_training_memory(out, err)) return SPEC_INVALID;
     char why[SPEC_MESSAGE_MAX];
@@ -895,6 +912,7 @@ json_t *spec_training_to_json(const spec_training *t)
     if (t->simulation_id[0])
         json_object_set_new(doc, "simulation_id", json_string(t->simulation_id));
     if (t->name[0]) json_object_set_new(doc, "name", json_string(t->name));
+    if (t->init_from[0]) json_object_set_new(doc, "init_from", json_string(t->init_from));
     return doc;
 }
 
@@ -1064,18 +1082,14 @@ spec_status spec_parse_model_status(const char *value, const char **out, spec_er
     return SPEC_INVALID;
 }
 
+static int spec_name_chars(const char *s, size_t n, size_t max, const char *extra);
+
 spec_status spec_parse_model_name(const char *value, char *name, spec_errors *err)
 {
     size_t n = value ? strlen(value) : 0;
     name[0] = '\0';
     if (!value) return SPEC_OK;
-    int bad = n == 0 || n > SPEC_NAME_MAX || !strncmp(value, "mdl_", 4);
-    for (size_t i = 0; i < n && !bad; i++) {
-        char c = value[i];
-        bad = !((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                c == '.' || c == '_' || c == '-');
-    }
-    if (bad) {
+    if (!spec_name_chars(value, n, SPEC_NAME_MAX, "") || !strncmp(value, "mdl_", 4)) {
         spec_errors_add(err, "name",
                         "name must be 1 to %d characters of A-Z a-z 0-9 . _ - and "
                         "must not start with \"mdl_\"",
@@ -2201,4 +2215,373 @@ void spec_sweep_run(const spec_sweep *s, size_t i, sim_spec *out)
     *out = s->base;
     for (int a = 0; a < s->n_axes; a++)
         spec_sweep_set(out, s->axes[a].target, spec_sweep_value(s, i, a));
+}
+
+/* ---- experiments: model references, aliases, tags, filters, comparisons ---- */
+
+/* Whether s[0..n) is 1..max characters of a model name's set plus extra. */
+static int spec_name_chars(const char *s, size_t n, size_t max, const char *extra)
+{
+    if (n == 0 || n > max) return 0;
+    for (size_t i = 0; i < n; i++) {
+        char c = s[i];
+        if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+              c == '.' || c == '_' || c == '-' || (c && strchr(extra, c))))
+            return 0;
+    }
+    return 1;
+}
+
+spec_status spec_parse_model_ref(const char *field, const char *value, char *ref, spec_errors *err)
+{
+    size_t n = value ? strlen(value) : 0;
+    const char *at = value ? strchr(value, '@') : NULL;
+    size_t head = at ? (size_t)(at - value) : n;
+    int ok = value && spec_name_chars(value, head, SPEC_NAME_MAX + 4, "") &&
+             (!at || (strncmp(value, "mdl_", 4) != 0 &&
+                      spec_name_chars(at + 1, n - head - 1, SPEC_NAME_MAX, "")));
+    ref[0] = '\0';
+    if (!ok) {
+        spec_errors_add(err, field,
+                        "%s must be a model id, a name, name@version or name@alias (names and "
+                        "aliases: 1 to %d characters of A-Z a-z 0-9 . _ -)",
+                        field, SPEC_NAME_MAX);
+        return SPEC_INVALID;
+    }
+    memcpy(ref, value, n + 1);
+    return SPEC_OK;
+}
+
+spec_status spec_parse_alias(const char *value, char *alias, spec_errors *err)
+{
+    size_t n = value ? strlen(value) : 0;
+    alias[0] = '\0';
+    if (!value || !spec_name_chars(value, n, SPEC_NAME_MAX, "") ||
+        strspn(value, "0123456789") == n) {
+        spec_errors_add(err, "alias",
+                        "alias must be 1 to %d characters of A-Z a-z 0-9 . _ -, not all digits "
+                        "(those address versions)",
+                        SPEC_NAME_MAX);
+        return SPEC_INVALID;
+    }
+    memcpy(alias, value, n + 1);
+    return SPEC_OK;
+}
+
+/* One tag: 1 to SPEC_TAG_MAX of the tag characters. */
+static int spec_tag_ok(const char *t)
+{
+    return t && spec_name_chars(t, strlen(t), SPEC_TAG_MAX, ":=/");
+}
+
+#define SPEC_TAG_RULE "1 to 32 characters of A-Z a-z 0-9 . _ - : = /"
+
+/* The tags array of a PATCH into a JSON array text *out (malloc'd). */
+static int spec_parse_tag_list(const json_t *v, char **out, spec_errors *err)
+{
+    char field[SPEC_FIELD_MAX];
+    size_t i;
+    json_t *t;
+    if (!json_is_array(v) || json_array_size(v) > SPEC_TAGS_MAX) {
+        spec_errors_add(err, "tags", "tags must be a list of at most %d strings", SPEC_TAGS_MAX);
+        return -1;
+    }
+    int bad = 0;
+    json_array_foreach(v, i, t) {
+        snprintf(field, sizeof field, "tags[%zu]", i);
+        if (!spec_tag_ok(json_string_value(t))) {
+            spec_errors_add(err, field, "%s must be %s", field, SPEC_TAG_RULE);
+            bad = -1;
+            continue;
+        }
+        for (size_t k = 0; k < i; k++)
+            if (json_equal(t, json_array_get(v, k))) {
+                spec_errors_add(err, field, "%s repeats tags[%zu]", field, k);
+                bad = -1;
+            }
+    }
+    if (!bad && !(*out = json_dumps(v, JSON_COMPACT))) bad = -1;
+    return bad;
+}
+
+spec_status spec_parse_meta(const json_t *root, spec_meta *out, spec_errors *err)
+{
+    static const char *const keys[] = {"tags", "notes", NULL};
+    memset(out, 0, sizeof *out);
+    if (!json_is_object(root)) {
+        spec_errors_add(err, "", "the body must be a JSON object with tags and/or notes");
+        return SPEC_INVALID;
+    }
+    int bad = spec_known_keys(root, "", keys, err);
+    const json_t *tags = json_object_get(root, "tags"), *notes = json_object_get(root, "notes");
+    if (tags && spec_parse_tag_list(tags, &out->tags, err)) bad = -1;
+    if (notes && !json_is_null(notes) &&
+        (!json_is_string(notes) || json_string_length(notes) > SPEC_NOTES_MAX)) {
+        spec_errors_add(err, "notes", "notes must be a string of at most %d bytes, or null",
+                        SPEC_NOTES_MAX);
+        bad = -1;
+    } else if (notes) {
+        out->set_notes = 1;
+        if (json_is_string(notes) && !(out->notes = strdup(json_string_value(notes)))) bad = -1;
+    }
+    if (!bad && !tags && !notes) {
+        spec_errors_add(err, "", "the body must set tags or notes");
+        bad = -1;
+    }
+    return bad ? SPEC_INVALID : SPEC_OK;
+}
+
+void spec_meta_free(spec_meta *m)
+{
+    free(m->tags);
+    free(m->notes);
+    m->tags = m->notes = NULL;
+}
+
+/* Days since 1970-01-01 of a proleptic Gregorian date (Howard Hinnant's
+** days_from_civil), so that no time zone or locale is involved. */
+static long long spec_days_from_civil(long long y, int m, int d)
+{
+    y -= m <= 2;
+    long long era = (y >= 0 ? y : y - 399) / 400;
+    long long yoe = y - era * 400;
+    long long doy = (153 * (m + (m > 2 ? -3 : 9)) + 2) / 5 + d - 1;
+    long long doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    return era * 146097 + doe - 719468;
+}
+
+/* The inverse, into *y, *m, *d. */
+static void spec_civil_from_days(long long z, long long *y, int *m, int *d)
+{
+    z += 719468;
+    long long era = (z >= 0 ? z : z - 146096) / 146097;
+    long long doe = z - era * 146097;
+    long long yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;
+    long long doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    long long mp = (5 * doy + 2) / 153;
+    *d = (int)(doy - (153 * mp + 2) / 5 + 1);
+    *m = (int)(mp < 10 ? mp + 3 : mp - 9);
+    *y = yoe + era * 400 + (*m <= 2);
+}
+
+/* n digits at *p into *v (advancing *p); -1 when they are not digits. */
+static int spec_digits(const char **p, int n, int *v)
+{
+    *v = 0;
+    for (int i = 0; i < n; i++, (*p)++) {
+        if (**p < '0' || **p > '9') return -1;
+        *v = *v * 10 + (**p - '0');
+    }
+    return 0;
+}
+
+/* "YYYY-MM-DD[THH:MM:SS[.fff...](Z|+HH:MM|-HH:MM)]" as ms since the epoch. */
+static int spec_rfc3339_ms(const char *s, long long *ms)
+{
+    int y, mo, d, h = 0, mi = 0, se = 0, frac = 0, oh = 0, om = 0, sign = 0;
+    const char *p = s;
+    if (spec_digits(&p, 4, &y) || *p++ != '-' || spec_digits(&p, 2, &mo) || *p++ != '-' ||
+        spec_digits(&p, 2, &d))
+        return -1;
+    if (*p == 'T' || *p == 't' || *p == ' ') {
+        p++;
+        if (spec_digits(&p, 2, &h) || *p++ != ':' || spec_digits(&p, 2, &mi) || *p++ != ':' ||
+            spec_digits(&p, 2, &se))
+            return -1;
+        if (*p == '.') {
+            int k = 0;
+            for (p++; *p >= '0' && *p <= '9'; p++, k++)
+                if (k < 3) frac = frac * 10 + (*p - '0');
+            if (k == 0) return -1;
+            for (; k < 3; k++) frac *= 10;
+        }
+        if (*p == 'Z' || *p == 'z') {
+            p++;
+        } else if (*p == '+' || *p == '-') {
+            sign = *p++ == '-' ? -1 : 1;
+            if (spec_digits(&p, 2, &oh) || *p++ != ':' || spec_digits(&p, 2, &om)) return -1;
+        } else {
+            return -1;
+        }
+    }
+    if (*p || mo < 1 || mo > 12 || d < 1 || d > 31 || h > 23 || mi > 59 || se > 60 || oh > 23 ||
+        om > 59)
+        return -1;
+    long long days = spec_days_from_civil(y, mo, d);
+    *ms = ((days * 24 + h) * 60 + mi) * 60000LL + se * 1000LL + frac -
+          sign * (oh * 60 + om) * 60000LL;
+    return 0;
+}
+
+spec_status spec_parse_time(const char *field, const char *value, char *out, spec_errors *err)
+{
+    long long ms, y;
+    int m, d;
+    out[0] = '\0';
+    if (!value || spec_rfc3339_ms(value, &ms)) {
+        spec_errors_add(err, field,
+                        "%s must be an RFC 3339 time such as 2026-12-16T04:00:00Z (or a date)",
+                        field);
+        return SPEC_INVALID;
+    }
+    long long day = (ms >= 0 ? ms : ms - 86399999) / 86400000, rest = ms - day * 86400000;
+    spec_civil_from_days(day, &y, &m, &d);
+    if (y < 0 || y > 9999) y = y < 0 ? 0 : 9999; /* the 4-digit years of RFC 3339 */
+    snprintf(out, SPEC_TIME_MAX, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", (int)y, m % 100, d % 100,
+             (int)(rest / 3600000) % 100, (int)(rest / 60000 % 60), (int)(rest / 1000 % 60),
+             (int)(rest % 1000));
+    return SPEC_OK;
+}
+
+/* ?status= of a simulation list: an ode_status name into *code. */
+static int spec_parse_sim_status(const char *value, int *code, spec_errors *err)
+{
+    for (int s = ODE_SUCCESS; s <= ODE_EVENT; s++)
+        if (!strcmp(value, ode_status_name((ode_status)s))) {
+            *code = s;
+            return 0;
+        }
+    spec_errors_add(err, "status",
+                    "status must be a solver status (success, step_limit, step_underflow, "
+                    "nonfinite, ...), got \"%.40s\"",
+                    value);
+    return -1;
+}
+
+/* A filter the list does not take. */
+static int spec_filter_refused(const char *field, spec_errors *err)
+{
+    spec_errors_add(err, field, "%s is not a filter of this list", field);
+    return -1;
+}
+
+/* ?status= by the kind of list (allowed). */
+static int spec_filter_status(const char *status, int allowed, spec_filter *out, spec_errors *err)
+{
+    if (!status) return 0;
+    if (allowed & SPEC_FILTER_SIM_STATUS)
+        return spec_parse_sim_status(status, &out->status_code, err);
+    if (!(allowed & SPEC_FILTER_STATE)) return spec_filter_refused("status", err);
+    return spec_parse_model_status(status, &out->status, err) ? -1 : 0;
+}
+
+/* The ?tag= values as a JSON array text. */
+static int spec_filter_tags(const char *const *tags, int n, spec_filter *out, spec_errors *err)
+{
+    if (n == 0) return 0;
+    json_t *a = json_array();
+    int bad = n > SPEC_TAGS_MAX;
+    if (bad) spec_errors_add(err, "tag", "at most %d tag filters", SPEC_TAGS_MAX);
+    for (int i = 0; i < n && !bad; i++) {
+        if (!spec_tag_ok(tags[i])) {
+            spec_errors_add(err, "tag", "tag must be %s, got \"%.40s\"", SPEC_TAG_RULE, tags[i]);
+            bad = 1;
+        } else {
+            json_array_append_new(a, json_string(tags[i]));
+        }
+    }
+    if (!bad && !(out->tags = json_dumps(a, JSON_COMPACT))) bad = 1;
+    json_decref(a);
+    return bad ? -1 : 0;
+}
+
+spec_status spec_parse_filter(const char *const *tags, int n_tags, const char *status,
+                              const char *name_prefix, const char *after, const char *before,
+                              int allowed, spec_filter *out, spec_errors *err)
+{
+    memset(out, 0, sizeof *out);
+    out->status_code = -1;
+    int bad = spec_filter_tags(tags, n_tags, out, err);
+    bad |= spec_filter_status(status, allowed, out, err);
+    if (name_prefix && !(allowed & SPEC_FILTER_NAME)) {
+        bad |= spec_filter_refused("name_prefix", err);
+    } else if (name_prefix) {
+        if (!spec_name_chars(name_prefix, strlen(name_prefix), SPEC_NAME_MAX, "")) {
+            spec_errors_add(err, "name_prefix",
+                            "name_prefix must be 1 to %d characters of A-Z a-z 0-9 . _ -",
+                            SPEC_NAME_MAX);
+            bad = -1;
+        } else {
+            snprintf(out->name_prefix, sizeof out->name_prefix, "%s", name_prefix);
+        }
+    }
+    if (after && spec_parse_time("created_after", after, out->created_after, err)) bad = -1;
+    if (before && spec_parse_time("created_before", before, out->created_before, err)) bad = -1;
+    return bad ? SPEC_INVALID : SPEC_OK;
+}
+
+void spec_filter_free(spec_filter *f)
+{
+    free(f->tags);
+    f->tags = NULL;
+}
+
+/* "models" of a comparison: 1..SPEC_COMPARE_MAX distinct references. */
+static int spec_comparison_models(const json_t *v, spec_comparison *out, spec_errors *err)
+{
+    char field[SPEC_FIELD_MAX];
+    size_t i;
+    json_t *m;
+    if (!json_is_array(v) || json_array_size(v) < 1 || json_array_size(v) > SPEC_COMPARE_MAX) {
+        spec_errors_add(err, "models", "models must be a list of 1 to %d model references",
+                        SPEC_COMPARE_MAX);
+        return -1;
+    }
+    int bad = 0;
+    json_array_foreach(v, i, m) {
+        snprintf(field, sizeof field, "models[%zu]", i);
+        if (spec_parse_model_ref(field, json_string_value(m), out->models[i], err)) bad = -1;
+        for (size_t k = 0; !bad && k < i; k++)
+            if (!strcmp(out->models[k], out->models[i])) {
+                spec_errors_add(err, field, "%s repeats models[%zu]", field, k);
+                bad = -1;
+            }
+    }
+    out->n = (int)json_array_size(v);
+    return bad;
+}
+
+spec_status spec_parse_comparison(const json_t *root, const spec_limits *lim, spec_comparison *out,
+                                  spec_errors *err)
+{
+    static const char *const keys[] = {"models", "against", "n_points", NULL};
+    spec_limits defaults;
+    if (!lim) {
+        spec_limits_default(&defaults);
+        lim = &defaults;
+    }
+    memset(out, 0, sizeof *out);
+    snprintf(out->against, sizeof out->against, "reference");
+    out->n_points = 1001;
+    if (!json_is_object(root)) {
+        spec_errors_add(err, "", "the comparison must be a JSON object");
+        return SPEC_INVALID;
+    }
+    int bad = spec_known_keys(root, "", keys, err);
+    bad |= spec_comparison_models(json_object_get(root, "models"), out, err);
+    const json_t *ag = json_object_get(root, "against");
+    const char *a = json_string_value(ag);
+    if (ag &&
+        (!a ||
+         (strcmp(a, "reference") != 0 && strncmp(a, "sim_", 4) != 0 && strncmp(a, "ds_", 3) != 0) ||
+         strlen(a) > SPEC_ID_MAX)) {
+        spec_errors_add(err, "against",
+                        "against must be \"reference\", a simulation id (sim_...) or a dataset "
+                        "id (ds_...)");
+        bad = -1;
+    } else if (a) {
+        snprintf(out->against, sizeof out->against, "%s", a);
+    }
+    const json_t *np = json_object_get(root, "n_points");
+    if (np) {
+        double d = json_number_value(np);
+        if (!json_is_number(np) || d != floor(d) || d < 2 || d > (double)lim->max_points) {
+            spec_errors_add(err, "n_points", "n_points must be an integer from 2 to %zu",
+                            lim->max_points);
+            bad = -1;
+        } else {
+            out->n_points = (size_t)d;
+        }
+    }
+    return bad ? SPEC_INVALID : SPEC_OK;
 }

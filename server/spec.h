@@ -89,8 +89,10 @@ int spec_quantity_list(const json_t *v, const char *key, int *q, size_t *n, spec
 
 /* The body of `pendulumd train` and POST /v1/models:
 **   {"simulation": {...} | "simulation_id": "...", "preset": "accurate",
-**    "network": {...}, "training": {...}, "name": "...", "request_id": "..."}
-** network.* and training.* override the preset's pinn_config fields by name. */
+**    "network": {...}, "training": {...}, "name": "...", "request_id": "...",
+**    "init_from": "name" | "name@3" | "name@alias" | "mdl_..."}
+** network.* and training.* override the preset's pinn_config fields by name.
+** init_from (the daemon resolves it) starts from that model's weights. */
 typedef struct spec_training {
     int has_simulation;                  /* an inline "simulation" spec was given */
     sim_spec simulation;                 /* valid when has_simulation (sim_spec_free it) */
@@ -99,6 +101,7 @@ typedef struct spec_training {
     pinn_config config;                  /* preset + overrides, validated */
     char name[SPEC_NAME_MAX + 1];        /* "" unless given */
     char request_id[SPEC_REQUEST_ID_MAX + 1];
+    char init_from[2 * SPEC_NAME_MAX + 2]; /* a model reference (spec_parse_model_ref), "" */
 } spec_training;
 
 /* The largest training a client may ask for is in core's field table
@@ -336,5 +339,81 @@ double spec_sweep_value(const spec_sweep *s, size_t i, int a);
 /* Run i's simulation spec: the base with the axes' values. *out borrows
 ** the base's t_eval: do not sim_spec_free it. */
 void spec_sweep_run(const spec_sweep *s, size_t i, sim_spec *out);
+
+/* ---- experiments: model references, aliases, tags, filters, comparisons ---- */
+
+#define SPEC_REF_MAX     (2 * SPEC_NAME_MAX + 1) /* "name@alias" */
+#define SPEC_TAGS_MAX    16                      /* tags on one row */
+#define SPEC_TAG_MAX     32                      /* characters of one tag */
+#define SPEC_COMPARE_MAX 8                       /* models in one comparison */
+#define SPEC_TIME_MAX    32                      /* "2026-12-16T04:00:00.000Z" */
+
+/* A model reference where a model id goes: "mdl_..." (an id), "name",
+** "name@3" (a version) or "name@alias"; name and alias as
+** spec_parse_model_name says. ref needs SPEC_REF_MAX + 1 bytes. Errors
+** name field. */
+spec_status spec_parse_model_ref(const char *field, const char *value, char *ref, spec_errors *err);
+
+/* The {alias} of /v1/models/{name}/aliases/{alias}: a model name's
+** characters, not all digits (those are versions). alias needs
+** SPEC_NAME_MAX + 1 bytes. */
+spec_status spec_parse_alias(const char *value, char *alias, spec_errors *err);
+
+/* PATCH bodies: {"tags": [...], "notes": "..." | null}; each key optional
+** (absent: unchanged), nothing else. tags: at most SPEC_TAGS_MAX distinct
+** strings of 1 to SPEC_TAG_MAX of A-Z a-z 0-9 . _ - : = / (kept in the
+** order given); notes at most SPEC_NOTES_MAX bytes, null clears them. */
+typedef struct spec_meta {
+    char *tags;    /* owned: the tags as a JSON array text, NULL when absent */
+    int set_notes; /* "notes" was given */
+    char *notes;   /* owned, NULL for null */
+} spec_meta;
+spec_status spec_parse_meta(const json_t *root, spec_meta *out, spec_errors *err);
+void spec_meta_free(spec_meta *m);
+
+/* Which filters a list takes (spec_parse_filter's allowed). */
+enum {
+    SPEC_FILTER_NAME = 1,      /* ?name_prefix= (models, datasets) */
+    SPEC_FILTER_STATE = 2,     /* ?status= a job state (models, fits) */
+    SPEC_FILTER_SIM_STATUS = 4 /* ?status= a solver status (simulations) */
+};
+
+/* The filters of a list: ?tag= (repeatable: every one must be carried),
+** ?status=, ?name_prefix=, ?created_after= and ?created_before= (RFC 3339;
+** exclusive). */
+typedef struct spec_filter {
+    char *tags;                        /* owned: JSON array text, NULL when none */
+    char created_after[SPEC_TIME_MAX]; /* store_now's format, "" when absent */
+    char created_before[SPEC_TIME_MAX];
+    char name_prefix[SPEC_NAME_MAX + 1]; /* "" when absent */
+    const char *status;                  /* static, NULL when absent */
+    int status_code;                     /* SPEC_FILTER_SIM_STATUS: the ode_status, else -1 */
+} spec_filter;
+
+/* The query values (NULL when absent; tags[n_tags] the ?tag= values) into
+** *out (spec_filter_free it, also on error). A filter the list does not
+** take (not in allowed) is a 422 naming it. */
+spec_status spec_parse_filter(const char *const *tags, int n_tags, const char *status,
+                              const char *name_prefix, const char *after, const char *before,
+                              int allowed, spec_filter *out, spec_errors *err);
+void spec_filter_free(spec_filter *f);
+
+/* An RFC 3339 time ("2026-12-16T04:00:00Z", fractions and offsets too, or
+** a date alone) as UTC with milliseconds into out[SPEC_TIME_MAX]. */
+spec_status spec_parse_time(const char *field, const char *value, char *out, spec_errors *err);
+
+/* POST /v1/comparisons: {"models": [ref, ...], "against": "reference" |
+** "sim_..." | "ds_...", "n_points": N}: 1 to SPEC_COMPARE_MAX distinct
+** model references; against defaults to "reference" (the first model's
+** training simulation); n_points (2 .. max_points, default 1001) is the
+** common grid unless against is a dataset (then its times). */
+typedef struct spec_comparison {
+    int n;
+    char models[SPEC_COMPARE_MAX][SPEC_REF_MAX + 1];
+    char against[SPEC_ID_MAX + 1];
+    size_t n_points;
+} spec_comparison;
+spec_status spec_parse_comparison(const json_t *root, const spec_limits *lim, spec_comparison *out,
+                                  spec_errors *err);
 
 #endif

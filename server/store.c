@@ -130,6 +130,29 @@ enum {
     ST_SWEEP_CANCEL_REQ,
     ST_SWEEP_REQUEUE,
     ST_SWEEP_FINISH,
+    /* versions, aliases, tags and filtered lists (see their section) */
+    ST_MODEL_RESOLVE,
+    ST_MODEL_RESOLVE_VERSION,
+    ST_MODEL_RESOLVE_ALIAS,
+    ST_MODEL_NAME_USED,
+    ST_MODEL_VERSIONS,
+    ST_ALIAS_SET,
+    ST_ALIAS_DELETE,
+    ST_ALIAS_LIST,
+    ST_MODEL_ALIASES,
+    ST_META_GET_SIM,
+    ST_META_GET_MODEL,
+    ST_META_GET_DS,
+    ST_META_GET_FIT,
+    ST_META_SET_SIM,
+    ST_META_SET_MODEL,
+    ST_META_SET_DS,
+    ST_META_SET_FIT,
+    ST_SIM_FIND,
+    ST_MODEL_FIND,
+    ST_DS_FIND,
+    ST_FIT_FIND,
+    ST_FK_CHECK,
     ST__N
 };
 
@@ -174,9 +197,10 @@ enum {
     " coalesce(m.request_id, ''), coalesce(m.simulation_id, ''), m.status, m.spec,"                \
     " m.normalisation, m.metrics, m.timings, m.error, coalesce(j.id, ''), coalesce(j.state, ''),"  \
     " j.progress, j.losses, coalesce(j.cancel, 0), coalesce(j.attempts, 0),"                       \
-    " coalesce(j.started_at, ''), coalesce(j.finished_at, ''), coalesce(j.checkpoint_epoch, -1)"
-#define MODEL_FROM          " FROM models m LEFT JOIN jobs j ON j.model_id = m.id"
-#define MODEL_BY_ID_OR_NAME " WHERE m.id = ?1 OR m.name = ?1 ORDER BY m.id = ?1 DESC LIMIT 1"
+    " coalesce(j.started_at, ''), coalesce(j.finished_at, ''), coalesce(j.checkpoint_epoch, -1),"  \
+    " m.version"
+#define MODEL_FROM  " FROM models m LEFT JOIN jobs j ON j.model_id = m.id"
+#define MODEL_BY_ID " WHERE m.id = ?1"
 enum {
     MODEL_COL_SEQ,
     MODEL_COL_ID,
@@ -200,6 +224,7 @@ enum {
     MODEL_COL_STARTED_AT,
     MODEL_COL_FINISHED_AT,
     MODEL_COL_CHECKPOINT_EPOCH,
+    MODEL_COL_VERSION,
     MODEL_COL__SUMMARY,
     MODEL_COL_WEIGHTS = MODEL_COL__SUMMARY,
     MODEL_COL__N
@@ -312,6 +337,25 @@ enum {
     SWEEP_COL_RESULT = SWEEP_COL__SUMMARY,
     SWEEP_COL__N
 };
+/* The version a new row of name ?2 gets: one past the newest (1 for a new
+** name, and for unnamed models). */
+#define MODEL_NEXT_VERSION "(SELECT coalesce(max(version), 0) + 1 FROM models WHERE name = ?2)"
+
+/* The filters of a list (store_filter), bound as ?3 .. ?7 after the page:
+** ?3 tags (a JSON array: the row must carry all), ?4 / ?5 created after /
+** before (exclusive, store_now's format, which orders as text), ?6 a name
+** prefix, ?7 a status. NAME and STATUS are the table's columns, or a
+** constant for a table without one (the parser refuses such a filter). */
+#define FILTER(T, NAME, STATUS)                                                                    \
+    " AND (?3 IS NULL OR NOT EXISTS (SELECT 1 FROM json_each(?3) w WHERE w.value NOT IN"           \
+    " (SELECT value FROM json_each(" T ".tags))))"                                                 \
+    " AND (?4 IS NULL OR " T ".created_at > ?4) AND (?5 IS NULL OR " T ".created_at < ?5)"         \
+    " AND (?6 IS NULL OR substr(" NAME ", 1, length(?6)) = ?6)"                                    \
+    " AND (?7 IS NULL OR " STATUS " = ?7)"
+/* tags and notes of one row: ST_META_GET_* */
+enum { META_COL_TAGS, META_COL_NOTES, META_COL__N };
+/* ST_MODEL_VERSIONS and ST_MODEL_RESOLVE read one id. ST_ALIAS_LIST: */
+enum { ALIAS_COL_ALIAS, ALIAS_COL_VERSION, ALIAS_COL_MODEL_ID, ALIAS_COL_SET_AT, ALIAS_COL__N };
 
 /* ---- statements ------------------------------------------------------------- */
 
@@ -344,21 +388,22 @@ static const struct {
     [ST_ROLLBACK] = {"ROLLBACK", 0},
     [ST_COUNT_SIMS] = {"SELECT count(*) FROM simulations", VALUE_COL__N},
     [ST_COUNT_MODELS] = {"SELECT count(*) FROM models", VALUE_COL__N},
-    [ST_MODEL_INSERT] = {"INSERT INTO models (id, name, created_at, updated_at, request_id,"
-                         " simulation_id, spec, status) VALUES (?1, nullif(?2, ''), ?3, ?3,"
-                         " nullif(?4, ''), nullif(?5, ''), ?6, 'queued')",
-                         0},
-    [ST_MODEL_IMPORT] = {"INSERT INTO models (id, name, created_at, updated_at, request_id, spec,"
-                         " status, normalisation, weights) VALUES (?1, nullif(?2, ''), ?3, ?3,"
-                         " nullif(?4, ''), ?5, 'succeeded', ?6, ?7)",
-                         0},
+    [ST_MODEL_INSERT] =
+        {"INSERT INTO models (id, name, version, created_at, updated_at, request_id,"
+         " simulation_id, spec, status) VALUES (?1, nullif(?2, ''), " MODEL_NEXT_VERSION
+         ", ?3, ?3, nullif(?4, ''), nullif(?5, ''), ?6, 'queued')",
+         0},
+    [ST_MODEL_IMPORT] =
+        {"INSERT INTO models (id, name, version, created_at, updated_at, request_id,"
+         " spec, status, normalisation, weights) VALUES (?1, nullif(?2, ''), " MODEL_NEXT_VERSION
+         ", ?3, ?3, nullif(?4, ''), ?5, 'succeeded', ?6, ?7)",
+         0},
     [ST_JOB_INSERT] = {"INSERT INTO jobs (id, model_id, state, created_at)"
                        " VALUES (?1, ?2, 'queued', ?3)",
                        0},
     [ST_MODEL_BY_REQUEST] = {"SELECT id FROM models WHERE request_id = ?1", VALUE_COL__N},
-    [ST_MODEL_GET] = {"SELECT " MODEL_COLS MODEL_FROM MODEL_BY_ID_OR_NAME, MODEL_COL__SUMMARY},
-    [ST_MODEL_GET_W] = {"SELECT " MODEL_COLS ", m.weights" MODEL_FROM MODEL_BY_ID_OR_NAME,
-                        MODEL_COL__N},
+    [ST_MODEL_GET] = {"SELECT " MODEL_COLS MODEL_FROM MODEL_BY_ID, MODEL_COL__SUMMARY},
+    [ST_MODEL_GET_W] = {"SELECT " MODEL_COLS ", m.weights" MODEL_FROM MODEL_BY_ID, MODEL_COL__N},
     [ST_MODEL_LIST] = {"SELECT " MODEL_COLS MODEL_FROM
                        " WHERE m.seq < ?2 AND (?3 IS NULL OR m.status = ?3)"
                        " ORDER BY m.seq DESC LIMIT ?1",
@@ -482,6 +527,54 @@ static const struct {
                          " updated_at = ?4, result = ?5, progress = coalesce(?6, progress)"
                          " WHERE id = ?1",
                          0},
+    /* a name alone: the newest succeeded version, else the newest */
+    [ST_MODEL_RESOLVE] = {"SELECT id FROM models WHERE id = ?1 OR name = ?1"
+                          " ORDER BY id = ?1 DESC, status = 'succeeded' DESC, version DESC LIMIT 1",
+                          VALUE_COL__N},
+    [ST_MODEL_RESOLVE_VERSION] = {"SELECT id FROM models WHERE name = ?1 AND version = ?2",
+                                  VALUE_COL__N},
+    [ST_MODEL_RESOLVE_ALIAS] = {"SELECT model_id FROM model_aliases WHERE name = ?1 AND alias = ?2",
+                                VALUE_COL__N},
+    [ST_MODEL_NAME_USED] = {"SELECT count(*) FROM models WHERE name = ?1", VALUE_COL__N},
+    [ST_MODEL_VERSIONS] = {"SELECT " MODEL_COLS MODEL_FROM " WHERE m.name = ?3 AND m.version < ?2"
+                           " ORDER BY m.version DESC LIMIT ?1",
+                           MODEL_COL__SUMMARY},
+    [ST_ALIAS_SET] = {"INSERT INTO model_aliases (name, alias, model_id, set_at)"
+                      " VALUES (?1, ?2, ?3, ?4) ON CONFLICT (name, alias) DO UPDATE"
+                      " SET model_id = excluded.model_id, set_at = excluded.set_at",
+                      0},
+    [ST_ALIAS_DELETE] = {"DELETE FROM model_aliases WHERE name = ?1 AND alias = ?2", 0},
+    [ST_ALIAS_LIST] = {"SELECT a.alias, m.version, a.model_id, a.set_at FROM model_aliases a"
+                       " JOIN models m ON m.id = a.model_id WHERE a.name = ?1"
+                       " AND (?2 IS NULL OR a.alias = ?2) ORDER BY a.alias",
+                       ALIAS_COL__N},
+    [ST_MODEL_ALIASES] = {"SELECT coalesce(json_group_array(alias), '[]') FROM"
+                          " (SELECT alias FROM model_aliases WHERE model_id = ?1 ORDER BY alias)",
+                          VALUE_COL__N},
+    [ST_META_GET_SIM] = {"SELECT tags, notes FROM simulations WHERE id = ?1", META_COL__N},
+    [ST_META_GET_MODEL] = {"SELECT tags, notes FROM models WHERE id = ?1", META_COL__N},
+    [ST_META_GET_DS] = {"SELECT tags, notes FROM datasets WHERE id = ?1", META_COL__N},
+    [ST_META_GET_FIT] = {"SELECT tags, notes FROM fits WHERE id = ?1", META_COL__N},
+#define META_SET(T)                                                                                \
+    "UPDATE " T " SET tags = coalesce(?2, tags), notes = CASE WHEN ?4 THEN ?3 ELSE notes END"      \
+    " WHERE id = ?1"
+    [ST_META_SET_SIM] = {META_SET("simulations"), 0},
+    [ST_META_SET_MODEL] = {META_SET("models"), 0},
+    [ST_META_SET_DS] = {META_SET("datasets"), 0},
+    [ST_META_SET_FIT] = {META_SET("fits"), 0},
+    [ST_SIM_FIND] = {"SELECT " SIM_COLS " FROM simulations s WHERE seq < ?2" FILTER(
+                         "s", "''", "s.status") " ORDER BY seq DESC LIMIT ?1",
+                     SIM_COL__SUMMARY},
+    [ST_MODEL_FIND] = {"SELECT " MODEL_COLS MODEL_FROM " WHERE m.seq < ?2" FILTER(
+                           "m", "m.name", "m.status") " ORDER BY m.seq DESC LIMIT ?1",
+                       MODEL_COL__SUMMARY},
+    [ST_DS_FIND] = {"SELECT " DS_COLS " FROM datasets d WHERE seq < ?2" FILTER(
+                        "d", "d.name", "NULL") " ORDER BY seq DESC LIMIT ?1",
+                    DS_COL__SUMMARY},
+    [ST_FIT_FIND] = {"SELECT " FIT_COLS " FROM fits f WHERE seq < ?2" FILTER(
+                         "f", "''", "f.status") " ORDER BY seq DESC LIMIT ?1",
+                     FIT_COL__SUMMARY},
+    [ST_FK_CHECK] = {"SELECT count(*) FROM pragma_foreign_key_check", VALUE_COL__N},
 };
 
 struct store {
@@ -1072,7 +1165,39 @@ static int store_apply_migrations(store *s, int v, int latest, char *err, size_t
     return 0;
 }
 
+/* Inside the transaction, after the migrations: 0 when no reference
+** dangles (they ran with foreign keys off), else -1 with err filled. */
+static int store_check_references(store *s, char *err, size_t errsize)
+{
+    int64_t n = -1;
+    store_q q = store_query(s, ST_FK_CHECK);
+    if (store_value(s, &q, &n) == STORE_OK && n == 0) return 0;
+    snprintf(err, errsize, "the migrations left %lld broken references: %s", (long long)n, s->err);
+    return -1;
+}
+
+/* Foreign keys on (1) or off (0); SQLite ignores the change inside a
+** transaction, so it is made around store_migrate's. */
+static void store_foreign_keys(store *s, int on)
+{
+    (void)sqlite3_exec(s->db, on ? "PRAGMA foreign_keys = ON" : "PRAGMA foreign_keys = OFF", NULL,
+                       NULL, NULL);
+}
+
+/* Migrations rebuild tables (0007: models), which with foreign keys on
+** would cascade the old table's DROP into its dependents: they run with
+** foreign keys off, and the references are checked before the commit. */
+static int store_migrate_tx(store *s, int *from, int *to, char *err, size_t errsize);
+
 int store_migrate(store *s, int *from, int *to, char *err, size_t errsize)
+{
+    store_foreign_keys(s, 0);
+    int rc = store_migrate_tx(s, from, to, err, errsize);
+    store_foreign_keys(s, 1);
+    return rc;
+}
+
+static int store_migrate_tx(store *s, int *from, int *to, char *err, size_t errsize)
 {
     int latest = store_latest_version(), v = 0;
     if (store_begin(s) != STORE_OK || store_user_version(s, &v)) {
@@ -1091,7 +1216,8 @@ int store_migrate(store *s, int *from, int *to, char *err, size_t errsize)
         store_end(s, STORE_ERROR);
         return -1;
     }
-    if (store_apply_migrations(s, v, latest, err, errsize)) {
+    if (store_apply_migrations(s, v, latest, err, errsize) ||
+        (v < latest && store_check_references(s, err, errsize))) {
         store_end(s, STORE_ERROR);
         return -1;
     }
@@ -1434,6 +1560,7 @@ static int store_model_row(sqlite3_stmt *st, void *item, int with_weights)
     store_copy_texts(st, texts, STORE_N(texts));
     m->seq = sqlite3_column_int64(st, MODEL_COL_SEQ);
     m->checkpoint_epoch = sqlite3_column_int64(st, MODEL_COL_CHECKPOINT_EPOCH);
+    m->version = sqlite3_column_int(st, MODEL_COL_VERSION);
     m->cancel = sqlite3_column_int(st, MODEL_COL_CANCEL);
     m->attempts = sqlite3_column_int(st, MODEL_COL_ATTEMPTS);
     if (!(m->spec_json = store_text_dup(st, MODEL_COL_SPEC))) return -1;
@@ -1442,6 +1569,11 @@ static int store_model_row(sqlite3_stmt *st, void *item, int with_weights)
         return -1;
     return 0;
 }
+
+static void store_model_item_free(void *item) { store_model_free(item); }
+
+static const store_kind store_models = {"model", sizeof(store_model), store_model_row,
+                                        store_model_item_free};
 
 /* Replay check shared by create and import: inside the transaction. */
 static store_rc store_model_replay(store *s, store_model *m, int *replay)
@@ -1453,6 +1585,36 @@ static store_rc store_model_replay(store *s, store_model *m, int *replay)
         return STORE_CONFLICT;
     }
     return r == STORE_NOT_FOUND ? STORE_OK : r;
+}
+
+/* Inside the insert's transaction: a first version (m->version 0) needs a
+** name nobody uses (STORE_CONFLICT), a next one (m->version -1) a name
+** that has versions (STORE_NOT_FOUND). Unnamed models are always new. */
+static store_rc store_model_name_check(store *s, const store_model *m)
+{
+    int64_t n = 0;
+    if (!m->name[0]) return m->version < 0 ? STORE_NOT_FOUND : STORE_OK;
+    store_q q = store_query(s, ST_MODEL_NAME_USED);
+    store_bind_text(&q, 1, m->name);
+    store_rc r = store_value(s, &q, &n);
+    if (r != STORE_OK) return r;
+    if (m->version < 0 && n == 0) return STORE_NOT_FOUND;
+    if (m->version >= 0 && n > 0) {
+        snprintf(s->err, sizeof s->err, "the name %s is taken", m->name);
+        return STORE_CONFLICT;
+    }
+    return STORE_OK;
+}
+
+/* The version the row id got (inside its insert's transaction). */
+static store_rc store_model_version_of(store *s, store_model *m)
+{
+    store_model got;
+    store_rc r = store_get(s, &store_models, ST_MODEL_GET, ST_MODEL_GET_W, m->id, 0, &got);
+    if (r != STORE_OK) return r;
+    m->version = got.version;
+    store_model_free(&got);
+    return STORE_OK;
 }
 
 /* The common start of inserting a new model row (create and import):
@@ -1469,6 +1631,7 @@ static store_rc store_model_start(store *s, store_model *m, int *replay, int whi
     *replay = 0;
     store_rc r = store_begin(s);
     if (r == STORE_OK) r = store_model_replay(s, m, replay);
+    if (r == STORE_OK) r = store_model_name_check(s, m);
     if (r != STORE_OK) return r;
     *q = store_insert_query(s, which, "mdl", m->id, m->created_at);
     snprintf(m->updated_at, sizeof m->updated_at, "%s", m->created_at);
@@ -1499,6 +1662,7 @@ store_rc store_model_create(store *s, store_model *m, int *replay)
     store_bind_text(&q, 6, m->spec_json);
     if (r == STORE_OK) r = store_run(s, &q);
     if (r == STORE_OK) r = store_job_insert(s, m);
+    if (r == STORE_OK) r = store_model_version_of(s, m);
     return store_end(s, r);
 }
 
@@ -1510,17 +1674,17 @@ store_rc store_model_import(store *s, store_model *m, int *replay)
     store_bind_text(&q, 6, m->normalisation);
     store_bind_blob(&q, 7, m->weights, m->weights_len);
     if (r == STORE_OK) r = store_run(s, &q);
+    if (r == STORE_OK) r = store_model_version_of(s, m);
     return store_end(s, r);
 }
 
-static void store_model_item_free(void *item) { store_model_free(item); }
-
-static const store_kind store_models = {"model", sizeof(store_model), store_model_row,
-                                        store_model_item_free};
-
-store_rc store_model_get(store *s, const char *id_or_name, int with_weights, store_model *out)
+store_rc store_model_get(store *s, const char *ref, int with_weights, store_model *out)
 {
-    return store_get(s, &store_models, ST_MODEL_GET, ST_MODEL_GET_W, id_or_name, with_weights, out);
+    char id[STORE_ID_MAX];
+    memset(out, 0, sizeof *out);
+    store_rc r = store_model_resolve(s, ref, id);
+    if (r != STORE_OK) return r;
+    return store_get(s, &store_models, ST_MODEL_GET, ST_MODEL_GET_W, id, with_weights, out);
 }
 
 store_rc store_model_list(store *s, const char *status, int64_t before, int limit, store_model *out,
@@ -2165,4 +2329,205 @@ store_rc store_sweep_finish(store *s, const char *id, const char *state, const c
     store_bind_text(&q, 5, result);
     store_bind_text(&q, 6, progress);
     return store_run(s, &q);
+}
+
+/* ---- versions, aliases, tags and notes, filtered lists ------------------------------- */
+
+/* "name@suffix" split at its last '@' into name and suffix; 0 when ref has
+** no '@' (or either side is empty or too long). */
+static int store_ref_split(const char *ref, char *name, size_t nsize, const char **suffix)
+{
+    const char *at = strrchr(ref, '@');
+    if (!at || at == ref || !at[1] || (size_t)(at - ref) >= nsize) return 0;
+    memcpy(name, ref, (size_t)(at - ref));
+    name[at - ref] = '\0';
+    *suffix = at + 1;
+    return 1;
+}
+
+/* Whether s is a version number: 1 to 9 digits. */
+static int store_is_version(const char *s)
+{
+    size_t n = strspn(s, "0123456789");
+    return n > 0 && n <= 9 && s[n] == '\0';
+}
+
+store_rc store_model_resolve(store *s, const char *ref, char *id)
+{
+    char name[STORE_NAME_MAX];
+    const char *suffix = NULL;
+    store_q q;
+    if (store_ref_split(ref, name, sizeof name, &suffix)) {
+        int version = store_is_version(suffix);
+        q = store_query(s, version ? ST_MODEL_RESOLVE_VERSION : ST_MODEL_RESOLVE_ALIAS);
+        store_bind_text(&q, 1, name);
+        if (version)
+            store_bind_int64(&q, 2, strtoll(suffix, NULL, 10));
+        else
+            store_bind_text(&q, 2, suffix);
+    } else {
+        q = store_query(s, ST_MODEL_RESOLVE);
+        store_bind_text(&q, 1, ref);
+    }
+    store_rc r = store_row(s, &q);
+    if (r == STORE_OK) store_copy_text(q.st, VALUE_COL, id, STORE_ID_MAX);
+    store_done(&q);
+    return r;
+}
+
+store_rc store_model_create_version(store *s, store_model *m, int *replay)
+{
+    m->version = -1; /* the name must have versions already */
+    return store_model_create(s, m, replay);
+}
+
+store_rc store_model_versions(store *s, const char *name, int before_version, int limit,
+                              store_model *out, int *count, int *more)
+{
+    store_q q = store_query(s, ST_MODEL_VERSIONS);
+    store_bind_text(&q, 3, name);
+    return store_list(s, &q, &store_models, before_version, limit, out, count, more);
+}
+
+store_rc store_alias_set(store *s, const char *name, const char *alias, const char *model_id)
+{
+    char now[STORE_TIME_MAX];
+    store_now(now);
+    store_q q = store_query(s, ST_ALIAS_SET);
+    store_bind_text(&q, 1, name);
+    store_bind_text(&q, 2, alias);
+    store_bind_text(&q, 3, model_id);
+    store_bind_text(&q, 4, now);
+    return store_run(s, &q);
+}
+
+store_rc store_alias_delete(store *s, const char *name, const char *alias)
+{
+    store_q q = store_query(s, ST_ALIAS_DELETE);
+    store_bind_text(&q, 1, name);
+    store_bind_text(&q, 2, alias);
+    store_rc r = store_run(s, &q);
+    if (r == STORE_OK && sqlite3_changes(s->db) == 0) r = STORE_NOT_FOUND;
+    return r;
+}
+
+store_rc store_alias_list(store *s, const char *name, const char *alias, store_alias *out, int max,
+                          int *count)
+{
+    int rc, n = 0;
+    store_q q = store_query(s, ST_ALIAS_LIST);
+    store_bind_text(&q, 1, name);
+    store_bind_text(&q, 2, alias);
+    while ((rc = store_step(s, &q)) == SQLITE_ROW && n < max) {
+        store_alias *a = &out[n++];
+        store_copy_text(q.st, ALIAS_COL_ALIAS, a->alias, sizeof a->alias);
+        store_copy_text(q.st, ALIAS_COL_MODEL_ID, a->model_id, sizeof a->model_id);
+        store_copy_text(q.st, ALIAS_COL_SET_AT, a->set_at, sizeof a->set_at);
+        a->version = sqlite3_column_int(q.st, ALIAS_COL_VERSION);
+    }
+    store_done(&q);
+    *count = n;
+    return store_code(rc);
+}
+
+store_rc store_model_aliases(store *s, const char *model_id, char **json)
+{
+    store_q q = store_query(s, ST_MODEL_ALIASES);
+    store_bind_text(&q, 1, model_id);
+    *json = NULL;
+    store_rc r = store_row(s, &q);
+    if (r == STORE_OK && !(*json = store_text_dup(q.st, VALUE_COL))) r = STORE_ERROR;
+    store_done(&q);
+    return r;
+}
+
+/* The statements of table t: get meta, set meta, find. */
+static const int store_meta_st[STORE_N_TABLES][3] = {
+    [STORE_T_SIM] = {ST_META_GET_SIM, ST_META_SET_SIM, ST_SIM_FIND},
+    [STORE_T_MODEL] = {ST_META_GET_MODEL, ST_META_SET_MODEL, ST_MODEL_FIND},
+    [STORE_T_DATASET] = {ST_META_GET_DS, ST_META_SET_DS, ST_DS_FIND},
+    [STORE_T_FIT] = {ST_META_GET_FIT, ST_META_SET_FIT, ST_FIT_FIND},
+};
+
+void store_meta_free(store_meta *m)
+{
+    free(m->tags);
+    free(m->notes);
+    m->tags = m->notes = NULL;
+}
+
+store_rc store_meta_get(store *s, store_table t, const char *id, store_meta *out)
+{
+    memset(out, 0, sizeof *out);
+    store_q q = store_query(s, store_meta_st[t][0]);
+    store_bind_text(&q, 1, id);
+    store_rc r = store_row(s, &q);
+    if (r == STORE_OK && (!(out->tags = store_text_dup(q.st, META_COL_TAGS)) ||
+                          store_text_or_null(q.st, META_COL_NOTES, &out->notes))) {
+        store_meta_free(out);
+        r = STORE_ERROR;
+    }
+    store_done(&q);
+    return r;
+}
+
+store_rc store_meta_set(store *s, store_table t, const char *id, const char *tags, int set_notes,
+                        const char *notes)
+{
+    store_q q = store_query(s, store_meta_st[t][1]);
+    store_bind_text(&q, 1, id);
+    store_bind_text(&q, 2, tags);
+    store_bind_text(&q, 3, notes);
+    store_bind_int64(&q, 4, set_notes);
+    store_rc r = store_run(s, &q);
+    if (r == STORE_OK && sqlite3_changes(s->db) == 0) r = STORE_NOT_FOUND;
+    return r;
+}
+
+/* The filter's ?3 .. ?7 on a find statement (NULL: no filter). */
+static void store_bind_filter(store_q *q, const store_filter *f)
+{
+    static const store_filter none = {NULL, NULL, NULL, NULL, NULL, -1};
+    if (!f) f = &none;
+    store_bind_text(q, 3, f->tags);
+    store_bind_text(q, 4, f->created_after);
+    store_bind_text(q, 5, f->created_before);
+    store_bind_text(q, 6, f->name_prefix);
+    if (f->status_code >= 0)
+        store_bind_int64(q, 7, f->status_code);
+    else
+        store_bind_text(q, 7, f->status);
+}
+
+/* A filtered page of table t read as kind. */
+static store_rc store_find(store *s, store_table t, const store_kind *kind, const store_filter *f,
+                           int64_t before, int limit, void *out, int *count, int *more)
+{
+    store_q q = store_query(s, store_meta_st[t][2]);
+    store_bind_filter(&q, f);
+    return store_list(s, &q, kind, before, limit, out, count, more);
+}
+
+store_rc store_sim_find(store *s, const store_filter *f, int64_t before, int limit, store_sim *out,
+                        int *count, int *more)
+{
+    return store_find(s, STORE_T_SIM, &store_sims, f, before, limit, out, count, more);
+}
+
+store_rc store_model_find(store *s, const store_filter *f, int64_t before, int limit,
+                          store_model *out, int *count, int *more)
+{
+    return store_find(s, STORE_T_MODEL, &store_models, f, before, limit, out, count, more);
+}
+
+store_rc store_dataset_find(store *s, const store_filter *f, int64_t before, int limit,
+                            store_dataset *out, int *count, int *more)
+{
+    return store_find(s, STORE_T_DATASET, &store_datasets, f, before, limit, out, count, more);
+}
+
+store_rc store_fit_find(store *s, const store_filter *f, int64_t before, int limit, store_fit *out,
+                        int *count, int *more)
+{
+    return store_find(s, STORE_T_FIT, &store_fits, f, before, limit, out, count, more);
 }

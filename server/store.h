@@ -184,17 +184,19 @@ typedef struct store_model {
     int cancel, attempts;
     char started_at[STORE_TIME_MAX], finished_at[STORE_TIME_MAX];
     long long checkpoint_epoch; /* -1 when no checkpoint */
+    int version;                /* of its name (1 for the first; unnamed models: 1) */
 } store_model;
 
 /* Frees the owned members (and sets them NULL), not m itself. */
 void store_model_free(store_model *m);
 
 /* Insert a queued model (id, name, request_id, simulation_id, spec_json
-** read from *m, not kept; id, created_at, updated_at and status filled in
-** here) and its queued job (job_id and job_state filled in), in one
-** transaction. STORE_CONFLICT: *replay = 1 when the request_id was used
-** before (m->id receives that model's id), 0 when the name is taken or
-** simulation_id names no simulation. */
+** read from *m, not kept; id, created_at, updated_at, status and version
+** filled in here) and its queued job (job_id and job_state filled in), in
+** one transaction. It is version 1 of its name. STORE_CONFLICT: *replay = 1
+** when the request_id was used before (m->id receives that model's id), 0
+** when the name is taken (by any version) or simulation_id names no
+** simulation. */
 store_rc store_model_create(store *s, store_model *m, int *replay);
 
 /* Insert a succeeded model without a job (an imported file: name,
@@ -202,10 +204,11 @@ store_rc store_model_create(store *s, store_model *m, int *replay);
 ** rest as store_model_create. */
 store_rc store_model_import(store *s, store_model *m, int *replay);
 
-/* By id, else by name, into *out (cleared first; on STORE_OK the caller
-** store_model_frees it); with_weights loads the model file too (NULL when
-** the model has none). STORE_NOT_FOUND when neither matches. */
-store_rc store_model_get(store *s, const char *id_or_name, int with_weights, store_model *out);
+/* The model that ref addresses (store_model_resolve) into *out (cleared
+** first; on STORE_OK the caller store_model_frees it); with_weights loads
+** the model file too (NULL when the model has none). STORE_NOT_FOUND when
+** ref addresses nothing. */
+store_rc store_model_get(store *s, const char *ref, int with_weights, store_model *out);
 
 /* Newest first, optionally only one status (NULL: all), without weights;
 ** paging, out and freeing as store_sim_list (store_model_free each). */
@@ -457,5 +460,89 @@ store_rc store_sweep_requeue(store *s, const char *id);
 ** unknown id changes nothing. */
 store_rc store_sweep_finish(store *s, const char *id, const char *state, const char *error,
                             const char *result, const char *progress);
+
+/* ---- versions, aliases, tags and notes, filtered lists ---- */
+
+/* The id of the model that ref addresses into id[STORE_ID_MAX]:
+**   "mdl_..."      that model;
+**   "name"         its newest succeeded version, else its newest version;
+**   "name@3"       version 3 of name;
+**   "name@alias"   the version the alias points at (store_alias_set).
+** STORE_NOT_FOUND when it addresses nothing. */
+store_rc store_model_resolve(store *s, const char *ref, char *id);
+
+/* store_model_create for the next version of m->name (one past its
+** newest, in the same transaction): STORE_NOT_FOUND when the name has no
+** versions (then nothing is inserted); m->version receives the number. */
+store_rc store_model_create_version(store *s, store_model *m, int *replay);
+
+/* The versions of name below before_version (0: from the newest), newest
+** first, as store_model_list (seq is the row's: page on version instead). */
+store_rc store_model_versions(store *s, const char *name, int before_version, int limit,
+                              store_model *out, int *count, int *more);
+
+typedef struct store_alias {
+    char alias[STORE_NAME_MAX];
+    char model_id[STORE_ID_MAX];
+    int version;
+    char set_at[STORE_TIME_MAX];
+} store_alias;
+
+/* Point name@alias at model model_id (a version of name: the caller
+** checks), replacing where it pointed before. */
+store_rc store_alias_set(store *s, const char *name, const char *alias, const char *model_id);
+/* STORE_NOT_FOUND when name has no such alias. */
+store_rc store_alias_delete(store *s, const char *name, const char *alias);
+/* The aliases of name (only alias, when not NULL), by alias, into
+** out[max]; *count receives how many. An alias goes with its version. */
+store_rc store_alias_list(store *s, const char *name, const char *alias, store_alias *out, int max,
+                          int *count);
+/* The aliases pointing at model_id as a JSON array of strings into *json
+** (malloc'd: free it). */
+store_rc store_model_aliases(store *s, const char *model_id, char **json);
+
+/* The tables that carry tags and notes. */
+typedef enum {
+    STORE_T_SIM,
+    STORE_T_MODEL,
+    STORE_T_DATASET,
+    STORE_T_FIT,
+    STORE_N_TABLES
+} store_table;
+
+typedef struct store_meta {
+    char *tags;  /* owned: a JSON array of strings, "[]" when none */
+    char *notes; /* owned, NULL when none */
+} store_meta;
+
+void store_meta_free(store_meta *m);
+/* Tags and notes of row id of table t into *out (store_meta_free it on
+** STORE_OK). */
+store_rc store_meta_get(store *s, store_table t, const char *id, store_meta *out);
+/* Set the tags (a JSON array as text, validated by spec_parse_meta; NULL
+** keeps them) and, when set_notes, the notes (NULL clears them) of row id.
+** STORE_NOT_FOUND when there is no such row. */
+store_rc store_meta_set(store *s, store_table t, const char *id, const char *tags, int set_notes,
+                        const char *notes);
+
+/* What a list keeps; NULL members keep everything. Each is borrowed. */
+typedef struct store_filter {
+    const char *tags;           /* JSON array: rows carrying every one of them */
+    const char *created_after;  /* exclusive bounds in store_now's format */
+    const char *created_before; /* (it orders as text) */
+    const char *name_prefix;    /* models, datasets */
+    const char *status;         /* models, fits: a state name */
+    int status_code;            /* simulations: an ode_status, or -1 for any */
+} store_filter;
+
+/* Filtered lists: as store_sim_list (etc.) with f (NULL: no filter). */
+store_rc store_sim_find(store *s, const store_filter *f, int64_t before, int limit, store_sim *out,
+                        int *count, int *more);
+store_rc store_model_find(store *s, const store_filter *f, int64_t before, int limit,
+                          store_model *out, int *count, int *more);
+store_rc store_dataset_find(store *s, const store_filter *f, int64_t before, int limit,
+                            store_dataset *out, int *count, int *more);
+store_rc store_fit_find(store *s, const store_filter *f, int64_t before, int limit, store_fit *out,
+                        int *count, int *more);
 
 #endif

@@ -55,6 +55,17 @@ class Daemon:
             time.sleep(0.05)
         raise RuntimeError("daemon did not become healthy: " + self.log_text()[-2000:])
 
+    def wait_done(self, path, timeout=120):
+        """GET path until its status leaves queued/running; the last document."""
+        deadline = time.time() + timeout
+        doc = None
+        while time.time() < deadline:
+            st, _, doc = self.json("GET", path)
+            if st == 200 and doc.get("status") not in ("queued", "running"):
+                return doc
+            time.sleep(0.2)
+        return doc
+
     def stop(self, sig=signal.SIGTERM, timeout=60):
         if not self.proc or self.proc.poll() is not None:
             return self.proc.returncode if self.proc else None

@@ -452,3 +452,60 @@ TEST(spec_step_options)
     CHECK_REFUSED("{" BASE ", \"max_steps\": 10000001}", SPEC_INVALID, "max_steps",
                   "between 1 and 10000000");
 }
+
+/* ---- experiments: references, tags, times ---- */
+
+TEST(spec_model_refs_and_aliases)
+{
+    spec_errors err = {0};
+    char ref[SPEC_REF_MAX + 1], alias[SPEC_NAME_MAX + 1];
+    CHECK(spec_parse_model_ref("f", "case5", ref, &err) == SPEC_OK && !strcmp(ref, "case5"));
+    CHECK(spec_parse_model_ref("f", "case5@3", ref, &err) == SPEC_OK);
+    CHECK(spec_parse_model_ref("f", "case5@production", ref, &err) == SPEC_OK);
+    CHECK(spec_parse_model_ref("f", "mdl_0123456789abcdef0123", ref, &err) == SPEC_OK);
+    CHECK(err.n == 0);
+    CHECK(spec_parse_model_ref("init_from", "a@b@c", ref, &err) == SPEC_INVALID);
+    CHECK(spec_parse_model_ref("init_from", "@3", ref, &err) == SPEC_INVALID);
+    CHECK(spec_parse_model_ref("init_from", "a b", ref, &err) == SPEC_INVALID);
+    CHECK(spec_parse_model_ref("init_from", "mdl_x@1", ref, &err) == SPEC_INVALID);
+    CHECK(err.n == 4 && !strcmp(err.e[0].field, "init_from"));
+    CHECK(spec_parse_alias("production", alias, &err) == SPEC_OK);
+    CHECK(spec_parse_alias("12", alias, &err) == SPEC_INVALID);
+}
+
+TEST(spec_times_normalise_to_utc_milliseconds)
+{
+    spec_errors err = {0};
+    char t[SPEC_TIME_MAX];
+    CHECK(spec_parse_time("f", "2026-12-16T04:00:00Z", t, &err) == SPEC_OK &&
+          !strcmp(t, "2026-12-16T04:00:00.000Z"));
+    CHECK(spec_parse_time("f", "2026-12-16T05:30:00.1234+01:30", t, &err) == SPEC_OK &&
+          !strcmp(t, "2026-12-16T04:00:00.123Z"));
+    CHECK(spec_parse_time("f", "2024-03-01T00:30:00-01:00", t, &err) == SPEC_OK &&
+          !strcmp(t, "2024-03-01T01:30:00.000Z"));
+    CHECK(spec_parse_time("f", "2024-03-01T00:30:00+01:00", t, &err) == SPEC_OK &&
+          !strcmp(t, "2024-02-29T23:30:00.000Z")); /* a leap day */
+    CHECK(spec_parse_time("f", "2026-12-16", t, &err) == SPEC_OK &&
+          !strcmp(t, "2026-12-16T00:00:00.000Z"));
+    CHECK(err.n == 0);
+    CHECK(spec_parse_time("created_after", "yesterday", t, &err) == SPEC_INVALID);
+    CHECK(spec_parse_time("created_after", "2026-13-01", t, &err) == SPEC_INVALID);
+    CHECK(spec_parse_time("created_after", "2026-12-16T04:00:00", t, &err) == SPEC_INVALID);
+    CHECK(err.n == 3 && !strcmp(err.e[0].field, "created_after"));
+}
+
+TEST(spec_meta_validates_tags_and_notes)
+{
+    spec_errors err = {0};
+    spec_meta m;
+    json_t *ok = json_loads("{\"tags\": [\"a\", \"k=v\", \"x/y:z\"], \"notes\": \"hi\"}", 0, NULL);
+    CHECK(spec_parse_meta(ok, &m, &err) == SPEC_OK && m.set_notes &&
+          !strcmp(m.tags, "[\"a\",\"k=v\",\"x/y:z\"]") && !strcmp(m.notes, "hi"));
+    spec_meta_free(&m);
+    json_decref(ok);
+    json_t *bad = json_loads("{\"tags\": [\"a\", \"a\", \"b c\", 7]}", 0, NULL);
+    CHECK(spec_parse_meta(bad, &m, &err) == SPEC_INVALID && err.n == 3 &&
+          !strcmp(err.e[0].field, "tags[1]") && !strcmp(err.e[2].field, "tags[3]"));
+    spec_meta_free(&m);
+    json_decref(bad);
+}
