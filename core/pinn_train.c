@@ -214,6 +214,10 @@ static pinn_status pinn_train_fill(pinn_trainer *t)
         t->busy[i] = 1;
         in_training++;
         pinn_train_next_phases(t, i);
+        if (!t->busy[i]) { /* no epochs at all: done already, its slot takes the next */
+            in_training--;
+            i--;
+        }
     }
     return PINN_OK;
 }
