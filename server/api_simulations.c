@@ -53,6 +53,7 @@ static double *api_sim_events_pack(const sim_result *r, size_t *n)
     for (size_t i = 0; i < r->n_events; i++) {
         const ode_event_hits *h = &r->events[i];
         *p++ = (double)h->count;
+        if (!h->count) continue; /* no arrays to copy (they may be NULL) */
         memcpy(p, h->t, h->count * sizeof *p);
         p += h->count;
         memcpy(p, h->y, h->count * PENDULUM_DIM * sizeof *p);

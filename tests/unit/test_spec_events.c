@@ -115,7 +115,7 @@ TEST(spec_events_refused_naming_the_field)
         if (i == SIM_MAX_EVENTS - 1) {
             sim_spec s;
             spec_errors err;
-            char full[2048];
+            char full[sizeof list + 2];
             snprintf(full, sizeof full, "%s]", list);
             CHECK(ev_parse(full, &s, &err) == SPEC_OK && s.n_events == SIM_MAX_EVENTS);
             sim_spec_free(&s);
