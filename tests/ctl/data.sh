@@ -93,6 +93,11 @@ expect 0 "$C" simulate --case case1 --t-end 1 --n-points 11 --set 'sensitivities
     && jcheck 'list(d["sensitivities"]) == ["k1"] and len(d["sensitivities"]["k1"]["theta"]) == 11' \
     && ok simulate_sensitivities_json || bad simulate_sensitivities_json ""
 
+printf '{"y0": [0.1, 0.8, 0, 0.5], "t_span": [0, 10], "n_points": 101, "params": {"c_x": 0.2, "c_theta": 0.05}, "events": [{"name": "theta_up", "variable": "theta", "direction": 1}, {"name": "third", "variable": "omega", "direction": -1, "terminal": 3}]}' > "$TMP/events.json"
+expect 0 "$C" simulate "$TMP/events.json" && grep -q "^event *theta_up: [0-9][0-9]*, first at t=" "$TMP/out" \
+    && grep -q "^event *third: 3, first at t=" "$TMP/out" && grep -q "^stopped by *third" "$TMP/out" \
+    && grep -q "^status *event" "$TMP/out" && ok simulate_shows_events || bad simulate_shows_events "$(cat "$TMP/out" "$TMP/err")"
+
 if ! ldd "$C" 2> /dev/null | grep -q libasan && command -v valgrind > /dev/null 2>&1; then
     vg() { valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect "$@"; }
     expect 0 vg "$C" dataset upload "$TMP/run.csv" --sigma x=0.001,theta=0.002 && expect 0 vg "$C" dataset list \

@@ -97,6 +97,14 @@ def test_sensitivities(start, check):
               (st, doc))
     st, _, doc = d.json("POST", "/v1/simulations", dict(SPEC, sensitivities=["k1"], n_points=250))
     check("250 times x (1 + 1) = --max-points 500 is accepted", st == 201, (st, doc))
+    stop = [{"name": "down", "variable": "theta", "value": 0, "direction": -1, "terminal": True}]
+    st, _, doc = d.json("POST", "/v1/simulations", dict(SPEC, events=stop))
+    n = doc.get("n_points", 0) if st == 201 else 0
+    check("a terminal event cuts the sensitivities with the grid (same values to 1e-7: only the last step differs)",
+          st == 201 and doc["status"] == "event" and 0 < n < 51
+          and all(len(doc["sensitivities"][q][s]) == n for q in SPEC["sensitivities"] for s in STATES)
+          and np.allclose(doc["sensitivities"]["k1"]["x"], sens["k1"]["x"][:n], rtol=1e-7, atol=1e-9),
+          (st, n, doc.get("sensitivities", {}).get("k1", {}).get("x"), sens["k1"]["x"][:n]))
 
 
 SECTIONS = [test_sensitivities]
