@@ -437,15 +437,15 @@ class MeasuredData(DaemonCase):
         self.assertEqual(r["sensitivities"]["y0.theta"]["theta"][0], 1.0)
         self.assertNotIn("sensitivities", SIM)  # the caller's spec is left alone
         events = [{"name": "theta_up", "variable": "theta", "value": 0, "direction": 1, "terminal": False}]
-        spec_schema = self.c.request("GET", "/openapi.json")["components"]["schemas"]["SimulationSpec"]
-        if "events" in spec_schema["properties"]:  # the daemon locates events
-            r = self.c.simulate(SIM, events=events)
-            self.assertIn("theta_up", r["events"])
-            self.assertEqual(len(r["events"]["theta_up"]["t"]), len(r["events"]["theta_up"]["y"]["x"]))
-        else:  # not yet: the field reaches the daemon, which names it
-            with self.assertRaises(pc.PendulumdError) as e:
-                self.c.simulate(SIM, events=events)
-            self.assertIn("events", e.exception.fields)
+        r = self.c.simulate(SIM, events=events)
+        self.assertIn("theta_up", r["events"])
+        self.assertEqual(len(r["events"]["theta_up"]["t"]), len(r["events"]["theta_up"]["y"]["x"]))
+        self.assertEqual(r["spec"]["events"][0]["name"], "theta_up")
+        stop = [{"name": "theta_down", "variable": "theta", "direction": -1, "terminal": True}]
+        r = self.c.simulate(SIM, events=stop, sensitivities=["l"])
+        self.assertEqual((r["status"], r.get("stop_event")), ("event", "theta_down"))
+        self.assertLess(r["n_points"], 101)
+        self.assertEqual(len(r["sensitivities"]["l"]["x"]), r["n_points"])
 
 
 def main():
