@@ -396,6 +396,24 @@ ode_status ode_stepper_step(ode_stepper *s)
 
 /* ---- dense output ------------------------------------------------------ */
 
+static void ode_dense_poly(const ode_stepper *s, double x, double *y)
+{
+    const rk_tableau *tb = s->tab;
+    int deg = tb->dense_degree;
+    double h = s->t - s->t_old;
+    for (size_t i = 0; i < s->n; i++) {
+        double acc = 0.0;
+        for (int j = 0; j <= tb->stages; j++) {
+            /* sum_q p[j][q] x^(q+1) by Horner */
+            const double *p = tb->p + (size_t)j * deg;
+            double poly = 0.0;
+            for (int q = deg - 1; q >= 0; q--) poly = (poly + p[q]) * x;
+            acc += poly * ode_k(s, j)[i];
+        }
+        y[i] = s->y_old[i] + h * acc;
+    }
+}
+
 static void ode_dense_hermite(const ode_stepper *s, double x, double *y)
 {
     double h = s->t - s->t_old;
@@ -502,6 +520,7 @@ ode_status ode_stepper_dense(ode_stepper *s, double t, double *y)
         s->dense_ready = 1;
     }
     switch (tb->dense) {
+    case RK_DENSE_POLY: ode_dense_poly(s, x, y); break;
     case RK_DENSE_HERMITE3: ode_dense_hermite(s, x, y); break;
     case RK_DENSE_DOP853: ode_dense_dop853(s, x, y); break;
     case RK_DENSE_POWERS: ode_dense_powers(s, x, y); break;

@@ -137,7 +137,7 @@ const rk_tableau rk_dopri5 = {
     .step = dopri5_step,
     .name = "dopri5", .stages = 6, .order = 5, .error_order = 4,
     .c = dopri5_c, .a = &dopri5_a[0][0], .b = dopri5_b, .e = dopri5_e,
-    .dense = RK_DENSE_POWERS, .dense_degree = 4, .p = dopri5_p,
+    .dense = RK_DENSE_POLY, .dense_degree = 4, .p = dopri5_p,
 };
 
 /* ---- Runge-Kutta-Fehlberg 4(5) ---------------------------------------- */
