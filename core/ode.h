@@ -61,7 +61,10 @@ typedef struct ode_options {
 } ode_options;
 
 typedef struct ode_stats {
-    long nfev;    /* right-hand side evaluations */
+    long nfev;    /* right-hand side evaluations (a rejected step of rkf45, dop853,
+                  ** vern7, vern9 costs one fewer than an accepted one: their
+                  ** f(t + h, y_new) has no error weight and is evaluated only
+                  ** for a step that is kept) */
     long naccept; /* accepted steps */
     long nreject; /* rejected steps */
 } ode_stats;
