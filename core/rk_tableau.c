@@ -20,10 +20,11 @@
 ** (bench/ode.sh, side by side with the generic loops it replaced): the
 ** cost per step beside f fell by about half; per evaluation the solver now
 ** matches GSL's hand-unrolled steppers. Summation order is unchanged
-** (stage order, from 0.0), so results are bit-identical to the generic
-** loops while every stage is finite; only the additions of exact zeros are
-** gone (a NaN in a stage with a zero weight no longer reaches the sum, so
-** ode.c checks the stage rows it relies on itself).
+** (stage order, from the first nonzero term), so results are the generic
+** loops' bits while every stage is finite, but for the sign of an exact
+** zero; only the additions of exact zeros are gone (a NaN in a stage with a
+** zero weight no longer reaches the sum, so ode.c checks the stage rows it
+** relies on itself).
 */
 #include "rk_tableau.h"
 
