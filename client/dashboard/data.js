@@ -305,14 +305,20 @@
 
   /* ---- the fit view ------------------------------------------------------- */
 
+  /* Least squares reports its iteration and cost (no end known: a moving
+   * bar); a PINN fit its epoch of epochs_total and loss (a filling bar). */
   function fitProgress(f, compact) {
     const p = f.progress || {};
     if (p.fraction != null) return P.progressBar(f, compact);
+    const frac = p.epochs_total ? Math.max(0, Math.min(1, p.epoch / p.epochs_total)) : null;
     const text = f.status === 'queued' ? 'waiting for a worker'
+      : frac != null ? 'epoch ' + p.epoch + ' / ' + p.epochs_total + (p.loss != null ? ' · loss ' + fmt(p.loss, 3) : '')
       : p.iteration != null ? 'iteration ' + p.iteration + (p.cost != null ? ' · cost ' + fmt(p.cost, 3) : '') : 'starting…';
-    return h('div', { class: 'progress', 'data-role': 'progress' },
-      h('div', { class: 'bar indeterminate ' + f.status, role: 'progressbar', 'aria-valuetext': text }, h('i')),
-      h('span', { class: 'eta', text }));
+    const bar = frac != null
+      ? h('div', { class: 'bar ' + f.status, role: 'progressbar', 'aria-valuemin': 0, 'aria-valuemax': 100, 'aria-valuenow': Math.round(frac * 100) },
+        h('i', { style: 'width:' + (frac * 100).toFixed(1) + '%' }))
+      : h('div', { class: 'bar indeterminate ' + f.status, role: 'progressbar', 'aria-valuetext': text }, h('i'));
+    return h('div', { class: 'progress', 'data-role': 'progress' }, bar, h('span', { class: 'eta', text }));
   }
 
   function fitJob(f) {
@@ -344,10 +350,14 @@
           f.model_id ? h('button', { type: 'button', class: 'btn', onclick: () => P.select('model', f.model_id) }, 'PINN model') : null,
           h('button', { type: 'button', class: 'btn', onclick: () => deleteFit(f) }, P.icon('trash'), 'Delete'))),
       done ? h('div', { class: 'kpis', id: 'fit-kpis' },
-        P.kpi('cost', fmt(f.cost, 3)),
-        P.kpi('χ² reduced', fmt(f.chi2_reduced, 3), f.absolute_sigma ? 'σ given' : 'σ from residuals'),
-        P.kpi('iterations', String(f.iterations), f.nfev != null ? f.nfev + ' f evals' : null),
-        P.kpi('rank', f.rank != null ? f.rank + ' / ' + f.n_free : '–', f.identifiable === false ? 'not identifiable' : 'identifiable'),
+        f.cost != null ? P.kpi('cost', fmt(f.cost, 3)) : null,
+        f.losses ? P.kpi('data loss', fmt(f.losses.data, 2)) : null,
+        f.losses ? P.kpi('physics loss', fmt(f.losses.physics, 2)) : null,
+        P.kpi('χ² reduced', fmt(f.chi2_reduced, 3), f.absolute_sigma ? 'σ given' : f.cost != null ? 'σ from residuals' : null),
+        f.epochs != null ? P.kpi('epochs', P.count(f.epochs), f.iterations != null ? '+ ' + f.iterations + ' L-BFGS' : null)
+          : P.kpi('iterations', String(f.iterations), f.nfev != null ? f.nfev + ' f evals' : null),
+        f.rank != null ? P.kpi('rank', f.rank + ' / ' + f.n_free, f.identifiable === false ? 'not identifiable' : 'identifiable')
+          : P.kpi('free values', String(f.n_free), f.identifiable === false ? 'not identifiable' : null),
         Object.entries(f.residual_rms || {}).map(([k, v]) => P.kpi('RMS ' + (LABEL[k] || k), fmt(v, 2), UNIT[k])),
         P.kpi('wall time', wall(f))) : null,
       active(f) ? fitJob(f) : null,
@@ -378,7 +388,8 @@
     const bars = h('section', { class: 'card chart-card', id: 'fit-errorbars-card' },
       h('header', null, h('h3', { text: 'Error bars' }), h('span', { class: 'note', text: 'relative to each estimate' })),
       h('div', { class: 'plot', id: 'fit-errorbars' }),
-      h('p', { class: 'hint', text: 'Bars: the 95% interval; caps: ± 1 standard error; orange ring: the start value (an arrow when off the axis).' }));
+      h('p', { class: 'hint', text: (ensemble(f) ? 'Bars: the members’ range; caps: ± 1 spread' : 'Bars: the 95% interval; caps: ± 1 standard error')
+        + '; orange ring: the start value (an arrow when off the axis).' }));
     const corr = h('section', { class: 'card chart-card', id: 'fit-corr-card' },
       h('header', null, h('h3', { text: 'Correlation of the estimates' })), h('div', { class: 'plot', id: 'fit-corr' }));
     const hidden = h('section', { class: 'card chart-card full', id: 'fit-hidden' },
@@ -387,7 +398,14 @@
     return h('div', { class: 'charts', id: 'fit-charts' }, fitCard, resid.card, est, bars, corr, hidden);
   }
 
+  /* A PINN fit's estimates: a seed ensemble (mean, spread), no covariance. */
+  const ensemble = (f) => Object.values(f.estimates || {}).some((e) => e.stderr == null && e.spread != null);
+
   function ciNote(f) {
+    if (ensemble(f)) {
+      const u = f.uncertainty || {};
+      return 'seed ensemble' + (u.members ? ' of ' + u.members : '') + ': the spread over trainings, not a standard error';
+    }
     const c = f.ci95 || {};
     return c.distribution ? '95% interval: ' + (c.distribution === 'normal' ? 'normal' : "Student's t, " + c.dof + ' dof') + ', ± ' + fmt(c.quantile, 4) + ' σ' : '';
   }
@@ -400,14 +418,23 @@
     return sp.params && sp.params[name] != null ? sp.params[name] : null;
   }
 
+  /* Rows for the table and the error bars: the 95% interval and the
+   * standard error, or for an ensemble the members' range and spread. */
   function estimateRows(f) {
-    return Object.entries(f.estimates || {}).map(([name, e]) => ({ name, value: e.value, stderr: e.stderr,
-      lo: e.ci95 ? e.ci95[0] : null, hi: e.ci95 ? e.ci95[1] : null, start: startOf(f, name) }));
+    return Object.entries(f.estimates || {}).map(([name, e]) => {
+      const m = e.members || [];
+      const range = e.ci95 ? e.ci95 : m.length ? [Math.min(...m), Math.max(...m)] : [null, null];
+      return { name, value: e.value, stderr: e.stderr != null ? e.stderr : e.spread != null ? e.spread : null,
+        lo: range[0], hi: range[1], start: startOf(f, name) };
+    });
   }
 
   function estimatesTable(f) {
-    return h('table', { class: 'metrics', id: 'estimates-table' },
-      h('thead', null, h('tr', null, ['free value', 'estimate', 'std. error', '95% interval', 'rel. error', 'start'].map((t) => h('th', { text: t })))),
+    const ens = ensemble(f);
+    const heads = ens ? ['free value', 'estimate (mean)', 'spread', 'members: min, max', 'rel. spread', 'start']
+      : ['free value', 'estimate', 'std. error', '95% interval', 'rel. error', 'start'];
+    return h('table', { class: 'metrics', id: 'estimates-table', 'data-kind': ens ? 'ensemble' : 'covariance' },
+      h('thead', null, h('tr', null, heads.map((t) => h('th', { text: t })))),
       h('tbody', null, estimateRows(f).map((r) => h('tr', { 'data-name': r.name },
         h('td', { class: 'label', text: r.name }),
         h('td', { class: 'est-value', text: sig(r.value, 6) }),
@@ -476,7 +503,10 @@
   function drawCorrelation(f) {
     const c = f.correlation;
     const el = $('#fit-corr');
-    if (!c || !c.names || !c.names.length) { el.replaceChildren(h('div', { class: 'chart-empty', text: 'No correlation matrix.' })); return; }
+    if (!c || !c.names || !c.names.length) {
+      el.replaceChildren(h('div', { class: 'chart-empty', text: ensemble(f) ? 'A seed ensemble has no covariance: the least-squares fit of this dataset has one.' : 'No correlation matrix.' }));
+      return;
+    }
     el.dataset.names = JSON.stringify(c.names);
     const n = c.names.length;
     P.heatmap(el, {
@@ -518,6 +548,7 @@
       h('p', { class: 'hint', text: lsSim ? 'Least squares: the best-fit trajectory (' + (lsFit ? lsFit.id : f.id) + '). '
         + (hiddenCols.length ? 'Unmeasured here: ' + hiddenCols.map((k) => LABEL[k]).join(', ') + '.' : 'Every state was measured; v and ω shown.')
         : 'No least-squares fit of this dataset yet: the PINN is shown alone.' }));
+    $('#hidden-charts').dataset.ls = lsSim ? (lsFit ? lsFit.id : f.id) : '';
     const draw = () => drawHiddenCharts(pick.value, lsSim, states, ds);
     pick.addEventListener('change', draw);
     if (models.length && (f.model_id || pinnFits.length)) pick.value = models[0].id;

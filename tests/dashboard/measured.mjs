@@ -43,6 +43,20 @@ async function fillFit(page, extra) {
   for (const [k, v] of Object.entries(vals)) await page.fill(`#fit-form input[name="${k}"]`, String(v));
 }
 
+// The max and RMS of PINN - least squares the page shows for v and omega,
+// against the API's: the model predicted at the trajectory's times.
+async function hiddenDiff(page, api, simId, modelId) {
+  const ls = (await api('GET', '/v1/simulations/' + simId)).body;
+  const pred = (await api('POST', '/v1/models/' + modelId + '/predict', { t: ls.t })).body;
+  const shown = await page.$$eval('#hidden-diff td[data-state]', (c) => c.map((x) => ({ stat: x.parentNode.dataset.stat, k: x.dataset.state, v: Number(x.textContent) })));
+  const want = (k, stat) => {
+    const d = ls.y[k].map((a, i) => Math.abs(pred.y[k][i] - a));
+    return stat === 'max' ? Math.max(...d) : Math.sqrt(d.reduce((q, v) => q + v * v, 0) / d.length);
+  };
+  const ok = shown.length === 4 && shown.every((c) => Math.abs(c.v - want(c.k, c.stat)) <= 5e-4 * want(c.k, c.stat));
+  return { ok, shown, want: ['v', 'omega'].map((k) => [want(k, 'max'), want(k, 'rms')]) };
+}
+
 export async function measured(page, t) {
   const { check, ink, dismissToasts, api, artifacts, tmp } = t;
   const skip = (what) => console.log('skip ' + what);
@@ -184,15 +198,8 @@ export async function measured(page, t) {
   await page.waitForFunction((id) => [...document.querySelectorAll('#hidden-model option')].some((o) => o.value === id), model.id);
   await page.selectOption('#hidden-model', model.id);
   await page.waitForSelector('#hidden-diff');
-  const lsSim = (await api('GET', '/v1/simulations/' + fit.simulation_id)).body;
-  const pred = (await api('POST', '/v1/models/' + model.id + '/predict', { t: lsSim.t })).body;
-  const diff = await page.$$eval('#hidden-diff td[data-state]', (c) => c.map((x) => ({ stat: x.parentNode.dataset.stat, k: x.dataset.state, v: Number(x.textContent) })));
-  const want = (k, stat) => {
-    const d = lsSim.y[k].map((a, i) => Math.abs(pred.y[k][i] - a));
-    return stat === 'max' ? Math.max(...d) : Math.sqrt(d.reduce((s, v) => s + v * v, 0) / d.length);
-  };
-  check('PINN against least squares: max and RMS of v and omega equal the API', diff.length === 4
-    && diff.every((c) => near(c.v, want(c.k, c.stat), 5e-4)), { diff, want: ['v', 'omega'].map((k) => [want(k, 'max'), want(k, 'rms')]) });
+  const diff = await hiddenDiff(page, api, fit.simulation_id, model.id);
+  check('PINN against least squares: max and RMS of v and omega equal the API', diff.ok, diff);
   check('the PINN drawn over the least-squares v and omega', Math.max(...await ink(page, '#hidden-v', RED)) > 200 && Math.max(...await ink(page, '#hidden-omega', RED)) > 200);
   await dismissToasts(page);
   await page.evaluate(() => window.scrollTo(0, 0));
@@ -226,20 +233,7 @@ export async function measured(page, t) {
   check('a two-run fit: the picker draws the second run', Math.max(...await ink(page, '#fit-x', BLUE)) > 200
     && Math.max(...await ink(page, '#fit-x', LS_GREY)) > 200 && Math.max(...await ink(page, '#fit-resid', AMBER)) > 100);
 
-  // -- a PINN fit, where the daemon has the route
-  const pf = await api('POST', '/v1/fits', { dataset_id: dsId, method: 'pinn', params: sent.params, y0: sent.y0, free: sent.free, initial: sent.initial, bounds: sent.bounds });
-  if (pf.status === 501 || pf.status === 422) {
-    skip('PINN fit view: the daemon answers method "pinn" with ' + pf.status + ' (' + (pf.body && pf.body.detail) + ')');
-  } else {
-    check('a PINN fit is accepted', pf.status === 202, pf);
-    await t.refresh(page);
-    await page.click(`#fit-list .item[data-id="${pf.body.id}"]`);
-    await page.waitForSelector(`#fit-view[data-id="${pf.body.id}"][data-status="succeeded"]`, { timeout: 300000 });
-    const pdoc = (await api('GET', '/v1/fits/' + pf.body.id)).body;
-    await page.waitForSelector('#hidden-diff');
-    check('the PINN fit compares its own model with the least-squares fit', pdoc.model_id && await page.inputValue('#hidden-model') === pdoc.model_id
-      && await page.getAttribute('#hidden-charts', 'data-model') === pdoc.model_id);
-  }
+  await pinnFit(page, t, skip, dsId, sent);
 
   // -- delete the dataset with its fits
   await page.click(`#dataset-list .item[data-id="${dsId}"] button[title="Delete dataset"]`);
@@ -251,6 +245,48 @@ export async function measured(page, t) {
 
   const withEvents = await events(page, t, skip);
   await sweeps(page, t, skip, withEvents);
+}
+
+// A PINN fit of the uploaded dataset, where the daemon has the route: two
+// seeds of the default settings (smaller ones stop as not converged, which
+// the view shows too). Its accuracy is tests/pinnfit's; the view's here.
+async function pinnFit(page, t, skip, dsId, sent) {
+  const { check, ink, dismissToasts, api, artifacts } = t;
+  const near = (a, b, rel) => Math.abs(a - b) <= rel * Math.abs(b);
+  const pf = await api('POST', '/v1/fits', { dataset_id: dsId, method: 'pinn', params: sent.params, y0: sent.y0, free: sent.free,
+    initial: sent.initial, bounds: sent.bounds, pinn: { seeds: 2 } });
+  if (pf.status === 501 || (pf.status === 422 && (pf.body.errors || []).some((e) => e.field === 'pinn'))) {
+    skip('PINN fit view: this daemon answers method "pinn" with ' + pf.status + ' (' + (pf.body && pf.body.detail) + ')');
+    return;
+  }
+  check('a PINN fit is accepted', pf.status === 202, pf);
+  await t.refresh(page);
+  await page.click(`#fit-list .item[data-id="${pf.body.id}"]`);
+  await page.waitForSelector(`#fit-view[data-id="${pf.body.id}"]:is([data-status="succeeded"], [data-status="failed"])`, { timeout: 400000 });
+  const pdoc = (await api('GET', '/v1/fits/' + pf.body.id)).body;
+  if (pdoc.status === 'failed') {
+    check('a PINN fit that did not converge shows why', (await page.textContent('#fit-error')).includes(pdoc.error), pdoc.error);
+    skip('the PINN fit\'s result panels: the fit failed (' + pdoc.error + ')');
+    return;
+  }
+  await page.waitForSelector('#hidden-diff');
+  check('the PINN fit compares its own model with a least-squares fit of the dataset', pdoc.model_id
+    && await page.inputValue('#hidden-model') === pdoc.model_id && await page.getAttribute('#hidden-charts', 'data-model') === pdoc.model_id);
+  const rows = await page.$$eval('#estimates-table tbody tr', (r) => r.map((x) => ({ name: x.dataset.name,
+    value: Number(x.querySelector('.est-value').textContent), spread: Number(x.querySelector('.est-stderr').textContent) })));
+  check('the ensemble shown: mean and spread equal the API', await page.getAttribute('#estimates-table', 'data-kind') === 'ensemble'
+    && rows.length === pdoc.n_free && rows.every((r) => near(r.value, pdoc.estimates[r.name].value, 5e-6)
+    && near(r.spread, pdoc.estimates[r.name].spread, 5e-3)), rows);
+  const lsId = await page.getAttribute('#hidden-charts', 'data-ls');
+  const ls = (await api('GET', '/v1/fits/' + lsId)).body;
+  const pd = await hiddenDiff(page, api, ls.simulation_id, pdoc.model_id);
+  check('PINN fit against least squares: the differences of v and omega equal the API', ls.method === 'least_squares'
+    && (ls.dataset_ids || [])[0] === dsId && pd.ok, pd);
+  check('its unmeasured states drawn against least squares', Math.max(...await ink(page, '#hidden-v', RED)) > 200
+    && Math.max(...await ink(page, '#hidden-v', LS_GREY)) > 200);
+  await dismissToasts(page);
+  await page.evaluate(() => window.scrollTo(0, 0));
+  await page.screenshot({ path: join(artifacts, 'dashboard-pinnfit.png'), fullPage: true });
 }
 
 async function events(page, t, skip) {
