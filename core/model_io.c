@@ -170,6 +170,10 @@ static model_status model_parse(bytebuf_reader *r, pinn_model *m, char *err, siz
         memcpy(pw->mu_y, h + 9, sizeof pw->mu_y);
         memcpy(pw->s_y, h + 13, sizeof pw->s_y);
         if (!(pw->t_end > pw->t_start)) FORMAT("window %u has an empty span", w);
+        /* finite ends can still span more than a double holds (-1e308 to 1e308):
+        ** nothing could integrate or normalise over it */
+        if (!isfinite(pw->t_end - pw->t_start) || !isfinite(pw->t_end - m->windows[0].t_start))
+            FORMAT("window %u spans %g to %g: the span is not finite", w, pw->t_start, pw->t_end);
         if (w > 0 && !(pw->t_start >= m->windows[w - 1].t_start)) FORMAT("windows out of order");
         if (!(pw->s_t > 0)) FORMAT("window %u has time scale %g", w, pw->s_t);
         for (int c = 0; c < PENDULUM_DIM; c++)

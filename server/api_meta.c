@@ -20,21 +20,34 @@ void api_meta_healthz(http_request *req, http_response *res)
     http_reply_json(res, 200, json_pack("{s:s}", "status", "ok"));
 }
 
-int api_meta_ready(http_request *req)
+/* 1 when ready, else 0 with why[size] filled. */
+static int api_meta_why_not(http_request *req, char *why, size_t size)
 {
     serve_app *app = req->app;
-    return !atomic_load(&app->draining) && store_ping(api_db(req)) == 0;
+    if (atomic_load(&app->draining)) {
+        snprintf(why, size, "the daemon is shutting down");
+        return 0;
+    }
+    store *s = api_db(req);
+    if (store_ping(s)) {
+        snprintf(why, size, "the database is not reachable or its schema is not current");
+        return 0;
+    }
+    return guard_ready(&app->guard, s, why, size);
+}
+
+int api_meta_ready(http_request *req)
+{
+    char why[320];
+    return api_meta_why_not(req, why, sizeof why);
 }
 
 void api_meta_readyz(http_request *req, http_response *res)
 {
-    serve_app *app = req->app;
-    if (atomic_load(&app->draining)) {
-        http_problem(res, 503, "the daemon is shutting down", NULL);
-        return;
-    }
-    if (!api_meta_ready(req)) {
-        http_problem(res, 503, "the database is not reachable or its schema is not current", NULL);
+    char why[320];
+    if (!api_meta_why_not(req, why, sizeof why)) {
+        http_problem(res, 503, why, NULL);
+        http_set_header(res, "Retry-After", "5");
         return;
     }
     http_reply_json(
@@ -55,6 +68,7 @@ static int api_meta_store_gauges(http_request *req, FILE *f)
                                (double)sims);
     rc |= metrics_write_sample(f, "pendulumd_models", "gauge", "Models in the registry.", "",
                                (double)models);
+    rc |= guard_write_metrics(&app->guard, f);
     rc |= metrics_write_sample(f, "pendulumd_models_cached", "gauge",
                                "Models loaded in memory for predictions.", "",
                                (double)cache_size(app->cache));
@@ -79,6 +93,14 @@ void api_meta_metrics(http_request *req, http_response *res)
         return;
     }
     http_reply_body(res, 200, "text/plain; version=0.0.4; charset=utf-8", buf, len);
+}
+
+void api_meta_whoami(http_request *req, http_response *res)
+{
+    serve_app *app = req->app;
+    http_reply_json(res, 200,
+                    json_pack("{s:s, s:b}", "scope", http_scope_name(req->scope), "auth",
+                              app->cfg.token_file != NULL));
 }
 
 void api_meta_openapi(http_request *req, http_response *res)

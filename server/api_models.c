@@ -302,6 +302,20 @@ static int api_model_name_or_reply(const char *version_of, spec_training *t, htt
     return 0;
 }
 
+/* doc (a spec with its simulation inline, from simulation_id) checked as
+** an inline spec is, so that the memory check sees the stored simulation's
+** points; 0, or -1 with res filled. */
+static int api_training_recheck_or_reply(http_request *req, const json_t *doc, http_response *res)
+{
+    serve_app *app = req->app;
+    spec_errors err = {0};
+    spec_training t;
+    spec_status st = spec_parse_training(doc, &app->limits, 0, &t, &err);
+    if (st != SPEC_OK) serve_spec_error(res, st, &err);
+    spec_training_free(&t);
+    return st == SPEC_OK ? 0 : -1;
+}
+
 /* The model to create from the body: name, request_id, simulation_id and
 ** the training spec as text into *m (zeroed here; free m->spec_json); or
 ** -1 with res filled. version_of: the name of the model this is the next
@@ -325,6 +339,11 @@ static int api_model_from_body_or_reply(http_request *req, const char *version_o
         serve_spec_error(res, st, &err);
     else if (!api_model_name_or_reply(version_of, &t, res))
         doc = api_training_doc_or_reply(req, &t, res);
+    if (doc && t.simulation_id[0] && api_training_recheck_or_reply(req, doc, res)) {
+        json_decref(doc); /* the stored simulation makes it too large: as if inline */
+        spec_training_free(&t);
+        return -1;
+    }
     if (doc && api_init_from_or_reply(req, doc, res)) {
         json_decref(doc);
         doc = NULL;
@@ -341,6 +360,17 @@ static int api_model_from_body_or_reply(http_request *req, const char *version_o
     return m->spec_json ? 0 : -1;
 }
 
+/* Whether the model's simulation (id, "" for an inline one) is gone: the
+** reference that made store_model_create conflict. */
+static int api_sim_gone(http_request *req, const char *id)
+{
+    store_sim sim;
+    if (!id[0]) return 0;
+    store_rc rc = store_sim_get(api_db(req), id, 0, &sim);
+    if (rc == STORE_OK) store_sim_free(&sim);
+    return rc == STORE_NOT_FOUND;
+}
+
 void api_models_create(http_request *req, http_response *res) { api_models_submit(req, NULL, res); }
 
 void api_models_submit(http_request *req, const char *version_of, http_response *res)
@@ -348,7 +378,8 @@ void api_models_submit(http_request *req, const char *version_of, http_response 
     serve_app *app = req->app;
     store_model m;
     int replay = 0;
-    if (api_model_from_body_or_reply(req, version_of, &m, res)) return;
+    if (serve_queue_full_or_reply(req, res) || api_model_from_body_or_reply(req, version_of, &m, res))
+        return;
     store_rc rc = version_of ? store_model_create_version(api_db(req), &m, &replay)
                              : store_model_create(api_db(req), &m, &replay);
     if (rc == STORE_NOT_FOUND) {
@@ -362,6 +393,11 @@ void api_models_submit(http_request *req, const char *version_of, http_response 
         api_reply_model(req, m.id, 202, 1, res);
     } else if (rc == STORE_CONFLICT && replay) {
         api_reply_model(req, m.id, 200, 1, res);
+    } else if (rc == STORE_CONFLICT && api_sim_gone(req, m.simulation_id)) {
+        char detail[STORE_ID_MAX + 96];
+        snprintf(detail, sizeof detail,
+                 "simulation %s was deleted while the model was being created", m.simulation_id);
+        http_problem(res, 409, detail, NULL);
     } else if (rc == STORE_CONFLICT) {
         api_reply_name_taken(res, m.name);
     } else {
@@ -444,11 +480,19 @@ static json_t *api_history_columns(const store_history_row *rows, size_t n, size
 
 void api_models_history(http_request *req, http_response *res)
 {
+    serve_app *app = req->app;
     store_model m;
     store_history_row *rows = NULL;
-    size_t n = 0, nonfinite = 0;
+    size_t n = 0, nonfinite = 0, total = 0, max = SPEC_HISTORY_POINTS;
+    spec_errors err = {0};
+    spec_status st =
+        spec_parse_history_points(http_query(req, "max_points"), &app->limits, &max, &err);
+    if (st != SPEC_OK) {
+        serve_spec_error(res, st, &err);
+        return;
+    }
     if (api_model_load_or_reply(req, req->param[0], &m, res)) return;
-    store_rc rc = store_history_get(api_db(req), m.id, &rows, &n);
+    store_rc rc = store_history_sample(api_db(req), m.id, max, &rows, &n, &total);
     if (rc != STORE_OK) {
         serve_store_error(req->app, res, rc, "history", api_db(req));
         store_model_free(&m);
@@ -458,9 +502,10 @@ void api_models_history(http_request *req, http_response *res)
     json_t *origin = api_model_origin(req, &m); /* where a warm start began */
     free(rows);
     http_reply_json(res, 200,
-                    json_pack("{s:s, s:s, s:I, s:o, s:I, s:o}", "model_id", m.id, "status",
-                              m.status, "n", (json_int_t)n, "columns", columns, "nonfinite",
-                              (json_int_t)nonfinite, "init_from", origin ? origin : json_null()));
+                    json_pack("{s:s, s:s, s:I, s:I, s:o, s:I, s:o}", "model_id", m.id, "status",
+                              m.status, "n", (json_int_t)n, "n_total", (json_int_t)total, "columns",
+                              columns, "nonfinite", (json_int_t)nonfinite, "init_from",
+                              origin ? origin : json_null()));
     store_model_free(&m);
 }
 
@@ -488,10 +533,10 @@ void api_models_cancel(http_request *req, http_response *res)
                  "cancelled",
                  m.status);
         http_problem(res, 409, detail, NULL);
-    } else if (rc != STORE_OK) {
+    } else if (rc != STORE_OK && !jobs_cancel(app->jobs, m.id)) {
         serve_store_error(app, res, rc, "model", s);
     } else {
-        if (!now) jobs_cancel(app->jobs, m.id);
+        if (!now && rc == STORE_OK) jobs_cancel(app->jobs, m.id);
         log_event(&app->log, LOG_INFO, now ? "job_state" : "job_cancel_requested",
                   "job=%s model=%s%s", m.job_id, m.id, now ? " state=cancelled" : "");
         api_reply_model(req, m.id, 202, 0, res);
@@ -661,6 +706,8 @@ int api_models_reference_spec(serve_app *app, const store_model *m, const pinn_m
         *out = t.simulation;
         t.simulation.t_eval = NULL; /* moved to *out */
         spec_training_free(&t);
+        if (!out->max_steps || out->max_steps > app->limits.max_steps)
+            out->max_steps = app->limits.max_steps; /* --max-steps may be lower than at training */
         return 0;
     }
     if (root && json_object_get(root, "simulation")) spec_training_free(&t);
@@ -671,6 +718,7 @@ int api_models_reference_spec(serve_app *app, const store_model *m, const pinn_m
     out->t1 = pm->windows[pm->n_windows - 1].t_end;
     memcpy(out->y0, pm->windows[0].y0, sizeof out->y0);
     out->rtol = 1e-10;
+    out->max_steps = app->limits.max_steps; /* bounded like any simulation a client asks */
     return out->t1 > out->t0 ? 0 : -1;
 }
 

@@ -23,6 +23,7 @@
 #include "http.h"
 
 #include "jtext.h"
+#include "replies.h"
 
 #include <arpa/inet.h>
 #include <ctype.h>
@@ -42,9 +43,15 @@
 #include <time.h>
 #include <unistd.h>
 
-#define HTTP_TICK_MS      250  /* how late a header deadline may be enforced */
-#define HTTP_BACKLOG      1024 /* connections the kernel holds for the acceptor */
-#define HTTP_ACCEPT_BATCH 64   /* accepts between two looks at the deadlines */
+#define HTTP_TICK_MS      250         /* how late a header deadline may be enforced */
+#define HTTP_BACKLOG      1024        /* connections the kernel holds for the acceptor */
+#define HTTP_ACCEPT_BATCH 64          /* accepts between two looks at the deadlines */
+#define HTTP_REFUSED_S    1.0         /* refused connections are logged once per this */
+#define HTTP_SHARED_BYTES (64u << 20) /* replies kept for HTTP_SHARED routes, in all */
+#define HTTP_SHARED_MIN   (64u << 10) /* smaller replies are cheaper to render again */
+/* What libmicrohttpd logs for each connection refused at --max-conns or
+** --max-conns-per-ip (0.9.75 says the same for both). */
+#define HTTP_MHD_REFUSED "Server reached connection limit"
 /* libmicrohttpd's memory per connection: the request line and headers (what
 ** it cannot fit is answered 431) and the read buffer, which body chunks pass
 ** through. Once a connection has served a request all of it stays
@@ -57,9 +64,10 @@
 /* A connection waiting for a request's header, on one of the waitlists. */
 typedef struct http_conn {
     struct http_conn *prev, *next;
-    struct http_waitlist *list; /* NULL: not waiting (reading a body, answering) */
+    struct http_waitlist *list; /* NULL: not waiting (answering) */
     double deadline;            /* CLOCK_MONOTONIC seconds */
     MHD_socket fd;
+    char *raw_path; /* the current request's path when it has %00 (see http_on_uri) */
 } http_conn;
 
 /* Connections in deadline order: each deadline is the time of insertion
@@ -72,7 +80,7 @@ typedef struct http_waitlist {
 
 struct http_server {
     http_config cfg;
-    char *token;
+    http_token *tokens; /* copies of cfg.tokens */
     struct MHD_Daemon *d;
     MHD_socket listen_fd; /* taken from libmicrohttpd's loops (MHD_quiesce_daemon) */
     atomic_int inflight;
@@ -83,6 +91,9 @@ struct http_server {
     pthread_mutex_t wait_mu; /* guards the waitlists */
     http_waitlist fresh;     /* accepted, first header incomplete: grace header_timeout */
     http_waitlist kept;      /* kept alive after a response: grace idle + header */
+    http_waitlist body;      /* header in, body incomplete: grace body_timeout */
+    atomic_int refused;      /* connections refused at a limit since the last log line */
+    replies *shared;         /* large replies of HTTP_SHARED routes */
 };
 
 /* Per-request state, from the first call to the completion callback. */
@@ -186,14 +197,17 @@ const char *http_status_title(int status)
     case 204: return "No Content";
     case 400: return "Bad Request";
     case 401: return "Unauthorized";
+    case 403: return "Forbidden";
     case 404: return "Not Found";
     case 405: return "Method Not Allowed";
     case 409: return "Conflict";
     case 413: return "Content Too Large";
     case 415: return "Unsupported Media Type";
     case 422: return "Unprocessable Content";
+    case 429: return "Too Many Requests";
     case 500: return "Internal Server Error";
     case 503: return "Service Unavailable";
+    case 507: return "Insufficient Storage";
     default: return "Error";
     }
 }
@@ -281,6 +295,31 @@ void http_give_back(http_request *req)
     req->loan = NULL;
 }
 
+const char *http_scope_name(int scope)
+{
+    static const char *const names[] = {NULL, "read", "write", "admin"};
+    return scope > 0 && scope <= HTTP_SCOPE_ADMIN ? names[scope] : NULL;
+}
+
+int http_scope_parse(const char *name)
+{
+    for (int k = HTTP_SCOPE_READ; k <= HTTP_SCOPE_ADMIN; k++)
+        if (!strcmp(name, http_scope_name(k))) return k;
+    return HTTP_SCOPE_NONE;
+}
+
+int http_route_scope(const http_route *r)
+{
+    if (r->flags & HTTP_OPEN) return HTTP_SCOPE_NONE;
+    if (!strcmp(r->method, "GET") || (r->flags & HTTP_COMPUTES)) return HTTP_SCOPE_READ;
+    return !strcmp(r->method, "DELETE") ? HTTP_SCOPE_ADMIN : HTTP_SCOPE_WRITE;
+}
+
+int http_route_creates(const http_route *r)
+{
+    return !strcmp(r->method, "POST") && !(r->flags & HTTP_COMPUTES) && !strchr(r->pattern, '{');
+}
+
 /* Constant time in the length of the expected token. */
 static int http_token_equal(const char *got, const char *want)
 {
@@ -293,13 +332,22 @@ static int http_token_equal(const char *got, const char *want)
     return d == 0;
 }
 
-static int http_authorized(const http_server *s, struct MHD_Connection *conn)
+/* The scope of the request's bearer token: HTTP_SCOPE_NONE when it has
+** none or an unknown one. Every token is compared, whichever matches, so
+** the time does not tell which one did or how much of one matched. */
+static int http_token_scope(const http_server *s, struct MHD_Connection *conn)
 {
     const char *h = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, "Authorization");
-    if (!h || strncasecmp(h, "Bearer ", 7) != 0) return 0;
+    if (!h || strncasecmp(h, "Bearer ", 7) != 0) return HTTP_SCOPE_NONE;
     h += 7;
     while (*h == ' ') h++;
-    return http_token_equal(h, s->token);
+    int scope = HTTP_SCOPE_NONE;
+    for (int i = 0; i < s->cfg.ntokens; i++) {
+        int eq = http_token_equal(h, s->tokens[i].token);
+        int take = -(eq & (s->tokens[i].scope > scope)); /* all ones when it wins */
+        scope = (scope & ~take) | (s->tokens[i].scope & take);
+    }
+    return scope;
 }
 
 /* The media type of a Content-Type value equals want (parameters ignored). */
@@ -330,17 +378,19 @@ static int http_too_large(const http_ctx *c, const http_config *cfg, http_respon
 static int http_route_or_reply(const http_config *cfg, http_ctx *c, http_response *res)
 {
     char allow[128] = "";
+    const char *method = strcmp(c->method, "HEAD") ? c->method : "GET"; /* RFC 9110 9.3.2 */
     c->route = -1;
     for (int i = 0; i < cfg->nroutes; i++) {
         if (!http_match(cfg->routes[i].pattern, c->path, NULL)) continue;
-        if (!strcmp(cfg->routes[i].method, c->method)) {
+        if (!strcmp(cfg->routes[i].method, method)) {
             c->route = i;
             http_match(cfg->routes[i].pattern, c->path, c->req.param);
             return 0;
         }
         if (!strstr(allow, cfg->routes[i].method))
-            snprintf(allow + strlen(allow), sizeof allow - strlen(allow), "%s%s",
-                     *allow ? ", " : "", cfg->routes[i].method);
+            snprintf(allow + strlen(allow), sizeof allow - strlen(allow), "%s%s%s",
+                     *allow ? ", " : "", cfg->routes[i].method,
+                     strcmp(cfg->routes[i].method, "GET") ? "" : ", HEAD");
     }
     if (!*allow) {
         http_error(res, &c->req, 404, "no such route");
@@ -354,20 +404,44 @@ static int http_route_or_reply(const http_config *cfg, http_ctx *c, http_respons
     return 405;
 }
 
+static http_conn *http_conn_of(struct MHD_Connection *conn);
+
 /* Decide what can be decided from the headers; returns 0 to go on reading
 ** the body, or the error status with res filled. */
 static int http_admit_or_reply(http_server *s, http_ctx *c, struct MHD_Connection *conn,
                                http_response *res)
 {
     const http_config *cfg = &s->cfg;
-    int refused = http_route_or_reply(cfg, c, res);
-    if (refused) return refused;
-    const http_route *r = &cfg->routes[c->route];
-    if (s->token && !(r->flags & HTTP_OPEN) && !http_authorized(s, conn)) {
+    http_conn *hc = http_conn_of(conn);
+    c->req.conn = conn;
+    if (hc && hc->raw_path) {
+        http_error(res, &c->req, 400, "the path contains an encoded NUL byte (%00)");
+        return 400;
+    }
+    c->req.scope = cfg->ntokens ? http_token_scope(s, conn) : HTTP_SCOPE_ADMIN;
+    http_response refusal = {0};
+    int refused = http_route_or_reply(cfg, c, &refusal);
+    /* No route (404, 405) is told to a client without a valid token: it
+    ** would map the routes. */
+    int need = refused ? HTTP_SCOPE_READ : http_route_scope(&cfg->routes[c->route]);
+    if (need && c->req.scope == HTTP_SCOPE_NONE) {
+        free(refusal.body);
         http_error(res, &c->req, 401,
-                   "missing or wrong bearer token (Authorization: Bearer <token>)");
+                   "missing or unknown bearer token (Authorization: Bearer <token>)");
         http_set_header(res, "WWW-Authenticate", "Bearer realm=\"pendulumd\"");
         return 401;
+    }
+    if (refused) {
+        *res = refusal;
+        return refused;
+    }
+    const http_route *r = &cfg->routes[c->route];
+    if (c->req.scope < need) {
+        char detail[160];
+        snprintf(detail, sizeof detail, "this token's scope is %s; %s %s needs %s",
+                 http_scope_name(c->req.scope), r->method, r->pattern, http_scope_name(need));
+        http_error(res, &c->req, 403, detail);
+        return 403;
     }
     const char *ct = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, "Content-Type");
     const char *want = (r->flags & HTTP_JSON_BODY)     ? "application/json"
@@ -382,6 +456,7 @@ static int http_admit_or_reply(http_server *s, http_ctx *c, struct MHD_Connectio
     }
     const char *cl = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, "Content-Length");
     if (cl && strtoull(cl, NULL, 10) > cfg->max_body) return http_too_large(c, cfg, res);
+    if (cfg->guard && http_route_creates(r)) return cfg->guard(cfg->app, &c->req, res);
     return 0;
 }
 
@@ -484,8 +559,30 @@ static void http_on_connection(void *cls, struct MHD_Connection *conn, void **so
     }
     if (!hc) return;
     http_wait(s, hc, NULL);
+    free(hc->raw_path);
     free(hc);
     *socket_context = NULL;
+}
+
+/* libmicrohttpd's look at the request line before it decodes the path: a
+** path with %00 would reach the handler cut at the NUL (and be logged cut),
+** so it is kept whole for the 400 and the log. Query values may hold %00:
+** they are the handlers' to check. Returns NULL: the request's context is
+** made by the first call of the access handler. */
+static void *http_on_uri(void *cls, const char *uri, struct MHD_Connection *conn)
+{
+    (void)cls;
+    http_conn *hc = http_conn_of(conn);
+    if (!hc) return NULL;
+    free(hc->raw_path);
+    hc->raw_path = NULL;
+    size_t n = strcspn(uri, "?");
+    for (size_t i = 0; i + 3 <= n; i++)
+        if (uri[i] == '%' && uri[i + 1] == '0' && uri[i + 2] == '0') {
+            hc->raw_path = strndup(uri, n); /* NULL (out of memory): cut, as before */
+            break;
+        }
+    return NULL;
 }
 
 /* Switch conn's inactivity timeout, when the phases' differ (a connection
@@ -518,6 +615,64 @@ static enum MHD_Result http_queue(http_ctx *c, struct MHD_Connection *conn, http
     enum MHD_Result ok = MHD_queue_response(conn, (unsigned)res->status, r);
     MHD_destroy_response(r);
     return ok;
+}
+
+static void http_release_shared(void *cls) { replies_release(cls); }
+
+/* Queue the shared body b (the caller's reference is the response's). */
+static enum MHD_Result http_queue_shared(http_ctx *c, struct MHD_Connection *conn, replies_body *b)
+{
+    struct MHD_Response *r = MHD_create_response_from_buffer_with_free_callback_cls(
+        b->len, b->data, http_release_shared, b);
+    if (!r) {
+        replies_release(b);
+        return MHD_NO;
+    }
+    if (b->head.content_type)
+        MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, b->head.content_type);
+    for (int i = 0; i < b->head.nheaders; i++)
+        MHD_add_response_header(r, b->head.header_name[i], b->head.header_value[i]);
+    c->status = b->head.status;
+    c->bytes_out = b->len;
+    c->responded = 1;
+    enum MHD_Result ok = MHD_queue_response(conn, (unsigned)b->head.status, r);
+    MHD_destroy_response(r);
+    return ok;
+}
+
+typedef struct http_keybuf {
+    char *p;
+    size_t left;
+    int full;
+} http_keybuf;
+
+static enum MHD_Result http_key_arg(void *cls, enum MHD_ValueKind kind, const char *k,
+                                    const char *v)
+{
+    http_keybuf *kb = cls;
+    (void)kind;
+    int n = snprintf(kb->p, kb->left, "%s=%s&", k, v ? v : "");
+    if (n < 0 || (size_t)n >= kb->left) {
+        kb->full = 1;
+        return MHD_NO;
+    }
+    kb->p += n;
+    kb->left -= (size_t)n;
+    return MHD_YES;
+}
+
+/* The key of c's reply on a shared route: path, query arguments in order,
+** Accept. 0, or -1 when it does not fit (the reply is not shared). */
+static int http_shared_key(const http_ctx *c, struct MHD_Connection *conn, char *key, size_t size)
+{
+    const char *accept = MHD_lookup_connection_value(conn, MHD_HEADER_KIND, "Accept");
+    int n = snprintf(key, size, "%s\n", c->path);
+    if (n < 0 || (size_t)n >= size) return -1;
+    http_keybuf kb = {key + n, size - (size_t)n, 0};
+    MHD_get_connection_values(conn, MHD_GET_ARGUMENT_KIND, http_key_arg, &kb);
+    if (kb.full) return -1;
+    n = snprintf(kb.p, kb.left, "\n%s", accept ? accept : "");
+    return n < 0 || (size_t)n >= kb.left ? -1 : 0;
 }
 
 /* The first call of a request: its context, from the headers alone. */
@@ -578,6 +733,26 @@ static void http_dispatch(http_server *s, http_ctx *c, struct MHD_Connection *co
     http_give_back(&c->req);
 }
 
+/* Run c's handler, or send the reply kept for the same request on a
+** shared route (and keep a large one). */
+static enum MHD_Result http_answer(http_server *s, http_ctx *c, struct MHD_Connection *conn)
+{
+    http_response res = {0};
+    char key[1024];
+    const http_route *r = &s->cfg.routes[c->route];
+    int shared =
+        (r->flags & HTTP_SHARED) && s->shared && !http_shared_key(c, conn, key, sizeof key);
+    int deletes = !strcmp(r->method, "DELETE") && s->shared;
+    replies_body *b = shared ? replies_find(s->shared, key) : NULL;
+    if (b) return http_queue_shared(c, conn, b);
+    unsigned long gen = shared ? replies_generation(s->shared) : 0;
+    http_dispatch(s, c, conn, &res);
+    if (deletes) replies_forget(s->shared);
+    if (shared && (b = replies_keep(s->shared, key, gen, &res)))
+        return http_queue_shared(c, conn, b);
+    return http_queue(c, conn, &res);
+}
+
 static enum MHD_Result http_on_request(void *cls, struct MHD_Connection *conn, const char *url,
                                        const char *method, const char *version, const char *upload,
                                        size_t *upload_size, void **con_cls)
@@ -587,9 +762,10 @@ static enum MHD_Result http_on_request(void *cls, struct MHD_Connection *conn, c
     http_response res = {0};
     (void)version;
     if (!c) { /* the header is complete: the body phase begins */
-        http_wait(s, http_conn_of(conn), NULL);
+        http_conn *hc = http_conn_of(conn);
+        http_wait(s, hc, &s->body);
         http_set_timeout(s, conn, s->cfg.body_timeout_s);
-        if (!(c = http_ctx_new(s, url, method))) return MHD_NO;
+        if (!(c = http_ctx_new(s, hc && hc->raw_path ? hc->raw_path : url, method))) return MHD_NO;
         *con_cls = c;
         if (http_admit_or_reply(s, c, conn, &res)) return http_queue(c, conn, &res);
         return MHD_YES;
@@ -603,11 +779,12 @@ static enum MHD_Result http_on_request(void *cls, struct MHD_Connection *conn, c
         *upload_size = 0;
         return http_take_body(s, c, upload, n);
     }
-    if (c->too_large)
+    http_wait(s, http_conn_of(conn), NULL); /* the body is in: the handler's time is not */
+    if (c->too_large) {
         http_too_large(c, &s->cfg, &res);
-    else
-        http_dispatch(s, c, conn, &res);
-    return http_queue(c, conn, &res);
+        return http_queue(c, conn, &res);
+    }
+    return http_answer(s, c, conn);
 }
 
 static void http_on_completed(void *cls, struct MHD_Connection *conn, void **con_cls,
@@ -644,6 +821,10 @@ static void http_on_mhd_log(void *cls, const char *fmt, va_list ap)
     http_server *s = cls;
     char msg[512], q[600];
     vsnprintf(msg, sizeof msg, fmt, ap);
+    if (!strncmp(msg, HTTP_MHD_REFUSED, sizeof HTTP_MHD_REFUSED - 1)) {
+        atomic_fetch_add(&s->refused, 1); /* a flood of refusals is one line a second */
+        return;
+    }
     size_t n = strlen(msg);
     while (n && (msg[n - 1] == '\n' || msg[n - 1] == ' ')) msg[--n] = '\0';
     log_event(s->cfg.log, LOG_WARN, "mhd", "message=%s", log_quote(q, sizeof q, msg));
@@ -740,21 +921,38 @@ static int http_accept_some(http_server *s)
     return 0;
 }
 
-/* Shut down the connections whose header is late. */
+/* Shut down the connections whose header or body is late. */
 static void http_reap_late(http_server *s)
 {
     double now = http_now();
     pthread_mutex_lock(&s->wait_mu);
     int n = http_reap(&s->fresh, now) + http_reap(&s->kept, now);
+    int nb = http_reap(&s->body, now);
     pthread_mutex_unlock(&s->wait_mu);
-    if (n) /* one line per tick, not per connection: a flood must not flood the log */
-        log_event(s->cfg.log, LOG_INFO, "header_timeout", "closed=%d", n);
+    /* one line per tick, not per connection: a flood must not flood the log */
+    if (n) log_event(s->cfg.log, LOG_INFO, "header_timeout", "closed=%d", n);
+    if (nb) log_event(s->cfg.log, LOG_INFO, "body_timeout", "closed=%d", nb);
+}
+
+/* One line for the connections refused since *last (CLOCK_MONOTONIC), at
+** most once per HTTP_REFUSED_S. */
+static void http_log_refused(http_server *s, double *last)
+{
+    double now = http_now();
+    if (now - *last < HTTP_REFUSED_S) return;
+    int n = atomic_exchange(&s->refused, 0);
+    if (n)
+        log_event(s->cfg.log, LOG_WARN, "conn_refused",
+                  "refused=%d seconds=%.1f max_conns=%u max_conns_per_ip=%u", n, now - *last,
+                  s->cfg.max_conns, s->cfg.max_conns_per_ip);
+    *last = now;
 }
 
 static void *http_acceptor(void *arg)
 {
     http_server *s = arg;
     int paused = 0;
+    double refused_at = http_now();
     while (!atomic_load(&s->stopping)) {
         if (atomic_load(&s->draining) && s->listen_fd != MHD_INVALID_SOCKET) {
             close(s->listen_fd);
@@ -769,7 +967,10 @@ static void *http_acceptor(void *arg)
         } /* non-blocking: empties the pipe */
         paused = n > 0 && np == 2 && (p[1].revents & POLLIN) ? http_accept_some(s) < 0 : 0;
         http_reap_late(s);
+        http_log_refused(s, &refused_at);
     }
+    refused_at -= HTTP_REFUSED_S; /* the last ones, whenever they came */
+    http_log_refused(s, &refused_at);
     return NULL;
 }
 
@@ -782,8 +983,6 @@ static void http_wake(http_server *s)
 /* The waitlists' lock, the wake pipe and the acceptor; 0 on success. */
 static int http_acceptor_start(http_server *s)
 {
-    s->fresh.grace = s->cfg.header_timeout_s;
-    s->kept.grace = (double)s->cfg.idle_timeout_s + s->cfg.header_timeout_s;
     if (pipe(s->wake)) return -1;
     int fds[3] = {s->wake[0], s->wake[1], s->listen_fd}; /* accept must not block the deadlines */
     for (int i = 0; i < 3; i++)
@@ -817,15 +1016,37 @@ static struct MHD_Daemon *http_daemon_start(http_server *s, const struct addrinf
     struct MHD_OptionItem pool[] = {{MHD_OPTION_THREAD_POOL_SIZE, (intptr_t)cfg->threads, NULL},
                                     {MHD_OPTION_END, 0, NULL}};
     if (cfg->threads < 2) pool[0].option = MHD_OPTION_END;
-    return MHD_start_daemon(
-        flags, (uint16_t)port, NULL, NULL, http_on_request, s, MHD_OPTION_EXTERNAL_LOGGER,
-        http_on_mhd_log, s, MHD_OPTION_SOCK_ADDR, ai->ai_addr, MHD_OPTION_ARRAY, pool,
-        MHD_OPTION_CONNECTION_TIMEOUT, (unsigned int)cfg->idle_timeout_s,
-        MHD_OPTION_CONNECTION_LIMIT, (unsigned int)cfg->max_conns,
-        MHD_OPTION_PER_IP_CONNECTION_LIMIT, (unsigned int)cfg->max_conns_per_ip,
-        MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)HTTP_CONN_MEMORY,
-        MHD_OPTION_LISTEN_BACKLOG_SIZE, (unsigned int)HTTP_BACKLOG, MHD_OPTION_NOTIFY_COMPLETED,
-        http_on_completed, s, MHD_OPTION_NOTIFY_CONNECTION, http_on_connection, s, MHD_OPTION_END);
+    return MHD_start_daemon(flags, (uint16_t)port, NULL, NULL, http_on_request, s,
+                            MHD_OPTION_EXTERNAL_LOGGER, http_on_mhd_log, s, MHD_OPTION_SOCK_ADDR,
+                            ai->ai_addr, MHD_OPTION_ARRAY, pool, MHD_OPTION_CONNECTION_TIMEOUT,
+                            (unsigned int)cfg->idle_timeout_s, MHD_OPTION_CONNECTION_LIMIT,
+                            (unsigned int)cfg->max_conns, MHD_OPTION_PER_IP_CONNECTION_LIMIT,
+                            (unsigned int)cfg->max_conns_per_ip, MHD_OPTION_CONNECTION_MEMORY_LIMIT,
+                            (size_t)HTTP_CONN_MEMORY, MHD_OPTION_LISTEN_BACKLOG_SIZE,
+                            (unsigned int)HTTP_BACKLOG, MHD_OPTION_NOTIFY_COMPLETED,
+                            http_on_completed, s, MHD_OPTION_NOTIFY_CONNECTION, http_on_connection,
+                            s, MHD_OPTION_URI_LOG_CALLBACK, http_on_uri, s, MHD_OPTION_END);
+}
+
+static void http_free_tokens(http_server *s)
+{
+    if (!s || !s->tokens) return;
+    for (int i = 0; i < s->cfg.ntokens; i++) free((char *)s->tokens[i].token);
+    free(s->tokens);
+    s->tokens = NULL;
+}
+
+/* s->tokens: copies of cfg's (s->cfg.ntokens set); 0, or -1 out of memory. */
+static int http_copy_tokens(http_server *s, const http_config *cfg)
+{
+    if (cfg->ntokens <= 0) return 0;
+    if (!(s->tokens = calloc((size_t)cfg->ntokens, sizeof *s->tokens))) return -1;
+    s->cfg.ntokens = cfg->ntokens;
+    for (int i = 0; i < cfg->ntokens; i++) {
+        s->tokens[i].scope = cfg->tokens[i].scope;
+        if (!(s->tokens[i].token = strdup(cfg->tokens[i].token))) return -1;
+    }
+    return 0;
 }
 
 http_server *http_start(const http_config *cfg, char *err, size_t errsize)
@@ -834,15 +1055,22 @@ http_server *http_start(const http_config *cfg, char *err, size_t errsize)
     struct addrinfo *ai = http_listen_addr(cfg->listen, &port, err, errsize);
     if (!ai) return NULL;
     http_server *s = calloc(1, sizeof *s);
-    if (!s || (cfg->token && !(s->token = strdup(cfg->token)))) {
+    if (!s || http_copy_tokens(s, cfg)) {
         snprintf(err, errsize, "out of memory");
+        http_free_tokens(s);
         free(s);
         freeaddrinfo(ai);
         return NULL;
     }
     s->cfg = *cfg;
+    s->cfg.tokens = s->tokens;
+    s->shared = replies_new(HTTP_SHARED_BYTES, HTTP_SHARED_MIN); /* NULL: nothing shared */
     s->listen_fd = MHD_INVALID_SOCKET;
     s->wake[0] = s->wake[1] = -1;
+    /* before the loops start: they may take a connection before the acceptor does */
+    s->fresh.grace = s->cfg.header_timeout_s;
+    s->kept.grace = (double)s->cfg.idle_timeout_s + s->cfg.header_timeout_s;
+    s->body.grace = s->cfg.body_timeout_s;
     pthread_mutex_init(&s->wait_mu, NULL);
     if (ai->ai_family == AF_INET6)
         ((struct sockaddr_in6 *)ai->ai_addr)->sin6_port = htons((uint16_t)port);
@@ -884,6 +1112,7 @@ void http_stop(http_server *s)
     for (int i = 0; i < 2; i++)
         if (s->wake[i] >= 0) close(s->wake[i]);
     pthread_mutex_destroy(&s->wait_mu);
-    free(s->token);
+    http_free_tokens(s);
+    replies_free(s->shared);
     free(s);
 }

@@ -6,8 +6,14 @@
 **   - a fixed route table ("/v1/simulations/{id}" patterns); a path that
 **     matches a pattern under another method gets 405 with Allow, no
 **     pattern at all 404;
-**   - bearer-token auth, compared in constant time, for every route not
-**     flagged HTTP_OPEN;
+**   - bearer-token auth with scopes (read < write < admin), tokens
+**     compared in constant time, for every route not flagged HTTP_OPEN:
+**     401 for a missing or unknown token, 403 when its scope is not
+**     enough; a path without a route (404, 405) is answered only to an
+**     authenticated client, so that no one learns the routes without a
+**     token;
+**   - HEAD on every GET route (the GET handler runs; libmicrohttpd sends
+**     the headers only); a path that decodes to a NUL byte is 400;
 **   - the Content-Type of bodies (415) and the body cap, enforced from
 **     Content-Length before reading and again while reading, so that an
 **     oversized upload is answered 413 without being buffered;
@@ -19,7 +25,9 @@
 **   - libmicrohttpd's limits, set explicitly (its defaults are none):
 **     total and per-IP connection limits, and a time limit per phase of a
 **     connection: a deadline for the header, an inactivity timeout while
-**     the body is read and the response sent, another between requests.
+**     the body is read and the response sent, another between requests;
+**     deadlines for the header and for the body, however steadily bytes
+**     arrive; refused connections counted and logged once a second.
 ** Connections are served by a fixed pool of event loops (epoll), each
 ** thread its own loop and its own share of the connections: an idle
 ** connection costs memory, not a thread. A handler runs in its loop's
@@ -50,6 +58,7 @@ typedef struct http_request {
     size_t body_len;
     void *app; /* http_config.app */
     struct MHD_Connection *conn;
+    int scope;  /* HTTP_SCOPE_* of the request's token; HTTP_SCOPE_ADMIN without auth */
     void *loan; /* what the handler borrowed (http_lend), NULL when nothing */
     void (*give_back)(void *app, void *loan);
 } http_request;
@@ -67,10 +76,24 @@ typedef struct http_response {
 typedef void (*http_handler)(http_request *req, http_response *res);
 
 enum {
-    HTTP_OPEN = 1,       /* no token needed (health, metrics) */
-    HTTP_JSON_BODY = 2,  /* requires Content-Type: application/json */
-    HTTP_BINARY_BODY = 4 /* requires Content-Type: application/octet-stream */
+    HTTP_OPEN = 1,        /* no token needed (health, metrics) */
+    HTTP_JSON_BODY = 2,   /* requires Content-Type: application/json */
+    HTTP_BINARY_BODY = 4, /* requires Content-Type: application/octet-stream */
+    HTTP_COMPUTES = 8,    /* a POST that only computes (predict, infer): read scope */
+    HTTP_SHARED = 16      /* a GET whose reply depends only on path, query and Accept
+                             until a DELETE: large replies are shared (replies.h) */
 };
+
+/* What a token may do. A route needs, from its method: GET (and HEAD)
+** read, DELETE admin, any other method write; a POST flagged
+** HTTP_COMPUTES read. */
+enum { HTTP_SCOPE_NONE = 0, HTTP_SCOPE_READ, HTTP_SCOPE_WRITE, HTTP_SCOPE_ADMIN };
+
+/* One accepted bearer token and its scope. */
+typedef struct http_token {
+    const char *token;
+    int scope; /* HTTP_SCOPE_READ .. HTTP_SCOPE_ADMIN */
+} http_token;
 
 typedef struct http_route {
     const char *method;
@@ -79,19 +102,36 @@ typedef struct http_route {
     int flags;
 } http_route;
 
+/* "read", "write", "admin" for a scope; NULL for any other. */
+const char *http_scope_name(int scope);
+/* The scope of a name ("read", "write", "admin"), or HTTP_SCOPE_NONE. */
+int http_scope_parse(const char *name);
+/* The scope route r needs (HTTP_SCOPE_NONE for an open route). */
+int http_route_scope(const http_route *r);
+/* Whether r creates something: a POST on a pattern without placeholders
+** (a collection), not flagged HTTP_COMPUTES. */
+int http_route_creates(const http_route *r);
+
 typedef struct http_config {
     const char *listen;        /* "HOST:PORT", "[V6]:PORT" */
     size_t max_body;           /* bytes */
     unsigned threads;          /* event loops, each a thread that also runs handlers */
     unsigned header_timeout_s; /* deadline: accept (or response + idle) to complete header */
-    unsigned body_timeout_s;   /* inactivity from the header until the response is sent */
+    unsigned body_timeout_s;   /* deadline: header to complete body; then inactivity until
+                                  the response is sent */
     unsigned idle_timeout_s;   /* inactivity between requests */
     unsigned max_conns;        /* total connections */
     unsigned max_conns_per_ip; /* 0: no limit */
-    const char *token;         /* NULL: no auth (copied) */
-    const http_route *routes;  /* must outlive the server */
+    const http_token *tokens;  /* NULL or ntokens = 0: no auth (copied) */
+    int ntokens;
+    const http_route *routes; /* must outlive the server */
     int nroutes;
     void *app; /* handed to handlers as req->app */
+    /* Called before the body of a request that creates something (a POST
+    ** on a pattern without placeholders, not HTTP_COMPUTES) is read:
+    ** 0 to go on, or an error status with res filled (507 when the disk
+    ** is nearly full). NULL: none. */
+    int (*guard)(void *app, const http_request *req, http_response *res);
     const logger *log;
     metrics *metrics;
 } http_config;

@@ -40,6 +40,12 @@
 #define JOBS_HISTORY_MAX 64
 #define JOBS_EVERY       10 /* progress and checkpoint hooks every K epochs */
 #define JOBS_NICE        10 /* scheduling priority of training threads */
+/* A result that cannot be stored is kept and its write retried, every
+** JOBS_STORE_BACKOFF_S doubling to JOBS_STORE_BACKOFF_MAX_S, for
+** JOBS_STORE_RETRY_S before the job is stored failed instead. */
+#define JOBS_STORE_BACKOFF_S     0.5
+#define JOBS_STORE_BACKOFF_MAX_S 30.0
+#define JOBS_STORE_RETRY_S       600.0
 
 typedef struct jobs_slot {
     jobs *owner;
@@ -135,6 +141,7 @@ static void jobs_flush(jobs_train_ctx *r)
         r->nhist = 0; /* else keep the rows for the next try */
     else if (r->nhist == JOBS_HISTORY_MAX)
         r->nhist = 0;
+    if (rc == STORE_ERROR) guard_note(r->slot->owner->cfg.guard, store_last_fault(r->s));
     if (rc != STORE_OK)
         log_event(r->slot->owner->cfg.log, LOG_WARN, "job_progress_write_failed", "job=%s rc=%d",
                   r->job->id, (int)rc);
@@ -221,6 +228,7 @@ static int jobs_on_checkpoint(const unsigned char *state, size_t len, const pinn
     double encode_ms = 1e3 * jobs_since(&r->t_due);
     store_rc rc = store_job_checkpoint(r->s, r->job->id, state, len, r->global);
     double ms = 1e3 * jobs_since(&r->t_due);
+    if (rc == STORE_ERROR) guard_note(j->cfg.guard, store_last_fault(r->s));
     log_event(j->cfg.log, rc == STORE_OK ? LOG_INFO : LOG_WARN, "job_checkpoint",
               "job=%s model=%s epoch=%ld phase=%s windows_in_training=%d bytes=%zu ok=%d "
               "ms=%.1f encode_ms=%.1f store_ms=%.1f",
@@ -250,14 +258,75 @@ static char *jobs_timings_json(const pinn_report *rep, double wall)
 
 /* ---- one job ----------------------------------------------------------------------- */
 
-/* Record the end of the job (retrying while the database is busy). */
+/* Wait up to sec seconds for a shutdown, or a user cancel of r's job when
+** on_cancel; returns 1 on a shutdown. */
+static int jobs_backoff(jobs_train_ctx *r, double sec, int on_cancel)
+{
+    jobs *j = r->slot->owner;
+    struct timespec until;
+    clock_gettime(CLOCK_REALTIME, &until);
+    long long ns = until.tv_nsec + (long long)(sec * 1e9);
+    until.tv_sec += (time_t)(ns / 1000000000LL);
+    until.tv_nsec = (long)(ns % 1000000000LL);
+    pthread_mutex_lock(&j->mu);
+    while (!j->stop && !(on_cancel && r->slot->user_cancel) &&
+           pthread_cond_timedwait(&j->cv, &j->mu, &until) == 0) {
+    }
+    int stop = j->stop;
+    pthread_mutex_unlock(&j->mu);
+    return stop;
+}
+
+/* The outcome to store after a failed try (*o after `waited` seconds of
+** tries): cancelled once the user cancelled, failed with why once a
+** trained result has been kept JOBS_STORE_RETRY_S; else *o itself (a
+** cancel or a failure is small, and final: it is retried as it is). */
+static const store_job_outcome *jobs_fallback(jobs_train_ctx *r, const store_job_outcome *o,
+                                              double waited, store_job_outcome *alt, char *why,
+                                              size_t size)
+{
+    jobs *j = r->slot->owner;
+    pthread_mutex_lock(&j->mu);
+    int cancel = r->slot->user_cancel;
+    pthread_mutex_unlock(&j->mu);
+    if (cancel && !strcmp(o->state, "succeeded")) {
+        *alt = (store_job_outcome){.state = "cancelled"};
+        return alt;
+    }
+    if (waited < JOBS_STORE_RETRY_S || strcmp(o->state, "succeeded") != 0) return o;
+    snprintf(why, size,
+             "the trained model could not be stored in %.0f s of tries (%.300s); train it again "
+             "when the database can be written",
+             waited, store_errmsg(r->s));
+    *alt = (store_job_outcome){.state = "failed", .error = why};
+    return alt;
+}
+
+/* Record the end of the job. A write that fails (the database busy, the
+** disk full or failing) is retried with backoff, the result kept in memory
+** meanwhile, so that the job is never left running without its worker: a
+** cancel meanwhile stores it cancelled; after JOBS_STORE_RETRY_S it is
+** stored failed, saying why; a shutdown leaves it running in the database,
+** for the next start to requeue from its last checkpoint. */
 static void jobs_finish(jobs_train_ctx *r, const store_job_outcome *o)
 {
-    char q[600];
+    char q[600], why[600];
     const logger *lg = r->slot->owner->cfg.log;
+    store_job_outcome alt;
+    double wait = JOBS_STORE_BACKOFF_S, waited = 0;
     store_rc rc = store_job_finish(r->s, r->job->id, o);
-    for (int tries = 0; rc == STORE_BUSY && tries < 10; tries++)
+    for (int tries = 1; rc != STORE_OK && rc != STORE_NOT_FOUND; tries++) {
+        if (rc == STORE_ERROR) guard_note(r->slot->owner->cfg.guard, store_last_fault(r->s));
+        log_event(lg, LOG_WARN, "job_store_retry",
+                  "job=%s model=%s state=%s tries=%d waited_s=%.1f message=%s", r->job->id,
+                  r->job->model_id, o->state, tries, waited,
+                  log_quote(q, sizeof q, store_errmsg(r->s)));
+        if (jobs_backoff(r, wait, strcmp(o->state, "cancelled") != 0)) break;
+        waited += wait;
+        wait = wait * 2 < JOBS_STORE_BACKOFF_MAX_S ? wait * 2 : JOBS_STORE_BACKOFF_MAX_S;
+        o = jobs_fallback(r, o, waited, &alt, why, sizeof why);
         rc = store_job_finish(r->s, r->job->id, o);
+    }
     log_event(lg, rc == STORE_OK ? LOG_INFO : LOG_ERROR, "job_state",
               "job=%s model=%s state=%s epoch=%ld%s%s stored=%d", r->job->id, r->job->model_id,
               o->state, r->global, o->error ? " error=" : "",
@@ -654,6 +723,7 @@ int jobs_cancel(jobs *j, const char *model_id)
             found = 1;
         }
     }
+    if (found) pthread_cond_broadcast(&j->cv); /* a worker retrying a write wakes (jobs_backoff) */
     pthread_mutex_unlock(&j->mu);
     return found;
 }

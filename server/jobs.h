@@ -15,13 +15,17 @@
 ** every epoch. Shutdown (jobs_stop) sets every running job's flag, lets it
 ** write a final checkpoint, puts it back in the queue and joins the
 ** threads. A failing job (diverged loss, bad reference, bad spec) ends
-** `failed` with its message; nothing a job does can stop the daemon.
+** `failed` with its message; nothing a job does can stop the daemon. A
+** result the database cannot take (a full disk) is kept and its write
+** retried with backoff: the job stays with its worker, and a cancel still
+** ends it.
 */
 #ifndef JOBS_H
 #define JOBS_H
 
 #include <stdio.h>
 
+#include "guard.h"
 #include "log.h"
 #include "spec.h"
 #include "store.h"
@@ -37,6 +41,7 @@ typedef struct jobs_config {
     double checkpoint_s; /* seconds of training between checkpoints */
     spec_limits limits;  /* to re-read stored specs */
     const logger *log;
+    guard *guard; /* disk faults of the workers' writes are noted here */
 } jobs_config;
 
 /* Requeue jobs interrupted by a crash and start the workers. NULL + err. */

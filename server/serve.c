@@ -24,6 +24,7 @@
 
 #include <cblas.h>
 
+#include "api.h"
 #include "api_dashboard.h"
 #include "api_datasets.h"
 #include "api_fits.h"
@@ -39,20 +40,24 @@
 #include "http.h"
 #include "jobs.h"
 
-#define SERVE_DRAIN_S      30  /* longest wait for in-flight requests at shutdown */
-#define SERVE_CACHE_MODELS 32  /* loaded models kept for predictions */
-#define SERVE_FD_RESERVE   256 /* descriptors kept for SQLite, the loops and the log */
+#define SERVE_DRAIN_S       30   /* longest wait for in-flight requests at shutdown */
+#define SERVE_CACHE_MODELS  32   /* loaded models kept for predictions */
+#define SERVE_FD_RESERVE    256  /* descriptors kept for SQLite, the loops and the log */
+#define SERVE_MAX_TOKENS    64   /* lines of --api-token-file */
+#define SERVE_FAULT_RETRY_S "5"  /* Retry-After of a 503 for a disk that failed a write */
+#define SERVE_QUEUE_RETRY_S "30" /* Retry-After of a 429: training jobs take minutes */
 
 static const http_route serve_routes[] = {
     {"GET", "/healthz", api_meta_healthz, HTTP_OPEN},
     {"GET", "/readyz", api_meta_readyz, HTTP_OPEN},
     {"GET", "/metrics", api_meta_metrics, HTTP_OPEN},
     {"GET", "/openapi.json", api_meta_openapi, HTTP_OPEN},
+    {"GET", "/v1/whoami", api_meta_whoami, 0},
     {"GET", "/", api_dashboard_index, HTTP_OPEN},
     {"GET", "/dashboard/{file}", api_dashboard_file, HTTP_OPEN},
     {"POST", "/v1/simulations", api_simulations_create, HTTP_JSON_BODY},
     {"GET", "/v1/simulations", api_simulations_list, 0},
-    {"GET", "/v1/simulations/{id}", api_simulations_get, 0},
+    {"GET", "/v1/simulations/{id}", api_simulations_get, HTTP_SHARED}, /* stored: immutable */
     {"DELETE", "/v1/simulations/{id}", api_simulations_delete, 0},
     {"GET", "/v1/simulations/{id}/events", api_simulations_events, 0},
     {"POST", "/v1/models", api_models_create, HTTP_JSON_BODY},
@@ -62,7 +67,7 @@ static const http_route serve_routes[] = {
     {"DELETE", "/v1/models/{id}", api_models_delete, 0},
     {"GET", "/v1/models/{id}/history", api_models_history, 0},
     {"POST", "/v1/models/{id}/cancel", api_models_cancel, 0},
-    {"POST", "/v1/models/{id}/predict", api_models_predict, HTTP_JSON_BODY},
+    {"POST", "/v1/models/{id}/predict", api_models_predict, HTTP_JSON_BODY | HTTP_COMPUTES},
     {"GET", "/v1/models/{id}/compare", api_models_compare, 0},
     {"GET", "/v1/models/{id}/export", api_models_export, 0},
     {"PATCH", "/v1/models/{id}", api_models_patch, HTTP_JSON_BODY},
@@ -72,7 +77,7 @@ static const http_route serve_routes[] = {
     {"GET", "/v1/models/{id}/aliases/{alias}", api_aliases_get, 0},
     {"PUT", "/v1/models/{id}/aliases/{alias}", api_aliases_put, HTTP_JSON_BODY},
     {"DELETE", "/v1/models/{id}/aliases/{alias}", api_aliases_delete, 0},
-    {"POST", "/v1/comparisons", api_comparisons_create, HTTP_JSON_BODY},
+    {"POST", "/v1/comparisons", api_comparisons_create, HTTP_JSON_BODY | HTTP_COMPUTES},
     {"PATCH", "/v1/simulations/{id}", api_simulations_patch, HTTP_JSON_BODY},
     {"PATCH", "/v1/datasets/{id}", api_datasets_patch, HTTP_JSON_BODY},
     {"PATCH", "/v1/fits/{id}", api_fits_patch, HTTP_JSON_BODY},
@@ -96,14 +101,17 @@ static const http_route serve_routes[] = {
     {"GET", "/v2/health/ready", api_oip_ready, HTTP_OPEN},
     {"GET", "/v2/models/{name}", api_oip_model, 0},
     {"GET", "/v2/models/{name}/ready", api_oip_model_ready, 0},
-    {"POST", "/v2/models/{name}/infer", api_oip_infer, HTTP_JSON_BODY},
+    {"POST", "/v2/models/{name}/infer", api_oip_infer, HTTP_JSON_BODY | HTTP_COMPUTES},
     {"GET", "/v2/models/{name}/versions/{version}", api_oip_model, 0},
     {"GET", "/v2/models/{name}/versions/{version}/ready", api_oip_model_ready, 0},
-    {"POST", "/v2/models/{name}/versions/{version}/infer", api_oip_infer, HTTP_JSON_BODY},
+    {"POST", "/v2/models/{name}/versions/{version}/infer", api_oip_infer,
+     HTTP_JSON_BODY | HTTP_COMPUTES},
 };
 #define SERVE_NROUTES ((int)(sizeof serve_routes / sizeof serve_routes[0]))
 
 /* ---- shared replies ------------------------------------------------------- */
+
+static void serve_disk_fault(serve_app *app, http_response *res, const char *what, const store *s);
 
 void serve_store_error(serve_app *app, http_response *res, store_rc rc, const char *what,
                        const store *s)
@@ -126,8 +134,65 @@ void serve_store_error(serve_app *app, http_response *res, store_rc rc, const ch
     default:
         log_event(&app->log, LOG_ERROR, "db_error", "what=%s message=%s", what,
                   log_quote(q, sizeof q, s ? store_errmsg(s) : "?"));
+        if (s && store_last_fault(s) != STORE_FAULT_NONE) {
+            serve_disk_fault(app, res, what, s);
+            return;
+        }
         http_problem(res, 500, "internal database error (logged)", NULL);
     }
+}
+
+/* The disk under the database failed a write: 507 when full, 503 (try
+** again) on an I/O error or a file removed or replaced; /readyz says not
+** ready until a write works again (guard.h). */
+static void serve_disk_fault(serve_app *app, http_response *res, const char *what, const store *s)
+{
+    char detail[512];
+    store_fault f = store_last_fault(s);
+    guard_note(&app->guard, f);
+    if (f == STORE_FAULT_FULL) {
+        snprintf(detail, sizeof detail,
+                 "the disk holding the database is full: the %s was not stored (%.200s); "
+                 "free space and retry",
+                 what, store_errmsg(s));
+        http_problem(res, 507, detail, NULL);
+        return;
+    }
+    snprintf(detail, sizeof detail,
+             "the database cannot be written (%.200s): the %s was not stored; retry later",
+             store_errmsg(s), what);
+    http_problem(res, 503, detail, NULL);
+    http_set_header(res, "Retry-After", SERVE_FAULT_RETRY_S);
+}
+
+int serve_queue_full_or_reply(http_request *req, http_response *res)
+{
+    serve_app *app = req->app;
+    static const char *const queued[] = {"queued"};
+    long long n = 0;
+    if (app->cfg.max_queued_jobs <= 0 || store_job_counts(api_db(req), queued, &n, 1) != STORE_OK ||
+        n < app->cfg.max_queued_jobs)
+        return 0;
+    char detail[200];
+    snprintf(detail, sizeof detail,
+             "%lld training jobs are queued already, the most --max-queued-jobs allows; "
+             "retry when some have run",
+             n);
+    http_problem(res, 429, detail, NULL);
+    http_set_header(res, "Retry-After", SERVE_QUEUE_RETRY_S);
+    return 429;
+}
+
+/* http_config.guard: a request that would store something new is refused
+** with 507 below the --min-free-disk floor, before SQLite runs out of room. */
+static int serve_guard(void *ctx, const http_request *req, http_response *res)
+{
+    serve_app *app = ctx;
+    char why[300];
+    int st = guard_admit(&app->guard, why, sizeof why);
+    if (st) http_error(res, req, st, why);
+    if (st == 503) http_set_header(res, "Retry-After", SERVE_FAULT_RETRY_S);
+    return st;
 }
 
 void serve_spec_error(http_response *res, spec_status st, const spec_errors *err)
@@ -171,9 +236,9 @@ static void serve_usage(FILE *out)
         "  --sweep-sync-runs N      sweeps of up to N runs answer at once (201); larger ones\n"
         "                           are jobs (202) (PENDULUMD_SWEEP_SYNC_RUNS, 1024)\n"
         "  --api-token-file PATH    require 'Authorization: Bearer <token>' on /v1 and "
-        "/v2/models,\n"
-        "                           the token being the file's first line "
-        "(PENDULUMD_API_TOKEN_FILE)\n"
+        "/v2/models;\n"
+        "                           one 'TOKEN [read|write|admin]' a line, mode 600\n"
+        "                           (PENDULUMD_API_TOKEN_FILE)\n"
         "  --log-level LEVEL        debug, info, warn, error (PENDULUMD_LOG_LEVEL, info)\n"
         "  --http-threads N         event-loop threads that also run handlers, 0 for\n"
         "                           max(2, cores) (PENDULUMD_HTTP_THREADS, 0)\n"
@@ -189,6 +254,11 @@ static void serve_usage(FILE *out)
         "  --checkpoint-interval S  seconds between training checkpoints, at most 30\n"
         "                           (PENDULUMD_CHECKPOINT_INTERVAL, 30)\n"
         "  --db-pool N              SQLite connections for request threads (PENDULUMD_DB_POOL, 8)\n"
+        "  --max-queued-jobs N      training jobs that may wait; beyond, 429 (0: no limit)\n"
+        "                           (PENDULUMD_MAX_QUEUED_JOBS, 100)\n"
+        "  --min-free-disk BYTES    free space kept on the database's disk: below it new\n"
+        "                           simulations, datasets and jobs get 507; K/M/G (0: no floor)\n"
+        "                           (PENDULUMD_MIN_FREE_DISK, 256M)\n"
         "Signals: SIGTERM/SIGINT drain requests, checkpoint jobs and exit 0.\n"
         "Exit status: 0 clean shutdown, 1 start-up failure, 2 usage error.\n",
         out);
@@ -216,6 +286,8 @@ static void serve_defaults(serve_config *c)
     c->max_conns_per_ip = 0; /* behind a proxy every client has the proxy's address */
     c->checkpoint_s = 30.0;
     c->pool = 8;
+    c->max_queued_jobs = 100;        /* a day of small jobs; each keeps its spec in the db */
+    c->min_free_disk = 256ull << 20; /* room for the running jobs' checkpoints (22 MB a window) */
 }
 
 /* A whole number in [lo, hi], with an optional K/M/G (1024^k) suffix when
@@ -290,6 +362,10 @@ static int serve_set(serve_config *c, const char *name, const char *val)
         ok = !serve_parse_count(val, 0, 1000000, 0, &n), c->max_conns_per_ip = (unsigned)n;
     else if (!strcmp(name, "db-pool"))
         ok = !serve_parse_count(val, 1, 256, 0, &n), c->pool = (int)n;
+    else if (!strcmp(name, "max-queued-jobs"))
+        ok = !serve_parse_count(val, 0, 1000000, 0, &n), c->max_queued_jobs = (long)n;
+    else if (!strcmp(name, "min-free-disk"))
+        ok = !serve_parse_count(val, 0, 1LL << 50, 1, &n), c->min_free_disk = (unsigned long long)n;
     else if (!strcmp(name, "checkpoint-interval")) {
         char *end;
         double d = strtod(val, &end);
@@ -326,6 +402,8 @@ static const char *const serve_env_names[] = {"listen",
                                               "max-sweep-runs",
                                               "max-sweep-work",
                                               "sweep-sync-runs",
+                                              "max-queued-jobs",
+                                              "min-free-disk",
                                               NULL};
 
 /* PENDULUMD_<NAME with - as _, upper case> for each setting that has one. */
@@ -383,35 +461,80 @@ static int serve_parse_args(int argc, char **argv, serve_config *c)
     return 0;
 }
 
-/* The first line of the token file, without surrounding blanks. */
-static char *serve_read_token(const serve_app *app, const char *path)
+/* The bearer tokens of --api-token-file: one a line, "TOKEN [SCOPE]",
+** blank lines and lines starting with # skipped. */
+typedef struct serve_tokens {
+    http_token t[SERVE_MAX_TOKENS];
+    int n;
+} serve_tokens;
+
+static void serve_tokens_free(serve_tokens *tk)
 {
-    char buf[1024], q[300];
+    for (int i = 0; i < tk->n; i++) free((char *)tk->t[i].token);
+    tk->n = 0;
+}
+
+/* Refuse a token file others may read or change, as ssh refuses such a
+** key: the tokens in it open the API. 0, or -1 after saying why. */
+static int serve_token_file_private(FILE *f, const char *path)
+{
     struct stat st;
+    if (fstat(fileno(f), &st)) {
+        fprintf(stderr, "pendulumd serve: cannot stat --api-token-file %s: %s\n", path,
+                strerror(errno));
+        return -1;
+    }
+    if (!(st.st_mode & 077)) return 0;
+    fprintf(stderr,
+            "pendulumd serve: --api-token-file %s has mode %03o: it must not be readable or "
+            "writable by group or others (chmod 600 %s)\n",
+            path, (unsigned)(st.st_mode & 0777), path);
+    return -1;
+}
+
+/* One line of the token file into tk (a comment or a blank line adds
+** nothing). 0, or -1 after saying why; never prints the token. */
+static int serve_token_line(char *line, int lineno, const char *path, serve_tokens *tk)
+{
+    char *save = NULL, *tok = strtok_r(line, " \t\r\n", &save);
+    if (!tok || tok[0] == '#') return 0;
+    char *scope = strtok_r(NULL, " \t\r\n", &save), *extra = strtok_r(NULL, " \t\r\n", &save);
+    int k = scope ? http_scope_parse(scope) : HTTP_SCOPE_ADMIN; /* no scope: admin, as before */
+    const char *why = strlen(tok) < 16            ? "the token must have at least 16 characters"
+                      : k == HTTP_SCOPE_NONE      ? "the scope must be read, write or admin"
+                      : extra                     ? "a line is TOKEN [SCOPE]"
+                      : tk->n >= SERVE_MAX_TOKENS ? "too many tokens (at most 64)"
+                                                  : NULL;
+    if (why) {
+        fprintf(stderr, "pendulumd serve: %s line %d: %s\n", path, lineno, why);
+        return -1;
+    }
+    if (!(tk->t[tk->n].token = strdup(tok))) return -1;
+    tk->t[tk->n++].scope = k;
+    return 0;
+}
+
+/* Read --api-token-file into tk. 0, or -1 after saying why. */
+static int serve_read_tokens(const char *path, serve_tokens *tk)
+{
+    char buf[1024];
     FILE *f = fopen(path, "r");
     if (!f) {
         fprintf(stderr, "pendulumd serve: cannot read --api-token-file %s: %s\n", path,
                 strerror(errno));
-        return NULL;
+        return -1;
     }
-    if (!fstat(fileno(f), &st) && (st.st_mode & 077))
-        log_event(&app->log, LOG_WARN, "token_file_permissions",
-                  "path=%s mode=%03o hint=\"chmod 600\"", log_quote(q, sizeof q, path),
-                  (unsigned)(st.st_mode & 0777));
-    char *line = fgets(buf, sizeof buf, f);
+    int rc = serve_token_file_private(f, path);
+    for (int lineno = 1; !rc && fgets(buf, sizeof buf, f); lineno++)
+        rc = serve_token_line(buf, lineno, path, tk);
     fclose(f);
-    char *s = line ? line : buf;
-    if (!line) buf[0] = '\0';
-    while (*s == ' ' || *s == '\t') s++;
-    size_t n = strlen(s);
-    while (n && (s[n - 1] == '\n' || s[n - 1] == '\r' || s[n - 1] == ' ' || s[n - 1] == '\t'))
-        s[--n] = '\0';
-    if (n < 16) {
-        fprintf(stderr, "pendulumd serve: the token in %s must have at least 16 characters\n",
-                path);
-        return NULL;
+    if (!rc && tk->n == 0) {
+        fprintf(stderr, "pendulumd serve: %s holds no token\n", path);
+        rc = -1;
     }
-    return strdup(s);
+    explicit_bzero(buf, sizeof buf);
+    if (rc) serve_tokens_free(tk);
+    return rc;
 }
 
 /* ---- start and stop --------------------------------------------------------- */
@@ -429,6 +552,7 @@ static int serve_open_db(serve_app *app)
         return -1;
     }
     store_close(s);
+    guard_opened(&app->guard);
     log_event(&app->log, LOG_INFO, "db_open", "db=%s schema_from=%d schema_to=%d",
               log_quote(path, sizeof path, app->cfg.db), from, to);
     app->pool = store_pool_open(app->cfg.db, app->cfg.pool, err, sizeof err);
@@ -500,7 +624,7 @@ static void serve_drain(serve_app *app, http_server *http)
     log_event(&app->log, LOG_INFO, "drained", "inflight=%d", http_inflight(http));
 }
 
-static int serve_run(serve_app *app, const char *token)
+static int serve_run(serve_app *app, const serve_tokens *tk)
 {
     const char *methods[SERVE_NROUTES], *patterns[SERVE_NROUTES];
     char err[512];
@@ -525,7 +649,8 @@ static int serve_run(serve_app *app, const char *token)
                       .train_threads = serve_train_threads(&app->cfg),
                       .checkpoint_s = app->cfg.checkpoint_s,
                       .limits = app->limits,
-                      .log = &app->log};
+                      .log = &app->log,
+                      .guard = &app->guard};
     if (!(app->jobs = jobs_start(&jc, err, sizeof err))) {
         fprintf(stderr, "pendulumd serve: %s\n", err);
         goto out;
@@ -539,10 +664,12 @@ static int serve_run(serve_app *app, const char *token)
                       .idle_timeout_s = app->cfg.idle_timeout_s,
                       .max_conns = app->cfg.max_conns,
                       .max_conns_per_ip = app->cfg.max_conns_per_ip,
-                      .token = token,
+                      .tokens = tk->t,
+                      .ntokens = tk->n,
                       .routes = serve_routes,
                       .nroutes = SERVE_NROUTES,
                       .app = app,
+                      .guard = serve_guard,
                       .log = &app->log,
                       .metrics = app->metrics};
     if (!(http = http_start(&hc, err, sizeof err))) {
@@ -552,10 +679,10 @@ static int serve_run(serve_app *app, const char *token)
     }
     log_event(&app->log, LOG_INFO, "listening",
               "listen=%s pid=%ld workers=%d blas_threads=%d train_threads=%d http_threads=%u "
-              "auth=%s max_body=%zu",
+              "auth=%s tokens=%d max_body=%zu",
               app->cfg.listen, (long)getpid(), app->cfg.workers, app->cfg.blas_threads,
-              serve_train_threads(&app->cfg), app->cfg.http_threads, token ? "bearer" : "none",
-              app->cfg.max_body);
+              serve_train_threads(&app->cfg), app->cfg.http_threads, tk->n ? "bearer" : "none",
+              tk->n, app->cfg.max_body);
     int sig = serve_wait_signal(&set);
     log_event(&app->log, LOG_INFO, "shutdown", "signal=%s", sig == SIGTERM ? "TERM" : "INT");
     serve_drain(app, http);
@@ -603,9 +730,10 @@ int serve_main(int argc, char **argv)
     app.limits.max_sweep_runs = app.cfg.max_sweep_runs;
     app.limits.max_sweep_work = app.cfg.max_sweep_work;
     app.limits.sweep_sync_runs = app.cfg.sweep_sync_runs;
-    char *token = NULL;
-    if (app.cfg.token_file && !(token = serve_read_token(&app, app.cfg.token_file))) return 1;
-    int status = serve_run(&app, token);
-    free(token);
+    guard_init(&app.guard, app.cfg.db, app.cfg.min_free_disk);
+    serve_tokens tk = {.n = 0};
+    if (app.cfg.token_file && serve_read_tokens(app.cfg.token_file, &tk)) return 1;
+    int status = serve_run(&app, &tk);
+    serve_tokens_free(&tk);
     return status;
 }

@@ -1089,10 +1089,13 @@ spec_status spec_parse_model_name(const char *value, char *name, spec_errors *er
     size_t n = value ? strlen(value) : 0;
     name[0] = '\0';
     if (!value) return SPEC_OK;
-    if (!spec_name_chars(value, n, SPEC_NAME_MAX, "") || !strncmp(value, "mdl_", 4)) {
+    int bad = !spec_name_chars(value, n, SPEC_NAME_MAX, "") || !strncmp(value, "mdl_", 4);
+    /* only dots ("." and ".."): clients normalise such a path segment away */
+    bad |= n > 0 && strspn(value, ".") == n;
+    if (bad) {
         spec_errors_add(err, "name",
-                        "name must be 1 to %d characters of A-Z a-z 0-9 . _ - and "
-                        "must not start with \"mdl_\"",
+                        "name must be 1 to %d characters of A-Z a-z 0-9 . _ -, not only dots, "
+                        "and must not start with \"mdl_\"",
                         SPEC_NAME_MAX);
         return SPEC_INVALID;
     }
@@ -1100,21 +1103,34 @@ spec_status spec_parse_model_name(const char *value, char *name, spec_errors *er
     return SPEC_OK;
 }
 
-spec_status spec_parse_compare(const char *value, const spec_limits *lim, size_t *n,
-                               spec_errors *err)
+/* A count of points in a query parameter named field: 2 to lim->max_points. */
+static spec_status spec_parse_points(const char *field, const char *value, const spec_limits *lim,
+                                     size_t *n, spec_errors *err)
 {
     char *end;
     if (!value) return SPEC_OK;
     long v = strtol(value, &end, 10);
     if (!*value || *end || v < 2 || (size_t)v > lim->max_points) {
-        spec_errors_add(err, "n_points",
-                        "n_points must be a whole number between 2 and %zu, got "
+        spec_errors_add(err, field,
+                        "%s must be a whole number between 2 and %zu, got "
                         "'%.40s'",
-                        lim->max_points, value);
+                        field, lim->max_points, value);
         return SPEC_INVALID;
     }
     *n = (size_t)v;
     return SPEC_OK;
+}
+
+spec_status spec_parse_compare(const char *value, const spec_limits *lim, size_t *n,
+                               spec_errors *err)
+{
+    return spec_parse_points("n_points", value, lim, n, err);
+}
+
+spec_status spec_parse_history_points(const char *value, const spec_limits *lim, size_t *n,
+                                      spec_errors *err)
+{
+    return spec_parse_points("max_points", value, lim, n, err);
 }
 
 /* The "t" input tensor: shape [N] or [N, 1], FP64, data flat or nested. */

@@ -184,6 +184,12 @@ spec_status spec_parse_model_name(const char *value, char *name, spec_errors *er
 spec_status spec_parse_compare(const char *value, const spec_limits *lim, size_t *n,
                                spec_errors *err);
 
+/* ?max_points=N of GET /v1/models/{id}/history: 2..max_points; absent
+** keeps *n (SPEC_HISTORY_POINTS by default). */
+#define SPEC_HISTORY_POINTS 2000
+spec_status spec_parse_history_points(const char *value, const spec_limits *lim, size_t *n,
+                                      spec_errors *err);
+
 /* Open Inference Protocol v2 infer body:
 **   {"id": "...", "inputs": [{"name": "t", "shape": [N, 1] or [N],
 **    "datatype": "FP64", "data": [...]}], "outputs": [{"name": "state"}],

@@ -93,6 +93,8 @@ enum {
     ST_JOB_COUNTS,
     ST_HISTORY_ADD,
     ST_HISTORY_GET,
+    ST_HISTORY_COUNT,
+    ST_HISTORY_SAMPLE,
     ST_DS_INSERT,
     ST_DS_GET,
     ST_DS_GET_SUMMARY,
@@ -449,6 +451,12 @@ static const struct {
     [ST_HISTORY_GET] = {"SELECT " HIST_COLS " FROM history WHERE model_id = ?1"
                         " ORDER BY win, phase, epoch",
                         HIST_COL__N},
+    [ST_HISTORY_COUNT] = {"SELECT count(*) FROM history WHERE model_id = ?1", VALUE_COL__N},
+    /* every ?2-th row in ST_HISTORY_GET's order, and the last (row ?3) */
+    [ST_HISTORY_SAMPLE] = {"SELECT " HIST_COLS " FROM (SELECT " HIST_COLS ", row_number() OVER"
+                           " (ORDER BY win, phase, epoch) - 1 AS k FROM history"
+                           " WHERE model_id = ?1) WHERE k % ?2 = 0 OR k = ?3 ORDER BY k",
+                           HIST_COL__N},
     [ST_DS_INSERT] = {"INSERT INTO datasets (id, name, created_at, notes, n_points, sigma, t, x,"
                       " theta, v, omega) VALUES (?1, nullif(?2, ''), ?3, ?4, ?5, ?6, ?7, ?8, ?9,"
                       " ?10, ?11)",
@@ -581,11 +589,28 @@ struct store {
     sqlite3 *db;
     sqlite3_stmt *st[ST__N];
     char err[256];
+    int last_rc;     /* SQLite's (extended) code of the last failure */
+    char path[1024]; /* the file opened, "" when too long to keep */
+    dev_t dev;       /* and its identity then, to notice a replaced file */
+    ino_t ino;
 };
 
 /* ---- connection ---------------------------------------------------------- */
 
 const char *store_errmsg(const store *s) { return s->err; }
+
+store_fault store_last_fault(const store *s)
+{
+    switch (s->last_rc & 0xff) {
+    case SQLITE_FULL: return STORE_FAULT_FULL;
+    case SQLITE_IOERR:
+    case SQLITE_READONLY: /* _DBMOVED: the file was removed or replaced under us */
+    case SQLITE_CANTOPEN:
+    case SQLITE_CORRUPT:
+    case SQLITE_NOTADB: return STORE_FAULT_IO;
+    default: return STORE_FAULT_NONE;
+    }
+}
 
 /* The store_rc of an SQLite result code (extended codes are on:
 ** SQLITE_BUSY_SNAPSHOT, _RECOVERY, ... count as their primary code). */
@@ -641,6 +666,12 @@ store *store_open(const char *path, char *err, size_t errsize)
                           "PRAGMA journal_mode = WAL; PRAGMA synchronous = NORMAL;"
                           " PRAGMA foreign_keys = ON;",
                           NULL, NULL, NULL);
+    struct stat st;
+    if (rc == SQLITE_OK && stat(path, &st) == 0 && strlen(path) < sizeof s->path) {
+        snprintf(s->path, sizeof s->path, "%s", path);
+        s->dev = st.st_dev;
+        s->ino = st.st_ino;
+    }
     if (rc != SQLITE_OK) {
         snprintf(err, errsize, "cannot open %s: %s", path,
                  s->db ? sqlite3_errmsg(s->db) : sqlite3_errstr(rc));
@@ -686,6 +717,7 @@ static store_q store_query(store *s, int k)
                                     &s->st[k], NULL);
         if (rc != SQLITE_OK) {
             snprintf(s->err, sizeof s->err, "prepare: %s", sqlite3_errmsg(s->db));
+            s->last_rc = sqlite3_extended_errcode(s->db);
             q.rc = rc;
             return q;
         }
@@ -768,8 +800,10 @@ static int store_step(store *s, const store_q *q)
         return q->rc;
     }
     int rc = sqlite3_step(q->st);
-    if (rc != SQLITE_ROW && rc != SQLITE_DONE)
+    if (rc != SQLITE_ROW && rc != SQLITE_DONE) {
         snprintf(s->err, sizeof s->err, "%s", sqlite3_errmsg(s->db));
+        s->last_rc = sqlite3_extended_errcode(s->db);
+    }
     return rc;
 }
 
@@ -1233,6 +1267,40 @@ int store_ping(store *s)
 {
     int v;
     return (store_user_version(s, &v) == 0 && v == store_latest_version()) ? 0 : -1;
+}
+
+int store_file_intact(store *s)
+{
+    struct stat st;
+    if (!s->path[0]) return 0;
+    if (stat(s->path, &st)) {
+        snprintf(s->err, sizeof s->err, "the database file %.120s is gone: %s", s->path,
+                 strerror(errno));
+        return -1;
+    }
+    if (st.st_dev != s->dev || st.st_ino != s->ino) {
+        snprintf(s->err, sizeof s->err,
+                 "the database file %.120s was replaced by another file since it was opened",
+                 s->path);
+        return -1;
+    }
+    return 0;
+}
+
+/* Rewriting the schema version with its own value is a real write (a page
+** into the WAL) that changes nothing. */
+store_rc store_probe_write(store *s)
+{
+    char sql[64];
+    snprintf(sql, sizeof sql, "PRAGMA user_version = %d", store_latest_version());
+    store_rc r = store_begin(s);
+    if (r != STORE_OK) return r;
+    int rc = sqlite3_exec(s->db, sql, NULL, NULL, NULL);
+    if (rc != SQLITE_OK) {
+        snprintf(s->err, sizeof s->err, "%s", sqlite3_errmsg(s->db));
+        s->last_rc = sqlite3_extended_errcode(s->db);
+    }
+    return store_end(s, rc == SQLITE_OK ? STORE_OK : store_code(rc));
 }
 
 /* ---- ids and times --------------------------------------------------------- */
@@ -1918,7 +1986,8 @@ static void store_history_row_read(sqlite3_stmt *st, store_history_row *h)
     for (int k = 0; k < HIST_N_REALS; k++) *real[k] = store_real_or_nan(st, HIST_COL_LOSS + k);
 }
 
-store_rc store_history_get(store *s, const char *model_id, store_history_row **rows, size_t *n)
+/* The rows of q (bound) into *rows (malloc'd) and *n. */
+static store_rc store_history_read(store *s, store_q q, store_history_row **rows, size_t *n)
 {
     size_t cap = 256, k = 0;
     int rc;
@@ -1926,11 +1995,10 @@ store_rc store_history_get(store *s, const char *model_id, store_history_row **r
     *n = 0;
     store_history_row *v = malloc(cap * sizeof *v);
     if (!v) {
+        store_done(&q);
         snprintf(s->err, sizeof s->err, "out of memory reading the history");
         return STORE_ERROR;
     }
-    store_q q = store_query(s, ST_HISTORY_GET);
-    store_bind_text(&q, 1, model_id);
     while ((rc = store_step(s, &q)) == SQLITE_ROW) {
         if (k == cap) {
             store_history_row *nv = realloc(v, 2 * cap * sizeof *v);
@@ -1953,6 +2021,34 @@ store_rc store_history_get(store *s, const char *model_id, store_history_row **r
     *rows = v;
     *n = k;
     return STORE_OK;
+}
+
+store_rc store_history_get(store *s, const char *model_id, store_history_row **rows, size_t *n)
+{
+    store_q q = store_query(s, ST_HISTORY_GET);
+    store_bind_text(&q, 1, model_id);
+    return store_history_read(s, q, rows, n);
+}
+
+store_rc store_history_sample(store *s, const char *model_id, size_t max, store_history_row **rows,
+                              size_t *n, size_t *total)
+{
+    int64_t all = 0;
+    store_q q = store_query(s, ST_HISTORY_COUNT);
+    store_bind_text(&q, 1, model_id);
+    store_rc r = store_value(s, &q, &all);
+    *rows = NULL;
+    *n = *total = 0;
+    if (r != STORE_OK) return r;
+    *total = (size_t)all;
+    /* rows 0, k, 2k, ... and the last: at most max when k = ceil((all - 1) / (max - 1)) */
+    if (max < 2) max = 2;
+    int64_t k = (size_t)all <= max ? 1 : (all - 2) / (int64_t)(max - 1) + 1;
+    q = store_query(s, ST_HISTORY_SAMPLE);
+    store_bind_text(&q, 1, model_id);
+    store_bind_int64(&q, 2, k);
+    store_bind_int64(&q, 3, all - 1);
+    return store_history_read(s, q, rows, n);
 }
 
 /* ---- datasets ---------------------------------------------------------------------- */

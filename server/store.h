@@ -80,6 +80,24 @@ int store_migrate(store *s, int *from, int *to, char *err, size_t errsize);
 ** else -1. */
 int store_ping(store *s);
 
+/* What the last failed call met when it was the disk or the file rather
+** than the data: SQLITE_FULL is STORE_FAULT_FULL; an I/O error, a file
+** removed or replaced under the connection (SQLite refuses to write it),
+** a file that cannot be opened or is corrupt are STORE_FAULT_IO. Meaningful
+** after a function returned STORE_ERROR. */
+typedef enum { STORE_FAULT_NONE = 0, STORE_FAULT_FULL, STORE_FAULT_IO } store_fault;
+store_fault store_last_fault(const store *s);
+
+/* 0 when the path s was opened with still names the file it opened; -1
+** (store_errmsg says why) when it is gone or another file took its place,
+** which SQLite does not notice on reads. */
+int store_file_intact(store *s);
+
+/* A write that changes nothing (the schema version rewritten): STORE_OK
+** when the database can be written now; else the failure, with
+** store_last_fault and store_errmsg. */
+store_rc store_probe_write(store *s);
+
 /* A new random id "PREFIX_" + 20 hex digits into id[STORE_ID_MAX]. */
 void store_new_id(const char *prefix, char *id);
 /* The current UTC time as RFC 3339 with milliseconds into buf[STORE_TIME_MAX]. */
@@ -299,6 +317,12 @@ store_rc store_history_add(store *s, const char *model_id, const store_history_r
 /* All rows of a model in training order into a new array *rows (free() it;
 ** NULL on failure) of *n rows. */
 store_rc store_history_get(store *s, const char *model_id, store_history_row **rows, size_t *n);
+/* At most max (>= 2) rows of the history, in store_history_get's order,
+** evenly spaced: every k-th row and the last one; *total is how many the
+** history holds. The rows are picked by SQLite, so a history of millions of
+** rows costs max rows of memory. Same ownership as store_history_get. */
+store_rc store_history_sample(store *s, const char *model_id, size_t max, store_history_row **rows,
+                              size_t *n, size_t *total);
 
 /* ---- datasets (measured runs) ---- */
 

@@ -134,3 +134,11 @@ def raw_exchange(port, payload, read_timeout=10):
         return out
     finally:
         s.close()
+
+
+def kill_all(daemons):
+    """Kill what a suite left running (after a failure)."""
+    for d in daemons:
+        if d.proc and d.proc.poll() is None:
+            d.proc.kill()
+            d.proc.wait()

@@ -235,9 +235,9 @@ def test_errors():
     st, h, doc = d.json("GET", "/v1/nothing")
     check("unknown route -> 404", st == 404 and is_problem(h, doc, 404), (st, doc))
     st, h, doc = d.json("PUT", "/v1/simulations")
-    check("405 with Allow", st == 405 and is_problem(h, doc, 405) and h.get("allow") == "POST, GET", (st, h))
+    check("405 with Allow", st == 405 and is_problem(h, doc, 405) and h.get("allow") == "POST, GET, HEAD", (st, h))
     st, h, doc = d.json("PUT", "/v1/simulations/x")
-    check("405 with Allow on an item", st == 405 and h.get("allow") == "GET, DELETE, PATCH", (st, h))
+    check("405 with Allow on an item", st == 405 and h.get("allow") == "GET, HEAD, DELETE, PATCH", (st, h))
     for q, field in (("limit=0", "limit"), ("limit=abc", "limit"), ("cursor=zzz", "cursor")):
         st, h, doc = d.json("GET", "/v1/simulations?" + q)
         check("list ?%s -> 422 %s" % (q, field), st == 422 and field in problem_field(doc), (st, doc))

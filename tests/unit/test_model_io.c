@@ -248,3 +248,24 @@ TEST(model_io_fuzz_never_crashes)
     free(b);
     CHECK_MSG(accepted_corrupt == 0, "%d bad outcomes (%d loads)", accepted_corrupt, loaded);
 }
+
+TEST(model_io_span_not_finite)
+{
+    /* both ends finite, the span not: nothing could integrate over it (the
+    ** reference run of compare), so the file is refused where it is read */
+    pinn_model *m = sample_model(), *back = NULL;
+    CHECK(m);
+    m->windows[0].t_start = -1.5e308;
+    m->windows[0].t_end = 1.5e308;
+    m->windows[1].t_start = 1.5e308;
+    m->windows[1].t_end = 1.7e308;
+    unsigned char *a = NULL;
+    size_t la;
+    char err[200] = "";
+    CHECK(save(m, &a, &la) == 0);
+    pinn_model_free(m);
+    model_status st = model_load(a, la, &back, err, sizeof err);
+    free(a);
+    CHECK_MSG(st == MODEL_EFORMAT && !back && strstr(err, "not finite"), "status %d: %s", (int)st,
+              err);
+}
