@@ -292,6 +292,7 @@ static void api_sim_reply_stored(http_request *req, const char *id, spec_view vi
         serve_store_error(req->app, res, rc, "simulation", db);
         return;
     }
+    api_db_done(req); /* rendering 100,000 points needs no database connection */
     if (api_sim_of_row(&r, &spec, &sr, &s))
         http_problem(res, 500, "the stored simulation does not read back", NULL);
     else
