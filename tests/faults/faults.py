@@ -641,6 +641,8 @@ def main():
                 check(fn.__name__, False, traceback.format_exc())
     finally:
         kill_all(daemons)
+        sanitized = [d.log_path for d in daemons if "Sanitizer" in d.log_text() or "runtime error:" in d.log_text()]
+        check("no sanitizer report in any daemon's log (a SAN=1 build)", not sanitized, sanitized)
         if failed == 0:
             shutil.rmtree(WORK, ignore_errors=True)
         else:
