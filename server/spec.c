@@ -1957,7 +1957,8 @@ static int spec_sweep_space(const json_t *v, const char *kind, const char *field
     }
     ax->n = (size_t)n;
     for (long k = 0; k < n; k++) {
-        double u = n == 1 ? abn[0] : abn[0] + (abn[1] - abn[0]) * ((double)k / (double)(n - 1));
+        /* as the output grids: a + (b - a) k / (n - 1), the nearest doubles to decimal steps */
+        double u = n == 1 ? abn[0] : abn[0] + (abn[1] - abn[0]) * (double)k / (double)(n - 1);
         if (k == n - 1 && n > 1) u = abn[1];
         ax->values[k] = !strcmp(kind, "logspace") ? pow(10.0, u) : u;
     }

@@ -179,7 +179,7 @@ static int sweeps_csv_cell(const json_t *v, const char *sep, FILE *out)
     if (json_is_integer(v))
         rc = fprintf(out, "%lld%s", (long long)json_integer_value(v), sep);
     else if (json_is_real(v))
-        rc = fprintf(out, "%.17g%s", json_real_value(v), sep);
+        return render_csv_cell(out, json_real_value(v), sep); /* as every CSV: shortest text */
     else if (json_is_string(v))
         rc = fprintf(out, "%s%s", json_string_value(v), sep);
     else

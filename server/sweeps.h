@@ -56,7 +56,8 @@ json_t *sweeps_columns(const spec_sweep *s, const sweeps_row *rows, size_t *nonf
 json_t *sweeps_grid(const spec_sweep *s);
 
 /* The columns document as CSV: a header of the column names, one row per
-** run, %.17g reals, empty cells for nulls. Returns 0, or -1 when columns
+** run, reals in the shortest text that reads back (render_csv_cell), empty
+** cells for nulls. Returns 0, or -1 when columns
 ** is not a columns document or writing failed. */
 int sweeps_columns_csv(const json_t *columns, FILE *out);
 
