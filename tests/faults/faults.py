@@ -18,7 +18,7 @@ import traceback
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "http"))
-from pdclient import Daemon, kill_all, raw_exchange  # noqa: E402
+from pdclient import Daemon, Tally, kill_all, raw_exchange  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 BUILD = sys.argv[1] if len(sys.argv) > 1 else "build"
@@ -32,20 +32,10 @@ TINY_TRAINING = {"preset": "accurate", "network": {"hidden_layers": 1, "width": 
                  "training": {"pretrain_epochs": 20, "physics_epochs": 20, "lbfgs_iterations": 5,
                               "n_collocation": 32, "windows": 1}}
 
-passed = failed = 0
+TALLY = Tally(limit=1500)
+check = TALLY.check
 daemons = []
 WORK = None
-
-
-def check(name, cond, detail=""):
-    global passed, failed
-    if cond:
-        passed += 1
-        print("ok   " + name)
-    else:
-        failed += 1
-        print("FAIL %s: %s" % (name, str(detail)[:1500]))
-    return cond
 
 
 def start(name, **kw):
@@ -643,12 +633,12 @@ def main():
         kill_all(daemons)
         sanitized = [d.log_path for d in daemons if "Sanitizer" in d.log_text() or "runtime error:" in d.log_text()]
         check("no sanitizer report in any daemon's log (a SAN=1 build)", not sanitized, sanitized)
-        if failed == 0:
+        if TALLY.failed == 0:
             shutil.rmtree(WORK, ignore_errors=True)
         else:
             print("logs kept in " + WORK)
-    print("faults: %d passed, %d failed" % (passed, failed))
-    return 1 if failed else 0
+    print("faults: %d passed, %d failed" % (TALLY.passed, TALLY.failed))
+    return 1 if TALLY.failed else 0
 
 
 if __name__ == "__main__":

@@ -142,3 +142,20 @@ def kill_all(daemons):
         if d.proc and d.proc.poll() is None:
             d.proc.kill()
             d.proc.wait()
+
+
+class Tally:
+    """One line per check ("ok   NAME" or "FAIL NAME: DETAIL") and the counts."""
+
+    def __init__(self, limit=None):
+        self.passed = self.failed = 0
+        self.limit = limit  # characters of a failure's detail printed, None: all
+
+    def check(self, name, cond, detail=""):
+        if cond:
+            self.passed += 1
+            print("ok   " + name)
+        else:
+            self.failed += 1
+            print("FAIL %s: %s" % (name, str(detail)[:self.limit] if self.limit else detail))
+        return cond

@@ -19,7 +19,7 @@ import time
 import traceback
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from pdclient import Daemon, raw_exchange  # noqa: E402
+from pdclient import Daemon, Tally, kill_all, raw_exchange  # noqa: E402
 from slowclients import test_slow_clients  # noqa: E402
 from daemontrain import test_daemon_training  # noqa: E402
 import fits_sections  # noqa: E402
@@ -33,20 +33,9 @@ BUILD = sys.argv[1] if len(sys.argv) > 1 else "build"
 BIN = os.path.abspath(os.path.join(ROOT, BUILD, "pendulumd")) if not os.path.isabs(BUILD) else os.path.join(BUILD, "pendulumd")
 TOKEN = "test-token-0123456789abcdef"
 
-passed = 0
-failed = 0
+TALLY = Tally()
+check = TALLY.check
 daemons = []
-
-
-def check(name, cond, detail=""):
-    global passed, failed
-    if cond:
-        passed += 1
-        print("ok   " + name)
-    else:
-        failed += 1
-        print("FAIL %s: %s" % (name, detail))
-    return cond
 
 
 def section(fn):
@@ -746,16 +735,13 @@ def main():
         for fn in SECTIONS:
             section(fn)
     finally:
-        for d in daemons:
-            if d.proc and d.proc.poll() is None:
-                d.proc.kill()
-                d.proc.wait()
-        if failed == 0:
+        kill_all(daemons)
+        if TALLY.failed == 0:
             shutil.rmtree(WORK, ignore_errors=True)
         else:
             print("logs kept in " + WORK)
-    print("http: %d passed, %d failed" % (passed, failed))
-    return 1 if failed else 0
+    print("http: %d passed, %d failed" % (TALLY.passed, TALLY.failed))
+    return 1 if TALLY.failed else 0
 
 
 SECTIONS = [test_simulations, test_errors, test_auth, test_durability, test_concurrency, test_post_equals_get,
