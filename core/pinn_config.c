@@ -197,7 +197,17 @@ const pinn_config_field *pinn_config_field_find(const char *section, const char 
 
 double pinn_config_field_get(const pinn_config *c, const pinn_config_field *f)
 {
-    const char *p = (const char *)c + f->offset;
+    return pinn_field_get_at(c, f);
+}
+
+void pinn_config_field_set(pinn_config *c, const pinn_config_field *f, double v)
+{
+    pinn_field_set_at(c, f, v);
+}
+
+double pinn_field_get_at(const void *base, const pinn_config_field *f)
+{
+    const char *p = (const char *)base + f->offset;
     switch (f->kind) {
     case PINN_FIELD_INT:
     case PINN_FIELD_BOOL: return *(const int *)(const void *)p;
@@ -208,9 +218,9 @@ double pinn_config_field_get(const pinn_config *c, const pinn_config_field *f)
     return NAN;
 }
 
-void pinn_config_field_set(pinn_config *c, const pinn_config_field *f, double v)
+void pinn_field_set_at(void *base, const pinn_config_field *f, double v)
 {
-    char *p = (char *)c + f->offset;
+    char *p = (char *)base + f->offset;
     switch (f->kind) {
     case PINN_FIELD_INT:
     case PINN_FIELD_BOOL: *(int *)(void *)p = (int)v; break;

@@ -120,6 +120,11 @@ const pinn_config_field *pinn_config_field_find(const char *section, const char 
 double pinn_config_field_get(const pinn_config *cfg, const pinn_config_field *f);
 void pinn_config_field_set(pinn_config *cfg, const pinn_config_field *f, double v);
 
+/* The same on any struct whose table f belongs to (pinn_inv.h's too):
+** base is the struct, f->offset a field of it. */
+double pinn_field_get_at(const void *base, const pinn_config_field *f);
+void pinn_field_set_at(void *base, const pinn_config_field *f, double v);
+
 /* 1 when v is a valid value of f: finite, within the bounds, and whole for
 ** the integer kinds (0 or 1 for a bool); 0 otherwise. */
 int pinn_config_field_ok(const pinn_config_field *f, double v);

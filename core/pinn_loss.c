@@ -47,10 +47,12 @@ struct pinn_eval {
     double *yh;           /* transformed output [yhat | dyhat]: 4 x cols */
     double *gd, *gp, *gi; /* per-term dL/dyh: data, physics, IC (4 x cols each) */
     double *gout;         /* dL/dyh of the weighted total, then dL/dout: 4 x cols */
+    double *res;          /* physics residuals r of the last forward: 4 x max_c */
     /* shape of the last forward */
-    size_t n_data; /* data columns used (0 when the data term is off) */
-    int use_ic;    /* the IC column follows them */
-    size_t nd, nc; /* n_data + use_ic, collocation columns */
+    size_t n_data;         /* data columns used (0 when the data term is off) */
+    int use_ic;            /* the IC column follows them */
+    size_t nd, nc;         /* n_data + use_ic, collocation columns */
+    const double *tc_last; /* the collocation times of the last forward (borrowed) */
     pinn_losses L;
 };
 
@@ -68,6 +70,7 @@ void pinn_eval_free(pinn_eval *e)
     free(e->xd);
     free(e->x);
     free(e->yh);
+    free(e->res);
     free(e);
 }
 
@@ -80,7 +83,8 @@ static int pinn_eval_alloc(pinn_eval *e, const mlp *net)
     e->xd = malloc((size_t)e->n_in * e->max_d * sizeof(double));
     e->x = malloc((size_t)e->n_in * cols * sizeof(double));
     e->yh = malloc(5 * m * sizeof(double));
-    if (!e->work || !e->xd || !e->x || !e->yh) return -1;
+    e->res = malloc(D * (e->max_c ? e->max_c : 1) * sizeof(double));
+    if (!e->work || !e->xd || !e->x || !e->yh || !e->res) return -1;
     e->gd = e->yh + m;
     e->gp = e->gd + m;
     e->gi = e->gp + m;
@@ -127,6 +131,27 @@ static void pinn_inputs_forward(pinn_eval *e, const double *t_c)
                             e->x + e->nd + e->nc);
 }
 
+/* L.data = sum w (yhat - yref_z)^2 over the samples of nonzero weight,
+** and gd, for a batch with w_data. */
+static void pinn_weighted_data_loss(pinn_eval *e)
+{
+    const pinn_batch *b = &e->b;
+    size_t cols = e->nd + 2 * e->nc, n = e->n_data;
+    double s = 0.0;
+    for (int c = 0; c < D; c++) {
+        const double *y = e->yh + (size_t)c * cols, *yr = b->y_data + (size_t)c * b->n_data;
+        const double *wc = b->w_data + (size_t)c * b->n_data;
+        double *g = e->gd + (size_t)c * cols;
+        for (size_t k = 0; k < n; k++) {
+            if (!(wc[k] > 0)) continue; /* unobserved: y_data may be NaN */
+            double r = y[k] - pinn_norm_yhat(&b->norm, c, yr[k]);
+            s += wc[k] * r * r;
+            g[k] = 2.0 * wc[k] * r;
+        }
+    }
+    e->L.data = s;
+}
+
 /* L.data and gd (4 x cols, zero outside the first n_data columns) from
 ** yh's data columns (4 x n_data) against y_data (4 x n_data, physical
 ** units, z-scored here). */
@@ -137,6 +162,10 @@ static void pinn_data_loss_forward(pinn_eval *e)
     memset(e->gd, 0, D * cols * sizeof(double));
     e->L.data = 0.0;
     if (!n) return;
+    if (b->w_data) {
+        pinn_weighted_data_loss(e);
+        return;
+    }
     double s = 0.0, w = 2.0 / (double)(D * n);
     for (int c = 0; c < D; c++) {
         const double *y = e->yh + (size_t)c * cols, *yr = b->y_data + (size_t)c * b->n_data;
@@ -183,6 +212,7 @@ static void pinn_physics_point(pinn_eval *e, double t, size_t k, double w, doubl
     for (int c = 0; c < D; c++) {
         double dydt = pinn_norm_dydt(&b->norm, c, e->yh[(size_t)c * cols + nd + nc + k]);
         r[c] = (dydt - f[c]) / e->sc[c];
+        e->res[(size_t)c * e->max_c + k] = r[c];
         *s += r[c] * r[c];
         e->gp[(size_t)c * cols + nd + nc + k] = pinn_norm_dydt(&b->norm, c, w * r[c] / e->sc[c]);
     }
@@ -216,6 +246,7 @@ void pinn_eval_forward(pinn_eval *e, const mlp *net, const double *t_c, size_t n
     e->use_ic = use_ic;
     e->nd = e->n_data + (use_ic ? 1 : 0);
     e->nc = nc;
+    e->tc_last = t_c;
     pinn_inputs_forward(e, t_c);
     const double *net_out = mlp_forward(net, e->work, e->x, e->nd, nc);
     pinn_norm_output(&e->b.norm, e->b.hard_ic, e->x, net_out, e->nd, nc, e->yh);
@@ -237,9 +268,46 @@ static void pinn_losses_backward(pinn_eval *e, const pinn_weights *w)
 /* The backward steps in order. */
 void pinn_eval_backward(pinn_eval *e, const mlp *net, const pinn_weights *w, double *grad)
 {
+    pinn_eval_backward_ext(e, net, w, NULL, grad);
+}
+
+const double *pinn_eval_yhat(const pinn_eval *e, size_t *ld)
+{
+    *ld = e->nd + 2 * e->nc;
+    return e->yh;
+}
+
+/* The backward steps, with g_data added to gout's data columns. */
+void pinn_eval_backward_ext(pinn_eval *e, const mlp *net, const pinn_weights *w,
+                            const double *g_data, double *grad)
+{
     pinn_losses_backward(e, w);
+    size_t cols = e->nd + 2 * e->nc;
+    for (int c = 0; g_data && c < D; c++)
+        for (size_t k = 0; k < e->n_data; k++)
+            e->gout[(size_t)c * cols + k] += g_data[(size_t)c * e->n_data + k];
     pinn_norm_output_backward(&e->b.norm, e->b.hard_ic, e->x, e->nd, e->nc, e->gout);
     mlp_backward(net, e->work, e->gout, grad);
+}
+
+/* dL/dp = -lambda 2 / (4 nc) sum_k sum_c (r_c / sc_c) df_c/dp at the
+** collocation states: the residual is dy/dt - f(y, t; p). */
+void pinn_eval_physics_param_grad(const pinn_eval *e, double lambda_physics, double g[10])
+{
+    const pinn_batch *b = &e->b;
+    size_t nd = e->nd, nc = e->nc, cols = nd + 2 * nc;
+    for (int j = 0; j < 10; j++) g[j] = 0.0;
+    if (!nc) return;
+    double w = -2.0 * lambda_physics / (double)(D * nc), y[D], Jp[D * 10];
+    for (size_t k = 0; k < nc; k++) {
+        for (int c = 0; c < D; c++)
+            y[c] = pinn_norm_y(&b->norm, c, e->yh[(size_t)c * cols + nd + k]);
+        pendulum_param_jacobian(b->params, e->tc_last[k], y, Jp);
+        for (int c = 2; c < D; c++) { /* rows 0, 1 of Jp are zero */
+            double a = w * e->res[(size_t)c * e->max_c + k] / e->sc[c];
+            for (int j = 0; j < 10; j++) g[j] += a * Jp[c * 10 + j];
+        }
+    }
 }
 
 /* A one-off evaluator; all three terms, the IC one unless the IC is hard. */

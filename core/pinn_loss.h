@@ -39,6 +39,10 @@ typedef struct pinn_batch {
     size_t n_data;
     const double *t_data; /* n_data times */
     const double *y_data; /* 4 columns of n_data, physical units */
+    const double *w_data; /* NULL: L_data is the mean above; else 4 columns of n_data weights
+                             >= 0 and L_data = sum w (yhat - yref_z)^2, a zero weight marking
+                             a sample that is not observed (its y_data is never read, so NaN
+                             is fine there) */
     size_t n_colloc;
     const double *t_colloc;                        /* n_colloc times */
     double lambda_data, lambda_physics, lambda_ic; /* lambda_ic ignored with hard_ic */
@@ -85,5 +89,25 @@ void pinn_eval_forward(pinn_eval *e, const mlp *net, const double *t_c, size_t n
 ** respect to net->params, into grad (n_params values, overwritten). May be
 ** called several times with different weights after one forward. */
 void pinn_eval_backward(pinn_eval *e, const mlp *net, const pinn_weights *w, double *grad);
+
+/* ---- for the inverse problem (pinn_inv.c), after a forward with use_data */
+
+/* The z-scored outputs yhat at the data columns: row c (component c) of
+** the n_data values starts at the result + c * (*ld). Valid until the next
+** forward on e. Terms the caller adds on these values (continuity between
+** windows, a soft start state) come back through pinn_eval_backward_ext. */
+const double *pinn_eval_yhat(const pinn_eval *e, size_t *ld);
+
+/* pinn_eval_backward with an extra dL/dyhat on the data columns: g_data
+** (4 rows of n_data, row stride n_data; NULL = none) is added to the
+** weighted terms' gradient before the chain through the network. */
+void pinn_eval_backward_ext(pinn_eval *e, const mlp *net, const pinn_weights *w,
+                            const double *g_data, double *grad);
+
+/* The gradient of lambda_physics L_physics of the last forward with
+** respect to the 10 physical parameters (pendulum_param_names order) into
+** g (overwritten), through pendulum_param_jacobian at the states of the
+** collocation points. */
+void pinn_eval_physics_param_grad(const pinn_eval *e, double lambda_physics, double g[10]);
 
 #endif

@@ -177,10 +177,6 @@ void api_fits_create(http_request *req, http_response *res)
     spec_status st = root ? spec_parse_fit(root, &app->limits, 0, &f, &err) : SPEC_MALFORMED;
     if (st != SPEC_OK) {
         serve_spec_error(res, st, &err);
-    } else if (f.method == SPEC_FIT_PINN) {
-        /* the extension point: a PINN fit will queue its own job kind here */
-        http_problem(res, 501, "method \"pinn\" is not implemented yet: use \"least_squares\"",
-                     NULL);
     } else {
         api_fit_queue(req, root, &f, res);
     }

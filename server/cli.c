@@ -705,14 +705,16 @@ int cli_predict(int argc, char **argv)
 
 static void cli_fit_usage(FILE *out)
 {
-    fputs("usage: pendulumd fit SPEC.json|- [--residuals] [--max-points N]\n"
-          "  Fits parameters and start states to a measured run by least squares, offline.\n"
+    fputs("usage: pendulumd fit SPEC.json|- [--residuals] [--max-points N] [--model FILE]\n"
+          "  Fits parameters and start states to a measured run, offline: by least squares,\n"
+          "  or with \"method\": \"pinn\" by a PINN ensemble (its members on 2 threads).\n"
           "  SPEC is the body of POST /v1/fits with the data inline: \"dataset\" is the body\n"
           "  of POST /v1/datasets, or the path of a CSV file (header t and any of x, theta,\n"
           "  v, omega; an empty field is a missing sample) or of such a JSON file.\n"
           "  Prints the fit's result document (as GET /v1/fits/{id} shows it).\n"
           "  --residuals     add the residual arrays (model - data)\n"
           "  --max-points N  refuse data with more than N samples (100000)\n"
+          "  --model FILE    (pinn) write the fit's model file, for `pendulumd predict`\n"
           "Exit status: 0 fitted, 1 the fit failed (the document says why), 2 invalid input.\n",
           out);
 }
@@ -751,9 +753,6 @@ static int cli_fit_load(const char *path, const spec_limits *lim, spec_fit *f)
                         "dataset_id and dataset_ids are only accepted by the daemon; "
                         "give the data as \"dataset\""),
             st = SPEC_INVALID;
-    if (st == SPEC_OK && f->method == SPEC_FIT_PINN)
-        spec_errors_add(&err, "method", "method \"pinn\" is not implemented yet"),
-            st = SPEC_INVALID;
     if (st == SPEC_OK && f->dataset_path[0] &&
         cli_fit_read_dataset(f->dataset_path, lim, &f->dataset))
         return -1;
@@ -764,14 +763,49 @@ static int cli_fit_load(const char *path, const spec_limits *lim, spec_fit *f)
     return st == SPEC_OK ? 0 : -1;
 }
 
+/* What either route gives the command line: the documents, or why not. */
+typedef struct cli_fit_out {
+    json_t *result, *residuals; /* borrowed from the route's outcome */
+    int ok;
+    const char *error;
+} cli_fit_out;
+
+static void cli_fit_print_parallel(void *ctx, int n, pinn_task_fn task, void *arg)
+{
+    team_run(ctx, n, task, arg);
+}
+
+/* The PINN route on 2 threads; the model file into model_path if given. */
+static int cli_fit_pinn(const spec_fit *f, const char *model_path, fits_pinn_outcome *o,
+                        cli_fit_out *out)
+{
+    const spec_dataset *ds = &f->dataset;
+    team *tm = f->pinn.seeds > 1 ? team_new(1, 0) : NULL;
+    pinn_inv_hooks h = {.parallel = tm ? cli_fit_print_parallel : NULL, .parallel_ctx = tm};
+    fits_solve_pinn(f, &ds, &h, o);
+    team_free(tm);
+    *out = (cli_fit_out){o->result, o->residuals, o->ok, o->error};
+    if (!o->ok || !model_path) return 0;
+    unsigned char *buf = NULL;
+    size_t len = 0;
+    FILE *fp = model_save(o->res.model, &buf, &len) == MODEL_OK ? fopen(model_path, "wb") : NULL;
+    int bad = !fp || fwrite(buf, 1, len, fp) != len;
+    if (fp && fclose(fp)) bad = 1;
+    free(buf);
+    if (bad) fprintf(stderr, "pendulumd fit: cannot write the model to %s\n", model_path);
+    return bad ? -1 : 0;
+}
+
 int cli_fit(int argc, char **argv)
 {
-    const char *path = NULL;
+    const char *path = NULL, *model_path = NULL;
     int residuals = 0;
     long n;
     spec_limits lim;
     spec_fit f;
     fits_outcome o;
+    fits_pinn_outcome po;
+    cli_fit_out out;
     spec_limits_default(&lim);
     for (int i = 1; i < argc; i++) {
         if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
@@ -782,6 +816,8 @@ int cli_fit(int argc, char **argv)
         } else if (!strcmp(argv[i], "--max-points") && i + 1 < argc &&
                    !cli_parse_count(argv[i + 1], 1, 100000000L, &n)) {
             lim.max_points = (size_t)n, i++;
+        } else if (!strcmp(argv[i], "--model") && i + 1 < argc) {
+            model_path = argv[++i];
         } else if ((argv[i][0] == '-' && argv[i][1]) || path) {
             fprintf(stderr, "pendulumd fit: unexpected argument '%s'\n", argv[i]);
             cli_fit_usage(stderr);
@@ -795,14 +831,25 @@ int cli_fit(int argc, char **argv)
         return 2;
     }
     const spec_dataset *ds = &f.dataset;
-    fits_solve(&f, &ds, NULL, &o);
-    json_t *doc = o.ok ? json_pack("{s:s}", "status", "succeeded")
-                       : json_pack("{s:s, s:s}", "status", "failed", "error", o.error);
-    if (o.ok) json_object_update(doc, o.result);
-    if (o.ok && residuals) json_object_set(doc, "residuals", o.residuals);
+    memset(&o, 0, sizeof o);
+    memset(&po, 0, sizeof po);
+    int wrote = 0;
+    if (f.method == SPEC_FIT_PINN) {
+        wrote = cli_fit_pinn(&f, model_path, &po, &out);
+    } else {
+        fits_solve(&f, &ds, NULL, &o);
+        out = (cli_fit_out){o.result, o.residuals, o.ok, o.error};
+    }
+    json_t *doc = out.ok ? json_pack("{s:s}", "status", "succeeded")
+                         : json_pack("{s:s, s:s}", "status", "failed", "error", out.error);
+    if (out.ok) json_object_update(doc, out.result);
+    if (out.ok && f.method == SPEC_FIT_PINN) json_object_set_new(doc, "model_id", json_null());
+    if (out.ok && residuals) json_object_set(doc, "residuals", out.residuals);
     int rc = cli_print_json(doc);
-    if (!o.ok) fprintf(stderr, "pendulumd fit: %s\n", o.error);
+    if (!out.ok) fprintf(stderr, "pendulumd fit: %s\n", out.error);
+    int ok = out.ok && wrote == 0;
     fits_outcome_free(&o);
+    fits_pinn_outcome_free(&po);
     spec_fit_free(&f);
-    return rc || !o.ok ? 1 : 0;
+    return rc || !ok ? 1 : 0;
 }

@@ -16,12 +16,16 @@
 #include <string.h>
 #include <time.h>
 
+#include "fits_pinn.h"
 #include "jtext.h"
+#include "model_io.h"
 #include "render.h"
 #include "sim.h"
+#include "team.h"
 
 #define FITS_FLUSH_S 0.5 /* progress writes and cancel polls, at most this often */
 #define FITS_Z975    1.959963984540054
+#define FITS_NICE    10 /* the PINN route's helper threads, as training's (jobs.c) */
 
 /* ---- datasets -------------------------------------------------------------- */
 
@@ -349,21 +353,33 @@ static char *fits_progress_text(int iteration, double cost)
     return text;
 }
 
-/* Progress at most every FITS_FLUSH_S, and the user's cancel flag. */
-static void fits_on_progress(int iteration, double cost, void *ctx)
+/* Whether FITS_FLUSH_S has passed since the last flush (then restarted). */
+static int fits_due(fits_job *j)
 {
-    fits_job *j = ctx;
-    int cancel = 0;
-    j->iteration = iteration;
-    j->cost = cost;
-    if (fits_since(&j->t_flush) < FITS_FLUSH_S) return;
+    if (fits_since(&j->t_flush) < FITS_FLUSH_S) return 0;
     clock_gettime(CLOCK_MONOTONIC, &j->t_flush);
-    char *text = fits_progress_text(iteration, cost);
+    return 1;
+}
+
+/* Write the progress document text (owned, freed here) and poll the
+** user's cancel flag. */
+static void fits_flush(fits_job *j, char *text)
+{
+    int cancel = 0;
     if (!text || store_fit_progress(j->s, j->job->id, text) != STORE_OK)
         log_event(j->log, LOG_WARN, "fit_progress_write_failed", "fit=%s", j->job->id);
     free(text);
     if (store_fit_cancel_requested(j->s, j->job->id, &cancel) == STORE_OK && cancel)
         atomic_store(j->cancel, 1);
+}
+
+/* Progress at most every FITS_FLUSH_S, and the user's cancel flag. */
+static void fits_on_progress(int iteration, double cost, void *ctx)
+{
+    fits_job *j = ctx;
+    j->iteration = iteration;
+    j->cost = cost;
+    if (fits_due(j)) fits_flush(j, fits_progress_text(iteration, cost));
 }
 
 /* The stored request and its datasets (rows[] with arrays, ds[] views of
@@ -496,8 +512,120 @@ static void fits_stopped(fits_job *j)
               j->job->id, rc == STORE_OK);
 }
 
+/* ---- the PINN route ---------------------------------------------------------- */
+
+pinn_status fits_solve_pinn(const spec_fit *f, const spec_dataset *const *ds,
+                            const pinn_inv_hooks *hooks, fits_pinn_outcome *o)
+{
+    fit_run runs[SPEC_FIT_MAX_RUNS];
+    fit_problem pb;
+    fits_problem(f, ds, runs, &pb); /* one run: sigma cannot disagree */
+    return fits_pinn_solve(&pb, &f->pinn, hooks, o);
+}
+
+static char *fits_pinn_progress_text(long done, long total, double loss)
+{
+    json_t *doc = json_pack("{s:I, s:I, s:o}", "epoch", (json_int_t)done, "epochs_total",
+                            (json_int_t)total, "loss", fits_real(loss));
+    char *text = jtext_dumps(doc, NULL);
+    json_decref(doc);
+    return text;
+}
+
+/* Progress at most every FITS_FLUSH_S, and the user's cancel flag. */
+static void fits_pinn_on_progress(long done, long total, double loss, void *ctx)
+{
+    fits_job *j = ctx;
+    j->iteration = (int)done;
+    j->cost = loss;
+    if (fits_due(j)) fits_flush(j, fits_pinn_progress_text(done, total, loss));
+}
+
+static void fits_pinn_parallel(void *ctx, int n, pinn_task_fn task, void *arg)
+{
+    team_run(ctx, n, task, arg);
+}
+
+/* The fit's network as a normal model (imported: no training job); its id
+** into the result document. */
+static int fits_pinn_store_model(fits_job *j, fits_pinn_outcome *o, char *id)
+{
+    store_model m;
+    int replay = 0;
+    memset(&m, 0, sizeof m);
+    json_t *spec = fits_pinn_model_spec(j->job->id, o->res.model);
+    json_t *norm = render_model_normalisation(o->res.model);
+    m.spec_json = jtext_dumps(spec, NULL);
+    m.normalisation = jtext_dumps(norm, NULL);
+    json_decref(spec);
+    json_decref(norm);
+    int rc = -1;
+    if (m.spec_json && m.normalisation &&
+        model_save(o->res.model, &m.weights, &m.weights_len) == MODEL_OK)
+        rc = store_model_import(j->s, &m, &replay) == STORE_OK ? 0 : -1;
+    snprintf(id, STORE_ID_MAX, "%s", rc == 0 ? m.id : "");
+    store_model_free(&m);
+    return rc;
+}
+
+/* The simulation at the estimates (the ODE, not the network), the model,
+** then the outcome. */
+static void fits_pinn_succeed(fits_job *j, const spec_fit *f, fits_pinn_outcome *o,
+                              const spec_dataset *ds, const spec_limits *lim)
+{
+    char sim_id[STORE_ID_MAX], model_id[STORE_ID_MAX];
+    fit_result at = {0};
+    at.params = o->res.params;
+    at.y0 = o->res.y0;
+    if (fits_store_simulation(j->s, f, &at, &ds[0], 0, lim, sim_id)) sim_id[0] = '\0';
+    json_object_set_new(o->result, "simulation_id", sim_id[0] ? json_string(sim_id) : json_null());
+    if (fits_pinn_store_model(j, o, model_id))
+        log_event(j->log, LOG_WARN, "fit_model_failed", "fit=%s", j->job->id);
+    json_object_set_new(o->result, "model_id", model_id[0] ? json_string(model_id) : json_null());
+    char *result = jtext_dumps(o->result, NULL), *resid = jtext_dumps(o->residuals, NULL);
+    char *prog = fits_pinn_progress_text(j->iteration, j->iteration, j->cost);
+    store_fit_outcome out = {.state = "succeeded",
+                             .result = result,
+                             .residuals = resid,
+                             .progress = prog,
+                             .simulation_id = sim_id};
+    if (!result || !resid || !model_id[0])
+        out = (store_fit_outcome){
+            .state = "failed", .error = model_id[0] ? "out of memory" : "cannot store the model"};
+    fits_finish(j, &out);
+    free(result);
+    free(resid);
+    free(prog);
+}
+
+/* The PINN route on the job's share of the training threads (members side
+** by side). */
+static void fits_run_pinn(fits_job *j, const spec_fit *f, const spec_dataset *const *dp,
+                          const spec_dataset *ds, const spec_limits *lim, int threads)
+{
+    fits_pinn_outcome o;
+    int width = threads < f->pinn.seeds ? threads : f->pinn.seeds;
+    team *tm = width > 1 ? team_new(width - 1, FITS_NICE) : NULL;
+    pinn_inv_hooks h = {.progress = fits_pinn_on_progress,
+                        .progress_ctx = j,
+                        .cancel = j->cancel,
+                        .parallel = tm ? fits_pinn_parallel : NULL,
+                        .parallel_ctx = tm};
+    pinn_status st = fits_solve_pinn(f, dp, &h, &o);
+    team_free(tm);
+    if (st == PINN_CANCELLED) {
+        fits_stopped(j);
+    } else if (o.ok) {
+        fits_pinn_succeed(j, f, &o, ds, lim);
+    } else {
+        store_fit_outcome out = {.state = "failed", .error = o.error};
+        fits_finish(j, &out);
+    }
+    fits_pinn_outcome_free(&o);
+}
+
 void fits_run(store *s, const store_fit *job, atomic_int *cancel, const spec_limits *lim,
-              const logger *log)
+              const logger *log, int threads)
 {
     spec_fit f;
     store_dataset rows[SPEC_FIT_MAX_RUNS];
@@ -516,17 +644,21 @@ void fits_run(store *s, const store_fit *job, atomic_int *cancel, const spec_lim
         return;
     }
     for (int r = 0; r < f.n_runs; r++) dp[r] = &ds[r];
-    fit_hooks hooks = {fits_on_progress, &j, cancel};
-    fit_status st = fits_solve(&f, dp, &hooks, &o);
-    if (st == FIT_CANCELLED) {
-        fits_stopped(&j);
-    } else if (o.ok) {
-        fits_succeed(&j, &f, &o, ds, lim);
+    if (f.method == SPEC_FIT_PINN) {
+        fits_run_pinn(&j, &f, dp, ds, lim, threads);
     } else {
-        store_fit_outcome out = {.state = "failed", .error = o.error};
-        fits_finish(&j, &out);
+        fit_hooks hooks = {fits_on_progress, &j, cancel};
+        fit_status st = fits_solve(&f, dp, &hooks, &o);
+        if (st == FIT_CANCELLED) {
+            fits_stopped(&j);
+        } else if (o.ok) {
+            fits_succeed(&j, &f, &o, ds, lim);
+        } else {
+            store_fit_outcome out = {.state = "failed", .error = o.error};
+            fits_finish(&j, &out);
+        }
+        fits_outcome_free(&o);
     }
-    fits_outcome_free(&o);
     for (int r = 0; r < f.n_runs; r++) store_dataset_free(&rows[r]);
     spec_fit_free(&f);
 }

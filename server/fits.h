@@ -23,6 +23,7 @@
 #include <stdatomic.h>
 
 #include "fit.h"
+#include "fits_pinn.h"
 #include "log.h"
 #include "spec.h"
 #include "store.h"
@@ -51,6 +52,13 @@ void fits_outcome_free(fits_outcome *o);
 fit_status fits_solve(const spec_fit *f, const spec_dataset *const *ds, const fit_hooks *hooks,
                       fits_outcome *o);
 
+/* The PINN route ("method": "pinn") of f on its run ds[0] (borrowed), the
+** problem built as for fits_solve, with hooks (may be NULL). Fills *o
+** (fits_pinn_outcome_free it whatever the result); returns the engine's
+** status. */
+pinn_status fits_solve_pinn(const spec_fit *f, const spec_dataset *const *ds,
+                            const pinn_inv_hooks *hooks, fits_pinn_outcome *o);
+
 /* The best-fit trajectory of run r as a simulation spec over its span
 ** (1001 points, or n when the run has more: at most max_points). */
 void fits_simulation_spec(const spec_fit *f, const fit_result *res, const spec_dataset *d, int r,
@@ -58,8 +66,10 @@ void fits_simulation_spec(const spec_fit *f, const fit_result *res, const spec_d
 
 /* Run claimed fit job (its spec re-read and datasets loaded through s) to
 ** its end: succeeded, failed, cancelled, or back in the queue when cancel
-** was set by the shutdown rather than by a user. */
+** was set by the shutdown rather than by a user. threads: the job's share
+** of the training threads (a PINN fit trains its ensemble members side by
+** side on up to that many; least squares uses one). */
 void fits_run(store *s, const store_fit *job, atomic_int *cancel, const spec_limits *lim,
-              const logger *log);
+              const logger *log, int threads);
 
 #endif

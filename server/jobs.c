@@ -599,7 +599,9 @@ static int jobs_run_fit(jobs_slot *slot, store *s)
     store_fit fit;
     if (store_fit_claim(s, &fit) != STORE_OK) return 0;
     jobs_slot_set(slot, fit.id);
-    fits_run(s, &fit, &slot->cancel, &slot->owner->cfg.limits, slot->owner->cfg.log);
+    const jobs *j = slot->owner;
+    int workers = j->cfg.workers > 0 ? j->cfg.workers : 1;
+    fits_run(s, &fit, &slot->cancel, &j->cfg.limits, j->cfg.log, j->cfg.train_threads / workers);
     jobs_slot_set(slot, NULL);
     store_fit_free(&fit);
     return 1;

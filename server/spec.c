@@ -652,8 +652,7 @@ spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, si
 ** checked against its bounds as it is read, so that every bad field is
 ** reported at once; pinn_config_validate then checks the rules between
 ** fields. */
-static int spec_set_field(const pinn_config_field *f, const json_t *v, pinn_config *cfg,
-                          spec_errors *err)
+static int spec_set_field(const pinn_config_field *f, const json_t *v, void *cfg, spec_errors *err)
 {
     char field[SPEC_FIELD_MAX], rule[SPEC_MESSAGE_MAX];
     long n;
@@ -680,7 +679,7 @@ static int spec_set_field(const pinn_config_field *f, const json_t *v, pinn_conf
         d = (double)n;
         break;
     }
-    pinn_config_field_set(cfg, f, d);
+    pinn_field_set_at(cfg, f, d);
     return 0;
 }
 
@@ -1810,6 +1809,46 @@ static int spec_fit_parse_method(const json_t *root, spec_fit *f, spec_errors *e
     return 0;
 }
 
+/* "pinn": the settings of the PINN route (pinn_inv_fields), only with
+** method "pinn", which fits one run. */
+static int spec_fit_parse_pinn(const json_t *root, spec_fit *f, spec_errors *err)
+{
+    const json_t *obj = json_object_get(root, "pinn");
+    const char *key;
+    json_t *v;
+    int bad = 0;
+    pinn_inv_config_default(&f->pinn);
+    if (f->method == SPEC_FIT_PINN && f->n_runs > 1) {
+        spec_errors_add(err, "dataset_ids", "dataset_ids: the pinn method fits one run");
+        bad = 1;
+    }
+    if (!obj) return bad ? -1 : 0;
+    if (f->method != SPEC_FIT_PINN) {
+        spec_errors_add(err, "pinn", "pinn: settings of the \"pinn\" method only");
+        return -1;
+    }
+    if (!json_is_object(obj)) {
+        spec_errors_add(err, "pinn", "pinn must be an object");
+        return -1;
+    }
+    size_t nf;
+    const pinn_config_field *fields = pinn_inv_fields(&nf);
+    json_object_foreach((json_t *)obj, key, v) {
+        const pinn_config_field *fd = NULL;
+        for (size_t i = 0; i < nf && !fd; i++)
+            if (!strcmp(fields[i].name, key)) fd = &fields[i];
+        if (!fd) {
+            char field[SPEC_FIELD_MAX];
+            snprintf(field, sizeof field, "pinn.%s", key);
+            spec_errors_add(err, field, "unknown field %s", field);
+            bad = 1;
+        } else if (spec_set_field(fd, v, &f->pinn, err)) {
+            bad = 1;
+        }
+    }
+    return bad ? -1 : 0;
+}
+
 /* Start values inside their bounds. */
 static int spec_fit_check_starts(const json_t *root, const spec_fit *f, spec_errors *err)
 {
@@ -1862,7 +1901,7 @@ spec_status spec_parse_fit(const json_t *root, const spec_limits *lim, int allow
 {
     static const char *const keys[] = {"dataset_id", "dataset_ids", "dataset", "params",
                                        "y0",         "free",        "initial", "bounds",
-                                       "method",     "max_iter",    NULL};
+                                       "method",     "max_iter",    "pinn",    NULL};
     const json_t *v;
     spec_fit_init(out);
     if (!json_is_object(root)) {
@@ -1872,6 +1911,7 @@ spec_status spec_parse_fit(const json_t *root, const spec_limits *lim, int allow
     int bad = spec_known_keys(root, "", keys, err);
     bad |= spec_fit_source(root, lim, allow_path, out, err);
     bad |= spec_fit_parse_method(root, out, err);
+    if (!bad) bad |= spec_fit_parse_pinn(root, out, err);
     if ((v = json_object_get(root, "params"))) bad |= spec_parse_params(v, &out->params, err);
     if (!(v = json_object_get(root, "free")))
         spec_errors_add(err, "free", "free is required: the names to fit"), bad = -1;

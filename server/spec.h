@@ -15,6 +15,7 @@
 #include <stddef.h>
 
 #include "pinn.h"
+#include "pinn_inv.h"
 #include "sim.h"
 
 #define SPEC_MAX_ERRORS     16
@@ -249,7 +250,8 @@ typedef enum { SPEC_FIT_LEAST_SQUARES = 0, SPEC_FIT_PINN } spec_fit_method;
 **   {"dataset_id": "ds_..." | "dataset_ids": [...] | "dataset": {...},
 **    "params": {...}, "y0": {...} | [{...}, ...], "free": ["k1", "y0.x"],
 **    "initial": {"k1": 3.0}, "bounds": {"l": [0.1, 5]},
-**    "method": "least_squares" | "pinn", "max_iter": 200}
+**    "method": "least_squares" | "pinn", "max_iter": 200,
+**    "pinn": {"windows": 6, "seeds": 3, ...}}
 ** free names parameters and y0.x|theta|v|omega (a start-state component is
 ** free in every run). A free parameter starts at initial, else params,
 ** else its standard value; a start state at y0 (which may give only some
@@ -270,7 +272,8 @@ typedef struct spec_fit {
     int nfree;          /* entries of free */
     int free_order[14]; /* the free list as given (sens.h quantity indices) */
     spec_fit_method method;
-    int max_iter; /* 0: the engine's default */
+    int max_iter;         /* 0: the engine's default */
+    pinn_inv_config pinn; /* "pinn": {...} over pinn_inv_config_default (method "pinn") */
 } spec_fit;
 
 /* Validate root as a fit request. allow_path: "dataset" may be a file path

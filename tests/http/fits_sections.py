@@ -179,8 +179,9 @@ def test_fits(start, check):
             b.pop("dataset_id", None)
         st, _, doc = d.json("POST", "/v1/fits", b)
         check("fit 422: %s names %s" % (name, field), st == 422 and field in fields(doc) and text in messages(doc), (st, doc))
-    st, _, doc = d.json("POST", "/v1/fits", fit_request(dsid, method="pinn"))
-    check("method pinn -> 501 problem document", st == 501 and doc.get("status") == 501, (st, doc))
+    st, _, doc = d.json("POST", "/v1/fits", fit_request(dsid, method="pinn", pinn={"windows": 0}))
+    check("method pinn: a setting out of range -> 422 naming pinn.windows (tests/pinnfit runs the fits)",
+          st == 422 and "pinn.windows" in fields(doc), (st, doc))
 
     st, _, doc = d.json("DELETE", "/v1/datasets/" + dsid)
     check("delete a dataset a fit uses -> 409", st == 409 and "fit" in doc.get("detail", ""), (st, doc))

@@ -12,6 +12,7 @@
 
 #include "spec.h"
 #include "store.h"
+#include "pinn_inv.h"
 #include "unit.h"
 
 /* components.schemas.NAME of server/openapi.json (tests run from the
@@ -98,6 +99,33 @@ TEST(limits_openapi_training_fields_match_the_table)
     CHECK_MSG(!why, "server/openapi.json: %s", why);
     CHECK_MSG(!extra, "server/openapi.json network/training: %s is not in core's table", extra);
     CHECK_MSG(same, "server/openapi.json preset: enum differs from pinn_preset_names");
+}
+
+TEST(limits_openapi_pinn_fit_fields_match_the_table)
+{
+    json_t *doc;
+    const json_t *sch = openapi_schema("PinnFitSettings", &doc);
+    const json_t *props = json_object_get(sch, "properties");
+    size_t n;
+    const pinn_config_field *fields = pinn_inv_fields(&n);
+    const char *why = props ? NULL : "no components.schemas.PinnFitSettings.properties", *name = "";
+    for (size_t i = 0; i < n && !why; i++) {
+        name = fields[i].name;
+        why = openapi_mismatch(json_object_get(props, name), &fields[i]);
+    }
+    const char *extra = NULL, *key;
+    json_t *v;
+    json_object_foreach((json_t *)props, key, v) {
+        int found = 0;
+        for (size_t i = 0; i < n; i++) found |= !strcmp(fields[i].name, key);
+        if (!found) extra = key;
+    }
+    int closed = json_is_false(json_object_get(sch, "additionalProperties"));
+    json_decref(doc);
+    CHECK_MSG(!why, "server/openapi.json PinnFitSettings.%s: %s differs from pinn_inv_fields", name,
+              why);
+    CHECK_MSG(!extra, "server/openapi.json PinnFitSettings.%s is not in pinn_inv_fields", extra);
+    CHECK(closed);
 }
 
 /* ---- the parser at each bound ---- */
