@@ -125,6 +125,10 @@ def table(out):
     ok &= hit
     print(f"| time (s, wall) | | {secs['ls']:.3f} | | | {secs['pinn']:.1f} | | | "
           f"{PINN_SECONDS:.0f} s: {'PASS' if hit else 'MISSED'} |")
+    cpu = float(info.get("pinn_cpu_seconds", ["nan"])[0])
+    print(f"  PINN CPU time {cpu:.1f} s over its threads; load average during the run "
+          f"{os.getloadavg()[0]:.1f} (3 members on 2 threads: on an idle machine the wall time "
+          f"would be about 2/3 of the CPU time, {cpu * 2 / 3:.0f} s)")
     print(f"  PINN chi2_reduced {info['chi2_reduced'][0]}; losses {' '.join(info['losses'])}")
     print(f"  PINN targets: {'PASS' if ok else 'MISSED'}")
 

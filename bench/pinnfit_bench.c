@@ -8,7 +8,9 @@
 ** pinn_inv_fit (members side by side on THREADS threads, once). Writes
 **
 **   OUT.txt   "ls_seconds S", a line "ls NAME VALUE STDERR" per free value,
-**             "pinn_seconds S status ST", a line "pinn NAME VALUE SPREAD"
+**             "pinn_seconds S status ST", "pinn_cpu_seconds C" (every
+**             thread: what an idle machine would need, over the threads), a line "pinn NAME VALUE
+*SPREAD"
 **             per free value (ensemble mean and seed spread), then the
 **             PINN's chi2_reduced and loss terms
 **   OUT.grid  the PINN model's prediction at 1201 times over the span:
@@ -18,6 +20,7 @@
 ** usage: pinnfit_bench PROBLEM.txt OUT [THREADS] [FIELD=VALUE ...] (pinn_inv_fields)
 */
 #include <pthread.h>
+#include <sys/resource.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -86,6 +89,15 @@ static int set_field(pinn_inv_config *c, const char *arg)
     return -1;
 }
 
+/* CPU seconds of the process (every thread), user + system. */
+static double cpu_seconds(void)
+{
+    struct rusage u;
+    if (getrusage(RUSAGE_SELF, &u)) return 0.0;
+    return (double)(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+           1e-6 * (double)(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
 static double now(void)
 {
     struct timespec t;
@@ -119,10 +131,11 @@ static int run_ls(FILE *f, const fitin *in)
 }
 
 static int write_out(FILE *f, const char *out, const pinn_inv_result *r, const fitin *in,
-                     double secs)
+                     double secs, double cpu)
 {
     char path[512];
     fprintf(f, "pinn_seconds %.6g status %s\n", secs, pinn_status_name(r->status));
+    fprintf(f, "pinn_cpu_seconds %.6g\n", cpu);
     for (int i = 0; i < r->n; i++)
         fprintf(f, "pinn %s %.12g %.6g\n", r->names[i], r->value[i], r->spread[i]);
     fprintf(f, "chi2_reduced %.6g\n", r->chi2_reduced);
@@ -162,12 +175,12 @@ int main(int argc, char **argv)
     FILE *out = fopen(path, "w");
     if (!out) return fprintf(stderr, "pinnfit_bench: cannot write %s\n", path), 1;
     int rc = run_ls(out, &in);
-    double a = now();
+    double a = now(), c0 = cpu_seconds();
     pinn_inv_result r;
     pinn_status st = pinn_inv_fit(&in.pb, &cfg, &h, &r);
-    double secs = now() - a;
+    double secs = now() - a, cpu = cpu_seconds() - c0;
     if (st != PINN_OK) fprintf(stderr, "pinnfit_bench: %s: %s\n", pinn_status_name(st), r.message);
-    rc |= write_out(out, argv[2], &r, &in, secs);
+    rc |= write_out(out, argv[2], &r, &in, secs, cpu);
     rc |= fclose(out);
     pinn_inv_result_free(&r);
     fitin_free(&in);
