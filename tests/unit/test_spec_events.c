@@ -116,7 +116,9 @@ TEST(spec_events_refused_naming_the_field)
             sim_spec s;
             spec_errors err;
             char full[sizeof list + 2];
-            snprintf(full, sizeof full, "%s]", list);
+            size_t n = strlen(list); /* < sizeof list: room for "]" and the NUL */
+            memcpy(full, list, n);
+            memcpy(full + n, "]", 2);
             CHECK(ev_parse(full, &s, &err) == SPEC_OK && s.n_events == SIM_MAX_EVENTS);
             sim_spec_free(&s);
         }
