@@ -37,7 +37,7 @@ newer=$(find "$ROOT/core" "$ROOT/server" "$HERE" -name '*.[ch]' -newer "$stamp" 
 if [ ! -f "$stamp" ] || [ -n "$newer" ]; then
     echo "fuzz: building in $OUT"
     for src in "$ROOT"/core/*.c "$ROOT/server/spec.c" "$ROOT/server/log.c" "$ROOT/server/metrics.c" \
-        "$ROOT/server/jtext.c" "$ROOT/server/dtoa.c"; do
+        "$ROOT/server/jtext.c" "$ROOT/server/dtoa.c" "$ROOT/server/replies.c"; do
         obj="$OUT/obj/$(basename "$(dirname "$src")")_$(basename "$src" .c).o"
         # shellcheck disable=SC2086
         $CC $CFLAGS -fsanitize=fuzzer-no-link -c -o "$obj" "$src" || exit 1
@@ -55,7 +55,8 @@ if [ ! -f "$stamp" ] || [ -n "$newer" ]; then
     target model_load model_load.c "" $CORE
     target checkpoint checkpoint.c "" $CORE
     target http http.c "" "$OUT/obj/server_spec.o" "$OUT/obj/server_log.o" \
-        "$OUT/obj/server_metrics.o" "$OUT/obj/server_jtext.o" "$OUT/obj/server_dtoa.o" $CORE
+        "$OUT/obj/server_metrics.o" "$OUT/obj/server_jtext.o" "$OUT/obj/server_dtoa.o" \
+        "$OUT/obj/server_replies.o" $CORE
     touch "$stamp"
 fi
 
