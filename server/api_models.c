@@ -378,7 +378,8 @@ void api_models_submit(http_request *req, const char *version_of, http_response 
     serve_app *app = req->app;
     store_model m;
     int replay = 0;
-    if (serve_queue_full_or_reply(req, res) || api_model_from_body_or_reply(req, version_of, &m, res))
+    if (serve_queue_full_or_reply(req, res) ||
+        api_model_from_body_or_reply(req, version_of, &m, res))
         return;
     store_rc rc = version_of ? store_model_create_version(api_db(req), &m, &replay)
                              : store_model_create(api_db(req), &m, &replay);

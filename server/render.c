@@ -124,7 +124,6 @@ int render_sim_events_csv(const sim_spec *s, const sim_result *r, FILE *out)
     }
 }
 
-
 /* ---- sensitivities ---- */
 
 json_t *render_sim_sens_names(const sim_spec *s)

@@ -615,9 +615,9 @@ spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, si
         lim = &defaults;
     }
     static const char *const keys[] = {
-        "params",    "y0",        "t_span",     "n_points", "t_eval",        "method",
-        "rtol",      "atol",      "first_step", "max_step", "max_steps",     "request_id",
-        "events",    "sensitivities", NULL};
+        "params",    "y0",         "t_span", "n_points",      "t_eval",
+        "method",    "rtol",       "atol",   "first_step",    "max_step",
+        "max_steps", "request_id", "events", "sensitivities", NULL};
     const json_t *v;
     int bad = 0;
     sim_spec_default(out);
