@@ -180,7 +180,9 @@ async function main() {
     check('loss curves drawn (log scale)', Math.max(...await ink(page, '#loss-chart', BLUE)) > 100 &&
           await page.getAttribute('#loss-chart', 'data-scale') === 'log');
     check('absolute errors on a log scale', await page.getAttribute('#cmp-err', 'data-scale') === 'log');
-    check('the list shows it succeeded', await page.isVisible('#model-list .item[data-status="succeeded"]'));
+    // the list refreshes on its own timer, a moment after the view
+    check('the list shows it succeeded', await page.waitForSelector('#model-list .item[data-status="succeeded"]',
+                                                                   { timeout: 15000 }).then(() => true, () => false));
 
     // -- delete, with confirmation
     await page.click('#model-list .item[data-status="cancelled"] button[title="Delete model"]');

@@ -130,7 +130,8 @@ export async function measured(page, t) {
   await page.waitForSelector('#fit-job');
   const jobText = await page.textContent('#fit-job');
   check('a queued fit shows that it waits for a worker', /waiting for a (free )?worker/.test(jobText), jobText);
-  check('the list shows the fit queued', await page.isVisible(`#fit-list .item[data-id="${fitId}"][data-status="queued"] .progress`));
+  check('the list shows the fit queued', await page.waitForSelector(`#fit-list .item[data-id="${fitId}"][data-status="queued"] .progress`,
+                                                                     { timeout: 15000 }).then(() => true, () => false));
   const sent = (await api('GET', '/v1/fits/' + fitId)).body.spec;
   check('the form sent the fit as filled in', JSON.stringify(sent.free.slice().sort()) === JSON.stringify(FREE.slice().sort())
     && sent.params.M === 1.3 && sent.params.k2 === 5.1 && !('k1' in sent.params) && sent.initial.k1 === 2.9
