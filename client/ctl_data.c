@@ -354,7 +354,7 @@ static const ctl_flag ctl_data_fit_flags[] = {
 const ctl_command ctl_data_fit = {
     "fit",
     "SPEC.json|- [--wait] | get ID | wait ID",
-    "least-squares fits: queue one (the body of POST /v1/fits), show or follow it (JSON on stdout)",
+    "parameter fits (least squares or PINN): queue one (the body of POST /v1/fits), show, follow",
     ctl_data_fit_flags,
     NULL,
     ctl_data_fit_run};
