@@ -125,11 +125,29 @@ unit: $(UNIT_BIN)
 	@echo "== unit tests ($(BUILD))"
 	@$(UNIT_BIN)
 
+# valgrind runs a program on one core, so the tests are split into one shard
+# per core (unit_tests --shard K/N), each its own valgrind and log.
+MEMCHECK_SHARDS ?= $(shell nproc 2>/dev/null || echo 2)
+
+# valgrind interprets a program on one core, so one valgrind per core share
+# the tests through a claim folder (unit_tests --claim DIR), each its own log.
+MEMCHECK_JOBS ?= $(shell nproc 2>/dev/null || echo 2)
+
 memcheck: $(UNIT_BIN)
-	@echo "== valgrind memcheck (unit tests)"
-	@valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect \
-	    $(UNIT_BIN) > $(BUILD)/memcheck.log 2>&1 || { cat $(BUILD)/memcheck.log; exit 1; }
-	@tail -n 1 $(BUILD)/memcheck.log
+	@echo "== valgrind memcheck (unit tests, $(MEMCHECK_JOBS) processes)"
+	@rm -rf $(BUILD)/memcheck.claim $(BUILD)/memcheck.*.log && mkdir -p $(BUILD)/memcheck.claim && \
+	pids=""; k=0; while [ $$k -lt $(MEMCHECK_JOBS) ]; do \
+	    valgrind -q --error-exitcode=99 --leak-check=full --errors-for-leak-kinds=definite,indirect \
+	        $(UNIT_BIN) --claim $(BUILD)/memcheck.claim > $(BUILD)/memcheck.$$k.log 2>&1 & \
+	    pids="$$pids $$!"; k=$$((k + 1)); \
+	done; \
+	status=0; k=0; for p in $$pids; do \
+	    if ! wait $$p; then status=1; cat $(BUILD)/memcheck.$$k.log; fi; \
+	    k=$$((k + 1)); \
+	done; \
+	cat $(BUILD)/memcheck.*.log | awk '/^unit: /{p += $$2; f += $$4} \
+	    END {printf "memcheck: %d passed, %d failed\n", p, f}'; \
+	exit $$status
 
 # One suite per folder: tests/NAME/run.sh BUILD_DIR (real binary, real files,
 # real daemon where needed). `make suite S=cli` runs one.

@@ -82,7 +82,7 @@ int LLVMFuzzerInitialize(int *argc, char ***argv)
     fuzz_cfg.checkpoint_every = 1;
     fuzz_cfg.seed = 7;
     int n = 0;
-    pinn_hooks hk = {NULL, NULL, fuzz_on_ckpt, &n, NULL};
+    pinn_hooks hk = {.checkpoint = fuzz_on_ckpt, .checkpoint_ctx = &n};
     pinn_model *m = NULL;
     char err[256];
     if (pinn_train(&fuzz_data, &fuzz_cfg, &hk, NULL, 0, &m, NULL, err, sizeof err) != PINN_OK ||

@@ -499,7 +499,7 @@ def test_resume_after_kill():
     """kill -9 mid-training; the job resumes from its checkpoint (epoch > 0) and succeeds."""
     d = start("resume", args=["--checkpoint-interval", "1"])
     spec = dict(TINY, simulation={"y0": [0.1, -0.2, 0, 0], "t_span": [0, 2], "n_points": 201},
-                training=dict(TINY["training"], pretrain_epochs=150000))
+                training=dict(TINY["training"], pretrain_epochs=30000))
     st, _, doc = d.json("POST", "/v1/models", spec)
     mid = doc["id"]
     sims = {}
