@@ -16,6 +16,7 @@
 #include "api.h"
 #include "api_tags.h"
 #include "api_datasets.h"
+#include "api_jobs.h"
 #include "api_page.h"
 #include "fits.h"
 #include "jobs.h"
@@ -74,6 +75,7 @@ static void api_fit_reply(http_request *req, const char *id, int with_residuals,
     }
     json_t *doc = api_fit_document(&f);
     api_tags_add(req, STORE_T_FIT, f.id, doc);
+    api_jobs_annotate(req, doc, f.id, f.status);
     http_reply_json(res, status, doc);
     store_fit_free(&f);
     if (located && res->status == status) {
@@ -138,7 +140,9 @@ static void api_fit_queue(http_request *req, json_t *root, spec_fit *f, http_res
     const spec_dataset *dp[SPEC_FIT_MAX_RUNS];
     spec_errors err = {0};
     int loaded = 0;
-    if (api_fit_datasets_or_reply(req, f, rows, ds, &loaded, res)) goto out;
+    if (serve_queue_full_or_reply(req, res) ||
+        api_fit_datasets_or_reply(req, f, rows, ds, &loaded, res))
+        goto out;
     for (int r = 0; r < f->n_runs; r++) dp[r] = &ds[r];
     const char *field = f->has_dataset ? "dataset" : f->n_runs > 1 ? "dataset_ids" : "dataset_id";
     if (spec_fit_check_data(f, dp, field, &err) != SPEC_OK) {
@@ -219,6 +223,7 @@ void api_fits_list(http_request *req, http_response *res)
         json_object_del(d, "spec"); /* lists stay small: GET the fit for its spec */
         json_object_del(d, "correlation");
         api_tags_add(req, STORE_T_FIT, rows[i].id, d);
+        api_jobs_annotate(req, d, rows[i].id, rows[i].status);
         json_array_append_new(items, d);
         store_fit_free(&rows[i]);
     }
@@ -236,11 +241,12 @@ void api_fits_cancel(http_request *req, http_response *res)
                      NULL);
         return;
     }
-    if (rc != STORE_OK) {
+    if (rc != STORE_OK && !jobs_cancel(app->jobs, req->param[0]) &&
+        !api_jobs_cancel_kept(req, JOBS_FIT, req->param[0], rc)) {
         serve_store_error(app, res, rc, "fit", s);
         return;
     }
-    if (!now) jobs_cancel(app->jobs, req->param[0]);
+    if (!now && rc == STORE_OK) jobs_cancel(app->jobs, req->param[0]);
     log_event(&app->log, LOG_INFO, now ? "fit_state" : "fit_cancel_requested", "fit=%s%s",
               req->param[0], now ? " state=cancelled" : "");
     api_fit_reply(req, req->param[0], 0, 202, 0, res);

@@ -17,6 +17,7 @@
 
 #include "api.h"
 #include "api_compare.h"
+#include "api_jobs.h"
 #include "api_tags.h"
 #include "jobs.h"
 #include "jtext.h"
@@ -137,6 +138,7 @@ json_t *api_models_document(http_request *req, const store_model *m)
     json_t *origin = api_model_origin(req, m);
     json_object_set_new(doc, "init_from", origin ? origin : json_null());
     api_tags_add(req, STORE_T_MODEL, m->id, doc);
+    api_jobs_annotate(req, doc, m->id, m->status);
     return doc;
 }
 
@@ -457,14 +459,40 @@ void api_models_list(http_request *req, http_response *res)
                               more && count ? json_string(cur) : json_null()));
 }
 
-/* The history rows as one array per column; counts non-finite reals. */
-static json_t *api_history_columns(const store_history_row *rows, size_t n, size_t *nonfinite)
+/* Where each phase of a window starts on the global epoch counter of the
+** stored training spec, and the epochs of one window: windows and their
+** phases laid end to end (pretrain, physics, L-BFGS) as planned, so the
+** counter grows along the history's order whatever stopped early. */
+static json_int_t api_phase_offsets(const char *spec_json, json_int_t offset[PINN_N_PHASES])
 {
-    static const char *const cols[] = {"window",    "phase",        "epoch",   "loss",
-                                       "loss_data", "loss_physics", "loss_ic", "lr"};
-    json_t *c[8];
-    for (int k = 0; k < 8; k++) c[k] = json_array();
+    static const char *const keys[PINN_N_PHASES] = {"pretrain_epochs", "physics_epochs",
+                                                    "lbfgs_iterations"};
+    json_t *spec = spec_json ? json_loads(spec_json, 0, NULL) : NULL;
+    const json_t *tr = json_object_get(spec, "training");
+    json_int_t at = 0;
+    for (int p = 0; p < PINN_N_PHASES; p++) {
+        offset[p] = at;
+        at += json_integer_value(json_object_get(tr, keys[p]));
+    }
+    json_decref(spec);
+    return at;
+}
+
+/* The history rows as one array per column; counts non-finite reals.
+** global_epoch is one counter over phases and windows (api_phase_offsets). */
+static json_t *api_history_columns(const store_history_row *rows, size_t n, const char *spec_json,
+                                   size_t *nonfinite)
+{
+    static const char *const cols[] = {"window",  "phase",     "epoch",
+                                       "loss",    "loss_data", "loss_physics",
+                                       "loss_ic", "lr",        "global_epoch"};
+    json_t *c[9];
+    json_int_t offset[PINN_N_PHASES], per_window = api_phase_offsets(spec_json, offset);
+    for (int k = 0; k < 9; k++) c[k] = json_array();
     for (size_t i = 0; i < n; i++) {
+        int ph = rows[i].phase >= 0 && rows[i].phase < PINN_N_PHASES ? rows[i].phase : 0;
+        json_array_append_new(c[8], json_integer((json_int_t)rows[i].window * per_window +
+                                                 offset[ph] + (json_int_t)rows[i].epoch));
         json_array_append_new(c[0], json_integer(rows[i].window));
         json_array_append_new(c[1], json_string(pinn_phase_name((pinn_phase)rows[i].phase)));
         json_array_append_new(c[2], json_integer(rows[i].epoch));
@@ -475,7 +503,7 @@ static json_t *api_history_columns(const store_history_row *rows, size_t n, size
         json_array_append_new(c[7], render_real(rows[i].lr, nonfinite));
     }
     json_t *columns = json_object();
-    for (int k = 0; k < 8; k++) json_object_set_new(columns, cols[k], c[k]);
+    for (int k = 0; k < 9; k++) json_object_set_new(columns, cols[k], c[k]);
     return columns;
 }
 
@@ -499,7 +527,7 @@ void api_models_history(http_request *req, http_response *res)
         store_model_free(&m);
         return;
     }
-    json_t *columns = api_history_columns(rows, n, &nonfinite);
+    json_t *columns = api_history_columns(rows, n, m.spec_json, &nonfinite);
     json_t *origin = api_model_origin(req, &m); /* where a warm start began */
     free(rows);
     http_reply_json(res, 200,
@@ -534,7 +562,8 @@ void api_models_cancel(http_request *req, http_response *res)
                  "cancelled",
                  m.status);
         http_problem(res, 409, detail, NULL);
-    } else if (rc != STORE_OK && !jobs_cancel(app->jobs, m.id)) {
+    } else if (rc != STORE_OK && !jobs_cancel(app->jobs, m.id) &&
+               !api_jobs_cancel_kept(req, JOBS_MODEL, m.id, rc)) {
         serve_store_error(app, res, rc, "model", s);
     } else {
         if (!now && rc == STORE_OK) jobs_cancel(app->jobs, m.id);

@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "api.h"
+#include "api_jobs.h"
 #include "api_page.h"
 #include "jobs.h"
 #include "jtext.h"
@@ -75,7 +76,9 @@ static void api_sweep_reply(http_request *req, const char *id, int csv, int stat
         return;
     }
     if (!csv) {
-        http_reply_json(res, status, api_sweep_document(&w, 1));
+        json_t *doc = api_sweep_document(&w, 1);
+        api_jobs_annotate(req, doc, w.id, w.status);
+        http_reply_json(res, status, doc);
     } else if (!w.result) {
         http_problem(res, 409, "the sweep has no result yet (see its status)", NULL);
     } else {
@@ -126,6 +129,7 @@ static void api_sweep_start(http_request *req, const json_t *root, const spec_sw
     memset(&w, 0, sizeof w);
     int queue = sw->async || sw->n_runs > app->limits.sweep_sync_runs;
     char *result = NULL, *progress = NULL;
+    if (queue && serve_queue_full_or_reply(req, res)) return; /* a queued sweep is a job */
     w.n_runs = sw->n_runs;
     w.spec_json = api_sweep_stored_spec(root, sw);
     if (!queue) { /* here, on every core, without holding a connection */
@@ -204,7 +208,9 @@ void api_sweeps_list(http_request *req, http_response *res)
     }
     json_t *items = json_array();
     for (int i = 0; i < count; i++) {
-        json_array_append_new(items, api_sweep_document(&rows[i], 0));
+        json_t *d = api_sweep_document(&rows[i], 0);
+        api_jobs_annotate(req, d, rows[i].id, rows[i].status);
+        json_array_append_new(items, d);
         store_sweep_free(&rows[i]);
     }
     api_page_reply(res, items, more && count, count ? rows[count - 1].seq : 0);
@@ -221,11 +227,12 @@ void api_sweeps_cancel(http_request *req, http_response *res)
                      "the sweep has ended: only queued or running sweeps can be cancelled", NULL);
         return;
     }
-    if (rc != STORE_OK) {
+    if (rc != STORE_OK && !jobs_cancel(app->jobs, req->param[0]) &&
+        !api_jobs_cancel_kept(req, JOBS_SWEEP, req->param[0], rc)) {
         serve_store_error(app, res, rc, "sweep", s);
         return;
     }
-    if (!now) jobs_cancel(app->jobs, req->param[0]);
+    if (!now && rc == STORE_OK) jobs_cancel(app->jobs, req->param[0]);
     api_sweep_reply(req, req->param[0], 0, 202, 0, res);
 }
 

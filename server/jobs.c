@@ -42,10 +42,13 @@
 #define JOBS_NICE        10 /* scheduling priority of training threads */
 /* A result that cannot be stored is kept and its write retried, every
 ** JOBS_STORE_BACKOFF_S doubling to JOBS_STORE_BACKOFF_MAX_S, for
-** JOBS_STORE_RETRY_S before the job is stored failed instead. */
+** --store-retry-for seconds (cfg.store_retry_s) before the job is stored
+** failed instead. */
 #define JOBS_STORE_BACKOFF_S     0.5
 #define JOBS_STORE_BACKOFF_MAX_S 30.0
-#define JOBS_STORE_RETRY_S       600.0
+/* Cancels of queued jobs that the database could not take (a full disk)
+** are kept in memory, at most this many, and applied once it can. */
+#define JOBS_CANCELS_MAX 256
 
 typedef struct jobs_slot {
     jobs *owner;
@@ -56,7 +59,14 @@ typedef struct jobs_slot {
     int busy, user_cancel;
     char model_id[STORE_ID_MAX];
     double epochs_per_s;
+    struct timespec since; /* when the slot took its job */
 } jobs_slot;
+
+/* A cancel the database could not take yet. */
+typedef struct jobs_pending {
+    jobs_kind kind;
+    char id[STORE_ID_MAX];
+} jobs_pending;
 
 struct jobs {
     jobs_config cfg;
@@ -66,6 +76,13 @@ struct jobs {
     unsigned long pending; /* notifications not yet seen */
     int n;
     jobs_slot *slots;
+    /* guarded by mu */
+    jobs_pending cancels[JOBS_CANCELS_MAX];
+    int ncancels;
+    pthread_t keeper; /* applies the kept cancels (jobs_keeper) */
+    int keeper_started;
+    /* rates measured here, for the estimated starts of queued jobs (0: none yet) */
+    double train_epochs_per_s, sweep_runs_per_s, fit_seconds;
 };
 
 /* State of one training run, seen by the hooks. */
@@ -79,6 +96,7 @@ typedef struct jobs_train_ctx {
     /* t_start: for wall_seconds; t_due: when a checkpoint was last due */
     struct timespec t_start, t_flush, t_ckpt, t_rate, t_due;
     long rate_epoch;
+    long long stored_ckpt_epoch; /* of the last checkpoint this run stored; 0: none */
     double epochs_per_s;
     store_history_row hist[JOBS_HISTORY_MAX];
     int nhist;
@@ -176,6 +194,7 @@ static void jobs_track(jobs_train_ctx *r, const pinn_progress *p)
         jobs *j = r->slot->owner;
         pthread_mutex_lock(&j->mu);
         r->slot->epochs_per_s = r->epochs_per_s;
+        j->train_epochs_per_s = r->epochs_per_s;
         pthread_mutex_unlock(&j->mu);
     }
 }
@@ -228,6 +247,7 @@ static int jobs_on_checkpoint(const unsigned char *state, size_t len, const pinn
     double encode_ms = 1e3 * jobs_since(&r->t_due);
     store_rc rc = store_job_checkpoint(r->s, r->job->id, state, len, r->global);
     double ms = 1e3 * jobs_since(&r->t_due);
+    if (rc == STORE_OK) r->stored_ckpt_epoch = r->global;
     if (rc == STORE_ERROR) guard_note(j->cfg.guard, store_last_fault(r->s));
     log_event(j->cfg.log, rc == STORE_OK ? LOG_INFO : LOG_WARN, "job_checkpoint",
               "job=%s model=%s epoch=%ld phase=%s windows_in_training=%d bytes=%zu ok=%d "
@@ -279,8 +299,10 @@ static int jobs_backoff(jobs_train_ctx *r, double sec, int on_cancel)
 
 /* The outcome to store after a failed try (*o after `waited` seconds of
 ** tries): cancelled once the user cancelled, failed with why once a
-** trained result has been kept JOBS_STORE_RETRY_S; else *o itself (a
-** cancel or a failure is small, and final: it is retried as it is). */
+** trained result has been kept --store-retry-for seconds (the job's last
+** checkpoint is kept then, in the database: the trained weights are
+** lost, the work up to the checkpoint is not); else *o itself (a cancel
+** or a failure is small, and final: it is retried as it is). */
 static const store_job_outcome *jobs_fallback(jobs_train_ctx *r, const store_job_outcome *o,
                                               double waited, store_job_outcome *alt, char *why,
                                               size_t size)
@@ -293,12 +315,16 @@ static const store_job_outcome *jobs_fallback(jobs_train_ctx *r, const store_job
         *alt = (store_job_outcome){.state = "cancelled"};
         return alt;
     }
-    if (waited < JOBS_STORE_RETRY_S || strcmp(o->state, "succeeded") != 0) return o;
+    if (waited < j->cfg.store_retry_s || strcmp(o->state, "succeeded") != 0) return o;
+    char ckpt[96] = "; there is no checkpoint";
+    if (r->job->checkpoint_epoch > 0 || r->stored_ckpt_epoch > 0)
+        snprintf(ckpt, sizeof ckpt, "; the job's last checkpoint (epoch %lld) is kept",
+                 r->stored_ckpt_epoch > 0 ? r->stored_ckpt_epoch : r->job->checkpoint_epoch);
     snprintf(why, size,
-             "the trained model could not be stored in %.0f s of tries (%.300s); train it again "
-             "when the database can be written",
-             waited, store_errmsg(r->s));
-    *alt = (store_job_outcome){.state = "failed", .error = why};
+             "the trained model could not be stored in %.0f s of tries (--store-retry-for; "
+             "%.200s): its weights are lost%s; train it again when the database can be written",
+             waited, store_errmsg(r->s), ckpt);
+    *alt = (store_job_outcome){.state = "failed", .error = why, .keep_checkpoint = 1};
     return alt;
 }
 
@@ -569,6 +595,11 @@ static void jobs_run_one(jobs_slot *slot, store *s, const store_job *job)
 
 /* ---- workers ------------------------------------------------------------------------ */
 
+static int jobs_pending_find(const jobs *j, const char *id);
+static void jobs_pending_drop(jobs *j, int k);
+static int jobs_pending_apply(jobs *j, store *s, const jobs_pending *p);
+
+/* The slot takes job id (NULL: it is idle again). */
 static void jobs_slot_set(jobs_slot *slot, const char *model_id)
 {
     jobs *j = slot->owner;
@@ -576,8 +607,29 @@ static void jobs_slot_set(jobs_slot *slot, const char *model_id)
     slot->busy = model_id != NULL;
     slot->user_cancel = 0;
     slot->epochs_per_s = 0;
+    clock_gettime(CLOCK_MONOTONIC, &slot->since);
     snprintf(slot->model_id, sizeof slot->model_id, "%s", model_id ? model_id : "");
     atomic_store(&slot->cancel, j->stop);
+    pthread_mutex_unlock(&j->mu);
+}
+
+/* The slot has just claimed job id (its slot set): a cancel kept in memory
+** for it (jobs_cancel_later) is its user's cancel from the start. Stored
+** now as the running job's flag, which fits and sweeps read to tell a
+** cancel from a shutdown (the claim's write worked, so this one should);
+** kept for the keeper when it fails, the slot's flag set all the same. */
+static void jobs_claimed(jobs_slot *slot, store *s, jobs_kind kind, const char *id)
+{
+    jobs *j = slot->owner;
+    jobs_pending p = {.kind = kind};
+    snprintf(p.id, sizeof p.id, "%s", id);
+    if (!jobs_cancel_pending(j, id)) return;
+    int stored = jobs_pending_apply(j, s, &p); /* running: sets the flag, and the slot's */
+    pthread_mutex_lock(&j->mu);
+    int k = jobs_pending_find(j, id);
+    if (stored && k >= 0) jobs_pending_drop(j, k);
+    slot->user_cancel = 1;
+    atomic_store(&slot->cancel, 1);
     pthread_mutex_unlock(&j->mu);
 }
 
@@ -591,6 +643,20 @@ static void jobs_lower_priority(const jobs *j)
         log_event(j->cfg.log, LOG_WARN, "worker_nice_failed", "nice=%d", JOBS_NICE);
 }
 
+/* A fit (fit = 1) or a sweep of `runs` runs has just ended in slot: its
+** time is what the next one is expected to take, unless it was stopped. */
+static void jobs_measured(jobs_slot *slot, double runs, int fit)
+{
+    jobs *j = slot->owner;
+    double sec = jobs_since(&slot->since);
+    pthread_mutex_lock(&j->mu);
+    if (!atomic_load(&slot->cancel) && sec > 0) {
+        if (fit) j->fit_seconds = sec;
+        if (!fit && runs > 0) j->sweep_runs_per_s = runs / sec;
+    }
+    pthread_mutex_unlock(&j->mu);
+}
+
 /* A queued fit (fits.c), run in this slot so that jobs_cancel finds it by
 ** its id. Fits come first: they take seconds, training takes minutes.
 ** Returns 1 when one ran. */
@@ -599,9 +665,11 @@ static int jobs_run_fit(jobs_slot *slot, store *s)
     store_fit fit;
     if (store_fit_claim(s, &fit) != STORE_OK) return 0;
     jobs_slot_set(slot, fit.id);
-    const jobs *j = slot->owner;
+    jobs_claimed(slot, s, JOBS_FIT, fit.id);
+    jobs *j = slot->owner;
     int workers = j->cfg.workers > 0 ? j->cfg.workers : 1;
     fits_run(s, &fit, &slot->cancel, &j->cfg.limits, j->cfg.log, j->cfg.train_threads / workers);
+    jobs_measured(slot, 0, 1);
     jobs_slot_set(slot, NULL);
     store_fit_free(&fit);
     return 1;
@@ -613,12 +681,14 @@ static int jobs_run_fit(jobs_slot *slot, store *s)
 static int jobs_run_sweep(jobs_slot *slot, store *s)
 {
     store_sweep w;
-    const jobs *j = slot->owner;
+    jobs *j = slot->owner;
     int workers = j->cfg.workers > 0 ? j->cfg.workers : 1;
     int width = j->cfg.train_threads / workers;
     if (store_sweep_claim(s, &w) != STORE_OK) return 0;
     jobs_slot_set(slot, w.id);
+    jobs_claimed(slot, s, JOBS_SWEEP, w.id);
     sweeps_run_job(s, &w, &slot->cancel, width > 1 ? width : 1, JOBS_NICE, j->cfg.log);
+    jobs_measured(slot, (double)w.n_runs, 0);
     jobs_slot_set(slot, NULL);
     store_sweep_free(&w);
     return 1;
@@ -646,6 +716,7 @@ static void *jobs_worker(void *arg)
         store_rc rc = store_job_claim(s, &job);
         if (rc == STORE_OK) {
             jobs_slot_set(slot, job.model_id);
+            jobs_claimed(slot, s, JOBS_MODEL, job.model_id);
             jobs_run_one(slot, s, &job);
             jobs_slot_set(slot, NULL);
             store_job_free(&job);
@@ -665,6 +736,174 @@ static void *jobs_worker(void *arg)
     }
     store_close(s);
     return NULL;
+}
+
+/* ---- cancels kept in memory ---------------------------------------------------------- */
+
+/* Index of the kept cancel of id, or -1; j->mu held. */
+static int jobs_pending_find(const jobs *j, const char *id)
+{
+    for (int k = 0; k < j->ncancels; k++)
+        if (!strcmp(j->cancels[k].id, id)) return k;
+    return -1;
+}
+
+/* Forget kept cancel k; j->mu held. */
+static void jobs_pending_drop(jobs *j, int k) { j->cancels[k] = j->cancels[--j->ncancels]; }
+
+/* Try to store one kept cancel on s. Done (1) when stored, or when the job
+** has ended or is gone meanwhile; 0 to try again later. */
+static int jobs_pending_apply(jobs *j, store *s, const jobs_pending *p)
+{
+    int now = 0;
+    store_rc rc = p->kind == JOBS_FIT     ? store_fit_cancel(s, p->id, &now)
+                  : p->kind == JOBS_SWEEP ? store_sweep_cancel(s, p->id, &now)
+                                          : store_job_cancel(s, p->id, &now);
+    if (rc == STORE_ERROR) guard_note(j->cfg.guard, store_last_fault(s));
+    if (rc == STORE_OK && !now) jobs_cancel(j, p->id); /* a worker here runs it already */
+    if (rc == STORE_OK)
+        log_event(j->cfg.log, LOG_INFO, "job_state", "id=%s state=%s deferred=1", p->id,
+                  now ? "cancelled" : "cancel_requested");
+    return rc == STORE_OK || rc == STORE_NOT_FOUND || rc == STORE_CONFLICT;
+}
+
+/* Apply what is kept on s (opened by the caller); 1 when some are left. */
+static int jobs_pending_flush(jobs *j, store *s)
+{
+    jobs_pending todo[JOBS_CANCELS_MAX];
+    pthread_mutex_lock(&j->mu);
+    int n = j->ncancels;
+    memcpy(todo, j->cancels, (size_t)n * sizeof *todo);
+    pthread_mutex_unlock(&j->mu);
+    for (int i = 0; i < n; i++) {
+        if (!jobs_pending_apply(j, s, &todo[i])) continue;
+        pthread_mutex_lock(&j->mu);
+        int k = jobs_pending_find(j, todo[i].id);
+        if (k >= 0) jobs_pending_drop(j, k);
+        pthread_mutex_unlock(&j->mu);
+    }
+    pthread_mutex_lock(&j->mu);
+    int left = j->ncancels;
+    pthread_mutex_unlock(&j->mu);
+    return left > 0;
+}
+
+/* The keeper: while cancels are kept, try to store them every second, on
+** a connection of its own (opened when first needed), with or without
+** workers. */
+static void *jobs_keeper(void *arg)
+{
+    jobs *j = arg;
+    store *s = NULL;
+    char err[256];
+    for (;;) {
+        struct timespec until;
+        clock_gettime(CLOCK_REALTIME, &until);
+        until.tv_sec += 1;
+        pthread_mutex_lock(&j->mu);
+        while (!j->stop && j->ncancels == 0 &&
+               pthread_cond_timedwait(&j->cv, &j->mu, &until) == 0) {
+        }
+        int stop = j->stop, n = j->ncancels;
+        pthread_mutex_unlock(&j->mu);
+        if (stop) break;
+        if (!n) continue;
+        if (!s && !(s = store_open(j->cfg.db, err, sizeof err))) continue;
+        if (jobs_pending_flush(j, s)) {
+            struct timespec pause = {1, 0};
+            nanosleep(&pause, NULL);
+        }
+    }
+    store_close(s);
+    return NULL;
+}
+
+int jobs_cancel_later(jobs *j, jobs_kind kind, const char *id)
+{
+    int kept = 1;
+    pthread_mutex_lock(&j->mu);
+    if (jobs_pending_find(j, id) < 0) {
+        if (j->ncancels < JOBS_CANCELS_MAX) {
+            j->cancels[j->ncancels].kind = kind;
+            snprintf(j->cancels[j->ncancels].id, sizeof j->cancels[0].id, "%s", id);
+            j->ncancels++;
+            pthread_cond_broadcast(&j->cv);
+        } else {
+            kept = 0;
+        }
+    }
+    pthread_mutex_unlock(&j->mu);
+    return kept;
+}
+
+int jobs_cancel_pending(jobs *j, const char *id)
+{
+    pthread_mutex_lock(&j->mu);
+    int k = jobs_pending_find(j, id);
+    pthread_mutex_unlock(&j->mu);
+    return k >= 0;
+}
+
+/* ---- estimated starts --------------------------------------------------------------- */
+
+/* A number of the progress document, NAN when absent. */
+static double jobs_progress_number(const json_t *p, const char *key)
+{
+    const json_t *v = json_object_get(p, key);
+    return json_is_number(v) ? json_number_value(v) : NAN;
+}
+
+/* Seconds until the running job it ends (INFINITY when unknown); j->mu held. */
+static double jobs_remaining(const jobs *j, const store_queue_item *it)
+{
+    const jobs_slot *slot = NULL;
+    for (int i = 0; i < j->n && !slot; i++)
+        if (j->slots[i].busy && !strcmp(j->slots[i].model_id, it->id)) slot = &j->slots[i];
+    if (!slot) return INFINITY;
+    json_t *p = it->progress ? json_loads(it->progress, 0, NULL) : NULL;
+    double epoch = jobs_progress_number(p, "epoch"), frac = jobs_progress_number(p, "fraction");
+    json_decref(p);
+    double rem = INFINITY;
+    if (!strcmp(it->kind, "model") && slot->epochs_per_s > 0 && isfinite(epoch))
+        rem = ((double)it->work - epoch) / slot->epochs_per_s;
+    else if (frac > 0 && frac <= 1)
+        rem = jobs_since(&slot->since) * (1 - frac) / frac;
+    return rem > 0 ? rem : 0;
+}
+
+/* Seconds the queued job it should take (INFINITY when nothing was
+** measured yet); j->mu held. */
+static double jobs_duration(const jobs *j, const store_queue_item *it)
+{
+    double rate = !strcmp(it->kind, "model")   ? j->train_epochs_per_s
+                  : !strcmp(it->kind, "sweep") ? j->sweep_runs_per_s
+                                               : 0;
+    if (!strcmp(it->kind, "fit")) return j->fit_seconds > 0 ? j->fit_seconds : INFINITY;
+    return rate > 0 ? (double)it->work / rate : INFINITY;
+}
+
+void jobs_estimate(jobs *j, const store_queue_item *items, int n, double *start_s)
+{
+    double free_at[64] = {0}; /* --workers is at most 64 */
+    int w = j->cfg.workers < 64 ? j->cfg.workers : 64, busy = 0;
+    pthread_mutex_lock(&j->mu);
+    for (int i = 0; i < n; i++) {
+        if (strcmp(items[i].state, "queued") != 0) {
+            start_s[i] = 0;
+            if (busy < w) free_at[busy++] = jobs_remaining(j, &items[i]);
+            continue;
+        }
+        int k = 0;
+        for (int m = 1; m < w; m++)
+            if (free_at[m] < free_at[k]) k = m;
+        if (w == 0 || !isfinite(free_at[k])) {
+            start_s[i] = NAN;
+            continue;
+        }
+        start_s[i] = free_at[k];
+        free_at[k] += jobs_duration(j, &items[i]);
+    }
+    pthread_mutex_unlock(&j->mu);
 }
 
 jobs *jobs_start(const jobs_config *cfg, char *err, size_t errsize)
@@ -691,6 +930,12 @@ jobs *jobs_start(const jobs_config *cfg, char *err, size_t errsize)
     store_close(s);
     if (requeued)
         log_event(cfg->log, LOG_INFO, "jobs_requeued", "count=%d reason=interrupted", requeued);
+    if (pthread_create(&j->keeper, NULL, jobs_keeper, j)) {
+        snprintf(err, errsize, "cannot start the thread that keeps cancels");
+        jobs_stop(j);
+        return NULL;
+    }
+    j->keeper_started = 1;
     for (int i = 0; i < cfg->workers; i++) {
         j->slots[i].owner = j;
         atomic_init(&j->slots[i].cancel, 0);
@@ -754,6 +999,10 @@ void jobs_stop(jobs *j)
     pthread_mutex_unlock(&j->mu);
     for (int i = 0; i < j->n; i++)
         if (j->slots[i].started) pthread_join(j->slots[i].thread, NULL);
+    if (j->keeper_started) pthread_join(j->keeper, NULL);
+    if (j->ncancels)
+        log_event(j->cfg.log, LOG_WARN, "cancels_forgotten", "count=%d reason=shutdown",
+                  j->ncancels);
     pthread_mutex_destroy(&j->mu);
     pthread_cond_destroy(&j->cv);
     free(j->slots);

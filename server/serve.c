@@ -28,6 +28,7 @@
 #include "api_dashboard.h"
 #include "api_datasets.h"
 #include "api_fits.h"
+#include "api_jobs.h"
 #include "api_meta.h"
 #include "api_models.h"
 #include "api_oip.h"
@@ -96,6 +97,7 @@ static const http_route serve_routes[] = {
     {"DELETE", "/v1/sweeps/{id}", api_sweeps_delete, 0},
     {"POST", "/v1/sweeps/{id}/cancel", api_sweeps_cancel, 0},
     {"GET", "/v1/sweeps/{id}/runs/{i}", api_sweeps_run, 0},
+    {"GET", "/v1/jobs", api_jobs_list, 0},
     {"GET", "/v2", api_oip_server, HTTP_OPEN},
     {"GET", "/v2/health/live", api_oip_live, HTTP_OPEN},
     {"GET", "/v2/health/ready", api_oip_ready, HTTP_OPEN},
@@ -168,15 +170,14 @@ static void serve_disk_fault(serve_app *app, http_response *res, const char *wha
 int serve_queue_full_or_reply(http_request *req, http_response *res)
 {
     serve_app *app = req->app;
-    static const char *const queued[] = {"queued"};
     long long n = 0;
-    if (app->cfg.max_queued_jobs <= 0 || store_job_counts(api_db(req), queued, &n, 1) != STORE_OK ||
+    if (app->cfg.max_queued_jobs <= 0 || store_queue_depth(api_db(req), &n) != STORE_OK ||
         n < app->cfg.max_queued_jobs)
         return 0;
-    char detail[200];
+    char detail[240];
     snprintf(detail, sizeof detail,
-             "%lld training jobs are queued already, the most --max-queued-jobs allows; "
-             "retry when some have run",
+             "%lld jobs (trainings, fits and sweeps) are queued already, the most "
+             "--max-queued-jobs allows; retry when some have run (GET /v1/jobs shows the queue)",
              n);
     http_problem(res, 429, detail, NULL);
     http_set_header(res, "Retry-After", SERVE_QUEUE_RETRY_S);
@@ -259,35 +260,69 @@ static void serve_usage(FILE *out)
         "  --min-free-disk BYTES    free space kept on the database's disk: below it new\n"
         "                           simulations, datasets and jobs get 507; K/M/G (0: no floor)\n"
         "                           (PENDULUMD_MIN_FREE_DISK, 256M)\n"
+        "  --store-retry-for S      seconds a finished job's result that cannot be stored is\n"
+        "                           kept and retried before the job is stored failed\n"
+        "                           (PENDULUMD_STORE_RETRY_FOR, 600)\n"
         "Signals: SIGTERM/SIGINT drain requests, checkpoint jobs and exit 0.\n"
         "Exit status: 0 clean shutdown, 1 start-up failure, 2 usage error.\n",
         out);
 }
 
-static void serve_defaults(serve_config *c)
+/* Every setting of `pendulumd serve`, in the order the environment is read
+** (conn-timeout before the three timeouts it sets): its flag --NAME (the
+** variable is PENDULUMD_NAME, upper case, - as _), its default as the text
+** of a flag (NULL: none), applied by serve_set as any value is, and whether
+** it is a limit (docs/OPERATIONS.md's Limits table says what happens past
+** it). tests/unit/test_ops_doc.c holds the tables of docs/OPERATIONS.md to
+** this one. */
+static const serve_flag serve_flags[] = {
+    {"listen", "127.0.0.1:8080", 0},
+    {"db", "./var/pendulumd.db", 0},
+    {"workers", "1", 0},
+    {"blas-threads", "1", 0},
+    {"train-threads", "0", 0}, /* every core */
+    {"max-body", "4M", 1},
+    {"max-points", "100000", 1},
+    {"api-token-file", NULL, 1}, /* who may do what: 401, 403 */
+    {"log-level", "info", 0},
+    {"conn-timeout", NULL, 0}, /* sets the three below: the one timeout of older releases */
+    {"header-timeout", "10", 1},
+    {"body-timeout", "30", 1},
+    {"idle-timeout", "75",
+     1}, /* above nginx's 60 s upstream keepalive_timeout: nginx closes first */
+    {"http-threads", "0", 0}, /* max(2, cores) */
+    {"max-conns", "10000", 1},
+    {"max-conns-per-ip", "0", 1}, /* behind a proxy every client has the proxy's address */
+    {"checkpoint-interval", "30", 0},
+    {"db-pool", "8", 0},
+    {"max-steps", "1000000", 1}, /* ~0.5 s of solver time: bounds one request's work */
+    {"max-sweep-runs", "100000", 1},
+    {"max-sweep-work", "2000000000", 1},
+    {"sweep-sync-runs", "1024", 1},
+    {"max-queued-jobs", "100", 1}, /* a day of small jobs; each keeps its spec in the db */
+    {"min-free-disk", "256M", 1},  /* room for the running jobs' checkpoints (22 MB a window) */
+    {"store-retry-for", "600", 1}, /* ten minutes for an operator to free space */
+};
+#define SERVE_NFLAGS (sizeof serve_flags / sizeof serve_flags[0])
+
+const serve_flag *serve_flag_table(size_t *n)
 {
-    c->listen = "127.0.0.1:8080";
-    c->db = "./var/pendulumd.db";
-    c->workers = 1;
-    c->blas_threads = 1;
-    c->max_body = 4u << 20;
-    c->max_points = 100000;
-    c->max_steps = 1000000; /* ~0.5 s of solver time: bounds one request's work */
-    c->max_sweep_runs = SPEC_MAX_SWEEP_RUNS_DEFAULT;
-    c->max_sweep_work = SPEC_MAX_SWEEP_WORK_DEFAULT;
-    c->sweep_sync_runs = SPEC_SWEEP_SYNC_RUNS_DEFAULT;
-    c->token_file = NULL;
+    *n = SERVE_NFLAGS;
+    return serve_flags;
+}
+
+static int serve_set(serve_config *c, const char *name, const char *val);
+
+/* The defaults of the table; 0, or -1 when one does not parse (a bug the
+** unit tests catch). */
+static int serve_defaults(serve_config *c)
+{
+    memset(c, 0, sizeof *c);
     c->level = LOG_INFO;
-    c->http_threads = 0;
-    c->header_timeout_s = 10;
-    c->body_timeout_s = 30;
-    c->idle_timeout_s = 75; /* above nginx's 60 s upstream keepalive_timeout: nginx closes first */
-    c->max_conns = 10000;
-    c->max_conns_per_ip = 0; /* behind a proxy every client has the proxy's address */
-    c->checkpoint_s = 30.0;
-    c->pool = 8;
-    c->max_queued_jobs = 100;        /* a day of small jobs; each keeps its spec in the db */
-    c->min_free_disk = 256ull << 20; /* room for the running jobs' checkpoints (22 MB a window) */
+    for (size_t i = 0; i < SERVE_NFLAGS; i++)
+        if (serve_flags[i].dflt && serve_set(c, serve_flags[i].name, serve_flags[i].dflt))
+            return -1;
+    return 0;
 }
 
 /* A whole number in [lo, hi], with an optional K/M/G (1024^k) suffix when
@@ -366,6 +401,8 @@ static int serve_set(serve_config *c, const char *name, const char *val)
         ok = !serve_parse_count(val, 0, 1000000, 0, &n), c->max_queued_jobs = (long)n;
     else if (!strcmp(name, "min-free-disk"))
         ok = !serve_parse_count(val, 0, 1LL << 50, 1, &n), c->min_free_disk = (unsigned long long)n;
+    else if (!strcmp(name, "store-retry-for"))
+        ok = !serve_parse_count(val, 1, 86400, 0, &n), c->store_retry_s = (double)n;
     else if (!strcmp(name, "checkpoint-interval")) {
         char *end;
         double d = strtod(val, &end);
@@ -380,51 +417,29 @@ static int serve_set(serve_config *c, const char *name, const char *val)
     return ok ? 0 : -1;
 }
 
-static const char *const serve_env_names[] = {"listen",
-                                              "db",
-                                              "workers",
-                                              "blas-threads",
-                                              "train-threads",
-                                              "max-body",
-                                              "max-points",
-                                              "api-token-file",
-                                              "log-level",
-                                              "conn-timeout", /* before the three it sets */
-                                              "header-timeout",
-                                              "body-timeout",
-                                              "idle-timeout",
-                                              "http-threads",
-                                              "max-conns",
-                                              "max-conns-per-ip",
-                                              "checkpoint-interval",
-                                              "db-pool",
-                                              "max-steps",
-                                              "max-sweep-runs",
-                                              "max-sweep-work",
-                                              "sweep-sync-runs",
-                                              "max-queued-jobs",
-                                              "min-free-disk",
-                                              NULL};
+void serve_flag_variable(const char *name, char *buf, size_t size)
+{
+    size_t o = (size_t)snprintf(buf, size, "PENDULUMD_");
+    for (const char *p = name; *p && o + 1 < size; p++)
+        buf[o++] = *p == '-' ? '_' : (char)(*p >= 'a' && *p <= 'z' ? *p - 32 : *p);
+    if (o < size) buf[o] = '\0';
+}
 
 /* PENDULUMD_<NAME with - as _, upper case> for each setting that has one. */
 static int serve_from_env(serve_config *c)
 {
-    for (const char *const *n = serve_env_names; *n; n++) {
-        char var[64] = "PENDULUMD_";
-        size_t o = strlen(var);
-        for (const char *p = *n; *p && o + 1 < sizeof var; p++)
-            var[o++] = *p == '-' ? '_' : (char)(*p >= 'a' && *p <= 'z' ? *p - 32 : *p);
-        var[o] = '\0';
+    for (size_t i = 0; i < SERVE_NFLAGS; i++) {
+        char var[64];
+        serve_flag_variable(serve_flags[i].name, var, sizeof var);
         const char *v = getenv(var);
-        if (v && serve_set(c, *n, v)) return -1;
+        if (v && serve_set(c, serve_flags[i].name, v)) return -1;
     }
     return 0;
 }
 
 static int serve_parse_args(int argc, char **argv, serve_config *c)
 {
-    serve_defaults(c);
-    if (serve_from_env(c)) return -1;
+    if (serve_defaults(c) || serve_from_env(c)) return -1;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
@@ -648,6 +663,7 @@ static int serve_run(serve_app *app, const serve_tokens *tk)
                       .blas_threads = app->cfg.blas_threads,
                       .train_threads = serve_train_threads(&app->cfg),
                       .checkpoint_s = app->cfg.checkpoint_s,
+                      .store_retry_s = app->cfg.store_retry_s,
                       .limits = app->limits,
                       .log = &app->log,
                       .guard = &app->guard};

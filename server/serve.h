@@ -47,6 +47,7 @@ typedef struct serve_config {
     size_t max_sweep_runs;            /* --max-sweep-runs */
     double max_sweep_work;            /* --max-sweep-work */
     size_t sweep_sync_runs;           /* --sweep-sync-runs */
+    double store_retry_s;             /* --store-retry-for: keep and retry a result, seconds */
 } serve_config;
 
 typedef struct serve_app {
@@ -69,13 +70,29 @@ typedef struct serve_app {
 void serve_store_error(serve_app *app, http_response *res, store_rc rc, const char *what,
                        const store *s);
 
-/* 0 when another training job may be queued; else 429 with Retry-After
-** and res filled (--max-queued-jobs jobs are waiting already). */
+/* 0 when another job (a training, a fit or a queued sweep) may be queued;
+** else 429 with Retry-After and res filled (--max-queued-jobs jobs of any
+** kind are waiting already). */
 int serve_queue_full_or_reply(http_request *req, http_response *res);
 
 /* The problem document of a failed spec_load / spec_parse_*: 400 for
 ** SPEC_MALFORMED, 422 for SPEC_INVALID. */
 void serve_spec_error(http_response *res, spec_status st, const spec_errors *err);
+
+/* One setting of `pendulumd serve` (see serve_flag_table). */
+typedef struct serve_flag {
+    const char *name; /* the flag without its "--" */
+    const char *dflt; /* the default as a flag's text; NULL: none */
+    int limit;        /* 1: a bound on what clients can make the daemon do or hold */
+} serve_flag;
+
+/* The table of every setting, *n of them (static storage): flags, the
+** environment and the defaults all come from it. */
+const serve_flag *serve_flag_table(size_t *n);
+
+/* The environment variable of flag name (PENDULUMD_ + NAME upper case, -
+** as _) into buf[size]. */
+void serve_flag_variable(const char *name, char *buf, size_t size);
 
 /* `pendulumd serve` with its argv (argv[0] = "serve"). Returns the exit
 ** status: 0 after a clean shutdown, 1 when start-up failed, 2 on usage. */

@@ -155,6 +155,10 @@ enum {
     ST_DS_FIND,
     ST_FIT_FIND,
     ST_FK_CHECK,
+    /* the job queue across trainings, fits and sweeps (see its section) */
+    ST_QUEUE_DEPTH,
+    ST_QUEUE_LIST,
+    ST_MODEL_TOUCH_BY_JOB,
     ST__N
 };
 
@@ -339,6 +343,28 @@ enum {
     SWEEP_COL_RESULT = SWEEP_COL__SUMMARY,
     SWEEP_COL__N
 };
+
+/* ST_QUEUE_LIST: one row per queued or running job of any kind; planned
+** work: a training's epochs over its windows, a sweep's runs, 1 for a fit. */
+#define QUEUE_COLS "kind, id, name, state, created_at, started_at, progress, work"
+enum {
+    QUEUE_COL_KIND,
+    QUEUE_COL_ID,
+    QUEUE_COL_NAME,
+    QUEUE_COL_STATE,
+    QUEUE_COL_CREATED_AT,
+    QUEUE_COL_STARTED_AT,
+    QUEUE_COL_PROGRESS,
+    QUEUE_COL_WORK,
+    QUEUE_COL__N
+};
+/* The epochs a stored training spec plans (its sections are complete:
+** spec_parse_training stored them with the preset's values filled in). */
+#define QUEUE_EPOCHS(spec)                                                                         \
+    "(coalesce(json_extract(" spec ", '$.training.pretrain_epochs'), 0)"                           \
+    " + coalesce(json_extract(" spec ", '$.training.physics_epochs'), 0)"                          \
+    " + coalesce(json_extract(" spec ", '$.training.lbfgs_iterations'), 0))"                       \
+    " * max(1, coalesce(json_extract(" spec ", '$.training.windows'), 1))"
 /* The version a new row of name ?2 gets: one past the newest (1 for a new
 ** name, and for unnamed models). */
 #define MODEL_NEXT_VERSION "(SELECT coalesce(max(version), 0) + 1 FROM models WHERE name = ?2)"
@@ -583,6 +609,29 @@ static const struct {
                          "f", "''", "f.status") " ORDER BY seq DESC LIMIT ?1",
                      FIT_COL__SUMMARY},
     [ST_FK_CHECK] = {"SELECT count(*) FROM pragma_foreign_key_check", VALUE_COL__N},
+    [ST_QUEUE_DEPTH] = {"SELECT (SELECT count(*) FROM jobs WHERE state = 'queued')"
+                        " + (SELECT count(*) FROM fits WHERE status = 'queued')"
+                        " + (SELECT count(*) FROM sweeps WHERE status = 'queued')",
+                        VALUE_COL__N},
+    /* running first, then the queue in the order workers claim it (fits,
+    ** then sweeps, then trainings, each oldest first: jobs.c); ?2 is
+    ** store_list's bound, unused (every row is read) */
+    [ST_QUEUE_LIST] = {"SELECT " QUEUE_COLS " FROM ("
+                       "SELECT 0 AS grp, seq, 'fit' AS kind, id, '' AS name, status AS state,"
+                       " created_at, coalesce(started_at, '') AS started_at, progress, 1 AS work"
+                       " FROM fits WHERE status IN ('queued', 'running')"
+                       " UNION ALL SELECT 1, seq, 'sweep', id, '', status, created_at,"
+                       " coalesce(started_at, ''), progress, n_runs FROM sweeps"
+                       " WHERE status IN ('queued', 'running')"
+                       " UNION ALL SELECT 2, j.seq, 'model', m.id, coalesce(m.name, ''), j.state,"
+                       " j.created_at, coalesce(j.started_at, ''), j.progress, " QUEUE_EPOCHS(
+                           "m.spec") " FROM jobs j JOIN models m ON m.id = j.model_id"
+                                     " WHERE j.state IN ('queued', 'running'))"
+                                     " WHERE ?2 > 0 ORDER BY state = 'queued', grp, seq LIMIT ?1",
+                       QUEUE_COL__N},
+    [ST_MODEL_TOUCH_BY_JOB] = {"UPDATE models SET updated_at = ?2"
+                               " WHERE id = (SELECT model_id FROM jobs WHERE id = ?1)",
+                               0},
 };
 
 struct store {
@@ -1864,11 +1913,22 @@ store_rc store_job_claim(store *s, store_job *out)
 
 store_rc store_job_progress(store *s, const char *job_id, const char *progress, const char *losses)
 {
+    char now[STORE_TIME_MAX];
+    store_rc r = store_begin(s);
+    if (r != STORE_OK) return r;
+    store_now(now);
     store_q q = store_query(s, ST_JOB_PROGRESS);
     store_bind_text(&q, 1, job_id);
     store_bind_text(&q, 2, progress);
     store_bind_text(&q, 3, losses);
-    return store_run(s, &q);
+    r = store_run(s, &q);
+    if (r == STORE_OK) { /* lists ordered or filtered by updated_at see the job move */
+        q = store_query(s, ST_MODEL_TOUCH_BY_JOB);
+        store_bind_text(&q, 1, job_id);
+        store_bind_text(&q, 2, now);
+        r = store_run(s, &q);
+    }
+    return store_end(s, r);
 }
 
 store_rc store_job_checkpoint(store *s, const char *job_id, const unsigned char *buf, size_t len,
@@ -1922,7 +1982,7 @@ store_rc store_job_finish(store *s, const char *job_id, const store_job_outcome 
     store_q q = store_query(s, ST_JOB_FINISH);
     store_bind_end(&q, job_id, o, now);
     r = store_run(s, &q);
-    if (r == STORE_OK) r = store_run_id(s, ST_JOB_CHECKPOINT_DROP, job_id);
+    if (r == STORE_OK && !o->keep_checkpoint) r = store_run_id(s, ST_JOB_CHECKPOINT_DROP, job_id);
     if (r == STORE_OK) {
         q = store_query(s, ST_MODEL_FINISH);
         store_bind_end(&q, job_id, o, now);
@@ -2626,4 +2686,61 @@ store_rc store_fit_find(store *s, const store_filter *f, int64_t before, int lim
                         int *count, int *more)
 {
     return store_find(s, STORE_T_FIT, &store_fits, f, before, limit, out, count, more);
+}
+
+/* ---- the job queue across kinds ------------------------------------------------------ */
+
+/* One ST_QUEUE_LIST row into *item, a store_queue_item; -1 when memory ran
+** out. */
+static int store_queue_row(sqlite3_stmt *st, void *item, int full)
+{
+    store_queue_item *q = item;
+    (void)full;
+    store_copy_text(st, QUEUE_COL_KIND, q->kind, sizeof q->kind);
+    store_copy_text(st, QUEUE_COL_ID, q->id, sizeof q->id);
+    store_copy_text(st, QUEUE_COL_NAME, q->name, sizeof q->name);
+    store_copy_text(st, QUEUE_COL_STATE, q->state, sizeof q->state);
+    store_copy_text(st, QUEUE_COL_CREATED_AT, q->created_at, sizeof q->created_at);
+    store_copy_text(st, QUEUE_COL_STARTED_AT, q->started_at, sizeof q->started_at);
+    q->work = sqlite3_column_int64(st, QUEUE_COL_WORK);
+    return store_text_or_null(st, QUEUE_COL_PROGRESS, &q->progress);
+}
+
+static void store_queue_item_free(void *item)
+{
+    store_queue_item *q = item;
+    free(q->progress);
+    q->progress = NULL;
+}
+
+static const store_kind store_queue_items = {"job", sizeof(store_queue_item), store_queue_row,
+                                             store_queue_item_free};
+
+store_rc store_queue_depth(store *s, long long *n)
+{
+    int64_t v = 0;
+    store_q q = store_query(s, ST_QUEUE_DEPTH);
+    store_rc r = store_value(s, &q, &v);
+    *n = r == STORE_OK ? (long long)v : 0;
+    return r;
+}
+
+store_rc store_queue_list(store *s, int max, store_queue_item **items, int *n, int *more)
+{
+    *n = *more = 0;
+    *items = calloc((size_t)(max > 0 ? max : 1), sizeof **items);
+    if (!*items) return STORE_ERROR;
+    store_q q = store_query(s, ST_QUEUE_LIST);
+    store_rc r = store_list(s, &q, &store_queue_items, 0, max, *items, n, more);
+    if (r != STORE_OK) {
+        free(*items);
+        *items = NULL;
+    }
+    return r;
+}
+
+void store_queue_free(store_queue_item *items, int n)
+{
+    for (int i = 0; items && i < n; i++) store_queue_item_free(&items[i]);
+    free(items);
 }

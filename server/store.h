@@ -266,7 +266,8 @@ void store_job_free(store_job *j);
 store_rc store_job_claim(store *s, store_job *out);
 
 /* Latest progress and loss terms (JSON; NULL stores NULL) of a running
-** job. An unknown job_id changes nothing and is not an error. */
+** job, and its model's updated_at now, in one transaction. An unknown
+** job_id changes nothing and is not an error. */
 store_rc store_job_progress(store *s, const char *job_id, const char *progress, const char *losses);
 
 /* Save a checkpoint (buf[len], the whole training state) and the epoch it
@@ -287,10 +288,12 @@ typedef struct store_job_outcome {
     const unsigned char *weights; /* the model file (core/model_io.h), weights_len bytes */
     size_t weights_len;
     const char *normalisation, *metrics, *timings; /* JSON documents */
+    int keep_checkpoint; /* 1: the job's checkpoint stays (a result that could not be stored) */
 } store_job_outcome;
 
 /* End job job_id and its model as *o says, in one transaction; the
-** checkpoint is dropped. An unknown job_id changes nothing. */
+** checkpoint is dropped unless o->keep_checkpoint. An unknown job_id
+** changes nothing. */
 store_rc store_job_finish(store *s, const char *job_id, const store_job_outcome *o);
 
 /* Whether cancellation was requested for this job (polled by workers) into
@@ -568,5 +571,33 @@ store_rc store_dataset_find(store *s, const store_filter *f, int64_t before, int
                             store_dataset *out, int *count, int *more);
 store_rc store_fit_find(store *s, const store_filter *f, int64_t before, int limit, store_fit *out,
                         int *count, int *more);
+
+/* ---- the job queue across kinds ---- */
+
+/* A queued or running job of any kind: a training (kind "model", id the
+** model's, name its name or ""), a fit or a sweep (name ""). */
+typedef struct store_queue_item {
+    char kind[8];
+    char id[STORE_ID_MAX];
+    char name[STORE_NAME_MAX];
+    char state[STORE_STATE_MAX]; /* queued or running */
+    char created_at[STORE_TIME_MAX];
+    char started_at[STORE_TIME_MAX]; /* "" when it has not started */
+    char *progress;                  /* the stored progress JSON, owned; NULL when none */
+    long long work; /* planned: epochs over all windows, runs of a sweep, 1 for a fit */
+} store_queue_item;
+
+/* Jobs waiting for a worker, trainings, fits and sweeps together (the
+** count --max-queued-jobs bounds) into *n. */
+store_rc store_queue_depth(store *s, long long *n);
+
+/* Up to max (>= 1) jobs into a new array *items (store_queue_free it) of
+** *n: the running ones, then the queued ones in the order the workers will
+** claim them (fits, sweeps, trainings, oldest first each); *more = 1 when
+** there were more than max. */
+store_rc store_queue_list(store *s, int max, store_queue_item **items, int *n, int *more);
+
+/* Release items[n] (NULL is fine). */
+void store_queue_free(store_queue_item *items, int n);
 
 #endif

@@ -109,6 +109,8 @@ def test_scopes():
           (st, doc))
     st, _, _ = d.json("GET", "/v1/simulations/" + sid, headers=as_(READER))
     check("read token reads", st == 200, st)
+    st, _, doc = d.json("GET", "/v1/jobs", headers=as_(READER))
+    check("read token lists the job queue (GET /v1/jobs)", st == 200 and "items" in doc, (st, doc))
     st, _, doc = d.json("GET", "/v1/simulations", headers={"Authorization": "Bearer " + READER[:-1] + "X"})
     check("an unknown token -> 401", st == 401, (st, doc))
     st, h, doc = d.json("DELETE", "/v1/simulations/" + sid, headers=as_(WRITER))
@@ -589,6 +591,96 @@ def test_job_result_kept_on_full_disk():
         d.stop()
 
 
+def test_cancel_queued_on_full_disk():
+    """A cancel of a queued training or fit on a full disk: 202, kept in
+    memory (the row cannot take the flag), applied once writes work."""
+    with Tmpfs(os.path.join(WORK, "cancel-fs"), 24 << 20) as fs:
+        if not skip_unless_mounted(fs, "a cancel on a full disk"):
+            return
+        d = start("cancelfull", db=os.path.join(fs.path, "pendulumd.db"),
+                  args=["--workers", "0", "--min-free-disk", "0"])
+        st, _, m = d.json("POST", "/v1/models", dict(TINY_TRAINING, simulation=SIM))
+        st2, _, ds = d.json("POST", "/v1/datasets", {"t": [0, 0.5, 1, 1.5], "y": {"x": [0.3, 0.2, 0.1, 0.0]}})
+        st3, _, f = d.json("POST", "/v1/fits", {"dataset_id": ds.get("id"), "free": ["k1"],
+                                                "y0": {"x": 0.3, "theta": 1.0, "v": 0, "omega": 0}})
+        check("a training and a fit queued (workers 0)", (st, st2, st3) == (202, 201, 202), (st, st2, st3, f))
+        fs.fill()
+        st, h, doc = d.json("POST", "/v1/simulations", {"y0": [0.3, 1.0, 0, 0], "t_span": [0, 50], "n_points": 100000})
+        check("the disk is full (507 for a new simulation)", st == 507, st)
+        st, _, doc = d.json("POST", "/v1/models/%s/cancel" % m["id"])
+        check("cancel of the queued training on the full disk: 202, cancel_requested (not 507)",
+              st == 202 and doc.get("status") == "queued" and doc["job"]["cancel_requested"] is True, (st, doc))
+        st, _, doc = d.json("POST", "/v1/fits/%s/cancel" % f["id"])
+        check("cancel of the queued fit on the full disk: 202, cancel_requested",
+              st == 202 and doc["job"]["cancel_requested"] is True, (st, doc))
+        check("logged job_cancel_kept (the database could not take it)",
+              d.log_text().count("event=job_cancel_kept") >= 2, d.log_text()[-600:])
+        st, _, doc = d.json("GET", "/v1/jobs")
+        check("GET /v1/jobs shows both with cancel_requested", st == 200 and
+              all(i["cancel_requested"] for i in doc["items"]) and len(doc["items"]) == 2, doc)
+        time.sleep(1.5)
+        st, _, doc = d.json("GET", "/v1/models/" + m["id"])
+        check("while the disk is full the cancel waits in memory (still queued, cancel_requested)",
+              doc.get("status") == "queued" and doc["job"]["cancel_requested"] is True, doc.get("status"))
+        fs.free()
+        doc = wait_ended(d, m["id"], 10, still=("queued",))
+        check("space freed: the kept cancel is stored, the model is cancelled", doc.get("status") == "cancelled",
+              doc.get("status"))
+        deadline = time.time() + 10
+        while time.time() < deadline:
+            st, _, fd = d.json("GET", "/v1/fits/" + f["id"])
+            if fd.get("status") != "queued":
+                break
+            time.sleep(0.2)
+        check("and the fit is cancelled", fd.get("status") == "cancelled", fd.get("status"))
+        check("logged deferred=1", "state=cancelled deferred=1" in d.log_text())
+        d.stop()
+
+
+def test_store_retry_gives_up():
+    """--store-retry-for: a trained result that cannot be stored is kept
+    that long, then the job is stored failed, saying so, and its last
+    checkpoint stays in the database (docs/OPERATIONS.md, Full disk)."""
+    with Tmpfs(os.path.join(WORK, "giveup-fs"), 24 << 20) as fs:
+        if not skip_unless_mounted(fs, "--store-retry-for"):
+            return
+        d = start("giveup", db=os.path.join(fs.path, "pendulumd.db"),
+                  args=["--workers", "1", "--min-free-disk", "0", "--store-retry-for", "1",
+                        "--checkpoint-interval", "0.5"])
+        spec = dict(TINY_TRAINING, simulation=SIM, network={"hidden_layers": 2, "width": 64},
+                    training=dict(TINY_TRAINING["training"], pretrain_epochs=16000, physics_epochs=200))
+        st, _, m = d.json("POST", "/v1/models", spec)
+        check("job queued", st == 202, (st, m))
+        deadline = time.time() + 60
+        while time.time() < deadline and "ok=1" not in "".join(
+                l for l in d.log_text().splitlines() if "event=job_checkpoint" in l):
+            time.sleep(0.05)
+        fs.fill()
+        deadline = time.time() + 60
+        while time.time() < deadline and not any("event=job_store_retry" in l and "state=failed" in l
+                                                 for l in d.log_text().splitlines()):
+            time.sleep(0.2)
+        retries = [l for l in d.log_text().splitlines() if "event=job_store_retry" in l]
+        check("the result was retried, then given up after --store-retry-for (state=failed retried)",
+              any("state=succeeded" in l for l in retries) and any("state=failed" in l for l in retries),
+              retries[-4:])
+        fs.free()
+        doc = wait_ended(d, m["id"], 30, still=("running",))
+        err = doc.get("error") or ""
+        check("the job ends failed with a message naming --store-retry-for and the kept checkpoint",
+              doc.get("status") == "failed" and "--store-retry-for" in err and "checkpoint" in err
+              and "kept" in err, (doc.get("status"), err))
+        check("the job is not left running without its worker", metric(d, "pendulumd_workers_busy") == 0)
+        d.stop()
+        con = sqlite3.connect(d.db)
+        try:
+            row = con.execute("SELECT count(*), max(length(c.state)) FROM checkpoints c JOIN jobs j ON j.id = c.job_id"
+                              " WHERE j.model_id = ?", (m["id"],)).fetchone()
+        finally:
+            con.close()
+        check("its last checkpoint is kept in the database (checkpoints row)", row[0] == 1 and row[1] > 0, row)
+
+
 def test_db_replaced():
     d = start("replaced", args=["--workers", "0"])
     st, _, _ = d.json("POST", "/v1/simulations", SIM)
@@ -610,7 +702,8 @@ SECTIONS = [test_token_file_checks, test_scopes, test_whoami_without_auth, test_
             test_refused_connections_aggregated, test_deadlines_many_addresses, test_queue_bound, test_large_replies_shared,
             test_compare_obeys_max_steps,
             test_history_downsampled, test_training_memory_by_id, test_model_while_simulation_deleted,
-            test_disk_floor, test_full_disk, test_job_result_kept_on_full_disk, test_db_replaced]
+            test_disk_floor, test_full_disk, test_job_result_kept_on_full_disk, test_cancel_queued_on_full_disk,
+            test_store_retry_gives_up, test_db_replaced]
 
 
 def main():

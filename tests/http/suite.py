@@ -27,6 +27,7 @@ import events_sections  # noqa: E402
 import sens_sections  # noqa: E402
 import sweeps_sections  # noqa: E402
 import experiments_sections  # noqa: E402
+import jobs_sections  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 BUILD = sys.argv[1] if len(sys.argv) > 1 else "build"
@@ -752,6 +753,7 @@ SECTIONS += [lambda fn=fn: fn(start, check) for fn in events_sections.SECTIONS] 
 SECTIONS += [lambda fn=fn: fn(start, check) for fn in sens_sections.SECTIONS]  # sensitivities
 SECTIONS += [lambda fn=fn: fn(start, check) for fn in sweeps_sections.SECTIONS]  # sweeps
 SECTIONS += [lambda fn=fn: fn(start, check) for fn in experiments_sections.SECTIONS]  # versions, tags, comparisons
+SECTIONS += [lambda fn=fn: fn(start, check) for fn in jobs_sections.SECTIONS]  # the job queue
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -139,7 +139,7 @@ TEST(store_versions_and_aliases_resolve)
     CHECK(exp_model(s, &b, "m", 1) == STORE_OK && b.version == 2);
     CHECK(exp_model(s, &c, "none", 1) == STORE_NOT_FOUND);
     CHECK(store_model_resolve(s, "m", id) == STORE_OK && !strcmp(id, b.id)); /* none succeeded */
-    store_job_outcome ok = {"succeeded", NULL, NULL, 0, NULL, NULL, NULL};
+    store_job_outcome ok = {.state = "succeeded"};
     CHECK(store_job_finish(s, a.job_id, &ok) == STORE_OK);
     CHECK(store_model_resolve(s, "m", id) == STORE_OK && !strcmp(id, a.id)); /* newest succeeded */
     CHECK(store_model_resolve(s, "m@2", id) == STORE_OK && !strcmp(id, b.id));
