@@ -18,6 +18,7 @@
 #include "api.h"
 #include "api_jobs.h"
 #include "api_page.h"
+#include "api_tags.h"
 #include "jobs.h"
 #include "jtext.h"
 #include "render.h"
@@ -78,6 +79,7 @@ static void api_sweep_reply(http_request *req, const char *id, int csv, int stat
     if (!csv) {
         json_t *doc = api_sweep_document(&w, 1);
         api_jobs_annotate(req, doc, w.id, w.status);
+        api_tags_add(req, STORE_T_SWEEP, w.id, doc);
         http_reply_json(res, status, doc);
     } else if (!w.result) {
         http_problem(res, 409, "the sweep has no result yet (see its status)", NULL);
@@ -199,9 +201,13 @@ void api_sweeps_list(http_request *req, http_response *res)
     int limit, count = 0, more = 0;
     long long before;
     store_sweep rows[SPEC_PAGE_MAX];
+    spec_filter f;
+    store_filter sf;
     if (api_page_or_reply(req, &limit, &before, res)) return;
+    if (api_tags_filter_or_reply(req, SPEC_FILTER_STATE, &f, &sf, res)) return;
     store *s = api_db(req);
-    store_rc rc = store_sweep_list(s, before, limit, rows, &count, &more);
+    store_rc rc = store_sweep_find(s, &sf, before, limit, rows, &count, &more);
+    spec_filter_free(&f);
     if (rc != STORE_OK) {
         serve_store_error(req->app, res, rc, "sweep", s);
         return;
@@ -210,6 +216,7 @@ void api_sweeps_list(http_request *req, http_response *res)
     for (int i = 0; i < count; i++) {
         json_t *d = api_sweep_document(&rows[i], 0);
         api_jobs_annotate(req, d, rows[i].id, rows[i].status);
+        api_tags_add(req, STORE_T_SWEEP, rows[i].id, d);
         json_array_append_new(items, d);
         store_sweep_free(&rows[i]);
     }

@@ -18,6 +18,7 @@
 #include "api_fits.h"
 #include "api_models.h"
 #include "api_simulations.h"
+#include "api_sweeps.h"
 #include "serve.h"
 
 void api_tags_add(http_request *req, store_table t, const char *id, json_t *doc)
@@ -113,4 +114,9 @@ void api_datasets_patch(http_request *req, http_response *res)
 void api_fits_patch(http_request *req, http_response *res)
 {
     api_tags_patch(req, STORE_T_FIT, req->param[0], "fit", api_fits_get, res);
+}
+
+void api_sweeps_patch(http_request *req, http_response *res)
+{
+    api_tags_patch(req, STORE_T_SWEEP, req->param[0], "sweep", api_sweeps_get, res);
 }

@@ -1,5 +1,6 @@
 /*
-** api_tags.h: tags and notes on simulations, models, datasets and fits:
+** api_tags.h: tags and notes on simulations, models, datasets, fits and
+** sweeps:
 ** PATCH {"tags": [...], "notes": "..."} on each, the two fields in every
 ** document, and the filters every list shares (?tag= repeatable, ?status,
 ** ?name_prefix, ?created_after, ?created_before; spec_parse_filter says
@@ -30,5 +31,6 @@ void api_simulations_patch(http_request *req, http_response *res);
 void api_models_patch(http_request *req, http_response *res);
 void api_datasets_patch(http_request *req, http_response *res);
 void api_fits_patch(http_request *req, http_response *res);
+void api_sweeps_patch(http_request *req, http_response *res);
 
 #endif

@@ -82,6 +82,7 @@ static const http_route serve_routes[] = {
     {"PATCH", "/v1/simulations/{id}", api_simulations_patch, HTTP_JSON_BODY},
     {"PATCH", "/v1/datasets/{id}", api_datasets_patch, HTTP_JSON_BODY},
     {"PATCH", "/v1/fits/{id}", api_fits_patch, HTTP_JSON_BODY},
+    {"PATCH", "/v1/sweeps/{id}", api_sweeps_patch, HTTP_JSON_BODY},
     {"POST", "/v1/datasets", api_datasets_create, 0}, /* JSON or CSV: the handler checks */
     {"GET", "/v1/datasets", api_datasets_list, 0},
     {"GET", "/v1/datasets/{id}", api_datasets_get, 0},

@@ -154,6 +154,9 @@ enum {
     ST_MODEL_FIND,
     ST_DS_FIND,
     ST_FIT_FIND,
+    ST_META_GET_SWEEP,
+    ST_META_SET_SWEEP,
+    ST_SWEEP_FIND,
     ST_FK_CHECK,
     /* the job queue across trainings, fits and sweeps (see its section) */
     ST_QUEUE_DEPTH,
@@ -365,9 +368,13 @@ enum {
     " + coalesce(json_extract(" spec ", '$.training.physics_epochs'), 0)"                          \
     " + coalesce(json_extract(" spec ", '$.training.lbfgs_iterations'), 0))"                       \
     " * max(1, coalesce(json_extract(" spec ", '$.training.windows'), 1))"
-/* The version a new row of name ?2 gets: one past the newest (1 for a new
-** name, and for unnamed models). */
-#define MODEL_NEXT_VERSION "(SELECT coalesce(max(version), 0) + 1 FROM models WHERE name = ?2)"
+/* The version a new row of name ?2 gets: one past the newest it has had
+** (1 for a new name, and for unnamed models). A deleted version's number
+** stays taken: migration 0008 keeps the newest one deleted in
+** model_version_marks while the name has versions. */
+#define MODEL_NEXT_VERSION                                                                         \
+    "(SELECT max(coalesce((SELECT max(version) FROM models WHERE name = ?2), 0),"                  \
+    " coalesce((SELECT last FROM model_version_marks WHERE name = ?2), 0)) + 1)"
 
 /* The filters of a list (store_filter), bound as ?3 .. ?7 after the page:
 ** ?3 tags (a JSON array: the row must carry all), ?4 / ?5 created after /
@@ -608,6 +615,11 @@ static const struct {
     [ST_FIT_FIND] = {"SELECT " FIT_COLS " FROM fits f WHERE seq < ?2" FILTER(
                          "f", "''", "f.status") " ORDER BY seq DESC LIMIT ?1",
                      FIT_COL__SUMMARY},
+    [ST_META_GET_SWEEP] = {"SELECT tags, notes FROM sweeps WHERE id = ?1", META_COL__N},
+    [ST_META_SET_SWEEP] = {META_SET("sweeps"), 0},
+    [ST_SWEEP_FIND] = {"SELECT " SWEEP_COLS " FROM sweeps w WHERE seq < ?2" FILTER(
+                           "w", "''", "w.status") " ORDER BY seq DESC LIMIT ?1",
+                       SWEEP_COL__SUMMARY},
     [ST_FK_CHECK] = {"SELECT count(*) FROM pragma_foreign_key_check", VALUE_COL__N},
     [ST_QUEUE_DEPTH] = {"SELECT (SELECT count(*) FROM jobs WHERE state = 'queued')"
                         " + (SELECT count(*) FROM fits WHERE status = 'queued')"
@@ -2603,6 +2615,7 @@ static const int store_meta_st[STORE_N_TABLES][3] = {
     [STORE_T_MODEL] = {ST_META_GET_MODEL, ST_META_SET_MODEL, ST_MODEL_FIND},
     [STORE_T_DATASET] = {ST_META_GET_DS, ST_META_SET_DS, ST_DS_FIND},
     [STORE_T_FIT] = {ST_META_GET_FIT, ST_META_SET_FIT, ST_FIT_FIND},
+    [STORE_T_SWEEP] = {ST_META_GET_SWEEP, ST_META_SET_SWEEP, ST_SWEEP_FIND},
 };
 
 void store_meta_free(store_meta *m)
@@ -2743,4 +2756,10 @@ void store_queue_free(store_queue_item *items, int n)
 {
     for (int i = 0; items && i < n; i++) store_queue_item_free(&items[i]);
     free(items);
+}
+
+store_rc store_sweep_find(store *s, const store_filter *f, int64_t before, int limit,
+                          store_sweep *out, int *count, int *more)
+{
+    return store_find(s, STORE_T_SWEEP, &store_sweeps, f, before, limit, out, count, more);
 }

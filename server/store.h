@@ -534,6 +534,7 @@ typedef enum {
     STORE_T_MODEL,
     STORE_T_DATASET,
     STORE_T_FIT,
+    STORE_T_SWEEP,
     STORE_N_TABLES
 } store_table;
 
@@ -558,7 +559,7 @@ typedef struct store_filter {
     const char *created_after;  /* exclusive bounds in store_now's format */
     const char *created_before; /* (it orders as text) */
     const char *name_prefix;    /* models, datasets */
-    const char *status;         /* models, fits: a state name */
+    const char *status;         /* models, fits, sweeps: a state name */
     int status_code;            /* simulations: an ode_status, or -1 for any */
 } store_filter;
 
@@ -571,6 +572,8 @@ store_rc store_dataset_find(store *s, const store_filter *f, int64_t before, int
                             store_dataset *out, int *count, int *more);
 store_rc store_fit_find(store *s, const store_filter *f, int64_t before, int limit, store_fit *out,
                         int *count, int *more);
+store_rc store_sweep_find(store *s, const store_filter *f, int64_t before, int limit,
+                          store_sweep *out, int *count, int *more);
 
 /* ---- the job queue across kinds ---- */
 

@@ -125,8 +125,8 @@ def test_versions(start, check):
     check("DELETE pend@2: the name falls back to version 1, its alias goes with it",
           st == 204 and st2 == 200 and doc["id"] == v1["id"] and st3 == 404, (st, st2, doc.get("id"), st3))
     st, _, v3 = d.json("POST", "/v1/models/pend/versions", body)
-    check("the next version is one past the newest remaining (2 again)",
-          st == 202 and v3["version"] == 2, (st, v3.get("version")))
+    check("a deleted version's number is not handed out again (3, not 2)",
+          st == 202 and v3["version"] == 3, (st, v3.get("version")))
     wait(d, v3["id"])
     d.stop()
 

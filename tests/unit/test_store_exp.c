@@ -166,6 +166,29 @@ TEST(store_versions_and_aliases_resolve)
     exp_remove(dir, path);
 }
 
+/* A deleted version's number stays taken while its name has versions
+** (migration 0008); the last one gone, the name starts again at 1. */
+TEST(store_deleted_version_numbers_are_not_reused)
+{
+    char dir[256], path[300];
+    store_model a, b, c, d, e;
+    CHECK(exp_path(dir, path) == 0);
+    store *s = exp_open(path);
+    CHECK(s != NULL);
+    CHECK(exp_model(s, &a, "m", 0) == STORE_OK && a.version == 1);
+    CHECK(exp_model(s, &b, "m", 1) == STORE_OK && b.version == 2);
+    CHECK(store_model_delete(s, b.id) == STORE_OK); /* the newest */
+    CHECK(exp_model(s, &c, "m", 1) == STORE_OK && c.version == 3);
+    CHECK(store_model_delete(s, a.id) == STORE_OK); /* an older one: no effect on the next */
+    CHECK(exp_model(s, &d, "m", 1) == STORE_OK && d.version == 4);
+    CHECK(store_model_delete(s, c.id) == STORE_OK && store_model_delete(s, d.id) == STORE_OK);
+    CHECK(exp_model(s, &e, "m", 1) == STORE_NOT_FOUND); /* the name is gone */
+    CHECK(exp_model(s, &e, "m", 0) == STORE_OK && e.version == 1);
+    CHECK(exp_peek(path, "SELECT count(*) FROM model_version_marks") == 0);
+    store_close(s);
+    exp_remove(dir, path);
+}
+
 TEST(store_tags_notes_and_filters)
 {
     char dir[256], path[300];
