@@ -82,6 +82,17 @@ const char *ctl_args_get(const ctl_args *a, const char *name)
     return NULL;
 }
 
+int ctl_args_all(const ctl_args *a, const char *name, const char **out, int max)
+{
+    int n = 0;
+    for (int i = 0; i < a->nset; i++)
+        if (!strcmp(a->set[i].flag->name, name)) {
+            if (n < max) out[n] = a->set[i].val;
+            n++;
+        }
+    return n;
+}
+
 /* s as a finite double, the whole of it. */
 static int ctl_parse_real(const char *s, double *out)
 {

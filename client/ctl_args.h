@@ -54,6 +54,11 @@ int ctl_args_parse(ctl_args *a, int argc, char **argv, const ctl_flag *const *ta
 /* The last value given for flag name, or NULL. */
 const char *ctl_args_get(const ctl_args *a, const char *name);
 
+/* Every value given for flag name (a repeatable flag such as --tag), in
+** order, into out[max] (borrowed from argv); returns how many were given
+** (more than max when some did not fit). */
+int ctl_args_all(const ctl_args *a, const char *name, const char **out, int max);
+
 /* Flag name as a number: 0 with *out set (left alone when the flag is
 ** absent), -1 after writing to err when it does not parse. */
 int ctl_args_real(const ctl_args *a, const char *name, double *out, char *err, size_t errlen);

@@ -97,20 +97,35 @@ int ctl_cmd_path(ctl *c, char *buf, size_t len, const char *prefix, const char *
 
 int ctl_cmd_is_simulation(const char *id) { return !strncmp(id, "sim_", 4); }
 
-/* GET path and print it with --json as it came, else with render. */
-static int ctl_cmd_show(ctl *c, const char *path, void (*render)(FILE *, const json_t *))
+int ctl_cmd_print(ctl *c, ctl_response *res, void (*render)(FILE *, const json_t *))
 {
-    ctl_response res;
     json_t *doc = NULL;
-    int rc = ctl_cmd_call(c, "GET", path, NULL, &res);
-    if (rc) return rc;
+    int rc = CTL_OK;
     if (c->json || c->csv)
-        ctl_render_raw(stdout, res.body, res.len);
-    else if (!(rc = ctl_cmd_doc(c, &res, &doc)))
+        ctl_render_raw(stdout, res->body, res->len);
+    else if (!(rc = ctl_cmd_doc(c, res, &doc)))
         render(stdout, doc);
     json_decref(doc);
-    ctl_response_free(&res);
+    ctl_response_free(res);
     return rc;
+}
+
+int ctl_cmd_show(ctl *c, const char *path, void (*render)(FILE *, const json_t *))
+{
+    ctl_response res;
+    int rc = ctl_cmd_call(c, "GET", path, NULL, &res);
+    return rc ? rc : ctl_cmd_print(c, &res, render);
+}
+
+int ctl_cmd_job_outcome(const ctl *c, const char *kind, const char *id, const json_t *doc)
+{
+    const char *status = json_string_value(json_object_get(doc, "status"));
+    const char *error = json_string_value(json_object_get(doc, "error"));
+    if (status && !strcmp(status, "succeeded")) return CTL_OK;
+    fprintf(stderr, "pendulumctl %s: %s %s %s%s%s\n", c->cmd, kind, id,
+            status && !strcmp(status, "failed") ? "failed" : "was cancelled", error ? ": " : "",
+            error ? error : "");
+    return CTL_EFAIL;
 }
 
 /* ---- status ----------------------------------------------------------------- */
@@ -256,23 +271,93 @@ int ctl_cmd_collect(ctl *c, const char *base, const char *filter, long long want
     return rc;
 }
 
+/* "&key=escaped(value)" appended to buf (used bytes *at); -1 when it does
+** not fit. */
+static int ctl_cmd_query(ctl *c, char *buf, size_t len, size_t *at, const char *key,
+                         const char *value)
+{
+    char *e = ctl_http_escape(&c->http, value);
+    int n = e ? snprintf(buf + *at, len - *at, "&%s=%s", key, e) : -1;
+    curl_free(e);
+    if (n < 0 || (size_t)n >= len - *at) return -1;
+    *at += (size_t)n;
+    return 0;
+}
+
+const ctl_flag ctl_cmd_filter_flags[] = {
+    {"tag", CTL_STR, NULL, "TAG", "only those carrying TAG (repeat: every one)"},
+    {"status", CTL_STR, NULL, "STATUS",
+     "only this status: queued, running, succeeded, failed, cancelled (simulations: the solver's, "
+     "success, step_limit, ...)"},
+    {"name-prefix", CTL_STR, NULL, "P", "only names starting with P"},
+    {"created-after", CTL_STR, NULL, "TIME", "created after TIME (RFC 3339, or a date)"},
+    {"created-before", CTL_STR, NULL, "TIME", "created before TIME"},
+    {NULL, CTL_BOOL, NULL, NULL, NULL},
+};
+
+int ctl_cmd_filters(ctl *c, const ctl_args *a, int which, char *buf, size_t len)
+{
+    static const struct {
+        const char *flag, *key;
+        int bit;
+    } one[] = {{"status", "status", CTL_FILTER_STATUS},
+               {"name-prefix", "name_prefix", CTL_FILTER_NAME},
+               {"created-after", "created_after", CTL_FILTER_TIME},
+               {"created-before", "created_before", CTL_FILTER_TIME}};
+    const char *tags[CTL_MAX_SET];
+    size_t at = 0;
+    int bad = 0, n = (which & CTL_FILTER_TAG) ? ctl_args_all(a, "tag", tags, CTL_MAX_SET) : 0;
+    buf[0] = '\0';
+    for (int i = 0; i < n && !bad; i++) bad = ctl_cmd_query(c, buf, len, &at, "tag", tags[i]);
+    for (size_t k = 0; k < sizeof one / sizeof one[0] && !bad; k++) {
+        const char *v = (which & one[k].bit) ? ctl_args_get(a, one[k].flag) : NULL;
+        if (v) bad = ctl_cmd_query(c, buf, len, &at, one[k].key, v);
+    }
+    return bad ? ctl_cmd_usage_error(c, "the filters are too long") : CTL_OK;
+}
+
+int ctl_cmd_limit(ctl *c, const ctl_args *a, long long *limit)
+{
+    char err[256];
+    *limit = 20;
+    if (ctl_args_int(a, "limit", limit, err, sizeof err) || *limit < 1)
+        return ctl_cmd_usage_error(c, "%s", *limit < 1 ? "--limit must be at least 1" : err);
+    if (ctl_args_get(a, "all")) *limit = 0;
+    return CTL_OK;
+}
+
+int ctl_cmd_line_due(ctl *c, int changed, int moved)
+{
+    double now = ctl_cmd_now();
+    if (!changed && !(moved && now - c->line_at >= CTL_LINE_SECONDS)) return 0;
+    c->line_at = now;
+    return 1;
+}
+
+int ctl_cmd_same(const json_t *a, const json_t *b, const char *key)
+{
+    const json_t *x = json_object_get(a, key), *y = json_object_get(b, key);
+    return (!x && !y) || json_equal(x, y);
+}
+
 static int ctl_cmd_list_run(ctl *c, const ctl_args *a)
 {
-    char err[256], filter[128] = "";
-    long long limit = 20;
-    const char *kind = a->npos ? a->pos[0] : "all", *status = ctl_args_get(a, "status");
+    char sfilter[2048], mfilter[2048];
+    long long limit;
+    const char *kind = a->npos ? a->pos[0] : "all";
     int sims = !strcmp(kind, "all") || !strcmp(kind, "simulations");
     int models = !strcmp(kind, "all") || !strcmp(kind, "models");
     if (a->npos > 1 || (!sims && !models))
         return ctl_cmd_usage_error(c, "list what? simulations, models (default: both)");
-    if (ctl_args_int(a, "limit", &limit, err, sizeof err) || limit < 1)
-        return ctl_cmd_usage_error(c, "%s", limit < 1 ? "--limit must be at least 1" : err);
-    if (ctl_args_get(a, "all")) limit = 0;
-    if (status && (sims && !models)) return ctl_cmd_usage_error(c, "--status is for models");
-    if (status && ctl_cmd_path(c, filter, sizeof filter, "&status=", status, "")) return CTL_EUSAGE;
+    if (ctl_cmd_limit(c, a, &limit)) return CTL_EUSAGE;
+    /* both lists: --status and --name-prefix are the models' (a job state, a name) */
+    int sim_filters = models ? CTL_FILTER_TAG | CTL_FILTER_TIME : CTL_FILTER_ALL;
+    if (ctl_cmd_filters(c, a, sim_filters, sfilter, sizeof sfilter) ||
+        ctl_cmd_filters(c, a, CTL_FILTER_ALL, mfilter, sizeof mfilter))
+        return CTL_EUSAGE;
     json_t *s = json_array(), *m = json_array();
-    int rc = sims ? ctl_cmd_collect(c, "/v1/simulations", "", limit, s) : CTL_OK;
-    if (!rc && models) rc = ctl_cmd_collect(c, "/v1/models", filter, limit, m);
+    int rc = sims ? ctl_cmd_collect(c, "/v1/simulations", sfilter, limit, s) : CTL_OK;
+    if (!rc && models) rc = ctl_cmd_collect(c, "/v1/models", mfilter, limit, m);
     if (!rc && c->json) {
         json_t *out = sims && models ? json_pack("{s:O, s:O}", "simulations", s, "models", m)
                                      : json_pack("{s:O}", "items", sims ? s : m);
@@ -293,15 +378,16 @@ static int ctl_cmd_list_run(ctl *c, const ctl_args *a)
 static const ctl_flag ctl_cmd_list_flags[] = {
     {"limit", CTL_INT, NULL, "N", "at most N of each (20)"},
     {"all", CTL_BOOL, NULL, "", "every one, page after page"},
-    {"status", CTL_STR, NULL, "STATUS",
-     "models in this status: queued, running, succeeded, "
-     "failed, cancelled"},
     {NULL, CTL_BOOL, NULL, NULL, NULL},
 };
 
-const ctl_command ctl_cmd_list = {
-    "list", "[simulations|models]", "newest first, as tables", ctl_cmd_list_flags,
-    NULL,   ctl_cmd_list_run};
+const ctl_command ctl_cmd_list = {"list",
+                                  "[simulations|models]",
+                                  "newest first, as tables (of both: --status and --name-prefix "
+                                  "filter the models)",
+                                  ctl_cmd_list_flags,
+                                  ctl_cmd_filter_flags,
+                                  ctl_cmd_list_run};
 
 /* ---- delete ----------------------------------------------------------------- */
 

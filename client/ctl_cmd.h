@@ -23,7 +23,13 @@ typedef struct {
     int json;        /* --json: print the server's documents as they are */
     int csv;         /* --csv: trajectories as CSV (commands that have it) */
     int tty;         /* stdout is a terminal */
+    double line_at;  /* when a wait last wrote a plain progress line (ctl_cmd_now) */
 } ctl;
+
+/* A wait into a pipe or file writes a line when the job's status or phase
+** changes, and otherwise at most one every CTL_LINE_SECONDS: a log of a
+** long job stays short (a terminal keeps its live line). */
+#define CTL_LINE_SECONDS 10.0
 
 typedef struct {
     const char *name;
@@ -55,6 +61,18 @@ int ctl_cmd_call_raw(ctl *c, const char *method, const char *path, const char *c
 int ctl_cmd_send(ctl *c, const char *method, const char *path, const char *ctype, const void *data,
                  size_t len, ctl_response *res);
 
+/* Print a 2xx response (freed here) as it came with --json or --csv, else
+** its document with render. The exit code. */
+int ctl_cmd_print(ctl *c, ctl_response *res, void (*render)(FILE *, const json_t *));
+
+/* GET path and print it as ctl_cmd_print does. */
+int ctl_cmd_show(ctl *c, const char *path, void (*render)(FILE *, const json_t *));
+
+/* The end of a followed job (doc: its last document): CTL_OK when it
+** succeeded, else CTL_EFAIL after "pendulumctl CMD: KIND ID failed: WHY"
+** (or "was cancelled") on stderr. */
+int ctl_cmd_job_outcome(const ctl *c, const char *kind, const char *id, const json_t *doc);
+
 /* Print the error for a non-2xx response; returns CTL_EFAIL. */
 int ctl_cmd_report(const ctl *c, const ctl_response *res);
 
@@ -73,6 +91,34 @@ int ctl_cmd_is_simulation(const char *id);
 /* Up to want items (0: all) of the collection at base (filter: "&k=v..."
 ** or ""), following next_cursor, appended to items. */
 int ctl_cmd_collect(ctl *c, const char *base, const char *filter, long long want, json_t *items);
+
+/* The list filters of a that are in which (CTL_FILTER_* bits) as
+** "&tag=..&tag=..&status=.." (escaped) into buf: ctl_cmd_filter_flags
+** --tag (repeatable), --status, --name-prefix, --created-after,
+** --created-before. The server judges the values. CTL_OK, or CTL_EUSAGE
+** after a message when they do not fit. */
+enum {
+    CTL_FILTER_TAG = 1,
+    CTL_FILTER_STATUS = 2,
+    CTL_FILTER_NAME = 4,
+    CTL_FILTER_TIME = 8,
+    CTL_FILTER_ALL = 15
+};
+int ctl_cmd_filters(ctl *c, const ctl_args *a, int which, char *buf, size_t len);
+
+/* --limit N (20 by default, at least 1) and --all (0: every one) of a
+** list: CTL_OK, or CTL_EUSAGE after a message. */
+int ctl_cmd_limit(ctl *c, const ctl_args *a, long long *limit);
+
+/* Should a wait into a pipe write a line now? Always when changed (the
+** status or phase moved), else when moved (anything else did) and
+** CTL_LINE_SECONDS have passed since the last line; a yes restarts the
+** clock. */
+int ctl_cmd_line_due(ctl *c, int changed, int moved);
+
+/* Member key of a and of b the same (both absent counts as the same,
+** which json_equal does not say)? */
+int ctl_cmd_same(const json_t *a, const json_t *b, const char *key);
 
 /* ---- waiting on jobs (models, fits) ---- */
 
@@ -107,6 +153,7 @@ int ctl_cmd_wait_opts(ctl *c, const ctl_args *a, double *interval, double *timeo
 
 /* The flag tables every command accepts, and the shared subcommands. */
 extern const ctl_flag ctl_cmd_global_flags[];
+extern const ctl_flag ctl_cmd_filter_flags[]; /* --tag ... --created-before (list filters) */
 extern const ctl_command ctl_cmd_status, ctl_cmd_list, ctl_cmd_delete, ctl_cmd_health;
 
 #endif

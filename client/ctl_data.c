@@ -257,15 +257,14 @@ static void ctl_data_fit_print(const json_t *doc)
     fputc('\n', stdout);
 }
 
-/* One progress line on stderr when the fit has moved (status or iteration). */
+/* One progress line on stderr when the fit's status changes, and at most
+** one every CTL_LINE_SECONDS while its iterations move. */
 static void ctl_data_fit_progress(ctl *c, const char *id, const json_t *doc, const json_t *last)
 {
     const json_t *p = json_object_get(doc, "progress"), *q = json_object_get(last, "progress");
     char st[64], it[64], cost[64];
-    (void)c;
-    if (last && json_equal(json_object_get(doc, "status"), json_object_get(last, "status")) &&
-        json_equal(json_object_get(p, "iteration"), json_object_get(q, "iteration")))
-        return;
+    int changed = !last || !ctl_cmd_same(doc, last, "status");
+    if (!ctl_cmd_line_due(c, changed, !ctl_cmd_same(p, q, "iteration"))) return;
     fprintf(stderr, "fit=%s status=%s iteration=%s cost=%s\n", id,
             ctl_render_value(json_object_get(doc, "status"), st, sizeof st),
             ctl_render_value(json_object_get(p, "iteration"), it, sizeof it),
@@ -280,16 +279,9 @@ static int ctl_data_fit_follow(ctl *c, const char *id, double interval, double t
 {
     json_t *last = NULL;
     int rc = ctl_cmd_follow(c, &ctl_data_fit_job, id, interval, timeout, &last);
-    const char *status = json_string_value(json_object_get(last, "status"));
-    const char *error = json_string_value(json_object_get(last, "error"));
     if (!rc) {
         ctl_data_fit_print(last);
-        if (!status || strcmp(status, "succeeded") != 0) {
-            fprintf(stderr, "pendulumctl %s: fit %s %s%s%s\n", c->cmd, id,
-                    status && !strcmp(status, "failed") ? "failed" : "was cancelled",
-                    error ? ": " : "", error ? error : "");
-            rc = CTL_EFAIL;
-        }
+        rc = ctl_cmd_job_outcome(c, "fit", id, last);
     }
     json_decref(last);
     return rc;

@@ -95,13 +95,14 @@ static void ctl_http_setup(ctl_http *h, const char *method, const char *url,
     curl_easy_setopt(c, CURLOPT_LOW_SPEED_TIME, CTL_STALL_S);
     curl_easy_setopt(c, CURLOPT_NOSIGNAL, 1L);
     curl_easy_setopt(c, CURLOPT_USERAGENT, "pendulumctl/1");
-    if (!strcmp(method, "POST")) {
+    /* PUT and PATCH send their body as a POST does, under their own method */
+    if (!strcmp(method, "POST") || body) {
         curl_easy_setopt(c, CURLOPT_POST, 1L);
         curl_easy_setopt(c, CURLOPT_POSTFIELDS, body ? body : "");
         curl_easy_setopt(c, CURLOPT_POSTFIELDSIZE_LARGE, (curl_off_t)(body ? len : 0));
-    } else if (strcmp(method, "GET") != 0) {
-        curl_easy_setopt(c, CURLOPT_CUSTOMREQUEST, method);
     }
+    if (strcmp(method, "GET") != 0 && strcmp(method, "POST") != 0)
+        curl_easy_setopt(c, CURLOPT_CUSTOMREQUEST, method);
 }
 
 int ctl_http_request(ctl_http *h, const char *method, const char *path, const char *ctype,

@@ -17,6 +17,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "ctl_exp.h"
 #include "ctl_render.h"
 #include "ctl_sim.h"
 #include "ctl_spec.h"
@@ -40,48 +41,48 @@ static int ctl_model_print(ctl *c, const ctl_response *res)
 
 /* ---- wait ------------------------------------------------------------------------ */
 
-/* Has the job moved since last (status, phase or epoch)? Plain-line mode
-** prints only then, so a log of a long job is not a line per poll. */
-static int ctl_model_moved(const json_t *doc, const json_t *last)
+/* Has the job changed phase since last (status, window or phase)? */
+static int ctl_model_changed(const json_t *doc, const json_t *last)
 {
     const json_t *p = json_object_get(doc, "progress"), *q = json_object_get(last, "progress");
-    return !last || !json_equal(json_object_get(doc, "status"), json_object_get(last, "status")) ||
-           !json_equal(json_object_get(p, "phase"), json_object_get(q, "phase")) ||
-           !json_equal(json_object_get(p, "epoch"), json_object_get(q, "epoch"));
+    return !last || !ctl_cmd_same(doc, last, "status") || !ctl_cmd_same(p, q, "window") ||
+           !ctl_cmd_same(p, q, "phase");
+}
+
+/* Has its epoch moved? */
+static int ctl_model_moved(const json_t *doc, const json_t *last)
+{
+    return !ctl_cmd_same(json_object_get(doc, "progress"), json_object_get(last, "progress"),
+                         "epoch");
 }
 
 /* The end of a wait: the final document, and the exit code its status means. */
 static int ctl_model_outcome(ctl *c, const char *id, const json_t *doc)
 {
-    const char *status = json_string_value(json_object_get(doc, "status"));
-    const char *error = json_string_value(json_object_get(doc, "error"));
     if (c->json) {
         json_dumpf(doc, stdout, JSON_COMPACT | JSON_REAL_PRECISION(17));
         fputc('\n', stdout);
     } else {
         ctl_render_model(stdout, doc);
     }
-    if (!strcmp(status, "succeeded")) return CTL_OK;
-    fprintf(stderr, "pendulumctl %s: model %s %s%s%s\n", c->cmd, id,
-            !strcmp(status, "failed") ? "failed" : "was cancelled", error ? ": " : "",
-            error ? error : "");
-    return CTL_EFAIL;
+    return ctl_cmd_job_outcome(c, "model", id, doc);
 }
 
-/* A poll's progress: a bar redrawn on a terminal, else a line when it moved. */
+/* A poll's progress: a bar redrawn on a terminal, else a line at each
+** change of phase and at most one every CTL_LINE_SECONDS between. */
 static void ctl_model_progress(ctl *c, const char *id, const json_t *doc, const json_t *last)
 {
     (void)id;
     if (!c->json && c->tty)
         ctl_render_progress_bar(stdout, doc, CTL_BAR_WIDTH);
-    else if (!c->json && ctl_model_moved(doc, last))
+    else if (!c->json &&
+             ctl_cmd_line_due(c, ctl_model_changed(doc, last), ctl_model_moved(doc, last)))
         ctl_render_progress_line(stdout, doc);
 }
 
 static const ctl_job ctl_model_job = {"/v1/models/", "model", ctl_model_progress};
 
-/* Follow model id until it ends (or timeout seconds pass, 0: never). */
-static int ctl_model_follow(ctl *c, const char *id, double interval, double timeout)
+int ctl_model_follow(ctl *c, const char *id, double interval, double timeout)
 {
     json_t *last = NULL;
     int rc = ctl_cmd_follow(c, &ctl_model_job, id, interval, timeout, &last);
@@ -254,6 +255,15 @@ static int ctl_model_span(ctl *c, const char *id, double *t_end, long long *n)
                                   "--t-end and --n-points");
 }
 
+/* The flags that write into the predict body (--extrapolate: predict's
+** only flag with a path). */
+static int ctl_model_predict_flags_apply(ctl *c, const ctl_args *a, json_t *body)
+{
+    char err[256];
+    if (!ctl_args_apply(a, NULL, body, err, sizeof err)) return CTL_OK;
+    return ctl_cmd_usage_error(c, "%s", err);
+}
+
 /* The predict body: --t's times, or a grid whose missing ends come from
 ** the training data. Returns an exit code, *body set when CTL_OK. */
 static int ctl_model_predict_body(ctl *c, const ctl_args *a, json_t **body)
@@ -270,7 +280,7 @@ static int ctl_model_predict_body(ctl *c, const ctl_args *a, json_t **body)
         if (!t)
             return ctl_cmd_usage_error(c, "--t wants numbers separated by commas, got '%s'", list);
         *body = json_pack("{s:o}", "t", t);
-        return *body ? CTL_OK : CTL_EFAIL;
+        return *body ? ctl_model_predict_flags_apply(c, a, *body) : CTL_EFAIL;
     }
     if (ctl_args_real(a, "t0", &t0, err, sizeof err) ||
         ctl_args_real(a, "t-end", &t_end, err, sizeof err) ||
@@ -280,18 +290,19 @@ static int ctl_model_predict_body(ctl *c, const ctl_args *a, json_t **body)
         rc = ctl_model_span(c, a->pos[0], end_given ? NULL : &t_end, n_given ? NULL : &n);
     if (rc) return rc;
     *body = json_pack("{s:[f, f], s:I}", "t_span", t0, t_end, "n_points", (json_int_t)n);
-    return *body ? CTL_OK : CTL_EFAIL;
+    return *body ? ctl_model_predict_flags_apply(c, a, *body) : CTL_EFAIL;
 }
 
-/* t and the four state columns of a {t, y: {x, theta, v, omega}} document. */
+/* t and the four state columns of a {t, y: {x, theta, v, omega}} document,
+** and the extrapolated flags when the answer has them. */
 static int ctl_model_print_states(ctl *c, const json_t *doc)
 {
-    static const char *const names[] = {"t", "x", "theta", "v", "omega"};
-    const json_t *y = json_object_get(doc, "y");
-    const json_t *cols[5] = {json_object_get(doc, "t"), json_object_get(y, "x"),
+    static const char *const names[] = {"t", "x", "theta", "v", "omega", "extrapolated"};
+    const json_t *y = json_object_get(doc, "y"), *flags = json_object_get(doc, "extrapolated");
+    const json_t *cols[6] = {json_object_get(doc, "t"),   json_object_get(y, "x"),
                              json_object_get(y, "theta"), json_object_get(y, "v"),
-                             json_object_get(y, "omega")};
-    if (!ctl_render_columns(stdout, c->csv, 5, names, cols)) return CTL_OK;
+                             json_object_get(y, "omega"), flags};
+    if (!ctl_render_columns(stdout, c->csv, flags ? 6 : 5, names, cols)) return CTL_OK;
     fprintf(stderr, "pendulumctl %s: the answer has no t and y columns\n", c->cmd);
     return CTL_EFAIL;
 }
@@ -323,6 +334,8 @@ static const ctl_flag ctl_model_predict_flags[] = {
     {"t-end", CTL_REAL, NULL, "S", "end of the grid (default: the training span's)"},
     {"n-points", CTL_INT, NULL, "N", "points on the grid (default: the training data's)"},
     {"csv", CTL_BOOL, NULL, "", "as CSV: t,x,theta,v,omega"},
+    {"extrapolate", CTL_BOOL, "extrapolate", "",
+     "allow times outside the trained span (each point then says whether it is)"},
     {NULL, CTL_BOOL, NULL, NULL, NULL},
 };
 
@@ -366,7 +379,9 @@ static int ctl_model_compare_run(ctl *c, const ctl_args *a)
 {
     char path[512], q[64] = "/compare", err[256];
     long long n = 0;
-    if (a->npos != 1) return ctl_cmd_usage_error(c, "give one model id or name");
+    if (!a->npos) return ctl_cmd_usage_error(c, "give the models to compare (ids or names)");
+    if (a->npos > 1 || ctl_args_get(a, "against") || ctl_args_get(a, "trajectories"))
+        return ctl_exp_compare(c, a); /* several side by side: POST /v1/comparisons */
     if (ctl_args_int(a, "n-points", &n, err, sizeof err)) return ctl_cmd_usage_error(c, "%s", err);
     if (ctl_args_get(a, "n-points")) snprintf(q, sizeof q, "/compare?n_points=%lld", n);
     int rc = ctl_cmd_path(c, path, sizeof path, "/v1/models/", a->pos[0], q);
@@ -384,14 +399,18 @@ static int ctl_model_compare_run(ctl *c, const ctl_args *a)
 
 static const ctl_flag ctl_model_compare_flags[] = {
     {"n-points", CTL_INT, NULL, "N", "grid size (default: twice as fine as the training data)"},
-    {"csv", CTL_BOOL, NULL, "", "the curves as CSV: t, ref_*, pinn_*, err_*"},
+    {"csv", CTL_BOOL, NULL, "",
+     "one model: the curves (t, ref_*, pinn_*, err_*); several: the table"},
+    {"against", CTL_STR, NULL, "REF",
+     "several models against one reference: reference (default), sim_... or ds_..."},
+    {"trajectories", CTL_BOOL, NULL, "", "several, with --csv: the curves, not the table"},
     {NULL, CTL_BOOL, NULL, NULL, NULL},
 };
 
 const ctl_command ctl_model_compare = {"compare",
-                                       "ID",
-                                       "a trained model against the RK45 reference: error "
-                                       "metrics, or the curves with --csv",
+                                       "ID... [--against REF]",
+                                       "trained models against the RK45 reference (or a "
+                                       "simulation, a dataset): error metrics, or CSV",
                                        ctl_model_compare_flags,
                                        NULL,
                                        ctl_model_compare_run};

@@ -399,6 +399,8 @@ static void ctl_csv_number(FILE *out, const json_t *v)
 {
     if (json_is_number(v))
         fprintf(out, "%.17g", json_number_value(v));
+    else if (json_is_boolean(v)) /* predict's extrapolated flags */
+        fputs(json_is_true(v) ? "true" : "false", out);
     else
         fputs("nan", out);
 }

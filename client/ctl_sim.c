@@ -86,17 +86,9 @@ static int ctl_sim_simulate_run(ctl *c, const ctl_args *a)
                        : full ? "/v1/simulations"
                               : "/v1/simulations?fields=summary";
     ctl_response res;
-    json_t *doc = NULL;
     int rc = ctl_cmd_call(c, "POST", path, spec, &res);
     json_decref(spec);
-    if (rc) return rc;
-    if (c->csv || c->json)
-        ctl_render_raw(stdout, res.body, res.len);
-    else if (!(rc = ctl_cmd_doc(c, &res, &doc)))
-        ctl_render_sim(stdout, doc);
-    json_decref(doc);
-    ctl_response_free(&res);
-    return rc;
+    return rc ? rc : ctl_cmd_print(c, &res, ctl_render_sim);
 }
 
 /* The simulate table: the spec flags are appended by main (see

@@ -1,6 +1,6 @@
 /*
-** cli.c: the offline subcommands `simulate`, `train`, `predict` and `fit` (see
-** cli.h). They share the daemon's spec parser and renderers, so a spec or a
+** cli.c: the offline subcommands `simulate`, `sweep`, `train`, `predict` and
+** `fit` (see cli.h). They share the daemon's spec parser and renderers, so a spec or a
 ** model behaves the same offline and served.
 */
 #include "cli.h"
@@ -19,6 +19,7 @@
 #include "model_io.h"
 #include "render.h"
 #include "spec.h"
+#include "sweeps.h"
 #include "team.h"
 
 #define CLI_MAX_INPUT (256u << 20) /* 256 MiB: far above any sane spec */
@@ -230,6 +231,92 @@ int cli_simulate(int argc, char **argv)
     sim_result_free(&res);
     sim_spec_free(&spec);
     return status;
+}
+
+/* ---- sweep ------------------------------------------------------------- */
+
+static void cli_sweep_usage(FILE *out)
+{
+    fputs("usage: pendulumd sweep [SPEC.json | -] [--format json|csv]\n"
+          "  Runs every simulation of a sweep (the body of POST /v1/sweeps: \"base\",\n"
+          "  \"vary\", \"mode\") on every core, validated and computed by the daemon's\n"
+          "  own code, and writes its figures, one entry per run.\n"
+          "  --format json   {\"n_runs\", \"mode\", \"grid\", \"columns\", \"nonfinite\",\n"
+          "                  \"seconds\"} (default), the columns as GET /v1/sweeps/{id}\n"
+          "  --format csv    one row per run, a header of the column names\n"
+          "Exit status: 0 done (a run's own status is in its column), 1 out of\n"
+          "memory or a write error, 2 invalid spec or usage.\n",
+          out);
+}
+
+/* The sweep's document without the daemon's bookkeeping (id, times, job). */
+static json_t *cli_sweep_document(const spec_sweep *sw, json_t *result)
+{
+    json_t *doc = json_pack("{s:I, s:s}", "n_runs", (json_int_t)sw->n_runs, "mode",
+                            spec_sweep_modes[sw->mode]);
+    if (doc && sw->mode == SPEC_SWEEP_GRID) json_object_set_new(doc, "grid", sweeps_grid(sw));
+    if (doc) json_object_update(doc, result);
+    return doc;
+}
+
+static int cli_cores(void); /* with train's helpers, below */
+
+/* Compute sw and write it as JSON or CSV; 0, or 1 after a message. */
+static int cli_sweep_write(const spec_sweep *sw, int csv)
+{
+    int stopped = 0;
+    char *text = sweeps_run(sw, cli_cores(), 0, NULL, NULL, &stopped);
+    json_t *result = text ? json_loads(text, 0, NULL) : NULL;
+    free(text);
+    if (!result) {
+        fprintf(stderr, "pendulumd sweep: out of memory\n");
+        return 1;
+    }
+    int rc = csv ? sweeps_columns_csv(json_object_get(result, "columns"), stdout)
+                 : cli_print_json(cli_sweep_document(sw, result));
+    json_decref(result);
+    if (rc || fflush(stdout)) {
+        fprintf(stderr, "pendulumd sweep: error writing the result\n");
+        return 1;
+    }
+    return 0;
+}
+
+int cli_sweep(int argc, char **argv)
+{
+    const char *path = "-";
+    int csv = 0;
+    spec_limits lim;
+    spec_sweep sw;
+    spec_errors err = {0};
+    spec_limits_default(&lim);
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) {
+            cli_sweep_usage(stdout);
+            return 0;
+        } else if (!strcmp(argv[i], "--format") && i + 1 < argc &&
+                   (!strcmp(argv[i + 1], "json") || !strcmp(argv[i + 1], "csv"))) {
+            csv = !strcmp(argv[++i], "csv");
+        } else if (argv[i][0] == '-' && argv[i][1]) {
+            fprintf(stderr, "pendulumd sweep: unexpected argument '%s'\n", argv[i]);
+            cli_sweep_usage(stderr);
+            return 2;
+        } else {
+            path = argv[i];
+        }
+    }
+    json_t *root = cli_load_json("sweep", path);
+    if (!root) return 2;
+    memset(&sw, 0, sizeof sw);
+    spec_status st = spec_parse_sweep(root, &lim, &sw, &err);
+    json_decref(root);
+    int rc = 2;
+    if (st != SPEC_OK)
+        cli_report_errors("sweep", &err);
+    else
+        rc = cli_sweep_write(&sw, csv);
+    spec_sweep_free(&sw);
+    return rc;
 }
 
 /* ---- files ------------------------------------------------------------- */

@@ -20,6 +20,11 @@
 
 int cli_simulate(int argc, char **argv);
 
+/* `pendulumd sweep SPEC.json|- [--format json|csv]`: the body of POST
+** /v1/sweeps, validated by spec_parse_sweep and computed by sweeps_run on
+** every core; the columns on stdout. */
+int cli_sweep(int argc, char **argv);
+
 /* `pendulumd train SPEC.json|- --out MODEL.bin [--threads N]
 ** [--checkpoint FILE] [--resume FILE]`: RK reference, PINN training with
 ** progress on stderr, the model file, and a JSON report on stdout. *stop

@@ -41,6 +41,7 @@ static void main_usage(FILE *out)
     fputs("usage: pendulumd COMMAND [ARGS]\n"
           "commands:\n"
           "  simulate   run one RK simulation of the dual-spring pendulum (JSON/CSV out)\n"
+          "  sweep      run many simulations of one spec with fields varied (columns out)\n"
           "  train      train a PINN on a simulation and write a model file\n"
           "  predict    evaluate a model file at given times\n"
           "  fit        fit model parameters to measured data (least squares)\n"
@@ -60,6 +61,7 @@ int main(int argc, char **argv)
         return 0;
     }
     if (!strcmp(argv[1], "simulate")) return cli_simulate(argc - 1, argv + 1);
+    if (!strcmp(argv[1], "sweep")) return cli_sweep(argc - 1, argv + 1);
     if (!strcmp(argv[1], "predict")) return cli_predict(argc - 1, argv + 1);
     if (!strcmp(argv[1], "fit")) return cli_fit(argc - 1, argv + 1);
     if (!strcmp(argv[1], "train")) {

@@ -178,5 +178,29 @@ printf 't,x\n0,1\n1,1\n' > "$TMP/flat.csv"
 printf '{"dataset":"%s","free":["k1","c_x","y0.x","y0.v"]}' "$TMP/flat.csv" | "$BIN" fit - > /dev/null 2> "$TMP/err"
 [ $? -eq 2 ] && grep -q "free values" "$TMP/err" && ok fit_too_few_samples || bad fit_too_few_samples "$(cat "$TMP/err")"
 
+# --- sweep: the daemon's sweep code offline -------------------------------------
+# Each run's final state must be what `pendulumd simulate` gives for the
+# same spec with the varied fields set (the same solver, bit for bit).
+SWEEP='{"base":{"y0":[0,0.1,0,0],"t_span":[0,2],"n_points":21},"vary":{"y0.theta":[0.1,0.3],"params.k1":{"linspace":[3,5,3]}}}'
+if printf '%s' "$SWEEP" | "$BIN" sweep > "$TMP/sweep.json" 2> "$TMP/err" &&
+    printf '%s' "$SWEEP" | "$BIN" sweep --format csv > "$TMP/sweep.csv" &&
+    printf '{"y0":[0,0.3,0,0],"t_span":[0,2],"n_points":21,"params":{"k1":4.0}}' | "$BIN" simulate > "$TMP/run4.json" &&
+    /usr/bin/python3 - "$TMP/sweep.json" "$TMP/sweep.csv" "$TMP/run4.json" <<'PY'
+import csv, json, sys
+d = json.load(open(sys.argv[1]))
+assert d["n_runs"] == 6 and d["mode"] == "grid" and d["grid"] == {"axes": ["y0.theta", "params.k1"], "shape": [2, 3]}, d
+c = d["columns"]
+assert c["y0.theta"] == [0.1, 0.1, 0.1, 0.3, 0.3, 0.3] and c["params.k1"] == [3.0, 4.0, 5.0] * 2, c
+run = json.load(open(sys.argv[3]))
+for k in ("x", "theta", "v", "omega"):
+    assert c["final." + k][4] == run["y"][k][-1], (k, c["final." + k][4], run["y"][k][-1])
+rows = list(csv.DictReader(open(sys.argv[2])))
+assert len(rows) == 6 and float(rows[4]["final.theta"]) == c["final.theta"][4] and rows[4]["status"] == "success"
+PY
+then ok sweep_offline_matches_simulate; else bad sweep_offline_matches_simulate "$(cat "$TMP/err")"; fi
+printf '{"base":{"y0":[0,0.1,0,0],"t_span":[0,1]},"vary":{"params.k9":[1]}}' | "$BIN" sweep > /dev/null 2> "$TMP/err"
+[ $? -eq 2 ] && grep -q "vary.params.k9" "$TMP/err" && ok sweep_offline_names_the_field || bad sweep_offline_names_the_field "$(cat "$TMP/err")"
+"$BIN" sweep --format xml < /dev/null > /dev/null 2> "$TMP/err"; [ $? -eq 2 ] && ok sweep_offline_bad_format || bad sweep_offline_bad_format "$(cat "$TMP/err")"
+
 echo "cli: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -3,7 +3,8 @@
 # loopback port, temporary SQLite file, bearer token): every subcommand in
 # its table, --json and --csv forms, error display (the problem's title and
 # field messages), the exit codes (1 server/job, 2 usage, 3 connection),
-# `wait` in non-terminal mode, and one valgrind run of a few subcommands.
+# `wait` in non-terminal mode, sweeps, versions, tags and comparisons
+# (exp.sh), and one valgrind run of a few subcommands.
 # Trainings are tiny (one hidden layer of 8, a few hundred epochs).
 # Prints "N passed, N failed" last.
 set -u
@@ -188,6 +189,10 @@ expect 1 "$C" delete "$SIM" && grep -q "Conflict (409)" "$TMP/err" && grep -q --
     && ok delete_simulation_with_models_exit_1 || bad delete_simulation_with_models_exit_1 "$(cat "$TMP/err")"
 expect 0 "$C" delete "$SIM" --cascade --json && jcheck "d == {'deleted': ['$SIM']}" && ok delete_cascade || bad delete_cascade "$(cat "$TMP/out") $(cat "$TMP/err")"
 expect 1 "$C" status ctl-tiny && ok cascade_deleted_models || bad cascade_deleted_models "ctl-tiny survived"
+
+# ---- sweeps, versions, tags, comparisons, filters, wait into a pipe -------------------
+
+. "$HERE/exp.sh"
 
 # ---- datasets and fits ---------------------------------------------------------------
 
