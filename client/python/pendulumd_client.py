@@ -16,6 +16,12 @@ installed.
     cmp = c.compare(m["id"]).to_pandas()
     ds = c.upload_dataset(t, {"x": x, "theta": theta}, sigma={"x": 1e-3, "theta": 2e-3})
     fit = c.fit({"dataset_id": ds["id"], "free": ["k1", "l", "y0.theta"]}, wait=True)
+    sw = c.sweep({"base": {"y0": [0, 0.1, 0, 0], "t_span": [0, 10], "n_points": 101},
+                  "vary": {"y0.theta": {"linspace": [0.1, 1.0, 10]}, "params.k1": [3, 5]}})
+    cols = sw.to_numpy()                            # {"y0.theta": array, "final.theta": array, ...}
+    v2 = c.train_version("case5", {"simulation_id": sim["id"]}, init_from="case5@1")
+    c.set_alias("case5", "production", 2); c.tag("case5@2", add=["best"])
+    table = c.compare(["case5@1", "case5@2"], against="reference")["table"]
 
 Every error answer of the daemon raises PendulumdError, which carries the
 problem document (RFC 9457); str() gives its title, detail and each field
@@ -59,6 +65,19 @@ class PendulumdError(Exception):
         self.errors = list(p.get("errors") or [])
         super().__init__(self.__str__())
 
+    def _detail_without_fields(self):
+        """The detail without what the field lines say: the daemon's detail
+        for an invalid request is "3 invalid fields: FIRST MESSAGE", and the
+        lines below list every message, so the first would show twice."""
+        d = self.detail
+        for e in self.errors:
+            msg = e.get("message", "")
+            if msg and d.endswith(": " + msg):
+                return d[:-len(msg) - 2]
+            if msg and d == msg:
+                return ""
+        return d
+
     @property
     def fields(self):
         """{field: message} of the invalid fields."""
@@ -66,12 +85,14 @@ class PendulumdError(Exception):
 
     def __str__(self):
         head = self.title + (" (%d)" % self.status if self.status else "")
-        if self.detail:
-            head += ": " + self.detail
+        detail = self._detail_without_fields()
+        if detail:
+            head += ": " + detail
         lines = [head]
         for e in self.errors:
             field, msg = e.get("field", ""), e.get("message", "")
-            lines.append("  - " + (msg if not field or msg.startswith(field) else field + ": " + msg))
+            named = field and field in msg.replace(":", " ").split()
+            lines.append("  - " + (msg if not field or named else field + ": " + msg))
         if self.problem and self.problem.get("errors_truncated"):
             lines.append("  - (more errors left out)")
         return "\n".join(lines)
@@ -84,10 +105,17 @@ class JobFailed(PendulumdError):
     def __init__(self, doc):
         self.job = self.model = doc
         status = doc.get("status")
-        kind = "fit" if str(doc.get("id", "")).startswith("fit_") else "model"
+        kind = _kind(doc.get("id", ""))
         why = doc.get("error") or ("cancelled" if status == "cancelled" else "no reason given")
-        super().__init__(0, {"title": "%s %s" % ("Fit" if kind == "fit" else "Training", status),
+        title = {"fit": "Fit", "sweep": "Sweep"}.get(kind, "Training")
+        super().__init__(0, {"title": "%s %s" % (title, status),
                              "detail": "%s %s: %s" % (kind, doc.get("id"), why)})
+
+
+def _kind(job_id):
+    """What a job id or reference names: "fit", "sweep" or "model"."""
+    job_id = str(job_id)
+    return "fit" if job_id.startswith("fit_") else "sweep" if job_id.startswith("swp_") else "model"
 
 
 # ---- numpy / pandas helpers ------------------------------------------------------
@@ -107,7 +135,7 @@ def _columns(result):
     """The series of a result as an ordered {name: list}: one index column
     first (t or epoch), then one list per quantity."""
     r = result
-    if isinstance(r.get("columns"), dict):               # loss history (a dataset's is a list)
+    if isinstance(r.get("columns"), dict):               # loss history, sweep (a dataset's is a list)
         return dict(r["columns"])
     if "t" not in r:
         raise ValueError("this result holds no series (ask with fields='all')")
@@ -129,11 +157,12 @@ def to_numpy(result):
     """{name: numpy array} of a result's series (null -> nan). For a
     simulation: t, x, theta, v, omega, energy; a prediction: t and the
     state; a comparison: t and x_reference, x_pinn, x_abs_error, ... ; a
-    history: its columns. Needs numpy."""
+    history or a sweep: its columns (a sweep's "status" as strings, a
+    missing figure as nan). Needs numpy."""
     np = _need("numpy", "to_numpy()")
     out = {}
     for k, v in _columns(result).items():
-        if v and isinstance(v[0], str):
+        if any(isinstance(x, str) for x in v):
             out[k] = np.array(v)
         else:
             out[k] = np.array([np.nan if x is None else x for x in v], dtype=float)
@@ -142,11 +171,13 @@ def to_numpy(result):
 
 def to_pandas(result):
     """The series as a pandas DataFrame indexed by t (epoch for a loss
-    history). Needs pandas."""
+    history; a sweep's runs keep their run number). Needs pandas."""
     pd = _need("pandas", "to_pandas()")
-    cols = {k: v if v and isinstance(v[0], str) else [float("nan") if x is None else x for x in v]
+    cols = {k: v if any(isinstance(x, str) for x in v) else [float("nan") if x is None else x for x in v]
             for k, v in _columns(result).items()}
-    return pd.DataFrame(cols).set_index("t" if "t" in cols else "epoch")
+    df = pd.DataFrame(cols)
+    index = "t" if "t" in cols else "epoch" if "epoch" in cols else None
+    return df.set_index(index) if index else df                    # a sweep: one row per run
 
 
 class Result(dict):
@@ -188,14 +219,14 @@ class Client:
 
     def request(self, method, path, body=None, query=None, ctype=None, raw=False, retries=3):
         """One request. body: a dict (sent as JSON) or bytes; query: dict
-        (None values left out). Returns the decoded JSON (None for 204), or
+        (None values left out, a list repeats its key). Returns the decoded JSON (None for 204), or
         the bytes when raw. Raises PendulumdError."""
         url = self.url + path
         if query:
             q = {k: ("true" if v is True else "false" if v is False else v)
                  for k, v in query.items() if v is not None}
-            if q:
-                url += "?" + urllib.parse.urlencode(q)
+            if q:                                        # a list repeats its key (?tag=a&tag=b)
+                url += "?" + urllib.parse.urlencode(q, doseq=True)
         headers = {"Accept": "application/json, application/problem+json, */*"}
         data = None
         if body is not None:
@@ -274,14 +305,18 @@ class Client:
         doc = self.request("GET", "/v1/simulations/" + _q(sim_id), query={"fields": fields, "format": format})
         return doc if isinstance(doc, str) else Result(doc)
 
-    def simulations(self, limit=None, cursor=None):
+    def simulations(self, limit=None, cursor=None, **filters):
         """GET /v1/simulations: one page, newest first: {"items": [...],
-        "next_cursor": str or None}; pass next_cursor back for the next."""
-        return self.request("GET", "/v1/simulations", query={"limit": limit, "cursor": cursor})
+        "next_cursor": str or None}; pass next_cursor back for the next.
+        filters: tag ("a" or ["a", "b"]: every one must be carried), status
+        (a solver status: "success", "step_limit", ...), created_after,
+        created_before (RFC 3339 or a date), as on every list."""
+        return self._list("/v1/simulations", limit, cursor, filters)
 
-    def iter_simulations(self, limit=100):
-        """Every simulation, newest first, page after page."""
-        return self._pages(self.simulations, limit)
+    def iter_simulations(self, limit=100, **filters):
+        """Every simulation, newest first, page after page (filters as
+        simulations())."""
+        return self._pages(lambda limit, cursor: self.simulations(limit, cursor, **filters), limit)
 
     def delete_simulation(self, sim_id, cascade=False):
         """DELETE /v1/simulations/{id}; cascade=True also deletes the models
@@ -300,23 +335,26 @@ class Client:
         """GET /v1/models/{id} (id or name): status, progress, losses, metrics."""
         return self.request("GET", "/v1/models/" + _q(model_id))
 
-    def models(self, limit=None, cursor=None, status=None):
-        """GET /v1/models: one page, newest first, optionally only one status."""
-        return self.request("GET", "/v1/models", query={"limit": limit, "cursor": cursor, "status": status})
+    def models(self, limit=None, cursor=None, status=None, **filters):
+        """GET /v1/models: one page, newest first. status: a job state
+        (queued, running, succeeded, failed, cancelled); filters: tag,
+        name_prefix, created_after, created_before (see simulations())."""
+        return self._list("/v1/models", limit, cursor, dict(filters, status=status))
 
-    def iter_models(self, limit=100, status=None):
+    def iter_models(self, limit=100, status=None, **filters):
         """Every model, newest first, page after page."""
-        return self._pages(lambda limit, cursor: self.models(limit, cursor, status), limit)
+        return self._pages(lambda limit, cursor: self.models(limit, cursor, status, **filters), limit)
 
     def wait(self, job_id, progress=None, interval=0.5, timeout=None):
-        """Poll a job until it ends: a model (id or name) or a fit (fit_...).
+        """Poll a job until it ends: a model (id or name), a fit (fit_...)
+        or a sweep (swp_...).
         progress: None, True (one updating line on stderr) or a callable
         given each document. Returns the document when it succeeded; raises
         JobFailed when it failed or was cancelled, TimeoutError after
         timeout seconds."""
         if progress is True:
             progress = _print_progress
-        get = self.get_fit if str(job_id).startswith("fit_") else self.model
+        get = {"fit": self.get_fit, "sweep": self.get_sweep}.get(_kind(job_id), self.model)
         deadline = None if timeout is None else time.monotonic() + timeout
         while True:
             m = get(job_id)
@@ -337,15 +375,38 @@ class Client:
         loss, loss_data, loss_physics, loss_ic, lr)."""
         return Result(self.request("GET", "/v1/models/%s/history" % _q(model_id)))
 
-    def predict(self, model_id, body):
+    def predict(self, model_id, body, extrapolate=False, format=None):
         """POST /v1/models/{id}/predict with {"t": [...]} or
-        {"t_span": [a, b], "n_points": N}."""
-        return Result(self.request("POST", "/v1/models/%s/predict" % _q(model_id), body))
+        {"t_span": [a, b], "n_points": N}. A time outside the span the model
+        was trained on is refused (422 naming t) unless extrapolate=True;
+        then the answer's "extrapolated" flags each point. format="csv"
+        returns the CSV text."""
+        body = dict(body)
+        if extrapolate:
+            body["extrapolate"] = True
+        doc = self.request("POST", "/v1/models/%s/predict" % _q(model_id), body, {"format": format})
+        return doc if isinstance(doc, str) else Result(doc)
 
-    def compare(self, model_id, n_points=None):
-        """GET /v1/models/{id}/compare: PINN, RK45 reference, absolute error
-        and metrics on one grid."""
-        return Result(self.request("GET", "/v1/models/%s/compare" % _q(model_id), query={"n_points": n_points}))
+    def compare(self, models, n_points=None, against=None, format=None, part=None):
+        """Models against a reference on one grid.
+
+        One model (an id, name, name@3 or name@alias) and no against: GET
+        /v1/models/{id}/compare (PINN, RK45 reference, absolute error and
+        metrics). A list of models, or against ("reference", "sim_..." or
+        "ds_..."): POST /v1/comparisons, the metrics table ("table") and the
+        overlaid trajectories ("models"). format="csv" returns the CSV text
+        (the table, or with part="trajectories" the curves)."""
+        if isinstance(models, str) and against is None and part is None:
+            doc = self.request("GET", "/v1/models/%s/compare" % _q(models),
+                               query={"n_points": n_points, "format": format})
+            return doc if isinstance(doc, str) else Result(doc)
+        body = {"models": [models] if isinstance(models, str) else list(models)}
+        if against is not None:
+            body["against"] = against
+        if n_points is not None:
+            body["n_points"] = n_points
+        doc = self.request("POST", "/v1/comparisons", body, {"format": format, "part": part})
+        return doc if isinstance(doc, str) else Result(doc)
 
     def cancel(self, model_id):
         """POST /v1/models/{id}/cancel: cancel a queued job at once, ask a
@@ -355,6 +416,60 @@ class Client:
     def delete_model(self, model_id):
         """DELETE /v1/models/{id} (cancels its job)."""
         self.request("DELETE", "/v1/models/" + _q(model_id))
+
+    # -- versions and aliases --
+
+    def versions(self, name, limit=None, cursor=None):
+        """GET /v1/models/{name}/versions: one page, newest first: each
+        version's id, status, metrics, aliases and "changes" (the spec
+        fields that differ from the version before)."""
+        return self.request("GET", "/v1/models/%s/versions" % _q(name), query={"limit": limit, "cursor": cursor})
+
+    def train_version(self, name, spec, init_from=None):
+        """POST /v1/models/{name}/versions: train the next version of name
+        from a TrainingSpec dict (as train(); the name comes from the
+        path). init_from ("name", "name@2", "name@alias" or "mdl_...")
+        starts from that model's weights. Returns the new version (202)."""
+        spec = dict(spec)
+        if init_from is not None:
+            spec["init_from"] = init_from
+        return self.request("POST", "/v1/models/%s/versions" % _q(name), spec)
+
+    def aliases(self, name):
+        """GET /v1/models/{name}/aliases: {"name", "items": [{"alias",
+        "version", "model_id", "set_at"}]}."""
+        return self.request("GET", "/v1/models/%s/aliases" % _q(name))
+
+    def set_alias(self, name, alias, version):
+        """PUT /v1/models/{name}/aliases/{alias}: point alias at a version
+        (a number); name@alias then addresses it wherever a model goes."""
+        return self.request("PUT", "/v1/models/%s/aliases/%s" % (_q(name), _q(alias)), {"version": version})
+
+    def delete_alias(self, name, alias):
+        """DELETE /v1/models/{name}/aliases/{alias}."""
+        self.request("DELETE", "/v1/models/%s/aliases/%s" % (_q(name), _q(alias)))
+
+    # -- tags and notes --
+
+    def patch(self, ref, tags=None, notes=...):
+        """PATCH tags (a list: replaces them) and/or notes (text; None
+        clears them) of a simulation (sim_...), dataset (ds_...), fit
+        (fit_...), sweep (swp_...) or model (any other reference). Left out:
+        unchanged. Returns the resource's document."""
+        body = {}
+        if tags is not None:
+            body["tags"] = list(tags)
+        if notes is not ...:
+            body["notes"] = notes
+        return self.request("PATCH", _resource_path(ref), body)
+
+    def tag(self, ref, add=(), remove=(), notes=...):
+        """Add and remove tags (keeping the others, in their order) and
+        optionally set notes, as patch() does."""
+        add, remove = [add] if isinstance(add, str) else list(add), [remove] if isinstance(remove, str) else list(remove)
+        have = self.request("GET", _resource_path(ref), query=_summary_query(ref)).get("tags") or []
+        tags = [t for t in have if t not in remove] + [t for t in add if t not in have and t not in remove]
+        return self.patch(ref, tags=tags, notes=notes)
 
     def export_model(self, model_id, path=None):
         """GET /v1/models/{id}/export: the model file's bytes, also written
@@ -410,13 +525,14 @@ class Client:
         doc = self.request("GET", "/v1/datasets/" + _q(ds_id), query={"fields": fields, "format": format})
         return doc if isinstance(doc, str) else Result(doc)
 
-    def datasets(self, limit=None, cursor=None):
-        """GET /v1/datasets: one page of summaries, newest first."""
-        return self.request("GET", "/v1/datasets", query={"limit": limit, "cursor": cursor})
+    def datasets(self, limit=None, cursor=None, **filters):
+        """GET /v1/datasets: one page of summaries, newest first; filters:
+        tag, name_prefix, created_after, created_before."""
+        return self._list("/v1/datasets", limit, cursor, filters)
 
-    def iter_datasets(self, limit=100):
+    def iter_datasets(self, limit=100, **filters):
         """Every dataset, newest first, page after page."""
-        return self._pages(self.datasets, limit)
+        return self._pages(lambda limit, cursor: self.datasets(limit, cursor, **filters), limit)
 
     def delete_dataset(self, ds_id, cascade=False):
         """DELETE /v1/datasets/{id}; cascade=True also deletes the fits that
@@ -439,9 +555,10 @@ class Client:
         estimates; residuals=True adds the residuals per run."""
         return self.request("GET", "/v1/fits/" + _q(fit_id), query={"residuals": True if residuals else None})
 
-    def fits(self, limit=None, cursor=None):
-        """GET /v1/fits: one page, newest first."""
-        return self.request("GET", "/v1/fits", query={"limit": limit, "cursor": cursor})
+    def fits(self, limit=None, cursor=None, **filters):
+        """GET /v1/fits: one page, newest first; filters: tag, status,
+        created_after, created_before."""
+        return self._list("/v1/fits", limit, cursor, filters)
 
     def cancel_fit(self, fit_id):
         """POST /v1/fits/{id}/cancel."""
@@ -451,7 +568,64 @@ class Client:
         """DELETE /v1/fits/{id}."""
         self.request("DELETE", "/v1/fits/" + _q(fit_id))
 
+    # -- sweeps --
+
+    def sweep(self, spec, wait=False, progress=None, timeout=None, interval=0.5):
+        """POST /v1/sweeps: many runs of one base spec ({"base": SIM_SPEC,
+        "vary": {"y0.theta": [...] | {"linspace": [a, b, n]} | ...}, "mode":
+        "grid" | "zip"}). A small sweep comes back done (201) with its
+        "columns": {name: [one value per run]} (the varied fields, status,
+        final.x ..., max_abs.theta, events.NAME.count ...), a dict of lists
+        that to_numpy() and to_pandas() take; a large one is a job (202):
+        wait=True follows it to the end."""
+        doc = Result(self.request("POST", "/v1/sweeps", spec))
+        if wait and doc["status"] not in TERMINAL:
+            self.wait(doc["id"], progress=progress, timeout=timeout, interval=interval)
+            return self.get_sweep(doc["id"])
+        if wait and doc["status"] != "succeeded":
+            raise JobFailed(doc)
+        return doc
+
+    def get_sweep(self, sweep_id, format=None):
+        """GET /v1/sweeps/{id}: status, progress and the columns; format="csv"
+        returns the CSV text (one row per run)."""
+        doc = self.request("GET", "/v1/sweeps/" + _q(sweep_id), query={"format": format})
+        return doc if isinstance(doc, str) else Result(doc)
+
+    def sweeps(self, limit=None, cursor=None, **filters):
+        """GET /v1/sweeps: one page, newest first, without the columns;
+        filters: tag, status, created_after, created_before."""
+        return self._list("/v1/sweeps", limit, cursor, filters)
+
+    def iter_sweeps(self, limit=100, **filters):
+        """Every sweep, newest first, page after page."""
+        return self._pages(lambda limit, cursor: self.sweeps(limit, cursor, **filters), limit)
+
+    def sweep_run(self, sweep_id, i, fields=None, format=None):
+        """GET /v1/sweeps/{id}/runs/{i}: run i as a simulation (recomputed)."""
+        doc = self.request("GET", "/v1/sweeps/%s/runs/%d" % (_q(sweep_id), int(i)),
+                           query={"fields": fields, "format": format})
+        return doc if isinstance(doc, str) else Result(doc)
+
+    def cancel_sweep(self, sweep_id):
+        """POST /v1/sweeps/{id}/cancel."""
+        return self.request("POST", "/v1/sweeps/%s/cancel" % _q(sweep_id))
+
+    def delete_sweep(self, sweep_id):
+        """DELETE /v1/sweeps/{id} (a running one is stopped)."""
+        self.request("DELETE", "/v1/sweeps/" + _q(sweep_id))
+
     # -- helpers --
+
+    _FILTERS = ("tag", "status", "name_prefix", "created_after", "created_before")
+
+    def _list(self, path, limit, cursor, filters):
+        unknown = set(filters) - set(self._FILTERS)
+        if unknown:
+            raise TypeError("unknown filter %s (lists take %s)" % (", ".join(sorted(unknown)), ", ".join(self._FILTERS)))
+        tag = filters.get("tag")
+        query = dict(filters, limit=limit, cursor=cursor, tag=[tag] if isinstance(tag, str) else tag)
+        return self.request("GET", path, query=query)
 
     @staticmethod
     def _pages(fetch, limit):
@@ -462,6 +636,24 @@ class Client:
             cursor = page.get("next_cursor")
             if not cursor:
                 return
+
+
+_PREFIXES = {"sim_": "/v1/simulations/", "ds_": "/v1/datasets/", "fit_": "/v1/fits/", "swp_": "/v1/sweeps/"}
+
+
+def _resource_path(ref):
+    """The path of the resource a reference names (a model for anything
+    that is not a sim_, ds_, fit_ or swp_ id)."""
+    ref = str(ref)
+    for prefix, path in _PREFIXES.items():
+        if ref.startswith(prefix):
+            return path + _q(ref)
+    return "/v1/models/" + _q(ref)
+
+
+def _summary_query(ref):
+    """A GET that needs no series: simulations and datasets take fields=summary."""
+    return {"fields": "summary"} if str(ref).startswith(("sim_", "ds_")) else None
 
 
 def _floats(v):
@@ -476,6 +668,11 @@ def _floats(v):
 
 def _print_progress(m):
     p = m.get("progress") or {}
+    if str(m.get("id", "")).startswith("swp_"):
+        sys.stderr.write("\r%s %-9s runs %s/%s   " % (
+            m.get("id"), m.get("status"), p.get("runs_done", "-"), p.get("n_runs", "-")))
+        sys.stderr.flush()
+        return
     if str(m.get("id", "")).startswith("fit_"):
         sys.stderr.write("\r%s %-9s iteration %s  cost %s   " % (
             m.get("id"), m.get("status"), p.get("iteration", "-"), p.get("cost", "-")))

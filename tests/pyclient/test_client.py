@@ -111,6 +111,8 @@ class Simulations(DaemonCase):
             self.assertIn(field, text)
         self.assertIn(err.fields["n_points"], text)
         self.assertEqual(len(text.splitlines()), 4, text)
+        for msg in err.fields.values():              # each once (the detail repeats the first)
+            self.assertEqual(text.count(msg), 1, text)
 
     def test_unknown_field(self):
         with self.assertRaises(pc.PendulumdError) as e:
@@ -282,6 +284,18 @@ class Offline(unittest.TestCase):
         e = pc.PendulumdError(404, {"error": "no such model"})
         self.assertEqual(str(e), "HTTP 404 (404): no such model")
 
+    def test_each_field_message_once(self):
+        e = pc.PendulumdError(422, {"title": "Unprocessable Content", "status": 422,
+                                    "detail": "1 invalid field: unknown field params.k",
+                                    "errors": [{"field": "params.k", "message": "unknown field params.k"}]})
+        self.assertEqual(str(e), "Unprocessable Content (422): 1 invalid field\n  - unknown field params.k")
+        self.assertEqual(e.detail, "1 invalid field: unknown field params.k")   # the document as sent
+
+    def test_short_field_name_still_prefixed(self):
+        e = pc.PendulumdError(422, {"title": "Unprocessable Content", "detail": "1 invalid field",
+                                    "errors": [{"field": "t", "message": "must be sorted"}]})
+        self.assertIn("  - t: must be sorted", str(e))
+
     def test_field_prefix_added_when_missing(self):
         e = pc.PendulumdError(422, {"title": "Unprocessable Content", "detail": "1 invalid field",
                                     "errors": [{"field": "y0", "message": "must have 4 numbers"}]})
@@ -311,6 +325,114 @@ class Offline(unittest.TestCase):
         with self.assertRaises(ImportError) as e:
             pc.Result({"t": [0.0], "y": {k: [0.0] for k in pc.STATE}}).to_numpy()
         self.assertIn("needs numpy", str(e.exception))
+
+
+SWEEP = {"base": {"y0": [0, 0.1, 0, 0], "t_span": [0, 1], "n_points": 11},
+         "vary": {"y0.theta": [0.1, 0.2, 0.3], "params.k1": [3, 5]}}
+
+
+class Experiments(DaemonCase):
+    """Sweeps, versions, aliases, tags, comparisons and list filters."""
+
+    def test_sweep_columns_csv_and_runs(self):
+        sw = self.c.sweep(SWEEP)
+        self.assertIsInstance(sw, pc.Result)
+        self.assertEqual((sw["status"], sw["n_runs"]), ("succeeded", 6))
+        cols = sw["columns"]
+        self.assertEqual(cols["params.k1"], [3.0, 5.0] * 3)
+        self.assertTrue(all(len(v) == 6 for v in cols.values()))
+        self.assertEqual(pc._columns(sw), cols)                 # what to_numpy / to_pandas take
+        if have("numpy"):
+            a = sw.to_numpy()
+            self.assertEqual(a["final.theta"].shape, (6,))
+            self.assertEqual(a["status"].dtype.kind, "U")
+        if have("pandas"):
+            self.assertEqual(sw.to_pandas().shape[0], 6)
+        csv = self.c.get_sweep(sw["id"], format="csv")
+        self.assertTrue(csv.startswith("y0.theta,params.k1,status,"))
+        self.assertEqual(len(csv.strip().splitlines()), 7)
+        self.assertEqual(self.c.get_sweep(sw["id"])["columns"], cols)
+        run = self.c.sweep_run(sw["id"], 3)
+        self.assertEqual(run["values"], {"y0.theta": 0.2, "params.k1": 5.0})
+        self.assertEqual(run["y"]["theta"][-1], cols["final.theta"][3])
+
+    def test_sweep_job_wait_cancel_delete(self):
+        done = self.c.sweep(dict(SWEEP, **{"async": True}), wait=True, interval=0.05, timeout=60)
+        self.assertEqual(done["status"], "succeeded")
+        self.assertEqual(len(done["columns"]["status"]), 6)
+        with self.assertRaises(pc.PendulumdError) as e:
+            self.c.cancel_sweep(done["id"])
+        self.assertEqual(e.exception.status, 409)
+        self.c.delete_sweep(done["id"])
+        with self.assertRaises(pc.PendulumdError) as e:
+            self.c.get_sweep(done["id"])
+        self.assertEqual(e.exception.status, 404)
+
+    def test_tags_notes_and_filters(self):
+        a, b = self.c.sweep(SWEEP), self.c.sweep(SWEEP)
+        doc = self.c.patch(a["id"], tags=["map", "k1"], notes="first")
+        self.assertEqual((doc["tags"], doc["notes"]), (["map", "k1"], "first"))
+        self.assertIn("columns", doc)                            # the GET document
+        doc = self.c.tag(a["id"], add=["final"], remove="k1")
+        self.assertEqual((doc["tags"], doc["notes"]), (["map", "final"], "first"))
+        self.assertIsNone(self.c.patch(a["id"], notes=None)["notes"])
+        self.c.tag(b["id"], add="map")
+        both = [w["id"] for w in self.c.sweeps(tag="map")["items"]]
+        self.assertEqual(both, [b["id"], a["id"]])
+        self.assertEqual([w["id"] for w in self.c.sweeps(tag=["map", "final"], status="succeeded")["items"]], [a["id"]])
+        self.assertEqual([w["id"] for w in self.c.iter_sweeps(limit=1, tag="map")], [b["id"], a["id"]])
+        self.assertEqual(self.c.sweeps(tag="map", created_before="2000-01-01")["items"], [])
+        with self.assertRaises(pc.PendulumdError) as e:
+            self.c.sweeps(name_prefix="x")
+        self.assertIn("name_prefix", e.exception.fields)
+        with self.assertRaises(TypeError):
+            self.c.sweeps(colour="red")
+        sim = self.c.simulate(SIM, fields="summary")
+        self.assertEqual(self.c.tag(sim["id"], add="py-sim")["tags"], ["py-sim"])
+        self.assertEqual([s["id"] for s in self.c.simulations(tag="py-sim")["items"]], [sim["id"]])
+        with self.assertRaises(pc.PendulumdError) as e:
+            self.c.patch(sim["id"], tags=["not ok"])
+        self.assertEqual(e.exception.status, 422)
+
+    def test_versions_aliases_compare(self):
+        sim = self.c.simulate(SIM, fields="summary")
+        v1 = self.c.wait(self.c.train(dict(TINY, simulation_id=sim["id"], name="py-exp"))["id"],
+                         interval=0.05, timeout=120)
+        tiny = dict(TINY, simulation_id=sim["id"], training=dict(TINY["training"], pretrain_epochs=100))
+        v2 = self.c.train_version("py-exp", tiny, init_from="py-exp@1")
+        self.assertEqual((v2["name"], v2["version"]), ("py-exp", 2))
+        v2 = self.c.wait(v2["id"], interval=0.05, timeout=120)
+        self.assertEqual(v2["init_from"]["model_id"], v1["id"])
+        vs = self.c.versions("py-exp")
+        self.assertEqual([v["version"] for v in vs["items"]], [2, 1])
+        self.assertIn("init_from", [ch["field"] for ch in vs["items"][0]["changes"]])
+        al = self.c.set_alias("py-exp", "production", 1)
+        self.assertEqual((al["version"], al["model_id"]), (1, v1["id"]))
+        self.assertEqual([x["alias"] for x in self.c.aliases("py-exp")["items"]], ["production"])
+        self.assertEqual(self.c.predict("py-exp@production", {"t": [0.5]})["y"],
+                         self.c.predict("py-exp@1", {"t": [0.5]})["y"])
+        self.c.delete_alias("py-exp", "production")
+        with self.assertRaises(pc.PendulumdError) as e:
+            self.c.model("py-exp@production")
+        self.assertEqual(e.exception.status, 404)
+        self.c.tag("py-exp@2", add=["warm", "lr=1e-3"])
+        self.assertEqual([(m["name"], m["version"]) for m in self.c.models(tag=["warm", "lr=1e-3"], status="succeeded")["items"]],
+                         [("py-exp", 2)])
+        self.assertEqual({m["name"] for m in self.c.models(name_prefix="py-ex")["items"]}, {"py-exp"})
+        cmp = self.c.compare(["py-exp@1", "py-exp@2"], n_points=21)
+        self.assertEqual([r["version"] for r in cmp["table"]], [1, 2])
+        self.assertEqual(len(cmp["t"]), 21)
+        csv = self.c.compare(["py-exp@1", "py-exp@2"], format="csv")
+        self.assertTrue(csv.startswith("model_id,name,version,component,"))
+        self.assertEqual(len(csv.strip().splitlines()), 9)
+        against = self.c.compare("py-exp", against=sim["id"])
+        self.assertEqual((against["against"], len(against["table"])), (sim["id"], 1))
+        self.assertIn("abs_error", self.c.compare("py-exp@2", n_points=11))   # one model: GET .../compare
+        # a deleted newest version's number is not handed out again
+        self.c.delete_model("py-exp@2")
+        v3 = self.c.train_version("py-exp", tiny)
+        self.assertEqual(v3["version"], 3)
+        self.c.wait(v3["id"], interval=0.05, timeout=120)
 
 
 TRUTH = {"M": 1.3, "m": 0.4, "k1": 3.0, "k2": 5.1, "l": 1.0, "g": 9.81, "c_x": 0.05, "c_theta": 0.03}
