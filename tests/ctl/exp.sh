@@ -103,6 +103,14 @@ expect 0 "$C" train "$XSIM" --hidden-layers 1 --width 8 --pretrain-epochs 500000
 lines=$(grep -c "^model=" "$TMP/out")
 [ "$lines" -ge 1 ] && [ "$lines" -le 2 ] && grep -q "gave up after 2s" "$TMP/err" \
     && ok wait_pipe_quiet || bad wait_pipe_quiet "$lines lines: $(head -c 600 "$TMP/out")"
+# a terminal keeps its live line: one bar redrawn with carriage returns
+if command -v script > /dev/null 2>&1; then
+    script -qec "$C wait ctl-quiet --timeout 1 --interval 0.02" /dev/null > "$TMP/tty.out" 2>&1
+    [ "$(tr -cd '\r' < "$TMP/tty.out" | wc -c)" -ge 10 ] && grep -q "\[#*-*\] " "$TMP/tty.out" && ! grep -q "^model=" "$TMP/tty.out" \
+        && ok wait_tty_live_line || bad wait_tty_live_line "$(head -c 400 "$TMP/tty.out" | od -c | head -5)"
+else
+    echo "skip wait_tty_live_line: no script(1)"
+fi
 expect 0 "$C" cancel ctl-quiet && expect 1 "$C" wait ctl-quiet --interval 0.02 \
     && [ "$(grep -c "^model=" "$TMP/out")" -eq 1 ] && grep -q "status=cancelled" "$TMP/out" \
     && ok wait_pipe_status_change_line || bad wait_pipe_status_change_line "$(cat "$TMP/out")"

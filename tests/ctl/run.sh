@@ -208,6 +208,8 @@ elif command -v valgrind > /dev/null 2>&1; then
         && expect 0 vg "$C" predict ctl-imported --t 0,1 --csv && expect 1 vg "$C" simulate --n-points 0 \
         && expect 0 vg "$C" train --case case1 --t-end 1 --n-points 11 $TINY --wait --interval 0.2 \
         && expect 3 vg "$C" --server "http://127.0.0.1:$DEAD" status x \
+        && expect 0 vg "$C" sweep "$TMP/sweep.json" && expect 0 vg "$C" tag "$SWP" --add vg --remove final \
+        && expect 0 vg "$C" compare ctl-exp@1 ctl-exp@3 && expect 0 vg "$C" model versions ctl-exp \
         && ok valgrind_clean || bad valgrind_clean "$(head -c 2000 "$TMP/err")"
 else
     echo "skip valgrind_clean: valgrind not installed"
