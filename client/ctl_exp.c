@@ -295,10 +295,14 @@ static json_t *ctl_exp_new_tags(const ctl_args *a, const json_t *doc)
     size_t i;
     if (na > CTL_EXP_TAGS) na = CTL_EXP_TAGS;
     if (nr > CTL_EXP_TAGS) nr = CTL_EXP_TAGS;
-    json_array_foreach(json_object_get(doc, "tags"), i, v) json_array_append(tags, v);
+    json_array_foreach(json_object_get(doc, "tags"), i, v) {
+        json_array_append(tags, v);
+    }
     for (int k = 0; k < na; k++) {
         int have = 0;
-        json_array_foreach(tags, i, v) have |= !strcmp(json_string_value(v), add[k]);
+        json_array_foreach(tags, i, v) {
+            have |= !strcmp(json_string_value(v), add[k]);
+        }
         if (!have) json_array_append_new(tags, json_string(add[k]));
     }
     for (int k = 0; k < nr; k++)
