@@ -39,6 +39,8 @@
     historyN: -1,
     compareFor: null,     // model id whose comparison is drawn
     up: null,
+    paged: {},            // every pagedList() by its path (compare.js reads their tags)
+    listFilter: null,     // (path) -> '&tag=...' (compare.js: the filter of the lists)
   };
 
   /* Views the other scripts add (data.js, sweeps.js), through
@@ -51,6 +53,9 @@
    *   selection moved); l.busy() asks for fast polling. */
   const VIEWS = {};
   const LISTS = [];
+  /* Hooks of compare.js and plots.js: mounted(c) after each chart is made
+   * ({u, el}), shown(sel, doc) after a detail view is drawn. */
+  const HOOKS = { mounted: [], shown: [] };
 
   /* ---- DOM helpers ------------------------------------------------------ */
 
@@ -382,18 +387,22 @@
    * the next page. */
   function pagedList(path) {
     const l = { items: [], cursor: null };
+    state.paged[path] = l;
     l.refresh = async () => {
-      const page = await api('GET', path + '?limit=' + Math.min(100, Math.max(25, l.items.length)));
+      const page = await api('GET', path + '?limit=' + Math.min(100, Math.max(25, l.items.length)) + filterOf(path));
       l.items = page.items;
       l.cursor = page.next_cursor;
     };
     l.more = async () => {
-      const page = await api('GET', path + '?limit=25&cursor=' + encodeURIComponent(l.cursor));
+      const page = await api('GET', path + '?limit=25&cursor=' + encodeURIComponent(l.cursor) + filterOf(path));
       l.items = l.items.concat(page.items);
       l.cursor = page.next_cursor;
     };
     return l;
   }
+
+  /* The list filters (compare.js sets state.listFilter): '&tag=...' or ''. */
+  const filterOf = (path) => (state.listFilter ? state.listFilter(path) : '');
 
   /* The "Load more" button of a list. */
   async function loadMore(list) {
@@ -536,6 +545,7 @@
     el.dataset.scale = y && y.distr === 3 ? 'log' : 'linear';   // for the browser test
     const c = { u, el, height: height || 240 };
     state.charts.push(c);
+    HOOKS.mounted.forEach((f) => f(c));
     return u;
   }
 
@@ -619,8 +629,10 @@
     state.shown = false;
     state.historyN = -1;
     state.compareFor = null;
-    if (kind) history.replaceState(null, '', '#' + kind + '/' + id);
-    else history.replaceState(null, '', location.pathname);
+    // A new item is a history entry (back and forward); the same one keeps
+    // its view state after the '?' (compare.js).
+    const url = kind ? '#' + kind + '/' + id : location.pathname;
+    if (url !== (kind ? location.hash.split('?')[0] : location.pathname + location.hash)) history.pushState(null, '', url);
     renderLists();
     const main = $('#detail');
     if (!kind) {
@@ -652,6 +664,7 @@
         if (changed) renderModel(doc); else updateModel(doc);
         await refreshModelCharts(doc);
       }
+      if (state.selected === sel) HOOKS.shown.forEach((f) => f(sel, state.detail));
     } catch (err) {
       if (err.status === 404) {
         toast('error', 'No longer there', whatOf(sel.kind).replace(/^the (.)/, (_, c) => c.toUpperCase()) + ' ' + sel.id + ' was deleted.');
@@ -1077,6 +1090,7 @@
     select, refreshLists, renderLists, renderSim, eventsOf,
     view: (kind, v) => { VIEWS[kind] = v; },
     list: (l) => { LISTS.push(l); },
+    hook: (name, f) => { HOOKS[name].push(f); },
   };
 
   /* ---- start ---------------------------------------------------------- */
@@ -1098,7 +1112,7 @@
     try {
       await refreshLists();
     } catch (err) { showError(err, 'load the lists'); }
-    const m = /^#([a-z]+)\/([\w.\/-]+)$/.exec(location.hash);
+    const m = /^#([a-z]+)\/([\w.,\/-]+)(\?.*)?$/.exec(location.hash);
     if (m && (m[1] === 'sim' || m[1] === 'model' || VIEWS[m[1]])) select(m[1], m[2]);
     schedule();
     document.body.dataset.ready = '1';

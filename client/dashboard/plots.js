@@ -4,6 +4,11 @@
  * per cell) and an error-bar plot (one row per estimate). Used by data.js
  * (the correlation matrix, the estimates) and sweeps.js (a sweep's map).
  * Both size to their box's width and redraw when asked (resize).
+ *
+ * Also the export of every plot, uPlot's and these: a PNG of its canvas
+ * (on white, with the series named) and its data as CSV, two buttons in
+ * the plot's card header (exportable(el, o)); uPlot charts get them from
+ * app.js's mounted hook.
  */
 (function () {
   'use strict';
@@ -143,6 +148,7 @@
     }
     legendBar(ctx, o, left + cw * o.nx + 16, top, Math.min(ch * o.ny, 220));
     el.dataset.grid = JSON.stringify({ left, top, cw, ch, nx: o.nx, ny: o.ny, yDown: !!o.yDown });
+    exportable(el, { canvas: () => c, csv: () => heatmapCsv(o) });
     const cellAt = (e) => {
       const r = c.getBoundingClientRect();
       const i = Math.floor((e.clientX - r.left - left) / cw);
@@ -197,7 +203,9 @@
     o = o || {};
     const rowH = 26, top = 8, bottom = 36;
     const height = top + bottom + rowH * rows.length;
-    const { ctx, w } = canvasIn(el, height);
+    const { c, ctx, w } = canvasIn(el, height);
+    exportable(el, { canvas: () => c, csv: () => csvText(['name', 'value', 'stderr', 'lo', 'hi', 'start'],
+      rows.map((r) => [r.name, r.value, r.stderr, r.lo, r.hi, r.start])) });
     const rel = (v, r) => (v - r.value) / (Math.abs(r.value) || 1) * 100;
     let span = 0;
     for (const r of rows) if (r.lo != null && r.hi != null) span = Math.max(span, Math.abs(rel(r.lo, r)), Math.abs(rel(r.hi, r)));
@@ -244,5 +252,132 @@
     ctx.beginPath(); ctx.moveTo(x, y); ctx.lineTo(x - d, y - 5); ctx.lineTo(x - d, y + 5); ctx.closePath(); ctx.fill();
   }
 
-  Object.assign(P, { heatmap, errorBars, colourAt, ticks });
+  /* ---- export: PNG and CSV of every plot ------------------------------- */
+
+  /* One CSV cell: a number as JavaScript's shortest round-trip text (the
+   * API's own digits), null as empty, text quoted when it must be. */
+  function cell(v) {
+    if (v == null || (typeof v === 'number' && !isFinite(v))) return '';
+    if (typeof v === 'number') return String(v);
+    const t = String(v);
+    return /[",\n]/.test(t) ? '"' + t.replace(/"/g, '""') + '"' : t;
+  }
+  const csvText = (head, rows) => [head.map(cell).join(',')].concat(rows.map((r) => r.map(cell).join(','))).join('\n') + '\n';
+
+  function heatmapCsv(o) {
+    const rows = [];
+    for (let j = 0; j < o.ny; j++) for (let i = 0; i < o.nx; i++) rows.push([o.xNames[i], o.yNames[j], o.value(i, j)]);
+    return csvText([o.xTitle || 'column', o.yTitle || 'row', o.legend || 'value'], rows);
+  }
+
+  /* The unit of an axis label "θ [rad]" -> "rad", else null. */
+  const unitOf = (label) => { const m = /\[([^\]]+)\]\s*$/.exec(label || ''); return m ? m[1] : null; };
+  /* A series' column name: its label, with the unit of its axis when the
+   * label has none. */
+  function named(label, axisLabel) {
+    const u = unitOf(axisLabel);
+    const l = String(label == null ? '' : label).trim();
+    if (!u || /\[[^\]]*\]/.test(l)) return l;
+    if (!l) return axisLabel;
+    const q = axisLabel.replace(/\s*\[[^\]]+\]\s*$/, '');
+    return (l === q ? l : l + ' ' + q) + ' [' + u + ']';
+  }
+
+  /* A uPlot chart's data: x then one column per series (mode 1, one
+   * shared x), or an x and a y column per series (mode 2, the phase
+   * portraits). */
+  function uplotCsv(u) {
+    const ax = (k) => ((u.axes[k] && u.axes[k].label) || '');
+    if (u.mode === 2) {
+      const cols = [], head = [];
+      for (let i = 1; i < u.series.length; i++) {
+        const [xs, ys] = u.data[i] || [[], []];
+        head.push(named(u.series[i].label, ax(0)), named(u.series[i].label, ax(1)));
+        cols.push(xs, ys);
+      }
+      const n = Math.max(0, ...cols.map((c) => (c ? c.length : 0)));
+      return csvText(head, [...Array(n).keys()].map((j) => cols.map((c) => (c ? c[j] : null))));
+    }
+    const head = [ax(0) || u.series[0].label || 'x'];
+    for (let i = 1; i < u.series.length; i++) head.push(named(u.series[i].label, ax(1)));
+    const xs = u.data[0] || [];
+    return csvText(head, xs.map((x, j) => [x].concat(u.data.slice(1).map((c) => c[j]))));
+  }
+
+  /* The canvas on white with a line of series names above it (uPlot's
+   * legend is HTML, not in its canvas). */
+  function withLegend(src, names) {
+    const dpr = window.devicePixelRatio || 1;
+    const line = names.length ? Math.round(20 * dpr) : 0;
+    const out = document.createElement('canvas');
+    out.width = src.width;
+    out.height = src.height + line;
+    const ctx = out.getContext('2d');
+    ctx.fillStyle = '#fff';
+    ctx.fillRect(0, 0, out.width, out.height);
+    ctx.font = (11 * dpr) + 'px system-ui, sans-serif';
+    ctx.textBaseline = 'middle';
+    let x = 8 * dpr;
+    for (const n of names) {
+      ctx.fillStyle = n.color || INK;
+      ctx.fillRect(x, line / 2 - dpr, 12 * dpr, 3 * dpr);
+      ctx.fillStyle = '#1d2330';
+      ctx.fillText(n.label, x + 16 * dpr, line / 2);
+      x += (24 + ctx.measureText(n.label).width / dpr) * dpr;
+    }
+    ctx.drawImage(src, 0, line);
+    return out;
+  }
+
+  function uplotCanvas(u) {
+    const names = u.series.slice(1).filter((s) => s.show !== false && s.label)
+      .map((s) => ({ label: String(s.label), color: typeof s._stroke === 'string' ? s._stroke : typeof s.stroke === 'string' ? s.stroke : null }));
+    return withLegend(u.ctx.canvas, names);
+  }
+
+  const slug = (t) => (t || 'plot').normalize('NFKD').replace(/[^\w.-]+/g, '-').replace(/^-+|-+$/g, '').toLowerCase() || 'plot';
+
+  function save(blob, filename) {
+    const url = URL.createObjectURL(blob);
+    const a = P.h('a', { href: url, download: filename });
+    document.body.append(a);
+    a.click();
+    a.remove();
+    setTimeout(() => URL.revokeObjectURL(url), 1000);
+  }
+
+  /*
+   * exportable(el, o): PNG and CSV buttons for the plot in el, in the
+   * header of its card (or just above el when the card holds several).
+   *   o.canvas() -> the canvas to save; o.csv() -> the CSV text;
+   *   o.name: the file name (default: the card's title).
+   * Drawing el again only swaps o: the buttons stay.
+   */
+  function exportable(el, o) {
+    el._export = o;
+    if (el._exportBar && el._exportBar.isConnected) return;
+    const card = el.closest('.chart-card');
+    const head = card && card.querySelector(':scope > header');
+    const title = () => o.name || (head && head.querySelector('h3') ? head.querySelector('h3').textContent : el.id);
+    const btn = (kind, text) => P.h('button', { type: 'button', class: 'btn ghost small', 'data-export': kind,
+      title: kind === 'png' ? 'Save the plot as PNG' : 'Save the plotted data as CSV',
+      onclick: (e) => { e.stopPropagation(); (kind === 'png' ? savePng : saveCsv)(el, title()); } }, text);
+    const bar = P.h('span', { class: 'plot-export' }, btn('png', 'PNG'), btn('csv', 'CSV'));
+    const taken = head && head.querySelector('.plot-export');
+    if (head && !taken) head.append(bar);
+    else el.before(bar);
+    el._exportBar = bar;
+  }
+
+  function savePng(el, title) {
+    const c = el._export.canvas();
+    c.toBlob((b) => { if (b) save(b, slug(title) + '.png'); }, 'image/png');
+  }
+  function saveCsv(el, title) {
+    save(new Blob([el._export.csv()], { type: 'text/csv' }), slug(title) + '.csv');
+  }
+
+  P.hook('mounted', (c) => exportable(c.el, { canvas: () => uplotCanvas(c.u), csv: () => uplotCsv(c.u) }));
+
+  Object.assign(P, { heatmap, errorBars, colourAt, ticks, exportable, uplotCsv, csvText });
 })();
