@@ -293,7 +293,8 @@
       Object.keys(r.params).forEach((k) => names.add(k));
     }
     const same = (k) => rows.every((r) => JSON.stringify(r.params[k]) === JSON.stringify(rows[0].params[k]));
-    return [...names].filter((k) => k !== 'name' || rows.some((r) => r.params.name !== rows[0].params.name)).filter((k) => !same(k));
+    // The name is the table's first column already.
+    return [...names].filter((k) => k !== 'name' && !same(k));
   }
 
   /* A spec as dotted paths: {"training.lr": 0.001, "simulation.y0[1]": 1}. */
@@ -535,6 +536,12 @@
 
   /* ---- the compare view: the table --------------------------------------- */
 
+  /* A model id as name@version when the list knows it (init_from). */
+  function idLabel(id) {
+    const m = ((P.state.paged[LIST_PATH.model] || {}).items || []).find((x) => x.id === id);
+    return m && m.name ? m.name + '@' + (m.version || 1) : P.shortId(id);
+  }
+
   function redrawTable() {
     const doc = P.state.detail;
     if (doc && doc.rows) drawTable(doc);
@@ -577,7 +584,7 @@
     const cellText = (c, r) => {
       const v = c.get(r);
       if (v == null) return '–';
-      if (typeof v === 'string' && /^(mdl|sim)_/.test(v)) return P.shortId(v);
+      if (typeof v === 'string' && /^(mdl|sim)_/.test(v)) return idLabel(v);
       if (typeof v === 'number') return c.key === 'epochs' || c.key === 'parameters' || c.key === 'n_points' || c.key === 'steps' ? String(v) : fmt(v, 3);
       return typeof v === 'object' ? JSON.stringify(v) : String(v);
     };

@@ -174,6 +174,7 @@ async function main() {
     await page.waitForSelector('#versions-table tr[data-version="1"] .chip[data-alias="production"]');
     const al1 = (await api('GET', '/v1/models/exp-a/aliases/production')).body;
     check('alias set from the page: the API answers version 1', al1 && al1.version === 1, al1);
+    await page.screenshot({ path: join(artifacts, 'dashboard-versions.png') });
     await page.check('#versions-table tr[data-version="2"] input[type=radio]');
     await page.fill('#alias-input', 'production');
     await page.click('#alias-set');
@@ -202,6 +203,12 @@ async function main() {
     await page.press('#tag-input', 'Enter');
     await page.waitForSelector('#meta-strip .chip[data-tag="keep"]');
     check('a tag added in the page is stored', JSON.stringify((await api('GET', '/v1/models/' + b1.id)).body.tags) === '["keep"]');
+    await page.fill('#tag-input', 'not a tag!');
+    await page.press('#tag-input', 'Enter');
+    await page.waitForFunction(() => document.querySelector('#meta-strip .meta-error')?.textContent);
+    const refused = await page.textContent('#meta-strip .meta-error');
+    check('a refused tag shows the API\'s message naming the field', /tags\[1\]/.test(refused) &&
+      JSON.stringify((await api('GET', '/v1/models/' + b1.id)).body.tags) === '["keep"]', refused);
     await page.waitForSelector(`#model-list .item[data-id="${b1.id}"] .chip[data-tag="keep"]`);
     await page.fill('#filter-tag', 'keep');
     await page.press('#filter-tag', 'Enter');
