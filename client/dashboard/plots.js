@@ -148,7 +148,7 @@
     }
     legendBar(ctx, o, left + cw * o.nx + 16, top, Math.min(ch * o.ny, 220));
     el.dataset.grid = JSON.stringify({ left, top, cw, ch, nx: o.nx, ny: o.ny, yDown: !!o.yDown });
-    exportable(el, { canvas: () => c, csv: () => heatmapCsv(o) });
+    exportable(el, { canvas: () => withLegend(c, []), csv: () => heatmapCsv(o) });
     const cellAt = (e) => {
       const r = c.getBoundingClientRect();
       const i = Math.floor((e.clientX - r.left - left) / cw);
@@ -204,7 +204,7 @@
     const rowH = 26, top = 8, bottom = 36;
     const height = top + bottom + rowH * rows.length;
     const { c, ctx, w } = canvasIn(el, height);
-    exportable(el, { canvas: () => c, csv: () => csvText(['name', 'value', 'stderr', 'lo', 'hi', 'start'],
+    exportable(el, { canvas: () => withLegend(c, []), csv: () => csvText(['name', 'value', 'stderr', 'lo', 'hi', 'start'],
       rows.map((r) => [r.name, r.value, r.stderr, r.lo, r.hi, r.start])) });
     const rel = (v, r) => (v - r.value) / (Math.abs(r.value) || 1) * 100;
     let span = 0;
