@@ -199,10 +199,11 @@ int api_simulation_restore(const store_sim *r, sim_spec *spec, sim_result *res)
     return 0;
 }
 
-/* What a simulation's document is made of: a stored row read back, or the
-** run that is being stored. */
+/* What a simulation's document is made of: a stored row read back, the
+** run that is being stored, or a run that is not kept (id NULL). */
 typedef struct api_sim {
-    const char *id, *created_at, *request_id; /* request_id "" when none */
+    const char *id, *created_at, *request_id; /* request_id "" when none; NULL when unstored */
+    const char *name;                         /* "" when none */
     const sim_spec *spec;
     const sim_result *res; /* res->seconds: the run's stored duration */
 } api_sim;
@@ -212,21 +213,25 @@ typedef struct api_sim {
 static int api_sim_of_row(const store_sim *r, sim_spec *spec, sim_result *sr, api_sim *s)
 {
     sim_spec_default(spec);
-    *s = (api_sim){r->id, r->created_at, r->request_id, spec, sr};
+    *s = (api_sim){r->id, r->created_at, r->request_id, r->name, spec, sr};
     return api_sim_view(r, spec, sr);
 }
 
-/* {id, created_at, request_id?, ...the result document, seconds}. */
+/* {id, created_at, name, request_id?, ...the result document, seconds};
+** an unstored run has id and created_at null and "stored": false. */
 static json_t *api_sim_document(serve_app *app, const api_sim *s, int with_arrays)
 {
-    json_t *doc = json_pack("{s:s, s:s}", "id", s->id, "created_at", s->created_at);
+    json_t *doc = s->id ? json_pack("{s:s, s:s}", "id", s->id, "created_at", s->created_at)
+                        : json_pack("{s:n, s:b, s:n}", "id", "stored", 0, "created_at");
     json_t *body = render_sim_result(s->spec, s->res, with_arrays);
     if (!doc || !body) {
         json_decref(doc);
         json_decref(body);
         return NULL;
     }
-    if (s->request_id[0]) json_object_set_new(doc, "request_id", json_string(s->request_id));
+    json_object_set_new(doc, "name", s->name[0] ? json_string(s->name) : json_null());
+    if (s->request_id && s->request_id[0])
+        json_object_set_new(doc, "request_id", json_string(s->request_id));
     json_object_update(doc, body);
     json_decref(body);
     json_object_set_new(doc, "seconds", json_real(s->res->seconds));
@@ -252,7 +257,10 @@ static void api_sim_csv(const api_sim *s, int events, http_response *res)
         return;
     }
     char disp[256];
-    snprintf(disp, sizeof disp, "attachment; filename=\"%s%s.csv\"", s->id,
+    snprintf(disp, sizeof disp, "attachment; filename=\"%s%s.csv\"",
+             s->id        ? s->id
+             : s->name[0] ? s->name
+                          : "simulation",
              events ? "-events" : "");
     http_reply_body(res, 200, "text/csv; charset=utf-8", buf, len);
     http_set_header(res, "Content-Disposition", disp);
@@ -268,10 +276,10 @@ static void api_sim_render(http_request *req, const api_sim *s, spec_view view, 
         if (res->status == 200) res->status = status;
     } else {
         json_t *doc = api_sim_document(req->app, s, view == SPEC_VIEW_FULL);
-        api_tags_add(req, STORE_T_SIM, s->id, doc);
+        if (s->id) api_tags_add(req, STORE_T_SIM, s->id, doc);
         http_reply_json(res, status, doc);
     }
-    if (located && res->status == status) {
+    if (located && s->id && res->status == status) {
         char loc[256];
         snprintf(loc, sizeof loc, "/v1/simulations/%s", s->id);
         http_set_header(res, "Location", loc);
@@ -318,8 +326,9 @@ static double api_seconds_since(const struct timespec *a)
 ** created_at filled in). Returns 201, 200 when a request with the same
 ** request_id stored first (rec->id is that simulation), or 0 with res
 ** filled. */
-static int api_sim_store_or_reply(http_request *req, const sim_spec *spec, const char *rid,
-                                  const sim_result *out, store_sim *rec, http_response *res)
+static int api_sim_store_or_reply(http_request *req, const sim_spec *spec,
+                                  const spec_sim_request *rq, const sim_result *out, store_sim *rec,
+                                  http_response *res)
 {
     memset(rec, 0, sizeof *rec);
     json_t *js = render_sim_spec(spec);
@@ -330,7 +339,8 @@ static int api_sim_store_or_reply(http_request *req, const sim_spec *spec, const
     rec->stats_json = jtext_dumps(jst, NULL);
     json_decref(js);
     json_decref(jst);
-    snprintf(rec->request_id, sizeof rec->request_id, "%s", rid);
+    snprintf(rec->request_id, sizeof rec->request_id, "%s", rq->request_id);
+    snprintf(rec->name, sizeof rec->name, "%s", rq->name);
     rec->status = (int)out->status;
     rec->n = out->n;
     rec->energy[0] = out->energy_initial;
@@ -362,8 +372,9 @@ static int api_sim_store_or_reply(http_request *req, const sim_spec *spec, const
 
 /* Run spec, store it and reply: 201 with the document of the run itself,
 ** or 200 with the stored one when a request with the same request_id
-** stored first. */
-static void api_sim_run_reply(http_request *req, const sim_spec *spec, const char *rid,
+** stored first. With "store": false, 200 with the run's document and
+** nothing kept (no id, no Location). */
+static void api_sim_run_reply(http_request *req, const sim_spec *spec, const spec_sim_request *rq,
                               spec_view view, http_response *res)
 {
     sim_result out;
@@ -376,9 +387,15 @@ static void api_sim_run_reply(http_request *req, const sim_spec *spec, const cha
         return;
     }
     out.seconds = api_seconds_since(&t0);
-    int status = api_sim_store_or_reply(req, spec, rid, &out, &rec, res);
+    if (!rq->store) {
+        api_sim s = {NULL, NULL, NULL, rq->name, spec, &out};
+        api_sim_render(req, &s, view, 200, 0, res);
+        sim_result_free(&out);
+        return;
+    }
+    int status = api_sim_store_or_reply(req, spec, rq, &out, &rec, res);
     if (status == 201) {
-        api_sim s = {rec.id, rec.created_at, rec.request_id, spec, &out};
+        api_sim s = {rec.id, rec.created_at, rec.request_id, rec.name, spec, &out};
         api_sim_render(req, &s, view, 201, 1, res);
     } else if (status == 200) {
         api_sim_reply_stored(req, rec.id, view, 200, 1, res);
@@ -387,9 +404,10 @@ static void api_sim_run_reply(http_request *req, const sim_spec *spec, const cha
 }
 
 /* The body's spec into *spec (sim_spec_free it), the view asked for and
-** the request_id (SPEC_REQUEST_ID_MAX + 1 bytes); or -1 with res filled. */
-static int api_sim_parse_or_reply(http_request *req, sim_spec *spec, spec_view *view, char *rid,
-                                  http_response *res)
+** the request's own fields (name, store, request_id) into *rq; or -1 with
+** res filled. */
+static int api_sim_parse_or_reply(http_request *req, sim_spec *spec, spec_view *view,
+                                  spec_sim_request *rq, http_response *res)
 {
     serve_app *app = req->app;
     spec_errors err = {0};
@@ -397,7 +415,7 @@ static int api_sim_parse_or_reply(http_request *req, sim_spec *spec, spec_view *
     json_t *root = st == SPEC_OK ? spec_load(req->body, req->body_len, &err) : NULL;
     if (st == SPEC_OK && !root) st = SPEC_MALFORMED;
     sim_spec_default(spec);
-    if (st == SPEC_OK) st = spec_parse_simulation(root, &app->limits, spec, rid, &err);
+    if (st == SPEC_OK) st = spec_parse_sim_request(root, &app->limits, spec, rq, &err);
     json_decref(root);
     if (st == SPEC_OK) return 0;
     sim_spec_free(spec);
@@ -420,13 +438,14 @@ void api_simulations_create(http_request *req, http_response *res)
 {
     sim_spec spec;
     spec_view view;
-    char rid[SPEC_REQUEST_ID_MAX + 1] = "", id[STORE_ID_MAX];
-    if (api_sim_parse_or_reply(req, &spec, &view, rid, res)) return;
-    int retry = rid[0] ? api_sim_retry_or_reply(req, rid, id, res) : 0;
+    spec_sim_request rq;
+    char id[STORE_ID_MAX];
+    if (api_sim_parse_or_reply(req, &spec, &view, &rq, res)) return;
+    int retry = rq.request_id[0] ? api_sim_retry_or_reply(req, rq.request_id, id, res) : 0;
     if (retry == 200) /* a retry: answer with what the first attempt created */
         api_sim_reply_stored(req, id, view, 200, 1, res);
     else if (retry == 0)
-        api_sim_run_reply(req, &spec, rid, view, res);
+        api_sim_run_reply(req, &spec, &rq, view, res);
     sim_spec_free(&spec);
 }
 
@@ -518,7 +537,8 @@ void api_simulations_list(http_request *req, http_response *res)
         serve_spec_error(res, st, &err);
         return;
     }
-    if (api_tags_filter_or_reply(req, SPEC_FILTER_SIM_STATUS, &f, &sf, res)) return;
+    if (api_tags_filter_or_reply(req, SPEC_FILTER_SIM_STATUS | SPEC_FILTER_NAME, &f, &sf, res))
+        return;
     store *s = api_db(req);
     store_rc rc = store_sim_find(s, &sf, before, limit, rows, &count, &more);
     spec_filter_free(&f);

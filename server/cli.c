@@ -165,13 +165,15 @@ static void cli_report_errors(const char *cmd, const spec_errors *err)
     fprintf(stderr, "pendulumd %s: invalid spec: %s\n", cmd, msg);
 }
 
-/* Load and validate the spec; prints the errors and returns -1 when bad. */
-static int cli_load_spec(const cli_simulate_args *a, sim_spec *spec)
+/* Load and validate the spec (the body of POST /v1/simulations: its
+** name, store and request_id too, though nothing is stored here); prints
+** the errors and returns -1 when bad. */
+static int cli_load_spec(const cli_simulate_args *a, sim_spec *spec, spec_sim_request *rq)
 {
     spec_errors err = {0};
     json_t *root = cli_load_json("simulate", a->path);
     if (!root) return -1;
-    spec_status st = spec_parse_simulation(root, &a->lim, spec, NULL, &err);
+    spec_status st = spec_parse_sim_request(root, &a->lim, spec, rq, &err);
     json_decref(root);
     if (st != SPEC_OK) cli_report_errors("simulate", &err);
     return st == SPEC_OK ? 0 : -1;
@@ -188,11 +190,13 @@ static int cli_print_json(json_t *doc)
     return rc;
 }
 
-static int cli_write_result(const sim_spec *spec, const sim_result *res, int csv)
+static int cli_write_result(const sim_spec *spec, const char *name, const sim_result *res, int csv)
 {
     if (csv == 2) return render_sim_events_csv(spec, res, stdout);
     if (csv) return render_sim_csv(res, stdout);
-    return cli_print_json(render_sim_result(spec, res, 1));
+    json_t *doc = render_sim_result(spec, res, 1);
+    if (doc && name[0]) json_object_set_new(doc, "name", json_string(name));
+    return cli_print_json(doc);
 }
 
 /* Whether the sensitivities' own run stopped early (said on stderr). */
@@ -209,8 +213,9 @@ int cli_simulate(int argc, char **argv)
     cli_simulate_args a;
     sim_spec spec;
     sim_result res;
+    spec_sim_request rq;
     sim_spec_default(&spec);
-    if (cli_simulate_parse_args(argc, argv, &a) || cli_load_spec(&a, &spec)) {
+    if (cli_simulate_parse_args(argc, argv, &a) || cli_load_spec(&a, &spec, &rq)) {
         sim_spec_free(&spec);
         return 2;
     }
@@ -219,7 +224,7 @@ int cli_simulate(int argc, char **argv)
         sim_spec_free(&spec);
         return 1;
     }
-    int rc = cli_write_result(&spec, &res, a.csv);
+    int rc = cli_write_result(&spec, rq.name, &res, a.csv);
     if (rc || fflush(stdout)) fprintf(stderr, "pendulumd simulate: error writing the result\n");
     /* a terminal event's stop is the run the spec asked for */
     int ended = res.status == ODE_SUCCESS || res.status == ODE_EVENT;

@@ -720,17 +720,71 @@ static enum MHD_Result http_take_body(http_server *s, http_ctx *c, const char *u
     return MHD_YES;
 }
 
+/* The placeholder names of pattern ("id", "alias") into names[], in
+** order; returns how many (at most HTTP_MAX_PARAMS). */
+static int http_placeholders(const char *pattern, char (*names)[32])
+{
+    int n = 0;
+    for (const char *p = strchr(pattern, '{'); p && n < HTTP_MAX_PARAMS; p = strchr(p, '{')) {
+        const char *e = strchr(++p, '}');
+        size_t len = e ? (size_t)(e - p) : 0;
+        if (!len || len >= 32) break;
+        memcpy(names[n], p, len);
+        names[n++][len] = '\0';
+    }
+    return n;
+}
+
+/* A 404 problem document of route r echoes what the path asked for: each
+** placeholder as a member ("id": "sim_..."), and the detail names them
+** unless it does already ("no such simulation (id \"sim_...\")"), so that
+** a client that walked a list of ids knows which one was missing. */
+static void http_echo_not_found(const http_route *r, const http_request *req, http_response *res)
+{
+    char names[HTTP_MAX_PARAMS][32], detail[512];
+    int n = http_placeholders(r->pattern, names);
+    if (res->status != 404 || !n || !res->body || !res->content_type ||
+        strcmp(res->content_type, "application/problem+json") != 0)
+        return;
+    json_t *doc = json_loadb(res->body, res->len, 0, NULL);
+    const char *was = json_string_value(json_object_get(doc, "detail"));
+    if (!was) {
+        json_decref(doc);
+        return;
+    }
+    /* the path's values are at most HTTP_PARAM_MAX each: they fit */
+    int used = snprintf(detail, sizeof detail, "%.200s", was), k = 0;
+    for (int i = 0; i < n; i++) {
+        if (!json_object_get(doc, names[i]))
+            json_object_set_new(doc, names[i], json_string(req->param[i]));
+        if (strstr(was, req->param[i])) continue;
+        used += snprintf(detail + used, sizeof detail - (size_t)used, "%s%s \"%.*s\"",
+                         k++ ? ", " : " (", names[i], (int)(HTTP_PARAM_MAX / 2), req->param[i]);
+    }
+    if (k) snprintf(detail + used, sizeof detail - (size_t)used, ")");
+    json_object_set_new(doc, "detail", json_string(detail));
+    size_t len = 0;
+    char *text = jtext_dumps(doc, &len);
+    json_decref(doc);
+    if (!text) return; /* the document as the handler wrote it is still right */
+    free(res->body);
+    res->body = text;
+    res->len = len;
+}
+
 /* The whole request is in: run its handler, then take back whatever the
 ** handler borrowed before the response goes out (a slow reader must not
 ** hold a database connection). */
 static void http_dispatch(http_server *s, http_ctx *c, struct MHD_Connection *conn,
                           http_response *res)
 {
+    const http_route *r = &s->cfg.routes[c->route];
     c->req.body = c->buf ? c->buf : "";
     c->req.body_len = c->len;
     c->req.conn = conn;
-    s->cfg.routes[c->route].fn(&c->req, res);
+    r->fn(&c->req, res);
     http_give_back(&c->req);
+    http_echo_not_found(r, &c->req, res);
 }
 
 /* Run c's handler, or send the reply kept for the same request on a

@@ -18,7 +18,9 @@
 **     Content-Length before reading and again while reading, so that an
 **     oversized upload is answered 413 without being buffered;
 **   - error documents: application/problem+json (RFC 9457) on /v1 and the
-**     rest, the Open Inference Protocol's {"error": ...} on /v2;
+**     rest, the Open Inference Protocol's {"error": ...} on /v2; a 404
+**     problem of a route with placeholders echoes them ("id": "sim_...",
+**     and in the detail), whichever handler wrote it;
 **   - one `event=request` log line and the metrics of every request;
 **   - what a handler borrows for its request (a database connection, see
 **     api.h), given back by the server when the handler returns;

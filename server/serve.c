@@ -25,6 +25,7 @@
 #include <cblas.h>
 
 #include "api.h"
+#include "api_bulk.h"
 #include "api_dashboard.h"
 #include "api_datasets.h"
 #include "api_fits.h"
@@ -58,11 +59,13 @@ static const http_route serve_routes[] = {
     {"GET", "/dashboard/{file}", api_dashboard_file, HTTP_OPEN},
     {"POST", "/v1/simulations", api_simulations_create, HTTP_JSON_BODY},
     {"GET", "/v1/simulations", api_simulations_list, 0},
+    {"DELETE", "/v1/simulations", api_simulations_delete_many, 0},     /* by filter: api_bulk.h */
     {"GET", "/v1/simulations/{id}", api_simulations_get, HTTP_SHARED}, /* stored: immutable */
     {"DELETE", "/v1/simulations/{id}", api_simulations_delete, 0},
     {"GET", "/v1/simulations/{id}/events", api_simulations_events, 0},
     {"POST", "/v1/models", api_models_create, HTTP_JSON_BODY},
     {"GET", "/v1/models", api_models_list, 0},
+    {"DELETE", "/v1/models", api_models_delete_many, 0},
     {"POST", "/v1/models/import", api_models_import, HTTP_BINARY_BODY},
     {"GET", "/v1/models/{id}", api_models_get, 0},
     {"DELETE", "/v1/models/{id}", api_models_delete, 0},
@@ -85,10 +88,12 @@ static const http_route serve_routes[] = {
     {"PATCH", "/v1/sweeps/{id}", api_sweeps_patch, HTTP_JSON_BODY},
     {"POST", "/v1/datasets", api_datasets_create, 0}, /* JSON or CSV: the handler checks */
     {"GET", "/v1/datasets", api_datasets_list, 0},
+    {"DELETE", "/v1/datasets", api_datasets_delete_many, 0},
     {"GET", "/v1/datasets/{id}", api_datasets_get, 0},
     {"DELETE", "/v1/datasets/{id}", api_datasets_delete, 0},
     {"POST", "/v1/fits", api_fits_create, HTTP_JSON_BODY},
     {"GET", "/v1/fits", api_fits_list, 0},
+    {"DELETE", "/v1/fits", api_fits_delete_many, 0},
     {"GET", "/v1/fits/{id}", api_fits_get, 0},
     {"DELETE", "/v1/fits/{id}", api_fits_delete, 0},
     {"POST", "/v1/fits/{id}/cancel", api_fits_cancel, 0},

@@ -15,6 +15,7 @@
 #include <float.h>
 #include <stddef.h>
 #include <stdint.h>
+#include <ctype.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -160,6 +161,74 @@ static int spec_count(const json_t *v, const char *field, long lo, long hi, long
     return 0;
 }
 
+/* ---- unknown fields and the names they were near ------------------------ */
+
+/* Longest name compared; longer keys are not near anything. */
+#define SPEC_NEAR_MAX 48
+/* Most names one suggestion lists (more ties say nothing useful). */
+#define SPEC_NEAR_LIST 3
+
+/* Edit distance of a and b, case-insensitively, counting insertions and
+** deletions only (a substitution costs 2): so "k" is 1 from "k1" and "k2"
+** but 2 from "m", and a suggestion keeps what the user typed. -1 when
+** either is longer than SPEC_NEAR_MAX. */
+static int spec_indel_distance(const char *a, const char *b)
+{
+    size_t na = strlen(a), nb = strlen(b);
+    int row[SPEC_NEAR_MAX + 1];
+    if (na > SPEC_NEAR_MAX || nb > SPEC_NEAR_MAX) return -1;
+    for (size_t j = 0; j <= nb; j++) row[j] = (int)j;
+    for (size_t i = 1; i <= na; i++) {
+        int diag = row[0];
+        row[0] = (int)i;
+        for (size_t j = 1; j <= nb; j++) {
+            int up = row[j];
+            int same = tolower((unsigned char)a[i - 1]) == tolower((unsigned char)b[j - 1]);
+            int best = (same ? diag : diag + 2);
+            if (up + 1 < best) best = up + 1;
+            if (row[j - 1] + 1 < best) best = row[j - 1] + 1;
+            row[j] = best;
+            diag = up;
+        }
+    }
+    return row[nb];
+}
+
+void spec_near_names(const char *key, const char *const *names, size_t n, char *out, size_t size)
+{
+    int best = -1, count = 0;
+    size_t klen = strlen(key);
+    /* near: within half the key's length (at least 1) */
+    int within = klen / 2 > 1 ? (int)(klen / 2) : 1;
+    out[0] = '\0';
+    for (size_t i = 0; i < n; i++) {
+        int d = spec_indel_distance(key, names[i]);
+        if (d < 0 || d > within) continue;
+        if (best < 0 || d < best) best = d, count = 0;
+        if (d == best) count++;
+    }
+    if (best < 0 || count > SPEC_NEAR_LIST) return;
+    for (size_t i = 0, k = 0; i < n; i++) {
+        if (spec_indel_distance(key, names[i]) != best) continue;
+        size_t used = strlen(out);
+        snprintf(out + used, size - used, "%s%s", k ? (k + 1 == (size_t)count ? " or " : ", ") : "",
+                 names[i]);
+        k++;
+    }
+}
+
+/* "unknown field F" for key of field F, naming the names near it. */
+static void spec_unknown_field(spec_errors *err, const char *field, const char *key,
+                               const char *const *names, size_t n)
+{
+    char near[SPEC_MESSAGE_MAX / 2];
+    spec_near_names(key, names, n, near, sizeof near);
+    if (near[0])
+        spec_errors_add(err, field, "unknown field %s (did you mean %s?)", field, near);
+    else
+        spec_errors_add(err, field, "unknown field %s", field);
+}
+
 /* Report keys of obj that are not in allowed[] (NULL-terminated). */
 static int spec_known_keys(const json_t *obj, const char *prefix, const char *const *allowed,
                            spec_errors *err)
@@ -167,16 +236,30 @@ static int spec_known_keys(const json_t *obj, const char *prefix, const char *co
     const char *key;
     json_t *val;
     int bad = 0;
+    size_t n = 0;
+    while (allowed[n]) n++;
     json_object_foreach((json_t *)obj, key, val) {
         int ok = 0;
         for (const char *const *a = allowed; *a && !ok; a++) ok = !strcmp(key, *a);
         if (ok) continue;
         char field[SPEC_FIELD_MAX];
         snprintf(field, sizeof field, "%s%s%s", prefix, *prefix ? "." : "", key);
-        spec_errors_add(err, field, "unknown field %s", field);
+        spec_unknown_field(err, field, key, allowed, n);
         bad = 1;
     }
     return bad ? -1 : 0;
+}
+
+/* An unknown key of a pinn_config_field table (of section, NULL: any). */
+static void spec_unknown_config_field(spec_errors *err, const char *field, const char *key,
+                                      const pinn_config_field *fields, size_t nf,
+                                      const char *section)
+{
+    const char *names[128];
+    size_t n = 0;
+    for (size_t i = 0; i < nf && n < sizeof names / sizeof names[0]; i++)
+        if (!section || !strcmp(fields[i].section, section)) names[n++] = fields[i].name;
+    spec_unknown_field(err, field, key, names, n);
 }
 
 /* An array of finite numbers into out[len] (len fixed when want > 0). */
@@ -223,14 +306,21 @@ static int spec_parse_params(const json_t *v, pendulum_params *p, spec_errors *e
         snprintf(field, sizeof field, "params.%s", pendulum_param_names[i]);
         if (x && spec_number(x, field, pendulum_param_ref(p, i), err)) bad = 1;
     }
-    if (bad) return -1;
-    const char *name = pendulum_params_validate(p, &why);
-    if (name) {
+    /* Every value out of its range, not only the first: each rule is about
+    ** one parameter, so a refused value is set back to its (valid) default
+    ** and the check runs again, at most once per parameter. */
+    pendulum_params standard;
+    pendulum_params_default(&standard);
+    const char *name;
+    for (int k = 0; k < 10 && (name = pendulum_params_validate(p, &why)); k++) {
+        int i = 0;
+        while (i < 9 && strcmp(pendulum_param_names[i], name) != 0) i++;
         snprintf(field, sizeof field, "params.%s", name);
         spec_errors_add(err, field, "%s %s", field, why);
-        return -1;
+        *pendulum_param_ref(p, i) = *pendulum_param_ref(&standard, i);
+        bad = 1;
     }
-    return 0;
+    return bad ? -1 : 0;
 }
 
 static int spec_parse_y0(const json_t *v, double *y0, spec_errors *err)
@@ -606,8 +696,72 @@ static int spec_check_consistency(sim_spec *s, spec_errors *err)
     return 0;
 }
 
-spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, sim_spec *out,
-                                  char *request_id, spec_errors *err)
+static int spec_name_chars(const char *s, size_t n, size_t max, const char *extra);
+
+/* "name" of a simulation request: a model name's characters (they go in
+** ?name_prefix= and file names), not only dots. */
+static int spec_parse_sim_name(const json_t *root, char *name, spec_errors *err)
+{
+    const json_t *v = json_object_get(root, "name");
+    const char *s = json_string_value(v);
+    size_t n = s ? strlen(s) : 0;
+    name[0] = '\0';
+    if (!v) return 0;
+    if (!s || !spec_name_chars(s, n, SPEC_NAME_MAX, "") || strspn(s, ".") == n) {
+        spec_errors_add(err, "name",
+                        "name must be a string of 1 to %d characters of A-Z a-z 0-9 . _ -, "
+                        "not only dots",
+                        SPEC_NAME_MAX);
+        return -1;
+    }
+    memcpy(name, s, n + 1);
+    return 0;
+}
+
+/* "store": true (default) or false; without storage a request_id has
+** nothing to answer a retry with, so the two do not go together. */
+static int spec_parse_sim_store(const json_t *root, spec_sim_request *rq, spec_errors *err)
+{
+    const json_t *v = json_object_get(root, "store");
+    rq->store = 1;
+    if (!v) return 0;
+    if (!json_is_boolean(v)) {
+        spec_errors_add(err, "store", "store must be true or false");
+        return -1;
+    }
+    rq->store = json_is_true(v);
+    if (!rq->store && rq->request_id[0]) {
+        spec_errors_add(err, "request_id",
+                        "request_id needs \"store\": true: an unstored run leaves nothing to "
+                        "answer a retry with");
+        return -1;
+    }
+    return 0;
+}
+
+/* t_eval without t_span: its first and last times are the span. */
+static int spec_span_of_t_eval(sim_spec *s, spec_errors *err)
+{
+    if (s->n_points < 2) {
+        spec_errors_add(err, "t_eval",
+                        "t_eval alone must have at least 2 times (its first and last are the "
+                        "span); give t_span for a single time");
+        return -1;
+    }
+    s->t0 = s->t_eval[0];
+    s->t1 = s->t_eval[s->n_points - 1];
+    if (!isfinite(s->t1 - s->t0)) {
+        spec_errors_add(err, "t_eval", "t_eval must span a finite length, got [%g, %g]", s->t0,
+                        s->t1);
+        return -1;
+    }
+    return 0;
+}
+
+/* The simulation spec of root, and with rq the fields of a request around
+** it (name, store, request_id); request_id as spec_parse_simulation's. */
+static spec_status spec_parse_sim(const json_t *root, const spec_limits *lim, sim_spec *out,
+                                  char *request_id, spec_sim_request *rq, spec_errors *err)
 {
     spec_limits defaults;
     if (!lim) {
@@ -618,31 +772,55 @@ spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, si
         "params",    "y0",         "t_span", "n_points",      "t_eval",
         "method",    "rtol",       "atol",   "first_step",    "max_step",
         "max_steps", "request_id", "events", "sensitivities", NULL};
+    static const char *const request_keys[] = {
+        "params", "y0",         "t_span",   "n_points",  "t_eval",     "method", "rtol",
+        "atol",   "first_step", "max_step", "max_steps", "request_id", "events", "sensitivities",
+        "name",   "store",      NULL};
     const json_t *v;
-    int bad = 0;
+    int bad = 0, has_span = 0;
     sim_spec_default(out);
+    if (rq) memset(rq, 0, sizeof *rq), rq->store = 1;
     if (!json_is_object(root)) {
         spec_errors_add(err, "", "the simulation spec must be a JSON object");
         return SPEC_INVALID;
     }
-    bad |= spec_known_keys(root, "", keys, err);
+    bad |= spec_known_keys(root, "", rq ? request_keys : keys, err);
     if ((v = json_object_get(root, "params"))) bad |= spec_parse_params(v, &out->params, err);
     if ((v = json_object_get(root, "y0")))
         bad |= spec_parse_y0(v, out->y0, err);
     else
         spec_errors_add(err, "y0", "y0 is required"), bad = -1;
     if ((v = json_object_get(root, "t_span")))
-        bad |= spec_parse_span(v, out, err);
-    else
-        spec_errors_add(err, "t_span", "t_span is required"), bad = -1;
-    bad |= spec_parse_times(root, lim, out, err);
+        bad |= spec_parse_span(v, out, err), has_span = 1;
+    else if (!json_object_get(root, "t_eval"))
+        spec_errors_add(err, "t_span",
+                        "t_span is required (or t_eval, whose first and last "
+                        "times are then the span)"),
+            bad = -1;
+    int times_bad = spec_parse_times(root, lim, out, err);
+    bad |= times_bad;
+    if (!has_span && !times_bad && out->t_eval) bad |= spec_span_of_t_eval(out, err);
     bad |= spec_parse_solver(root, lim, out, err);
-    bad |= spec_parse_request_id(root, request_id, err);
+    bad |= spec_parse_request_id(root, rq ? rq->request_id : request_id, err);
+    if (rq) bad |= spec_parse_sim_name(root, rq->name, err);
+    if (rq) bad |= spec_parse_sim_store(root, rq, err);
     if ((v = json_object_get(root, "events"))) bad |= spec_parse_events(v, out, err);
     if ((v = json_object_get(root, "sensitivities"))) bad |= spec_parse_sensitivities(v, out, err);
     if (!bad) bad |= spec_check_consistency(out, err);
     if (!bad) bad |= spec_check_sensitivity_size(out, lim, err);
     return bad ? SPEC_INVALID : SPEC_OK;
+}
+
+spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, sim_spec *out,
+                                  char *request_id, spec_errors *err)
+{
+    return spec_parse_sim(root, lim, out, request_id, NULL, err);
+}
+
+spec_status spec_parse_sim_request(const json_t *root, const spec_limits *lim, sim_spec *out,
+                                   spec_sim_request *rq, spec_errors *err)
+{
+    return spec_parse_sim(root, lim, out, NULL, rq, err);
 }
 
 /* ---- training specs ---------------------------------------------------- */
@@ -700,8 +878,10 @@ static int spec_parse_section(const json_t *root, const char *section, pinn_conf
         const pinn_config_field *f = pinn_config_field_find(section, key);
         if (!f) {
             char field[SPEC_FIELD_MAX];
+            size_t nf;
+            const pinn_config_field *all = pinn_config_fields(&nf);
             snprintf(field, sizeof field, "%s.%s", section, key);
-            spec_errors_add(err, field, "unknown field %s", field);
+            spec_unknown_config_field(err, field, key, all, nf, section);
             bad = 1;
         } else if (spec_set_field(f, v, cfg, err)) {
             bad = 1;
@@ -1080,8 +1260,6 @@ spec_status spec_parse_model_status(const char *value, const char **out, spec_er
                     value);
     return SPEC_INVALID;
 }
-
-static int spec_name_chars(const char *s, size_t n, size_t max, const char *extra);
 
 spec_status spec_parse_model_name(const char *value, char *name, spec_errors *err)
 {
@@ -1840,7 +2018,7 @@ static int spec_fit_parse_pinn(const json_t *root, spec_fit *f, spec_errors *err
         if (!fd) {
             char field[SPEC_FIELD_MAX];
             snprintf(field, sizeof field, "pinn.%s", key);
-            spec_errors_add(err, field, "unknown field %s", field);
+            spec_unknown_config_field(err, field, key, fields, nf, NULL);
             bad = 1;
         } else if (spec_set_field(fd, v, &f->pinn, err)) {
             bad = 1;
@@ -2571,6 +2749,16 @@ void spec_filter_free(spec_filter *f)
 {
     free(f->tags);
     f->tags = NULL;
+}
+
+spec_status spec_check_bulk_filter(const spec_filter *f, spec_errors *err)
+{
+    if (f->tags || f->created_after[0] || f->created_before[0] || f->name_prefix[0] || f->status)
+        return SPEC_OK;
+    spec_errors_add(err, "",
+                    "a bulk delete needs at least one filter (tag, status, name_prefix, "
+                    "created_after or created_before); it never deletes everything");
+    return SPEC_INVALID;
 }
 
 /* "models" of a comparison: 1..SPEC_COMPARE_MAX distinct references. */

@@ -72,7 +72,9 @@ json_t *spec_load(const char *buf, size_t len, spec_errors *err);
 /* Validate `root` as a simulation spec and fill *out (sim_spec_free it
 ** afterwards, also on error). request_id (if not NULL, at least
 ** SPEC_REQUEST_ID_MAX + 1 bytes) receives the optional client request id,
-** "" when absent. Returns SPEC_OK or SPEC_INVALID with *err filled. */
+** "" when absent. Returns SPEC_OK or SPEC_INVALID with *err filled.
+** t_eval without t_span sets the span to its first and last times (it
+** needs two of them then). Every bad field is reported, not the first. */
 spec_status spec_parse_simulation(const json_t *root, const spec_limits *lim, sim_spec *out,
                                   char *request_id, spec_errors *err);
 
@@ -87,6 +89,28 @@ int spec_quantity_list(const json_t *v, const char *key, int *q, size_t *n, spec
 
 #define SPEC_NAME_MAX 64 /* model names (and STORE_NAME_MAX): spec_parse_model_name */
 #define SPEC_ID_MAX   64
+
+/* The fields of POST /v1/simulations around the spec itself. */
+typedef struct spec_sim_request {
+    char request_id[SPEC_REQUEST_ID_MAX + 1]; /* "" when absent */
+    char name[SPEC_NAME_MAX + 1];             /* "" when absent */
+    int store;                                /* 0: "store": false, run and answer only */
+} spec_sim_request;
+
+/* A simulation spec with the request's own fields: "name" (a model
+** name's characters, 1..SPEC_NAME_MAX, not only dots), "store" (a
+** boolean, default true; false refuses a request_id) and "request_id".
+** As spec_parse_simulation otherwise (which refuses name and store: a
+** sweep's base or a training's inline simulation has neither). */
+spec_status spec_parse_sim_request(const json_t *root, const spec_limits *lim, sim_spec *out,
+                                   spec_sim_request *rq, spec_errors *err);
+
+/* The names of names[n] nearest to key by edit distance (case aside;
+** insertions and deletions only), "a, b or c", into out[size]: "" when
+** none is within half of key's length (at least 1) or more than 3 tie.
+** Unknown fields name them: "unknown field params.k (did you mean k1 or
+** k2?)". */
+void spec_near_names(const char *key, const char *const *names, size_t n, char *out, size_t size);
 
 /* The body of `pendulumd train` and POST /v1/models:
 **   {"simulation": {...} | "simulation_id": "...", "preset": "accurate",
@@ -382,7 +406,7 @@ void spec_meta_free(spec_meta *m);
 
 /* Which filters a list takes (spec_parse_filter's allowed). */
 enum {
-    SPEC_FILTER_NAME = 1,      /* ?name_prefix= (models, datasets) */
+    SPEC_FILTER_NAME = 1,      /* ?name_prefix= (simulations, models, datasets) */
     SPEC_FILTER_STATE = 2,     /* ?status= a job state (models, fits) */
     SPEC_FILTER_SIM_STATUS = 4 /* ?status= a solver status (simulations) */
 };
@@ -406,6 +430,11 @@ spec_status spec_parse_filter(const char *const *tags, int n_tags, const char *s
                               const char *name_prefix, const char *after, const char *before,
                               int allowed, spec_filter *out, spec_errors *err);
 void spec_filter_free(spec_filter *f);
+
+/* A bulk delete (DELETE on a list) takes the list's filters and needs at
+** least one of them: SPEC_INVALID naming the body ("") when f keeps
+** everything. */
+spec_status spec_check_bulk_filter(const spec_filter *f, spec_errors *err);
 
 /* An RFC 3339 time ("2026-12-16T04:00:00Z", fractions and offsets too, or
 ** a date alone) as UTC with milliseconds into out[SPEC_TIME_MAX]. */

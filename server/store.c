@@ -174,7 +174,7 @@ enum { VALUE_COL, VALUE_COL__N };
 ** arrays after them. */
 #define SIM_COLS                                                                                   \
     "seq, id, created_at, coalesce(request_id, ''), spec, status, n_points, stats, "               \
-    "energy, seconds"
+    "energy, seconds, coalesce(name, '')"
 #define SIM_ARRAY_COLS ", t, x, theta, v, omega, energy_values, events, sensitivities"
 enum {
     SIM_COL_SEQ,
@@ -187,6 +187,7 @@ enum {
     SIM_COL_STATS,
     SIM_COL_ENERGY,
     SIM_COL_SECONDS,
+    SIM_COL_NAME,
     SIM_COL__SUMMARY,
     SIM_COL_T = SIM_COL__SUMMARY,
     SIM_COL_X, /* x, theta, v, omega: the 4 columns of store_sim.y, in order */
@@ -401,9 +402,9 @@ static const struct {
 } store_sql[ST__N] = {
     [ST_SIM_INSERT] = {"INSERT INTO simulations (id, created_at, request_id, spec, status,"
                        " n_points, stats, energy, seconds, t, x, theta, v, omega, energy_values,"
-                       " events, sensitivities)"
+                       " events, sensitivities, name)"
                        " VALUES (?1, ?2, nullif(?3, ''), ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12,"
-                       " ?13, ?14, ?15, ?16, ?17)",
+                       " ?13, ?14, ?15, ?16, ?17, nullif(?18, ''))",
                        0},
     [ST_SIM_BY_REQUEST] = {"SELECT id FROM simulations WHERE request_id = ?1", VALUE_COL__N},
     [ST_SIM_GET] = {"SELECT " SIM_COLS SIM_ARRAY_COLS " FROM simulations WHERE id = ?1",
@@ -604,7 +605,7 @@ static const struct {
     [ST_META_SET_DS] = {META_SET("datasets"), 0},
     [ST_META_SET_FIT] = {META_SET("fits"), 0},
     [ST_SIM_FIND] = {"SELECT " SIM_COLS " FROM simulations s WHERE seq < ?2" FILTER(
-                         "s", "''", "s.status") " ORDER BY seq DESC LIMIT ?1",
+                         "s", "s.name", "s.status") " ORDER BY seq DESC LIMIT ?1",
                      SIM_COL__SUMMARY},
     [ST_MODEL_FIND] = {"SELECT " MODEL_COLS MODEL_FROM " WHERE m.seq < ?2" FILTER(
                            "m", "m.name", "m.status") " ORDER BY m.seq DESC LIMIT ?1",
@@ -1528,6 +1529,7 @@ store_rc store_sim_insert(store *s, store_sim *r)
         store_bind_doubles(&q, 17, r->sens, r->n_sens_values);
     else
         store_bind_blob(&q, 17, NULL, 0); /* NULL: no sensitivities */
+    store_bind_text(&q, 18, r->name);
     store_rc res = store_run(s, &q);
     if (res == STORE_CONFLICT && r->request_id[0])
         return store_sim_by_request(s, r->request_id, r->id) == STORE_OK ? STORE_CONFLICT
@@ -1577,9 +1579,9 @@ static int store_sim_arrays(sqlite3_stmt *st, store_sim *out)
 static int store_sim_row(sqlite3_stmt *st, void *item, int full)
 {
     store_sim *out = item;
-    const store_text texts[] = {STORE_TEXT(SIM_COL_ID, out->id),
-                                STORE_TEXT(SIM_COL_CREATED_AT, out->created_at),
-                                STORE_TEXT(SIM_COL_REQUEST_ID, out->request_id)};
+    const store_text texts[] = {
+        STORE_TEXT(SIM_COL_ID, out->id), STORE_TEXT(SIM_COL_CREATED_AT, out->created_at),
+        STORE_TEXT(SIM_COL_REQUEST_ID, out->request_id), STORE_TEXT(SIM_COL_NAME, out->name)};
     store_copy_texts(st, texts, STORE_N(texts));
     out->seq = sqlite3_column_int64(st, SIM_COL_SEQ);
     out->status = sqlite3_column_int(st, SIM_COL_STATUS);
@@ -2762,4 +2764,24 @@ store_rc store_sweep_find(store *s, const store_filter *f, int64_t before, int l
                           store_sweep *out, int *count, int *more)
 {
     return store_find(s, STORE_T_SWEEP, &store_sweeps, f, before, limit, out, count, more);
+}
+
+/* Every find statement's first two columns are seq and id. */
+static int store_ref_row(sqlite3_stmt *st, void *item, int full)
+{
+    store_row_ref *out = item;
+    (void)full;
+    out->seq = sqlite3_column_int64(st, 0);
+    store_copy_text(st, 1, out->id, sizeof out->id);
+    return 0;
+}
+
+static void store_ref_free(void *item) { (void)item; }
+
+static const store_kind store_refs = {"row", sizeof(store_row_ref), store_ref_row, store_ref_free};
+
+store_rc store_find_refs(store *s, store_table t, const store_filter *f, int64_t before, int limit,
+                         store_row_ref *out, int *count, int *more)
+{
+    return store_find(s, t, &store_refs, f, before, limit, out, count, more);
 }

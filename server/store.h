@@ -124,6 +124,7 @@ typedef struct store_sim {
     char id[STORE_ID_MAX];
     char created_at[STORE_TIME_MAX];
     char request_id[SPEC_REQUEST_ID_MAX + 1]; /* "" when none */
+    char name[SPEC_NAME_MAX + 1];             /* "" when none (migration 0009) */
     char *spec_json;                          /* owned: the spec with defaults filled in */
     char *stats_json;                         /* owned */
     int status;                               /* ode_status */
@@ -558,7 +559,7 @@ typedef struct store_filter {
     const char *tags;           /* JSON array: rows carrying every one of them */
     const char *created_after;  /* exclusive bounds in store_now's format */
     const char *created_before; /* (it orders as text) */
-    const char *name_prefix;    /* models, datasets */
+    const char *name_prefix;    /* simulations, models, datasets */
     const char *status;         /* models, fits, sweeps: a state name */
     int status_code;            /* simulations: an ode_status, or -1 for any */
 } store_filter;
@@ -602,5 +603,16 @@ store_rc store_queue_list(store *s, int max, store_queue_item **items, int *n, i
 
 /* Release items[n] (NULL is fine). */
 void store_queue_free(store_queue_item *items, int n);
+
+/* Where a row of a filtered list is: what a bulk delete walks. */
+typedef struct store_row_ref {
+    int64_t seq;
+    char id[STORE_ID_MAX];
+} store_row_ref;
+
+/* The seq and id of the rows of table t that f keeps, paged as
+** store_sim_find (nothing to free). */
+store_rc store_find_refs(store *s, store_table t, const store_filter *f, int64_t before, int limit,
+                         store_row_ref *out, int *count, int *more);
 
 #endif

@@ -201,6 +201,19 @@ then ok sweep_offline_matches_simulate; else bad sweep_offline_matches_simulate 
 printf '{"base":{"y0":[0,0.1,0,0],"t_span":[0,1]},"vary":{"params.k9":[1]}}' | "$BIN" sweep > /dev/null 2> "$TMP/err"
 [ $? -eq 2 ] && grep -q "vary.params.k9" "$TMP/err" && ok sweep_offline_names_the_field || bad sweep_offline_names_the_field "$(cat "$TMP/err")"
 "$BIN" sweep --format xml < /dev/null > /dev/null 2> "$TMP/err"; [ $? -eq 2 ] && ok sweep_offline_bad_format || bad sweep_offline_bad_format "$(cat "$TMP/err")"
+# --- a simulation request's own fields, t_eval as the span, errors at once ------
+if expect named_run 0 '{"y0":[0.05,0.05,0,0],"t_eval":[0,0.5,1],"name":"cli-run","store":false}' &&
+    /usr/bin/python3 - "$TMP/out" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["name"] == "cli-run" and d["t"] == [0, 0.5, 1] and d["spec"]["t_span"] == [0, 1], d
+PY
+then ok named_run_t_eval_span; else bad named_run_t_eval_span "$(head -c 300 "$TMP/out")"; fi
+refuse bad_name '{"y0":[0,1,0,0],"t_span":[0,1],"name":"a b"}' "name must be a string of 1 to 64"
+if expect params_at_once 2 '{"y0":[0,1,0,0],"t_span":[0,1],"params":{"M":-1,"k":5}}' &&
+    grep -qF "unknown field params.k (did you mean k1 or k2?)" "$TMP/err" &&
+    grep -qF "params.M must be a finite number greater than 0" "$TMP/err"; then ok params_at_once
+else bad params_at_once "$(cat "$TMP/err")"; fi
 
 echo "cli: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]

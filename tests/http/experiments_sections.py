@@ -198,7 +198,7 @@ def test_tags(start, check):
     check("created_after / created_before (exclusive, RFC 3339 with offsets)", st == 200 and lst["items"] == []
           and [i["id"] for i in lst2["items"]] == [s1["id"]] and len(lst3["items"]) == 2, (lst, lst2, lst3))
     for q, field in [("created_after=yesterday", "created_after"), ("status=finished", "status"),
-                     ("name_prefix=a", "name_prefix"), ("tag=a%20b", "tag")]:
+                     ("name_prefix=a%20b", "name_prefix"), ("tag=a%20b", "tag")]:
         st, _, doc = d.json("GET", "/v1/simulations?" + q)
         check("bad filter %s -> 422 %s" % (q, field), st == 422 and field in fields(doc), (st, doc))
     # models: tags, name prefix, status

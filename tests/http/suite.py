@@ -28,6 +28,7 @@ import sens_sections  # noqa: E402
 import sweeps_sections  # noqa: E402
 import experiments_sections  # noqa: E402
 import jobs_sections  # noqa: E402
+import runs_sections  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 BUILD = sys.argv[1] if len(sys.argv) > 1 else "build"
@@ -225,7 +226,7 @@ def test_errors():
     st, h, doc = d.json("GET", "/v1/nothing")
     check("unknown route -> 404", st == 404 and is_problem(h, doc, 404), (st, doc))
     st, h, doc = d.json("PUT", "/v1/simulations")
-    check("405 with Allow", st == 405 and is_problem(h, doc, 405) and h.get("allow") == "POST, GET, HEAD", (st, h))
+    check("405 with Allow", st == 405 and is_problem(h, doc, 405) and h.get("allow") == "POST, GET, HEAD, DELETE", (st, h))
     st, h, doc = d.json("PUT", "/v1/simulations/x")
     check("405 with Allow on an item", st == 405 and h.get("allow") == "GET, HEAD, DELETE, PATCH", (st, h))
     for q, field in (("limit=0", "limit"), ("limit=abc", "limit"), ("cursor=zzz", "cursor")):
@@ -754,6 +755,7 @@ SECTIONS += [lambda fn=fn: fn(start, check) for fn in sens_sections.SECTIONS]  #
 SECTIONS += [lambda fn=fn: fn(start, check) for fn in sweeps_sections.SECTIONS]  # sweeps
 SECTIONS += [lambda fn=fn: fn(start, check) for fn in experiments_sections.SECTIONS]  # versions, tags, comparisons
 SECTIONS += [lambda fn=fn: fn(start, check) for fn in jobs_sections.SECTIONS]  # the job queue
+SECTIONS += [lambda fn=fn: fn(start, check) for fn in runs_sections.sections(BIN)]  # names, unstored runs, bulk deletes
 
 if __name__ == "__main__":
     sys.exit(main())
