@@ -215,5 +215,31 @@ if expect params_at_once 2 '{"y0":[0,1,0,0],"t_span":[0,1],"params":{"M":-1,"k":
     grep -qF "params.M must be a finite number greater than 0" "$TMP/err"; then ok params_at_once
 else bad params_at_once "$(cat "$TMP/err")"; fi
 
+# --- docs/CLIENT.md's quick example: the file it trains, trained offline ---------
+# (pendulumd train is the daemon's trainer; pendulumctl sends the same body).
+# Held to a budget of work, not of time: few epochs, one window, a short span.
+ROOT=$(cd "$(dirname "$0")/../.." && pwd)
+QUICK="$ROOT/client/examples/quick-train.json"
+if grep -qF "pendulumctl train client/examples/quick-train.json --wait   # quick: about 1 s" \
+    "$ROOT/docs/CLIENT.md" && /usr/bin/python3 - "$QUICK" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+t = s["training"]
+work = t["windows"] * (t["pretrain_epochs"] + t["physics_epochs"] + t["lbfgs_iterations"])
+assert work <= 1000 and s["network"]["width"] * s["network"]["hidden_layers"] <= 64, (work, s)
+assert s["simulation"]["t_span"][1] - s["simulation"]["t_span"][0] <= 2, s
+PY
+then ok quick_example_is_small; else bad quick_example_is_small "docs/CLIENT.md or $QUICK"; fi
+now() { /usr/bin/python3 -c 'import time; print(time.time())'; }
+t0=$(now)
+if "$BIN" train "$QUICK" --out "$TMP/quick.bin" > "$TMP/out" 2> "$TMP/err" &&
+    /usr/bin/python3 - "$TMP/out" <<'PY'
+import json, sys
+d = json.load(open(sys.argv[1]))
+assert d["status"] == "succeeded" and d["metrics"]["theta"]["rel_l2"] < 0.1, d
+PY
+then ok "quick_example_trains ($(/usr/bin/python3 -c "print('%.1f' % ($(now) - $t0))") s here)"
+else bad quick_example_trains "$(tail -c 300 "$TMP/err") $(head -c 300 "$TMP/out")"; fi
+
 echo "cli: $pass passed, $fail failed"
 [ "$fail" -eq 0 ]
