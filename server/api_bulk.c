@@ -20,6 +20,7 @@
 #include "api_fits.h"
 #include "api_models.h"
 #include "api_simulations.h"
+#include "api_sweeps.h"
 #include "api_tags.h"
 #include "serve.h"
 
@@ -201,4 +202,10 @@ void api_fits_delete_many(http_request *req, http_response *res)
 {
     static const api_bulk_kind k = {STORE_T_FIT, SPEC_FILTER_STATE, api_fits_delete, NULL, NULL};
     api_bulk_delete(req, &k, "fit", res);
+}
+
+void api_sweeps_delete_many(http_request *req, http_response *res)
+{
+    static const api_bulk_kind k = {STORE_T_SWEEP, SPEC_FILTER_STATE, api_sweeps_delete, NULL, NULL};
+    api_bulk_delete(req, &k, "sweep", res);
 }

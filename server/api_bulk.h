@@ -1,5 +1,5 @@
 /*
-** api_bulk.h: DELETE on a list (/v1/simulations, /v1/models,
+** api_bulk.h: DELETE on a list (/v1/simulations, /v1/models, /v1/sweeps,
 ** /v1/datasets, /v1/fits): every row the list's filters keep, each
 ** through the resource's own single DELETE, so a bulk delete follows the
 ** same cascade rules, stops the same workers and unloads the same caches.
@@ -30,5 +30,6 @@ void api_simulations_delete_many(http_request *req, http_response *res);
 void api_models_delete_many(http_request *req, http_response *res);
 void api_datasets_delete_many(http_request *req, http_response *res);
 void api_fits_delete_many(http_request *req, http_response *res);
+void api_sweeps_delete_many(http_request *req, http_response *res);
 
 #endif

@@ -99,6 +99,7 @@ static const http_route serve_routes[] = {
     {"POST", "/v1/fits/{id}/cancel", api_fits_cancel, 0},
     {"POST", "/v1/sweeps", api_sweeps_create, HTTP_JSON_BODY},
     {"GET", "/v1/sweeps", api_sweeps_list, 0},
+    {"DELETE", "/v1/sweeps", api_sweeps_delete_many, 0},
     {"GET", "/v1/sweeps/{id}", api_sweeps_get, 0},
     {"DELETE", "/v1/sweeps/{id}", api_sweeps_delete, 0},
     {"POST", "/v1/sweeps/{id}/cancel", api_sweeps_cancel, 0},

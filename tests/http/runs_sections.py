@@ -170,6 +170,20 @@ def test_bulk_delete(start, check):
     st2, _, out2 = d.json("DELETE", "/v1/datasets?name_prefix=bulk-")
     check("fits by status, then the dataset goes", st == 200 and out["deleted"] == [fit["id"]]
           and st2 == 200 and out2["deleted"] == [dset["id"]], (st, out, st2, out2))
+
+    # sweeps by tag: a small sweep answers at once (no worker needed)
+    sweep = {"base": dict(SIM), "vary": {"y0.theta": [0.1, 0.2]}}
+    made = []
+    for tags in (["scratch"], ["keep"]):
+        st, _, w = d.json("POST", "/v1/sweeps", sweep)
+        made.append(w["id"])
+        d.json("PATCH", "/v1/sweeps/" + w["id"], {"tags": tags})
+    st, _, out = d.json("DELETE", "/v1/sweeps?tag=scratch")
+    left = [r[0] for r in rows(d.db, "SELECT id FROM sweeps")]
+    check("DELETE /v1/sweeps?tag= deletes the tagged sweep only", st == 200 and out["deleted"] == [made[0]]
+          and left == [made[1]], (st, out, left))
+    st, _, doc = d.json("DELETE", "/v1/sweeps?name_prefix=x")
+    check("sweeps have no names: ?name_prefix= -> 422 naming it", st == 422 and "name_prefix" in fields(doc), (st, doc))
     d.stop()
 
 
