@@ -33,6 +33,7 @@
 #include "api_meta.h"
 #include "api_models.h"
 #include "api_oip.h"
+#include "api_presets.h"
 #include "api_compare.h"
 #include "api_tags.h"
 #include "api_versions.h"
@@ -55,6 +56,7 @@ static const http_route serve_routes[] = {
     {"GET", "/metrics", api_meta_metrics, HTTP_OPEN},
     {"GET", "/openapi.json", api_meta_openapi, HTTP_OPEN},
     {"GET", "/v1/whoami", api_meta_whoami, 0},
+    {"GET", "/v1/presets", api_presets_list, 0},
     {"GET", "/", api_dashboard_index, HTTP_OPEN},
     {"GET", "/dashboard/{file}", api_dashboard_file, HTTP_OPEN},
     {"POST", "/v1/simulations", api_simulations_create, HTTP_JSON_BODY},

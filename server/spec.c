@@ -959,7 +959,7 @@ static int spec_parse_source(const json_t *root, const spec_limits *lim, int all
 static int spec_parse_preset(const json_t *root, spec_training *out, spec_errors *err)
 {
     const json_t *v = json_object_get(root, "preset");
-    const char *name = v ? json_string_value(v) : "accurate";
+    const char *name = v ? json_string_value(v) : SPEC_DEFAULT_PRESET;
     if (!name || pinn_config_preset(name, &out->config)) {
         char list[128] = "";
         for (const char *const *p = pinn_preset_names; *p; p++) {

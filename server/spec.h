@@ -111,6 +111,8 @@ spec_status spec_parse_sim_request(const json_t *root, const spec_limits *lim, s
 ** Unknown fields name them: "unknown field params.k (did you mean k1 or
 ** k2?)". */
 void spec_near_names(const char *key, const char *const *names, size_t n, char *out, size_t size);
+/* The preset of a training spec that names none (GET /v1/presets says so). */
+#define SPEC_DEFAULT_PRESET "accurate"
 
 /* The body of `pendulumd train` and POST /v1/models:
 **   {"simulation": {...} | "simulation_id": "...", "preset": "accurate",
