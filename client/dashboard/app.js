@@ -9,8 +9,10 @@
  *
  * Auth: when the daemon answers 401 the page asks for the token once, keeps
  * it in sessionStorage and sends it as "Authorization: Bearer"; a refused
- * token asks again. Every API error reaches the user in plain words, with
- * each invalid field named and marked in its form.
+ * token asks again. GET /v1/whoami tells the token's scope (read, write,
+ * admin): the page shows it and offers only what the scope allows (can()),
+ * the daemon still refusing the rest with 403. Every API error reaches the
+ * user in plain words, with each invalid field named and marked in its form.
  */
 (function () {
   'use strict';
@@ -24,8 +26,16 @@
   const PINN = '#e0402b';
   const ACTIVE = ['queued', 'running'];
   const PARAMS = ['M', 'm', 'l', 'k1', 'k2', 'g', 'c_x', 'c_theta', 'F0', 'Omega'];
-  const TRAIN_DEFAULTS = { name: '', hidden_layers: 2, width: 32, pretrain_epochs: 2000, physics_epochs: 1000,
-                           lbfgs_iterations: 200, lr: 0.001, n_collocation: 200, windows: 1 };
+  /* The training form's fields (network.* or training.*, as the daemon's
+   * field table says) and their labels; values and bounds come from
+   * GET /v1/presets, never from here. */
+  const TRAIN_FIELDS = [['hidden_layers', 'hidden layers'], ['width', 'width'], ['time_features', 'time features', 'harmonics'],
+    ['windows', 'time windows'], ['pretrain_epochs', 'data epochs', 'AdamW'], ['physics_epochs', 'physics epochs', 'AdamW'],
+    ['lbfgs_iterations', 'L-BFGS iters'], ['lr', 'learning rate'], ['n_collocation', 'collocation pts', 'per window'], ['seed', 'seed']];
+  /* The token scopes, each allowing what the one before does and more (the
+   * daemon's rule: GET, predict and compare read; create, cancel, patch and
+   * import write; delete admin). */
+  const SCOPES = ['read', 'write', 'admin'];
 
   const state = {
     token: sessionStorage.getItem(TOKEN_KEY) || null,
@@ -41,6 +51,8 @@
     up: null,
     paged: {},            // every pagedList() by its path (compare.js reads their tags)
     listFilter: null,     // (path) -> '&tag=...' (compare.js: the filter of the lists)
+    scope: null,          // the token's scope from /v1/whoami; null: not known yet
+    presets: null,        // GET /v1/presets (a promise, once)
   };
 
   /* Views the other scripts add (data.js, sweeps.js), through
@@ -90,9 +102,20 @@
     svg.append(p);
     return svg;
   }
+  /* An icon button that deletes needs an admin token, one that stops a job
+   * a write token: for a token without that scope there is none (null). */
+  const ICON_NEEDS = { trash: 'admin', stop: 'write' };
   function iconButton(name, title, onclick, cls) {
+    if (ICON_NEEDS[name] && !can(ICON_NEEDS[name])) return null;
     return h('button', { type: 'button', class: 'icon-btn ' + (cls || ''), title, 'aria-label': title,
       onclick: (e) => { e.stopPropagation(); onclick(e); } }, icon(name));
+  }
+  /* A button of a detail view that needs scope `need`: disabled, saying
+   * why, for a token without it. */
+  function actionButton(need, attrs, ...children) {
+    const b = h('button', Object.assign({ type: 'button', 'data-needs': need }, attrs), ...children);
+    if (!can(need)) { b.disabled = true; b.title = needsText(need); }
+    return b;
   }
 
   /* ---- formatting --------------------------------------------------------- */
@@ -147,6 +170,7 @@
     switch (err.status) {
       case 0: return { title: 'The daemon cannot be reached', text: 'Is pendulumd still running at ' + location.host + '? (' + err.message + ')' };
       case 401: return { title: 'Access token needed', text: 'The daemon refused the request without a valid token.' };
+      case 403: return { title: what + ': not allowed with this token', text: (detail ? detail.charAt(0).toUpperCase() + detail.slice(1) + '. ' : '') + 'Ask for a token with more scope.' };
       case 404: return { title: what + ': not found', text: 'It no longer exists; it may have been deleted. ' + detail };
       case 409: return { title: what, text: detail.charAt(0).toUpperCase() + detail.slice(1) + '.' };
       case 413: return { title: what + ': too large', text: detail };
@@ -224,6 +248,60 @@
     if (token) sessionStorage.setItem(TOKEN_KEY, token);
     else sessionStorage.removeItem(TOKEN_KEY);
     $('#token-button').textContent = token ? 'Token set' : 'Set token';
+  }
+
+  /* ---- what the token may do ------------------------------------------- */
+
+  /* true when the token's scope is at least `need` ('read', 'write',
+   * 'admin'); true while the scope is unknown (a daemon without
+   * /v1/whoami): the daemon then decides, with a 403. */
+  function can(need) {
+    return !state.scope || SCOPES.indexOf(state.scope) >= SCOPES.indexOf(need);
+  }
+  const needsText = (need) => 'Needs a token with ' + need + ' scope; this one has ' + state.scope + ' scope.';
+
+  /* The token's scope from the daemon; the page redrawn for it. */
+  async function loadScope() {
+    let scope = null, auth = true;
+    try {
+      const w = await api('GET', '/v1/whoami');
+      scope = SCOPES.includes(w.scope) ? w.scope : 'read';
+      auth = w.auth !== false;
+    } catch (err) {
+      if (err.status !== 404 && err.status !== 401) showError(err, 'ask the daemon what this token may do');
+    }
+    const changed = scope !== state.scope;
+    state.scope = scope;
+    applyScope(auth);
+    if (changed && state.sims) {
+      renderLists();
+      if (state.selected) select(state.selected.kind, state.selected.id);
+    }
+  }
+
+  /* The parts of the page that stay: the scope badge by the token button,
+   * the forms' submit buttons. */
+  function applyScope(auth) {
+    document.body.dataset.scope = state.scope || '';
+    let badge = $('#scope-badge');
+    if (!badge) {
+      badge = h('span', { id: 'scope-badge', class: 'server-status' });
+      $('#token-button').before(badge);
+    }
+    badge.hidden = !state.scope;
+    badge.textContent = !auth ? 'no token needed · admin' : state.scope === 'read' ? 'read-only token'
+      : state.scope + ' token' + (state.scope === 'write' ? ' · no delete' : '');
+    badge.title = state.scope ? 'This token may ' + { read: 'read, predict and compare only',
+      write: 'also create, cancel, import and edit, but not delete', admin: 'do everything, delete included' }[state.scope] + '.' : '';
+    for (const [sel, what] of [['#run-sim', 'Running a simulation'], ['#upload-start', 'Uploading a dataset']]) {
+      const b = $(sel);
+      if (!b) continue;
+      b.disabled = !can('write');
+      let note = b.parentNode.querySelector('.scope-note');
+      if (!note) { note = h('span', { class: 'hint scope-note', style: 'margin-right:auto' }); b.before(note); }
+      note.hidden = can('write');
+      note.textContent = can('write') ? '' : what + ' ' + needsText('write').replace(/^N/, 'n');
+    }
   }
 
   function setUp(up) {
@@ -312,6 +390,7 @@
     const f = $('#sim-form').elements;
     const spec = { y0: STATE.map((k) => numberOrNull(f['y0.' + k].value)),
                    t_span: [numberOrNull(f.t0.value), numberOrNull(f.t1.value)] };
+    if (f.name && f.name.value.trim()) spec.name = f.name.value.trim();
     const n = numberOrNull(f.n_points.value);
     if (n != null) spec.n_points = n;
     const params = {};
@@ -362,6 +441,7 @@
       try {
         const sim = await api('POST', '/v1/simulations', simSpec());
         formErrors(f, $('#sim-form-errors'), null);
+        f.elements.name.value = '';   // a name is for one run
         toast('ok', 'Simulation finished', sim.n_points + ' points, ' + sim.status + ', energy drift ' + fmt(sim.energy.max_rel_drift) + '.');
         await refreshLists();
         select('sim', sim.id, sim);
@@ -369,7 +449,7 @@
         if (err.status === 422 || err.status === 400) formErrors(f, $('#sim-form-errors'), err);
         else showError(err, 'run the simulation');
       } finally {
-        btn.disabled = false;
+        btn.disabled = !can('write');
         btn.textContent = 'Run simulation';
       }
     });
@@ -412,7 +492,10 @@
     } catch (err) { showError(err, 'load more'); }
   }
 
+  /* A simulation's label: its name when it has one, else the standard case
+   * its start state is (or "custom"), damped and forced marked. */
   function simTitle(s) {
+    if (s.name) return s.name;
     const name = caseOf(s.spec);
     const p = (s.spec && s.spec.params) || {};
     const extra = (p.c_x || p.c_theta) ? ' · damped' : '';
@@ -687,8 +770,11 @@
     if (changed || !v.update) await v.render(doc); else await v.update(doc);
   }
 
-  function kpi(k, v, small) {
-    return h('div', { class: 'kpi' }, h('div', { class: 'k', text: k }), h('div', { class: 'v' }, v, small ? h('small', { text: ' ' + small }) : null));
+  /* A figure of a view's head; `under`: the small text on a line of its
+   * own (a long one). */
+  function kpi(k, v, small, under) {
+    return h('div', { class: 'kpi', 'data-kpi': k }, h('div', { class: 'k', text: k }),
+      h('div', { class: 'v' }, v, small ? h('small', { text: ' ' + small, style: under ? 'display:block' : null }) : null));
   }
 
   function specLine(spec) {
@@ -804,14 +890,14 @@
     const badge = s.status === 'success' ? 'success' : s.status === 'event' ? 'event' : 'bad';
     const actions = opts.run
       ? [h('button', { type: 'button', class: 'btn', id: 'run-back', onclick: opts.run.back }, 'Back to the sweep')]
-      : [h('button', { type: 'button', class: 'btn primary', id: 'train-open', onclick: () => toggleTrain(s) }, 'Train a PINN…'),
+      : [actionButton('write', { class: 'btn primary', id: 'train-open', onclick: () => toggleTrain(s) }, 'Train a PINN…'),
          h('button', { type: 'button', class: 'btn', onclick: () => download('/v1/simulations/' + s.id + '?format=csv', s.id + '.csv') }, icon('download'), 'CSV'),
-         h('button', { type: 'button', class: 'btn', onclick: () => deleteSim(s) }, icon('trash'), 'Delete')];
+         actionButton('admin', { class: 'btn', onclick: () => deleteSim(s) }, icon('trash'), 'Delete')];
     const head = h('section', { class: 'card', id: 'sim-view', 'data-id': s.id || '', 'data-drift': en.max_rel_drift,
       'data-events': evs.reduce((n, e) => n + e.t.length, 0) },
       h('div', { class: 'detail-head' },
         h('div', null,
-          h('div', { class: 'title' }, h('h1', { text: opts.run ? opts.run.label : 'Simulation ' + (name ? name : 'custom') }),
+          h('div', { class: 'title' }, h('h1', { text: opts.run ? opts.run.label : 'Simulation ' + (s.name || name || 'custom') }),
             h('span', { class: 'badge ' + badge, id: 'sim-status', text: s.status })),
           h('div', { class: 'sub mono', text: [s.id, s.created_at && new Date(s.created_at).toLocaleString()].filter(Boolean).join(' · ') })),
         h('div', { class: 'detail-actions' }, actions)),
@@ -846,29 +932,76 @@
       'drift', { log: true, sync: 'sim', height: 200, draw: eventLines(evs, null) });
   }
 
-  function toggleTrain(s) {
+  /* GET /v1/presets, once per page (they do not change while the daemon
+   * runs); null from a daemon that does not list them. */
+  function presets() {
+    if (!state.presets) {
+      state.presets = api('GET', '/v1/presets').catch((err) => {
+        state.presets = null;
+        if (err.status === 404) return null;
+        throw err;
+      });
+    }
+    return state.presets;
+  }
+
+  /* One line on what a preset trains, from its own values. */
+  function presetSummary(p) {
+    const n = p.network || {}, t = p.training || {};
+    const w = t.windows > 1 ? t.windows + ' windows, each ' : '';
+    return p.name + ': ' + w + n.hidden_layers + ' × ' + n.width + ' tanh' + (n.time_features ? ' with ' + n.time_features + ' time harmonics' : '') +
+      ', ' + count(t.pretrain_epochs) + ' + ' + count(t.physics_epochs) + ' AdamW epochs' + (t.lbfgs_iterations ? ' and ' + count(t.lbfgs_iterations) + ' L-BFGS iterations' : '') + '.';
+  }
+
+  /* The training form: a preset and its settings as the daemon has them
+   * (GET /v1/presets); what the user changes is sent as an override. */
+  async function toggleTrain(s) {
     const panel = $('#train-panel');
     if (!panel.hidden) { panel.hidden = true; return; }
-    const d = TRAIN_DEFAULTS;
-    const fld = (name, label, value, hint) => h('label', { class: 'field' }, h('span', null, label, hint ? h('em', { text: ' ' + hint }) : null),
-      h('input', { name, value: String(value), inputmode: name === 'name' ? null : 'decimal', placeholder: name === 'name' ? 'optional' : null }));
+    let pr;
+    try { pr = await presets(); } catch (err) { showError(err, 'load the training presets'); return; }
+    const fields = !pr ? [] : TRAIN_FIELDS.map(([name, label, hint]) => Object.assign({ label, hint }, pr.fields.find((f) => f.name === name)))
+      .filter((f) => f.section);
     const errors = h('div', { class: 'form-errors', role: 'alert', hidden: true });
+    const summary = h('span', { class: 'hint span-all', id: 'train-summary' });
+    const presetSel = h('select', { name: 'preset', id: 'train-preset', 'data-field': 'preset' },
+      (pr ? pr.items : []).map((p) => h('option', { value: p.name, text: p.name + (p.default ? ' (default)' : '') })));
     const form = h('form', { novalidate: true, autocomplete: 'off', id: 'train-form' },
-      fld('name', 'name', d.name), fld('hidden_layers', 'hidden layers', d.hidden_layers), fld('width', 'width', d.width),
-      fld('pretrain_epochs', 'data epochs', d.pretrain_epochs, 'AdamW'), fld('physics_epochs', 'physics epochs', d.physics_epochs),
-      fld('lbfgs_iterations', 'L-BFGS iters', d.lbfgs_iterations), fld('lr', 'learning rate', d.lr), fld('n_collocation', 'collocation pts', d.n_collocation),
-      fld('windows', 'time windows', d.windows), h('div'),
+      h('label', { class: 'field' }, h('span', null, 'name'), h('input', { name: 'name', placeholder: 'optional', 'data-field': 'name' })),
+      pr ? h('label', { class: 'field' }, h('span', null, 'preset'), presetSel) : null,
+      fields.map((f) => h('label', { class: 'field', title: f.description + ': ' + f.name + ' ' + f.rule },
+        h('span', null, f.label, f.hint ? h('em', { text: ' ' + f.hint }) : null),
+        h('input', { name: f.name, inputmode: f.type === 'number' ? 'decimal' : 'numeric', 'data-section': f.section }))),
+      pr ? summary : h('span', { class: 'hint span-all', text: 'This daemon does not list its presets: the training takes its default preset.' }),
       errors,
       h('div', { class: 'form-actions' },
-        h('span', { class: 'hint', style: 'margin-right:auto', text: 'Trains on this simulation (' + s.n_points + ' reference points); runs in the daemon\'s worker.' }),
+        h('span', { class: 'hint', style: 'margin-right:auto', text: 'Trains on this simulation (' + s.n_points + ' reference points) with the preset; a changed field overrides it.' }),
         h('button', { type: 'button', class: 'btn ghost', onclick: () => { panel.hidden = true; } }, 'Cancel'),
         h('button', { type: 'submit', class: 'btn primary', id: 'train-start' }, 'Start training')));
+    const chosen = () => pr.items.find((p) => p.name === presetSel.value);
+    const fill = () => {
+      const p = chosen();
+      for (const f of fields) form.elements[f.name].value = String((p[f.section] || {})[f.name]);
+      summary.textContent = presetSummary(p);
+    };
+    if (pr) {
+      presetSel.value = (pr.items.find((p) => p.default) || pr.items[0]).name;
+      presetSel.addEventListener('change', fill);
+      fill();
+    }
+    form.addEventListener('input', (e) => e.target.classList.remove('invalid'));
     form.addEventListener('submit', async (e) => {
       e.preventDefault();
-      const v = (n) => numberOrNull(form.elements[n].value);
-      const training = {};
-      for (const k of ['pretrain_epochs', 'physics_epochs', 'lbfgs_iterations', 'lr', 'n_collocation', 'windows']) if (v(k) != null) training[k] = v(k);
-      const body = { simulation_id: s.id, network: { hidden_layers: v('hidden_layers'), width: v('width') }, training };
+      const body = { simulation_id: s.id };
+      if (pr) {
+        const p = chosen();
+        body.preset = p.name;
+        for (const f of fields) {
+          const v = numberOrNull(form.elements[f.name].value);
+          if (v == null || v === (p[f.section] || {})[f.name]) continue;   // the preset's own
+          (body[f.section] = body[f.section] || {})[f.name] = v;
+        }
+      }
       const name = form.elements.name.value.trim();
       if (name) body.name = name;
       const btn = $('#train-start');
@@ -909,49 +1042,82 @@
       progressBar(m));
   }
 
+  /* What a model document says about the model, trained or imported. A
+   * trained model's spec is its training spec (network, training,
+   * simulation); an import's is the file's shape (hidden_layers, width,
+   * windows at the top, source "import") and, from files that carry them,
+   * its preset, span and planned epochs. What is not there is null. */
+  function modelInfo(m) {
+    const sp = m.spec || {};
+    const net = sp.network || sp, tr = sp.training || sp, sim = sp.simulation || {};
+    const num = (v) => (typeof v === 'number' && isFinite(v) ? v : null);
+    const pair = (a) => (Array.isArray(a) && a.length === 2 && a.every((v) => num(v) != null) ? a : null);
+    const span = pair(sim.t_span) || pair(sp.t_span) || pair(sp.span) || pair(m.span)
+      || (num(sp.t0) != null && num(sp.t1) != null ? [sp.t0, sp.t1] : null);
+    let epochs = ['pretrain_epochs', 'physics_epochs', 'lbfgs_iterations'].map((k) => num(tr[k]));
+    if (epochs.some((v) => v == null)) epochs = Array.isArray(sp.epochs) && sp.epochs.length === 3 && sp.epochs.every((v) => num(v) != null) ? sp.epochs : null;
+    return { imported: sp.source === 'import', layers: num(net.hidden_layers), width: num(net.width),
+             windows: num(tr.windows), preset: typeof sp.preset === 'string' ? sp.preset : null, span, epochs };
+  }
+
   function renderModel(m) {
     destroyCharts();
     state.historyN = -1;
     state.compareFor = null;
     const active = ACTIVE.includes(m.status);
-    const sp = m.spec || {};
-    const net = sp.network || {};
-    const tr = sp.training || {};
-    const simLink = m.simulation_id ? h('a', { onclick: () => select('sim', m.simulation_id), text: m.simulation_id }) : 'an inline simulation';
+    const info = modelInfo(m);
+    const known = (sim) => (state.sims.items.find((x) => x.id === sim) || {});
+    const simLink = m.simulation_id ? h('a', { onclick: () => select('sim', m.simulation_id), text: known(m.simulation_id).name || m.simulation_id })
+      : info.imported ? 'imported from a model file' : 'an inline simulation';
     const t = m.timings || {};
-    const head = h('section', { class: 'card', id: 'model-view', 'data-id': m.id, 'data-status': m.status },
+    const arch = info.layers != null && info.width != null ? info.layers + ' × ' + info.width : '–';
+    const phases = (info.epochs || []).map((n) => count(n || 0)).join(' + ') + (info.windows > 1 ? ' a window' : '');
+    const epochs = info.imported
+      ? kpi('epochs', info.epochs ? count(info.epochs.reduce((a, b) => a + b, 0) * (info.windows || 1)) : 'imported',
+        info.epochs ? phases + ', no history' : 'no training history', true)
+      : kpi('epochs', count(m.progress && m.progress.epochs_total), phases, true);
+    const head = h('section', { class: 'card', id: 'model-view', 'data-id': m.id, 'data-status': m.status, 'data-imported': info.imported ? '1' : null },
       h('div', { class: 'detail-head' },
         h('div', null,
-          h('div', { class: 'title' }, h('h1', { text: 'Model ' + (m.name || shortId(m.id)) }), h('span', { class: 'badge ' + m.status, id: 'model-status', text: m.status })),
-          h('div', { class: 'sub' }, h('span', { class: 'mono', text: m.id }), ' · trained on ', simLink, ' · ' + new Date(m.created_at).toLocaleString())),
+          h('div', { class: 'title' }, h('h1', { text: 'Model ' + (m.name || shortId(m.id)) }), h('span', { class: 'badge ' + m.status, id: 'model-status', text: m.status }),
+            info.imported ? h('span', { class: 'badge warn', text: 'imported' }) : null),
+          h('div', { class: 'sub' }, h('span', { class: 'mono', text: m.id }), info.imported ? ' · ' : ' · trained on ', simLink, ' · ' + new Date(m.created_at).toLocaleString())),
         h('div', { class: 'detail-actions' },
-          active ? h('button', { type: 'button', class: 'btn', onclick: () => cancelModel(m) }, icon('stop'), 'Cancel') : null,
+          active ? actionButton('write', { class: 'btn', onclick: () => cancelModel(m) }, icon('stop'), 'Cancel') : null,
           m.status === 'succeeded' ? h('button', { type: 'button', class: 'btn', onclick: () => download('/v1/models/' + m.id + '/export', (m.name || m.id) + '.pndmodel') }, icon('download'), 'Export') : null,
-          h('button', { type: 'button', class: 'btn', onclick: () => deleteModel(m) }, icon('trash'), 'Delete'))),
+          actionButton('admin', { class: 'btn', onclick: () => deleteModel(m) }, icon('trash'), 'Delete'))),
       h('div', { class: 'kpis' },
-        kpi('network', (net.hidden_layers || '?') + ' × ' + (net.width || '?'), 'tanh'),
-        kpi('epochs', count(m.progress && m.progress.epochs_total), [tr.pretrain_epochs, tr.physics_epochs, tr.lbfgs_iterations].map((n) => count(n || 0)).join(' + ')),
+        kpi('network', arch, arch === '–' ? 'not in the file' : 'tanh', arch === '–'),
+        kpi('windows', info.windows != null ? String(info.windows) : '–'),
+        kpi('preset', info.preset || '–'),
+        kpi('span', info.span ? '[' + info.span.map((v) => fmt(v)).join(', ') + ']' : '–', info.span ? 's' : null),
+        epochs,
         kpi('final loss', m.losses ? fmt(m.losses.loss, 2) : '–'),
         kpi('RMSE θ', fmt(metric(m.metrics, 'theta', 'rmse'), 2), 'rad'),
         kpi('wall time', t.wall_seconds != null ? duration(t.wall_seconds) : '–'),
-        kpi('attempts', m.job ? String(m.job.attempts) : '–')),
+        info.imported ? null : kpi('attempts', m.job ? String(m.job.attempts) : '–')),
       active ? jobBlock(m) : null,
       m.status === 'failed' ? h('div', { class: 'error-box', text: 'Training failed: ' + (m.error || 'no reason given') }) : null);
 
-    const loss = chartCard('Loss curves', 'log scale · phases end to end', true);
+    const loss = chartCard('Loss curves', info.imported ? 'imported' : 'log scale · phases end to end', true);
     loss.body.id = 'loss-chart';
     const parts = [head, h('div', { class: 'charts' }, loss.card)];
     if (m.status === 'succeeded') {
-      const cx = chartCard('x(t): PINN vs RK45', 'm');
-      const ct = chartCard('θ(t): PINN vs RK45', 'rad');
+      const cards = {};
+      for (const k of STATE) {
+        cards[k] = chartCard(LABEL[k] + '(t): PINN vs RK45', UNIT[k]);
+        cards[k].body.id = 'cmp-' + k;
+      }
+      const cxv = chartCard('Phase portrait (x, v): PINN vs RK45', 'm, m/s');
+      const cp = chartCard('Phase portrait (θ, ω): PINN vs RK45', 'rad, rad/s');
       const ce = chartCard('Absolute error |PINN − RK45|', 'log scale', true);
-      const cp = chartCard('Phase portrait (θ, ω): PINN vs RK45');
       const mt = h('section', { class: 'card chart-card', id: 'metrics-card' }, h('header', null, h('h3', { text: 'Metrics against RK45' }), h('span', { class: 'note', id: 'metrics-note' })), h('div', { id: 'metrics-table' }));
-      cx.body.id = 'cmp-x'; ct.body.id = 'cmp-theta'; ce.body.id = 'cmp-err'; cp.body.id = 'cmp-phase';
-      parts[1].append(cx.card, ct.card, ce.card, cp.card, mt);
+      cxv.body.id = 'cmp-phase-xv'; cp.body.id = 'cmp-phase'; ce.body.id = 'cmp-err';
+      parts[1].append(...STATE.map((k) => cards[k].card), cxv.card, cp.card, ce.card, mt);
     }
     $('#detail').replaceChildren(...parts);
-    loss.body.append(h('div', { class: 'chart-empty', text: active ? 'Waiting for the first losses…' : 'No loss history.' }));
+    loss.body.append(h('div', { class: 'chart-empty', id: 'loss-empty',
+      text: active ? 'Waiting for the first losses…' : info.imported ? 'No training history (imported): this model was trained elsewhere and came in as a file.' : 'No loss history.' }));
   }
 
   function updateModel(m) {
@@ -959,47 +1125,118 @@
     if (job) job.replaceWith(jobBlock(m));
   }
 
-  /* Epochs count within each phase and window: lay them end to end, and
-   * remember where each phase starts (drawn as dashed lines). */
-  function lossSeries(hist) {
+  const PHASES = ['pretrain', 'physics', 'lbfgs'];
+  const PHASE_NAME = { pretrain: 'data pre-training', physics: 'physics', lbfgs: 'L-BFGS' };
+  const PHASE_BAND = { pretrain: 'rgba(36,87,214,.07)', physics: 'rgba(217,115,13,.09)', lbfgs: 'rgba(22,121,76,.09)' };
+
+  /* Epochs count within each phase and window: lay them end to end (each
+   * phase as long as the spec says, as progress.epoch counts it, or as
+   * its last row where the spec does not say), and remember where each
+   * phase starts. A history with a global_epoch column is used as is. */
+  function lossSeries(hist, m) {
     const c = hist.columns;
     const n = hist.n;
+    const totals = modelInfo(m).epochs;
+    const length = (phase, last) => Math.max(last, totals && PHASES.includes(phase) ? totals[PHASES.indexOf(phase)] : 0);
+    const global = Array.isArray(c.global_epoch) && c.global_epoch.length === n ? c.global_epoch : null;
     const step = new Array(n);
     const starts = [];
     let offset = 0;
     for (let i = 0; i < n; i++) {
       if (i === 0 || c.phase[i] !== c.phase[i - 1] || c.window[i] !== c.window[i - 1]) {
-        if (i) offset += c.epoch[i - 1];
-        starts.push({ at: offset, phase: c.phase[i], window: c.window[i] });
+        if (i) offset += length(c.phase[i - 1], c.epoch[i - 1]);
+        starts.push({ at: global ? global[i] - c.epoch[i] : offset, phase: c.phase[i], window: c.window[i],
+                      windowStart: i === 0 || c.window[i] !== c.window[i - 1] });
       }
-      step[i] = offset + c.epoch[i];
+      step[i] = global ? global[i] : offset + c.epoch[i];
     }
+    const end = n ? (global ? global[n - 1] : offset + length(c.phase[n - 1], c.epoch[n - 1])) : 0;
     const cols = [{ key: 'loss', label: 'total', color: REF }, { key: 'loss_data', label: 'data', color: COLOR.x },
                   { key: 'loss_physics', label: 'physics', color: COLOR.theta }, { key: 'loss_ic', label: 'initial cond.', color: COLOR.omega }]
       .filter((s) => c[s.key] && c[s.key].some((v) => v > 0));
-    return { step, starts, cols: cols.map((s) => Object.assign(s, { data: positive(c[s.key]) })) };
+    return { step, starts, end, cols: cols.map((s) => Object.assign(s, { data: positive(c[s.key]) })) };
   }
 
-  function phaseMarkers(starts, multiWindow) {
+  /* Hooks of the loss chart: each phase a faint band (drawClear, under the
+   * curves), a line where a window (solid) or a phase (dashed) starts, and
+   * labels in the strip above the plot (LOSS_LABEL_STRIP: they never hide a
+   * curve): a window's number where there are several windows, else the
+   * phase's name, each drawn only where it overlaps no label before it
+   * (the legend under the chart names the phases in any case). The boxes
+   * drawn go to el.dataset.labels, in CSS pixels of the canvas. */
+  const LOSS_LABEL_STRIP = 20;
+  function phaseBands(u) {
+    const ls = u._phases;
+    if (!ls) return;
+    const ctx = u.ctx, b = u.bbox;
+    ctx.save();
+    ls.starts.forEach((s, k) => {
+      const x0 = Math.max(b.left, u.valToPos(s.at, 'x', true));
+      const x1 = Math.min(b.left + b.width, u.valToPos(k + 1 < ls.starts.length ? ls.starts[k + 1].at : ls.end, 'x', true));
+      if (x1 <= x0) return;
+      ctx.fillStyle = PHASE_BAND[s.phase] || 'rgba(16,24,40,.05)';
+      ctx.fillRect(x0, b.top, x1 - x0, b.height);
+    });
+    ctx.restore();
+  }
+
+  function phaseMarkers(el) {
     return (u) => {
-      const ctx = u.ctx;
+      const ls = u._phases;
+      if (!ls) return;
+      const ctx = u.ctx, b = u.bbox, dpr = devicePixelRatio;
+      const multi = ls.starts.some((s) => s.window > 0);
+      const inside = (x) => x >= b.left - 0.5 && x <= b.left + b.width + 0.5;
       ctx.save();
-      ctx.strokeStyle = '#98a2b3';
-      ctx.fillStyle = '#667085';
-      ctx.setLineDash([4, 4]);
       ctx.lineWidth = 1;
-      ctx.font = (11 * devicePixelRatio) + 'px system-ui, sans-serif';
-      for (const s of starts) {
+      for (const s of ls.starts) {
         const x = Math.round(u.valToPos(s.at, 'x', true));
-        if (x < u.bbox.left || x > u.bbox.left + u.bbox.width) continue;
+        if (!inside(x) || s.at === ls.starts[0].at) continue;
+        ctx.strokeStyle = multi && s.windowStart ? '#667085' : '#98a2b3';
+        ctx.setLineDash(multi && s.windowStart ? [] : [4 * dpr, 4 * dpr]);
         ctx.beginPath();
-        ctx.moveTo(x, u.bbox.top);
-        ctx.lineTo(x, u.bbox.top + u.bbox.height);
+        ctx.moveTo(x, b.top);
+        ctx.lineTo(x, b.top + b.height);
         ctx.stroke();
-        ctx.fillText(' ' + s.phase + (multiWindow ? ' w' + (s.window + 1) : ''), x + 2, u.bbox.top + 12 * devicePixelRatio);
       }
+      ctx.setLineDash([]);
+      ctx.font = (11 * dpr) + 'px system-ui, sans-serif';
+      ctx.textAlign = 'left';
+      ctx.textBaseline = 'top';
+      const pad = 3 * dpr, gap = 6 * dpr, hgt = 14 * dpr, y = b.top - hgt - 3 * dpr;
+      const boxes = [];
+      let right = -Infinity;
+      const labelled = ls.starts.filter((x) => (multi ? x.windowStart : true));
+      labelled.forEach((s, k) => {
+        const text = multi ? 'w' + (s.window + 1) : PHASE_NAME[s.phase] || s.phase;
+        const w = ctx.measureText(text).width + 2 * pad;
+        // at its start, or at the left edge when it starts out of view (zoom)
+        const until = k + 1 < labelled.length ? labelled[k + 1].at : ls.end;
+        if (u.valToPos(until, 'x', true) <= b.left) return;
+        let x = Math.max(b.left, u.valToPos(s.at, 'x', true) + 2 * dpr);
+        if (!inside(x)) return;
+        x = Math.min(x, b.left + b.width - w);
+        if (x < right + gap) return;   // it would overlap the one before
+        ctx.fillStyle = '#475467';
+        ctx.fillText(text, x + pad, y + 2 * dpr);
+        right = x + w;
+        boxes.push({ text, x: x / dpr, y: y / dpr, w: w / dpr, h: hgt / dpr });
+      });
       ctx.restore();
+      el.dataset.labels = JSON.stringify(boxes);
     };
+  }
+
+  /* The legend under the loss chart: the phases as their bands, and what
+   * the lines mean. */
+  function lossLegend(ls) {
+    const seen = PHASES.filter((p) => ls.starts.some((s) => s.phase === p));
+    const multi = ls.starts.some((s) => s.window > 0);
+    const key = (style, text, phase) => h('span', { class: 'event-key', 'data-phase': phase || null }, h('i', { style: 'transform:none;' + style }), text);
+    return h('div', { class: 'event-legend', id: 'loss-legend' },
+      seen.map((p) => key('background:' + PHASE_BAND[p].replace(/,\.0?\d+\)$/, ',.35)') + ';border-color:transparent', PHASE_NAME[p], p)),
+      multi ? key('width:0;height:11px;border:0;border-left:1px solid #667085', 'window start (w1 … w' + (Math.max(...ls.starts.map((s) => s.window)) + 1) + ')') : null,
+      key('width:0;height:11px;border:0;border-left:1px dashed #98a2b3', 'phase start'));
   }
 
   async function refreshModelCharts(m) {
@@ -1010,24 +1247,27 @@
       const hist = await api('GET', '/v1/models/' + m.id + '/history');
       if (state.selected == null || state.selected.id !== m.id) return;
       if (hist.n > 0 && hist.n !== state.historyN) {
-        const ls = lossSeries(hist);
+        const ls = lossSeries(hist, m);
         const data = [ls.step].concat(ls.cols.map((s) => s.data));
-        const multi = ls.starts.some((s) => s.window > 0);
         if (state.lossChart && state.lossChart.series.length === ls.cols.length + 1) {
-          state.lossChart._starts = ls.starts;
+          state.lossChart._phases = ls;
           state.lossChart.setData(data);
         } else {
           if (state.lossChart) { state.charts = state.charts.filter((c) => c.u !== state.lossChart); state.lossChart.destroy(); }
           const u = mount(el, {
             scales: { x: { time: false }, y: { distr: 3 } },
-            axes: [axis('epoch'), logAxis('loss')],
+            padding: [LOSS_LABEL_STRIP + 4, null, null, null],
+            axes: [axis('epoch (phases and windows end to end)'), logAxis('loss')],
             series: [{ label: 'epoch', value: (u, v) => (v == null ? '–' : String(v)) }].concat(ls.cols.map((s) => series(s.label, s.color))),
-            hooks: { draw: [(u) => phaseMarkers(u._starts || [], multi)(u)] },
+            hooks: { drawClear: [phaseBands], draw: [phaseMarkers(el)] },
             legend: { live: true },
           }, data, 260);
-          u._starts = ls.starts;
+          u._phases = ls;
+          u.redraw(false);
           state.lossChart = u;
         }
+        const old = $('#loss-legend');
+        if (old) old.replaceWith(lossLegend(ls)); else el.after(lossLegend(ls));
         state.historyN = hist.n;
       }
     }
@@ -1042,13 +1282,24 @@
   function renderCompare(cmp) {
     const ref = (k) => ({ label: 'RK45', color: 'rgba(29,35,48,.45)', data: cmp.reference[k], opts: { width: 3 } });
     const pinn = (k) => ({ label: 'PINN', color: PINN, data: cmp.pinn[k], opts: { width: 1.5, dash: [6, 4] } });
-    timeChart($('#cmp-x'), cmp.t, [ref('x'), pinn('x')], 'x [m]', { sync: 'cmp' });
-    timeChart($('#cmp-theta'), cmp.t, [ref('theta'), pinn('theta')], 'θ [rad]', { sync: 'cmp' });
+    for (const k of STATE) timeChart($('#cmp-' + k), cmp.t, [ref(k), pinn(k)], LABEL[k] + ' [' + UNIT[k] + ']', { sync: 'cmp' });
     timeChart($('#cmp-err'), cmp.t, STATE.map((k) => ({ label: '|Δ' + LABEL[k] + '| ' + UNIT[k], color: COLOR[k], data: cmp.abs_error[k] })),
       'absolute error', { log: true, sync: 'cmp' });
-    phaseChart($('#cmp-phase'), [
-      { label: 'RK45', color: 'rgba(29,35,48,.45)', width: 3, x: cmp.reference.theta, y: cmp.reference.omega },
-      { label: 'PINN', color: PINN, width: 1.5, x: cmp.pinn.theta, y: cmp.pinn.omega, opts: { dash: [6, 4] } }], 'θ [rad]', 'ω [rad/s]');
+    const portrait = (el, kx, ky) => phaseChart(el, [
+      { label: 'RK45', color: 'rgba(29,35,48,.45)', width: 3, x: cmp.reference[kx], y: cmp.reference[ky] },
+      { label: 'PINN', color: PINN, width: 1.5, x: cmp.pinn[kx], y: cmp.pinn[ky], opts: { dash: [6, 4] } }],
+      LABEL[kx] + ' [' + UNIT[kx] + ']', LABEL[ky] + ' [' + UNIT[ky] + ']');
+    portrait($('#cmp-phase-xv'), 'x', 'v');
+    portrait($('#cmp-phase'), 'theta', 'omega');
+    // A model whose document does not say (an import of an older file):
+    // the comparison's figures, labelled as such. Its reference run spans
+    // the model's windows.
+    const unknown = (k) => { const v = $('#model-view [data-kpi="' + k + '"] .v'); return v && v.textContent === '–' ? v : null; };
+    const rmse = unknown('RMSE θ'), span = unknown('span');
+    if (rmse && metric(cmp.metrics, 'theta', 'rmse') != null)
+      rmse.replaceChildren(fmt(metric(cmp.metrics, 'theta', 'rmse'), 2), h('small', { text: ' rad, in the comparison', style: 'display:block' }));
+    if (span && cmp.t && cmp.t.length > 1)
+      span.replaceChildren('[' + fmt(cmp.t[0]) + ', ' + fmt(cmp.t[cmp.t.length - 1]) + ']', h('small', { text: ' s, of its windows', style: 'display:block' }));
     const rows = [['mae', 'MAE'], ['rmse', 'RMSE'], ['max_abs', 'max |error|'], ['rel_l2', 'relative L2']];
     const table = h('table', { class: 'metrics' },
       h('thead', null, h('tr', null, h('th', { text: 'metric' }), STATE.map((k) => h('th', null, h('span', { class: 'swatch', style: 'background:' + COLOR[k] }), LABEL[k] + ' [' + UNIT[k] + ']')))),
@@ -1084,7 +1335,7 @@
 
   window.pendulumd = {
     STATE, LABEL, UNIT, COLOR, REF, PINN, ACTIVE, PARAMS, state,
-    h, $, icon, iconButton, fmt, duration, ago, count, shortId, kpi, chartCard, progressBar,
+    h, $, icon, iconButton, actionButton, can, fmt, duration, ago, count, shortId, kpi, chartCard, progressBar,
     api, pagedList, loadMore, removeItem, toast, showError, confirmDialog, formErrors, numberOrNull, download,
     mount, axis, logAxis, series, clean, positive, padRange, timeChart, phaseChart, destroyCharts,
     select, refreshLists, renderLists, renderSim, eventsOf,
@@ -1097,7 +1348,11 @@
 
   async function start() {
     setToken(state.token);
-    $('#token-button').addEventListener('click', async () => { await askToken('Enter the bearer token of this daemon (or Forget to clear it).'); tick(); });
+    $('#token-button').addEventListener('click', async () => {
+      await askToken('Enter the bearer token of this daemon (or Forget to clear it).');
+      await loadScope();
+      tick();
+    });
     state.sims = pagedList('/v1/simulations');
     state.models = pagedList('/v1/models');
     $('#sim-more').addEventListener('click', () => loadMore(state.sims));
@@ -1109,6 +1364,7 @@
       if (r.ok) state.cases = await r.json();
     } catch (_) { /* the form still works with custom values */ }
     setupSimForm();
+    await loadScope();
     try {
       await refreshLists();
     } catch (err) { showError(err, 'load the lists'); }

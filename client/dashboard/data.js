@@ -70,7 +70,7 @@
         if (err.status === 422 || err.status === 400 || err.status === 415) P.formErrors(form, box, err);
         else P.showError(err, 'upload the dataset');
       } finally {
-        btn.disabled = false;
+        btn.disabled = !P.can('write');
       }
     });
   }
@@ -175,9 +175,9 @@
           h('div', { class: 'title' }, h('h1', { text: 'Dataset ' + (d.name || P.shortId(d.id)) }), h('span', { class: 'badge', text: 'measured' })),
           h('div', { class: 'sub mono', text: d.id + ' · ' + new Date(d.created_at).toLocaleString() })),
         h('div', { class: 'detail-actions' },
-          h('button', { type: 'button', class: 'btn primary', id: 'fit-open', onclick: () => toggleFitForm(d) }, 'Fit parameters…'),
+          P.actionButton('write', { class: 'btn primary', id: 'fit-open', onclick: () => toggleFitForm(d) }, 'Fit parameters…'),
           h('button', { type: 'button', class: 'btn', onclick: () => P.download('/v1/datasets/' + d.id + '?format=csv', (d.name || d.id) + '.csv') }, P.icon('download'), 'CSV'),
-          h('button', { type: 'button', class: 'btn', onclick: () => deleteDataset(d) }, P.icon('trash'), 'Delete'))),
+          P.actionButton('admin', { class: 'btn', onclick: () => deleteDataset(d) }, P.icon('trash'), 'Delete'))),
       h('div', { class: 'kpis' },
         P.kpi('samples', String(d.n_points)),
         P.kpi('columns', cols.map((c) => LABEL[c] || c).join(', ')),
@@ -345,10 +345,10 @@
           h('div', { class: 'title' }, h('h1', { text: 'Fit ' + fitTitle(f) }), h('span', { class: 'badge ' + f.status, id: 'fit-status', text: f.status })),
           h('div', { class: 'sub' }, h('span', { class: 'mono', text: f.id }), ' · on ', dsLinks, ' · ' + new Date(f.created_at).toLocaleString())),
         h('div', { class: 'detail-actions' },
-          active(f) ? h('button', { type: 'button', class: 'btn', onclick: () => cancelFit(f) }, P.icon('stop'), 'Cancel') : null,
+          active(f) ? P.actionButton('write', { class: 'btn', onclick: () => cancelFit(f) }, P.icon('stop'), 'Cancel') : null,
           f.simulation_id ? h('button', { type: 'button', class: 'btn', onclick: () => P.select('sim', f.simulation_id) }, 'Best-fit simulation') : null,
           f.model_id ? h('button', { type: 'button', class: 'btn', onclick: () => P.select('model', f.model_id) }, 'PINN model') : null,
-          h('button', { type: 'button', class: 'btn', onclick: () => deleteFit(f) }, P.icon('trash'), 'Delete'))),
+          P.actionButton('admin', { class: 'btn', onclick: () => deleteFit(f) }, P.icon('trash'), 'Delete'))),
       done ? h('div', { class: 'kpis', id: 'fit-kpis' },
         f.cost != null ? P.kpi('cost', fmt(f.cost, 3)) : null,
         f.losses ? P.kpi('data loss', fmt(f.losses.data, 2)) : null,

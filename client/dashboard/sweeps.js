@@ -91,7 +91,7 @@
           h('div', { class: 'sub mono', text: s.id + (s.created_at ? ' · ' + new Date(s.created_at).toLocaleString() : '') })),
         h('div', { class: 'detail-actions' },
           h('button', { type: 'button', class: 'btn', onclick: () => P.download('/v1/sweeps/' + s.id + '?format=csv', s.id + '.csv') }, P.icon('download'), 'CSV'),
-          h('button', { type: 'button', class: 'btn', onclick: () => deleteSweep(s) }, P.icon('trash'), 'Delete'))),
+          P.actionButton('admin', { class: 'btn', onclick: () => deleteSweep(s) }, P.icon('trash'), 'Delete'))),
       h('div', { class: 'kpis' },
         P.kpi('runs', String(s.n_runs)), P.kpi('mode', s.mode || '–'),
         P.kpi('grid', s.grid && s.grid.shape ? s.grid.shape.join(' × ') : '–', axesOf(s).join(' × ')),
