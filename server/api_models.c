@@ -373,6 +373,15 @@ static int api_sim_gone(http_request *req, const char *id)
     return rc == STORE_NOT_FOUND;
 }
 
+/* 409: simulation sim_id went away while a model of it was being created. */
+static void api_reply_sim_deleted(http_response *res, const char *sim_id)
+{
+    char detail[STORE_ID_MAX + 96];
+    snprintf(detail, sizeof detail, "simulation %s was deleted while the model was being created",
+             sim_id);
+    http_problem(res, 409, detail, NULL);
+}
+
 void api_models_create(http_request *req, http_response *res) { api_models_submit(req, NULL, res); }
 
 void api_models_submit(http_request *req, const char *version_of, http_response *res)
@@ -394,13 +403,18 @@ void api_models_submit(http_request *req, const char *version_of, http_response 
         log_event(&app->log, LOG_INFO, "job_state", "job=%s model=%s state=queued", m.job_id, m.id);
         jobs_notify(app->jobs);
         api_reply_model(req, m.id, 202, 1, res);
+        /* A cascading delete of its simulation can take the new model
+        ** between the insert and this read: say so, not "no such model". */
+        if (res->status == 404 && api_sim_gone(req, m.simulation_id)) {
+            free(res->body);
+            res->body = NULL;
+            res->nheaders = 0;
+            api_reply_sim_deleted(res, m.simulation_id);
+        }
     } else if (rc == STORE_CONFLICT && replay) {
         api_reply_model(req, m.id, 200, 1, res);
     } else if (rc == STORE_CONFLICT && api_sim_gone(req, m.simulation_id)) {
-        char detail[STORE_ID_MAX + 96];
-        snprintf(detail, sizeof detail,
-                 "simulation %s was deleted while the model was being created", m.simulation_id);
-        http_problem(res, 409, detail, NULL);
+        api_reply_sim_deleted(res, m.simulation_id);
     } else if (rc == STORE_CONFLICT) {
         api_reply_name_taken(res, m.name);
     } else {
