@@ -2,17 +2,45 @@
 # bench/ode.sh BUILD_DIR: the ODE section of `make bench` (issue: our
 # solver against GSL odeiv2 and SciPy solve_ivp on the pendulum).
 #
-# Runs BUILD_DIR/bench/ode_bench (built by bench/run.sh) and
-# bench/ode_scipy.py over the same tolerance sweep, one after the other so
-# that they never share the CPU, then bench/ode_report.py joins the two
-# JSON files into the table, the ratios and PASS/MISSED per target.
+# Runs BUILD_DIR/bench/ode_bench and bench/ode_scipy.py over the same
+# tolerance sweep, one after the other so that they never share the CPU,
+# then bench/ode_report.py joins the two JSON files into the table, the
+# ratios and PASS/MISSED per target; then BUILD_DIR/bench/ode_cases.
+# Runs on its own from a clean checkout: it installs what it needs
+# (tools/deps.sh), builds the core objects (make) and its two programs
+# when they are missing or older than their sources (bench/run.sh, which
+# builds every bench program first, leaves nothing to do here).
 # Outputs and progress logs stay in BUILD_DIR/bench/. About 90 s.
 # Exit status: non-zero when a program fails (not when a target is missed).
 set -u
 [ $# -eq 1 ] || { echo "usage: sh bench/ode.sh BUILD_DIR" >&2; exit 2; }
+cd "$(dirname "$0")/.." || exit 1
 BUILD=$1
 OUT=$BUILD/bench
 PY=/usr/bin/python3
+
+sh tools/deps.sh pkg-config libgsl-dev libopenblas-dev python3-scipy python3-numpy || exit 1
+make --no-print-directory BUILD="$BUILD" \
+    "$BUILD/core/ode.o" "$BUILD/core/rk_tableau.o" "$BUILD/core/pendulum.o" >&2 ||
+    { echo "ode bench: building the core objects FAILED" >&2; exit 1; }
+mkdir -p "$OUT"
+# The flags of bench/run.sh; the programs need only these three modules.
+for prog in ode_bench ode_cases; do
+    bin=$OUT/$prog
+    objs="$BUILD/core/ode.o $BUILD/core/rk_tableau.o $BUILD/core/pendulum.o"
+    stale=0
+    [ -x "$bin" ] || stale=1
+    # shellcheck disable=SC2086
+    for dep in bench/$prog.c core/ode.h core/pendulum.h $objs; do
+        [ $stale -eq 0 ] && [ -n "$(find "$dep" -newer "$bin")" ] && stale=1
+    done
+    [ $stale -eq 1 ] || continue
+    echo "building $bin ..."
+    # shellcheck disable=SC2046,SC2086
+    ${CC:-cc} -std=c11 -D_POSIX_C_SOURCE=200809L -O2 -g -Wall -Wextra -Werror -Wshadow \
+        -Wstrict-prototypes -Wmissing-prototypes -Icore -o "$bin" "bench/$prog.c" $objs \
+        $(pkg-config --cflags --libs gsl) -lm || { echo "ode bench: building $prog FAILED" >&2; exit 1; }
+done
 # The sweep feeds the work-precision interpolation; the table shows 1e-6,
 # 1e-9 and 1e-12 of it. 3e-10 and 3e-13 halve the decades in which the
 # high-order methods reach the errors rk8pd reaches at 1e-9 and 1e-12, so

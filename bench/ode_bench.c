@@ -2,7 +2,7 @@
 ** ode_bench.c: the measuring half of `make bench`'s ODE section.
 **
 ** Solves the standard pendulum (y0 = [0.5, 1.2, 0, 0], t = 0..100, end
-** point only) with our six methods (ode_solve) and with GSL odeiv2's
+** point only) with our seven methods (ode_solve) and with GSL odeiv2's
 ** rkf45, rkck and rk8pd, at every tolerance given on the command line
 ** (rtol = atol = TOL), and prints one JSON document on stdout: per solver
 ** and tolerance the median time per solve (CPU time of the solving
@@ -344,6 +344,7 @@ int main(int argc, char **argv)
         {"dop853", "pendulumd", ODE_DOP853, NULL},
         {"tsit5", "pendulumd", ODE_TSIT5, NULL},
         {"vern7", "pendulumd", ODE_VERN7, NULL},
+        {"vern8", "pendulumd", ODE_VERN8, NULL},
         {"vern9", "pendulumd", ODE_VERN9, NULL},
         {"gsl_rkf45", "gsl", ODE_DOPRI5, gsl_odeiv2_step_rkf45},
         {"gsl_rkck", "gsl", ODE_DOPRI5, gsl_odeiv2_step_rkck},

@@ -19,8 +19,9 @@ TABLE_TOLS = (1e-6, 1e-9, 1e-12)
 WP_ERRORS = (1e-6, 1e-9)
 SPEEDUP_TARGET = 50.0
 ORDER = ("dopri5", "tsit5", "gsl_rkf45", "scipy_RK45", "rkf45", "gsl_rkck",
-         "dop853", "vern7", "vern9", "gsl_rk8pd", "scipy_DOP853")
-HIGH_ORDER = ("dop853", "vern7", "vern9")
+         "dop853", "vern7", "vern8", "vern9", "gsl_rk8pd", "scipy_DOP853")
+HIGH_ORDER = ("dop853", "vern7", "vern8", "vern9")
+FIT_SPAN = 30.0  # the smoothed check fits the sweep points within this factor of E
 RK8PD_TARGET = 0.9  # the fastest of HIGH_ORDER at rk8pd's error: at most this x its time
 
 
@@ -76,6 +77,25 @@ def time_at_error(points, target, key="time"):
             w = math.log(a["err"] / target) / math.log(a["err"] / b["err"])
             return math.exp((1 - w) * math.log(a[key]) + w * math.log(b[key])), ""
     return None, f"not reached (best {min(p['err'] for p in points):.2g})"
+
+
+def time_at_error_fit(points, target, key="time"):
+    """The same cost from a least-squares line of log(cost) against
+    log(error) through the sweep points within FIT_SPAN of `target` (at
+    least 3): the end-point error of one solve wanders around the trend
+    (cancellations at t = 100), and a single point, such as rk8pd's own at
+    tol T, can sit above or below it. Returns None with fewer points."""
+    near = [p for p in points if target / FIT_SPAN <= p["err"] <= target * FIT_SPAN]
+    if len(near) < 3:
+        return None
+    xs = [math.log(p["err"]) for p in near]
+    ys = [math.log(p[key]) for p in near]
+    mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+    sxx = sum((x - mx) ** 2 for x in xs)
+    if sxx == 0:
+        return None
+    beta = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx
+    return math.exp(my + beta * (math.log(target) - mx))
 
 
 def print_reference(c):
@@ -147,6 +167,16 @@ def target_b(cells):
         ratio = best[1] / g["time"]
         print(f"  T {tol:.0e}: fastest {best[0]} at x{ratio:.2f} of rk8pd's time "
               f"{verdict(ratio <= RK8PD_TARGET)}")
+        # Fairness check: both sides from their own fitted trend at E, so
+        # that neither is judged on one lucky or unlucky end-point error.
+        ours = time_at_error_fit(sweep(cells, best[0]), g["err"])
+        theirs = time_at_error_fit(sweep(cells, "gsl_rk8pd"), g["err"])
+        if ours and theirs:
+            n_o = time_at_error_fit(sweep(cells, best[0]), g["err"], key="nfev")
+            n_t = time_at_error_fit(sweep(cells, "gsl_rk8pd"), g["err"], key="nfev")
+            print(f"  T {tol:.0e}: check, both from their fitted trends at E (points within "
+                  f"x{FIT_SPAN:g}): {best[0]} {fmt_time(ours)} vs rk8pd {fmt_time(theirs)}: "
+                  f"x{ours / theirs:.2f} of the time, x{n_o / n_t:.2f} of the evaluations")
 
 
 def target_d(cells, tols):

@@ -51,6 +51,7 @@ static const rk_tableau *ode_tableau(ode_method m)
     case ODE_DOP853: return &rk_dop853;
     case ODE_TSIT5: return &rk_tsit5;
     case ODE_VERN7: return &rk_vern7;
+    case ODE_VERN8: return &rk_vern8;
     case ODE_VERN9: return &rk_vern9;
     }
     return NULL;

@@ -3,10 +3,10 @@
 **
 ** The solver knows nothing about pendulums: the system comes in as a
 ** callback with a context pointer, so tests drive it with problems that have
-** exact solutions. Six embedded pairs (rk_tableau.h): dopri5 (default),
+** exact solutions. Seven embedded pairs (rk_tableau.h): dopri5 (default),
 ** rkf45 (the paper's method), dop853, tsit5 (Tsitouras 5(4), dopri5's
-** cost with a smaller error constant), vern7 and vern9 (Verner's 7(6) and
-** 9(8): tight tolerances). Error control
+** cost with a smaller error constant), vern7, vern8 and vern9 (Verner's
+** 7(6), 8(7) and 9(8): tight tolerances). Error control
 ** follows SciPy's solve_ivp: the RMS norm of the local error estimate scaled
 ** by atol + rtol * max(|y|, |y_new|), safety factor 0.9, step changes bounded
 ** to [0.2, 10], no growth right after a rejection, Hairer's automatic first
@@ -35,9 +35,10 @@ typedef enum {
     ODE_DOP853 = 2,
     ODE_TSIT5 = 3,
     ODE_VERN7 = 4,
-    ODE_VERN9 = 5
+    ODE_VERN8 = 5,
+    ODE_VERN9 = 6
 } ode_method;
-#define ODE_N_METHODS 6 /* the methods are 0 .. ODE_N_METHODS - 1 */
+#define ODE_N_METHODS 7 /* the methods are 0 .. ODE_N_METHODS - 1 */
 
 typedef enum {
     ODE_SUCCESS = 0,    /* reached the end of the span */
@@ -62,7 +63,7 @@ typedef struct ode_options {
 
 typedef struct ode_stats {
     long nfev;    /* right-hand side evaluations (a rejected step of rkf45, dop853,
-                  ** vern7, vern9 costs one fewer than an accepted one: their
+                  ** vern7, vern8, vern9 costs one fewer than an accepted one: their
                   ** f(t + h, y_new) has no error weight and is evaluated only
                   ** for a step that is kept) */
     long naccept; /* accepted steps */
@@ -73,11 +74,11 @@ typedef struct ode_stats {
 ** *atol_storage must outlive the options). */
 void ode_options_default(ode_options *o, double *atol_storage);
 
-/* "dopri5", "rkf45", "dop853", "tsit5", "vern7", "vern9";
+/* "dopri5", "rkf45", "dop853", "tsit5", "vern7", "vern8", "vern9";
 ** ode_method_parse returns 0 on a match, -1 otherwise. */
 const char *ode_method_name(ode_method m);
 int ode_method_parse(const char *name, ode_method *out);
-/* Order of the propagated solution (5, 5, 8, 5, 7, 9). */
+/* Order of the propagated solution (5, 5, 8, 5, 7, 8, 9). */
 int ode_method_order(ode_method m);
 /* "success", "step_limit", "step_underflow", "nonfinite", "rhs_failed",
 ** "bad_input", "no_memory", "event". */
@@ -105,9 +106,10 @@ const double *ode_stepper_y(const ode_stepper *s);
 const ode_stats *ode_stepper_stats(const ode_stepper *s);
 
 /* Continuous extension over the last accepted step: y(t) for t in
-** [t_old, t]. dop853, vern7 and vern9 spend 3, 5 and 9 extra evaluations
-** per step, once, on the first call in that step (the order of the
-** interpolant: dopri5 4, rkf45 3, dop853 7, tsit5 4, vern7 7, vern9 9).
+** [t_old, t]. dop853, vern7, vern8 and vern9 spend 3, 5, 7 and 9 extra
+** evaluations per step, once, on the first call in that step (the order
+** of the interpolant: dopri5 4, rkf45 3, dop853 7, tsit5 4, vern7 7,
+** vern8 8, vern9 9).
 ** Returns ODE_BAD_INPUT before any step or outside the step. */
 ode_status ode_stepper_dense(ode_stepper *s, double t, double *y);
 

@@ -87,6 +87,7 @@ extern const rk_tableau rk_rkf45;  /* Runge-Kutta-Fehlberg 4(5), cubic Hermite d
 extern const rk_tableau rk_dop853; /* Dormand-Prince 8(5,3), 7th-order dense output */
 extern const rk_tableau rk_tsit5;  /* Tsitouras 5(4), FSAL, 4th-order dense output */
 extern const rk_tableau rk_vern7;  /* Verner 7(6) "most efficient", 7th-order dense (+5 stages) */
+extern const rk_tableau rk_vern8;  /* Verner 8(7) "most efficient", 8th-order dense (+7 stages) */
 extern const rk_tableau rk_vern9;  /* Verner 9(8) "most efficient", 9th-order dense (+9 stages) */
 
 #endif

@@ -17,9 +17,9 @@
 #include "sim.h"
 #include "unit.h"
 
-static const ode_method ev_methods[] = {ODE_DOPRI5, ODE_RKF45, ODE_DOP853,
-                                        ODE_TSIT5,  ODE_VERN7, ODE_VERN9};
-#define N_EV_METHODS 6
+static const ode_method ev_methods[] = {ODE_DOPRI5, ODE_RKF45, ODE_DOP853, ODE_TSIT5,
+                                        ODE_VERN7,  ODE_VERN8, ODE_VERN9};
+#define N_EV_METHODS 7
 
 static int osc(double t, const double *y, double *dydt, void *ctx)
 {

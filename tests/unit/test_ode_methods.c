@@ -16,8 +16,8 @@
 #include "rk_tableau.h"
 #include "unit.h"
 
-static const ode_method new_methods[] = {ODE_TSIT5, ODE_VERN7, ODE_VERN9};
-#define N_NEW 3
+static const ode_method new_methods[] = {ODE_TSIT5, ODE_VERN7, ODE_VERN8, ODE_VERN9};
+#define N_NEW 4
 
 static ode_options m_opts(ode_method m, double rtol, const double *atol)
 {
@@ -135,8 +135,8 @@ static double harmonic_order(ode_method m, int periods, double n0, int count, do
 
 TEST(ode_methods_names_and_orders)
 {
-    static const char *const names[N_NEW] = {"tsit5", "vern7", "vern9"};
-    static const int orders[N_NEW] = {5, 7, 9};
+    static const char *const names[N_NEW] = {"tsit5", "vern7", "vern8", "vern9"};
+    static const int orders[N_NEW] = {5, 7, 8, 9};
     for (int i = 0; i < N_NEW; i++) {
         ode_method m;
         CHECK(strcmp(ode_method_name(new_methods[i]), names[i]) == 0);
@@ -144,7 +144,7 @@ TEST(ode_methods_names_and_orders)
         CHECK(ode_method_order(new_methods[i]) == orders[i]);
     }
     ode_method m;
-    CHECK(ode_method_parse("vern8", &m) == -1);
+    CHECK(ode_method_parse("vern6", &m) == -1);
 }
 
 TEST(ode_methods_order_of_convergence)
@@ -162,6 +162,14 @@ TEST(ode_methods_order_of_convergence)
     double p7 = observed_order(ODE_VERN7, 0.1, 1, 16.0, 14, 1e-13, 1e-2, &used);
     CHECK_MSG(used >= 3, "only %d points", used);
     CHECK_NEAR(p7, 7.0, 0.3);
+    /* vern8's 9th-order error terms are so small (its order-9 conditions
+    ** fail by 4e-7) that on Kepler and the pendulum the h^10 terms rule
+    ** down to its rounding floor (2e-13): slopes 9-12 there. On y'' = -y
+    ** its error per step is (gamma_9 - 1/9!) z^9 + O(z^10) with z = i h,
+    ** the z^9 term ahead for h < 1: 10 periods in 60 .. 240 steps. */
+    double p8 = harmonic_order(ODE_VERN8, 10, 60.0, 9, 5e-12, 1e-6, &used);
+    CHECK_MSG(used >= 3, "only %d points", used);
+    CHECK_NEAR(p8, 8.0, 0.3);
     double p9 = harmonic_order(ODE_VERN9, 10, 80.0, 16, 1e-14, 1e-9, &used);
     CHECK_MSG(used >= 3, "only %d points", used);
     CHECK_NEAR(p9, 9.0, 0.3);
@@ -246,8 +254,8 @@ TEST(ode_methods_dense_output)
     ** step ends they meet the steps to 1.2e-14, 1.0e-12, 2.3e-11: rounding
     ** in coefficients of up to 1.2e3 (vern7) and 1.1e4 (vern9). */
     static const double rtols[2] = {1e-6, 1e-9};
-    static const double C[N_NEW] = {20.0, 3.0, 10.0}, F[N_NEW] = {1.5, 1.5, 1.5};
-    static const double meet[N_NEW] = {1e-13, 1e-11, 1e-10};
+    static const double C[N_NEW] = {20.0, 3.0, 10.0, 10.0}, F[N_NEW] = {1.5, 1.5, 1.5, 1.5};
+    static const double meet[N_NEW] = {1e-13, 1e-11, 1e-8, 1e-10};
     for (int mi = 0; mi < N_NEW; mi++) {
         for (int r = 0; r < 2; r++) {
             dense_errors d;
@@ -266,13 +274,13 @@ TEST(ode_methods_dense_output)
 
 TEST(ode_methods_evaluation_counts)
 {
-    /* per step attempt: tsit5 6 (FSAL), vern7 10, vern9 16; and per step
-    ** that uses the dense output: 0, 5, 9 extra stages, once. */
-    /* Per accepted step, per rejected one (vern7 and vern9 evaluate
+    /* per step attempt: tsit5 6 (FSAL), vern7 10, vern8 13, vern9 16; and
+    ** per step that uses the dense output: 0, 5, 7, 9 extra stages, once. */
+    /* Per accepted step, per rejected one (the Verner pairs evaluate
     ** f(t + h, y_new), which has no error weight, only for a kept step),
     ** per step with dense output. */
-    static const long per_accept[N_NEW] = {6, 10, 16}, per_reject[N_NEW] = {6, 9, 15},
-                      per_dense[N_NEW] = {0, 5, 9};
+    static const long per_accept[N_NEW] = {6, 10, 13, 16}, per_reject[N_NEW] = {6, 9, 12, 15},
+                      per_dense[N_NEW] = {0, 5, 7, 9};
     pendulum_params p;
     pendulum_params_default(&p);
     const double y0[4] = {0.5, 2.0, 0, 0};
@@ -335,7 +343,8 @@ static int trial_step(const rk_tableau *tb, size_t n, double h, double *kmem, do
 ** in another order.) */
 TEST(ode_methods_four_components_same_bits_as_general_n)
 {
-    const rk_tableau *tabs[] = {&rk_dopri5, &rk_rkf45, &rk_dop853, &rk_tsit5, &rk_vern7, &rk_vern9};
+    const rk_tableau *tabs[] = {&rk_dopri5, &rk_rkf45, &rk_dop853, &rk_tsit5,
+                                &rk_vern7,  &rk_vern8, &rk_vern9};
     for (size_t ti = 0; ti < sizeof tabs / sizeof tabs[0]; ti++) {
         const rk_tableau *tb = tabs[ti];
         for (double h = 0.01; h < 1.0; h *= 4.0) {

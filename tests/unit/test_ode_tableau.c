@@ -128,9 +128,9 @@ static double worst_condition(const forest *F, const double *b, const double *ba
     return worst;
 }
 
-static const rk_tableau *const all_tableaux[] = {&rk_dopri5, &rk_rkf45, &rk_dop853,
-                                                 &rk_tsit5,  &rk_vern7, &rk_vern9};
-#define N_TABLEAUX 6
+static const rk_tableau *const all_tableaux[] = {&rk_dopri5, &rk_rkf45, &rk_dop853, &rk_tsit5,
+                                                 &rk_vern7,  &rk_vern8, &rk_vern9};
+#define N_TABLEAUX 7
 #define ULP_SLACK  (64.0 * DBL_EPSILON) /* relative to the |A|, |b| bound */
 
 TEST(ode_tableau_tree_count)
@@ -196,7 +196,9 @@ TEST(ode_tableau_order_conditions)
         if (p + 1 <= 9) { /* and the order is not higher */
             worst_condition(&F, b, ba, p + 1, 1.0, &abs_err);
             printf("; order %d fails by %.2g", p + 1, abs_err);
-            CHECK_MSG(abs_err > 1e-6, "%s: order %d conditions hold too", tb->name, p + 1);
+            /* vern8's fail by 4.2e-7 (its small principal error: the
+            ** "efficient" of its name), rounding stays below 1e-12 */
+            CHECK_MSG(abs_err > 1e-7, "%s: order %d conditions hold too", tb->name, p + 1);
         }
         /* dop853's e is the 5th-order estimate's weights, whose embedded
         ** formula is of order 5, not error_order (7: the blended estimator). */
@@ -209,7 +211,7 @@ TEST(ode_tableau_order_conditions)
 }
 
 /* b_i(theta) = sum_q p[i][q] theta^(q+1) for the tableaux whose dense output
-** is a polynomial in theta (dopri5, tsit5, vern7, vern9), and in bta the
+** is a polynomial in theta (dopri5, tsit5, vern7, vern8, vern9), and in bta the
 ** same sum of |p[i][q]| theta^(q+1). */
 static void dense_weights(const rk_tableau *tb, int S, double theta, double *bt, double *bta)
 {
@@ -237,8 +239,11 @@ TEST(ode_tableau_dense_output)
         const rk_tableau *tb;
         int order;
         double near;
-    } cases[] = {
-        {&rk_dopri5, 4, 0.0}, {&rk_tsit5, 4, 0.0}, {&rk_vern7, 6, 5e-7}, {&rk_vern9, 9, 0.0}};
+    } cases[] = {{&rk_dopri5, 4, 0.0},
+                 {&rk_tsit5, 4, 0.0},
+                 {&rk_vern7, 6, 5e-7},
+                 {&rk_vern8, 8, 0.0},
+                 {&rk_vern9, 9, 0.0}};
     static double A[S_MAX * S_MAX];
     static tree trees[TREES_MAX];
     for (size_t m = 0; m < sizeof cases / sizeof cases[0]; m++) {

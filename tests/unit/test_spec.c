@@ -319,7 +319,7 @@ TEST(spec_unknown_method)
 {
     CHECK_REFUSED("{" BASE ", \"method\": \"rk4\"}", SPEC_INVALID, "method",
                   "method must be one of \"dopri5\", \"rkf45\", \"dop853\", \"tsit5\", "
-                  "\"vern7\", \"vern9\", got \"rk4\"");
+                  "\"vern7\", \"vern8\", \"vern9\", got \"rk4\"");
     CHECK_REFUSED("{" BASE ", \"method\": 5}", SPEC_INVALID, "method", "must be one of");
 }
 
