@@ -761,14 +761,21 @@ static ode_status ode_sample(ode_stepper *s, const double *t_eval, size_t n_eval
     return ODE_SUCCESS;
 }
 
-/* The integration loop: steps, events, samples. */
+/* The caller's per-step function (ode_solve_observed). */
+typedef struct ode_observer {
+    ode_step_fn fn;
+    void *ctx;
+} ode_observer;
+
+/* The integration loop: steps, observer, events, samples. */
 static ode_status ode_drive(ode_stepper *s, const double *t_eval, size_t n_eval, double *y_out,
-                            ode_ev_run *run, size_t *k)
+                            ode_ev_run *run, const ode_observer *obs, size_t *k)
 {
     ode_status st = ODE_SUCCESS;
     while (!s->done) {
         st = ode_stepper_step(s);
         if (st != ODE_SUCCESS) return st;
+        if (obs->fn && obs->fn(s, obs->ctx)) return ODE_RHS_FAILED;
         double t_lim = s->t;
         ode_status est = run ? ode_events_step(s, run, &t_lim) : ODE_SUCCESS;
         if (est != ODE_SUCCESS && est != ODE_EVENT) return est;
@@ -789,10 +796,12 @@ static void ode_events_reset(ode_events *ev, double t0)
         for (size_t i = 0; i < ev->count; i++) memset(&ev->hits[i], 0, sizeof ev->hits[i]);
 }
 
-ode_status ode_solve_events(ode_rhs_fn f, void *ctx, size_t n, double t0, const double *y0,
-                            double t1, const double *t_eval, size_t n_eval, double *y_out,
-                            const ode_options *opt, ode_events *ev, ode_stats *stats)
+ode_status ode_solve_observed(ode_rhs_fn f, void *ctx, size_t n, double t0, const double *y0,
+                              double t1, const double *t_eval, size_t n_eval, double *y_out,
+                              const ode_options *opt, ode_events *ev, ode_step_fn on_step,
+                              void *step_ctx, ode_stats *stats)
 {
+    const ode_observer obs = {on_step, step_ctx};
     ode_status st = ODE_BAD_INPUT;
     size_t k = 0;
     ode_ev_run run = {0};
@@ -807,7 +816,7 @@ ode_status ode_solve_events(ode_rhs_fn f, void *ctx, size_t n, double t0, const 
     st = ODE_NO_MEMORY;
     if (ev && ode_ev_run_init(&run, ev, n, t0, y0)) goto fill;
     for (; k < n_eval && t_eval[k] <= t0; k++) ode_store(y_out, n, n_eval, k, y0);
-    st = ode_drive(s, t_eval, n_eval, y_out, ev ? &run : NULL, &k);
+    st = ode_drive(s, t_eval, n_eval, y_out, ev ? &run : NULL, &obs, &k);
 fill:
     if (stats && s) *stats = s->stats;
     if (ev) ev->n_done = k;
@@ -817,6 +826,14 @@ fill:
     for (; k < n_eval; k++)
         for (size_t i = 0; i < n; i++) y_out[i * n_eval + k] = NAN;
     return st;
+}
+
+ode_status ode_solve_events(ode_rhs_fn f, void *ctx, size_t n, double t0, const double *y0,
+                            double t1, const double *t_eval, size_t n_eval, double *y_out,
+                            const ode_options *opt, ode_events *ev, ode_stats *stats)
+{
+    return ode_solve_observed(f, ctx, n, t0, y0, t1, t_eval, n_eval, y_out, opt, ev, NULL, NULL,
+                              stats);
 }
 
 ode_status ode_solve(ode_rhs_fn f, void *ctx, size_t n, double t0, const double *y0, double t1,

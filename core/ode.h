@@ -174,6 +174,19 @@ ode_status ode_solve_events(ode_rhs_fn f, void *ctx, size_t n, double t0, const 
                             const ode_options *opt, ode_events *ev, ode_stats *stats);
 void ode_event_hits_free(ode_event_hits *h);
 
+/* Called after every accepted step, before its events and samples, with
+** the stepper (its dense output is that step's): for quadratures along the
+** solution. Return 0, or non-zero to stop with ODE_RHS_FAILED. It must not
+** step the stepper; dense output there may cost the extra stages (stats). */
+typedef int (*ode_step_fn)(ode_stepper *s, void *ctx);
+
+/* ode_solve_events with on_step (NULL: exactly ode_solve_events) called
+** after every accepted step; the steps are the same either way. */
+ode_status ode_solve_observed(ode_rhs_fn f, void *ctx, size_t n, double t0, const double *y0,
+                              double t1, const double *t_eval, size_t n_eval, double *y_out,
+                              const ode_options *opt, ode_events *ev, ode_step_fn on_step,
+                              void *step_ctx, ode_stats *stats);
+
 /* nsteps fixed steps of size h with the method's propagating formula (no
 ** error control): for order-of-convergence studies. y_end gets the state at
 ** t0 + nsteps h. */

@@ -61,6 +61,53 @@ static void sim_energy(const sim_spec *s, sim_result *r)
     r->energy_final = r->n ? r->energy[r->n - 1] : r->energy_initial;
 }
 
+/* dE/dt = F(t) v - c_x v^2 - c_theta omega^2 (docs/MODEL.md). */
+static double sim_power(const pendulum_params *p, double t, const double *y)
+{
+    double v = y[PENDULUM_V], w = y[PENDULUM_OMEGA];
+    double force = p->F0 != 0.0 ? p->F0 * cos(p->Omega * t) : 0.0;
+    return force * v - p->c_x * v * v - p->c_theta * w * w;
+}
+
+int sim_energy_conserved(const pendulum_params *p)
+{
+    return p->c_x == 0.0 && p->c_theta == 0.0 && p->F0 == 0.0;
+}
+
+/* The energy balance along a run: W(t) so far, the worst residual. */
+typedef struct sim_balance {
+    const pendulum_params *p;
+    double e0, work, worst;
+} sim_balance;
+
+/* After each accepted step: W += the integral of the power over the step
+** by 5-point Gauss-Legendre on the dense output (exact for degree 9: the
+** rule's error stays below that of the interpolants, whose order is 3 to
+** 9, so the residual measures the solution, not the quadrature; an extra
+** quadrature state would have joined the error norm and changed the steps),
+** then the residual at the step's end. */
+static int sim_balance_step(ode_stepper *s, void *ctx)
+{
+    static const double x[5] = {-0.9061798459386639927976269, -0.5384693101056830910363144, 0.0,
+                                0.5384693101056830910363144, 0.9061798459386639927976269};
+    static const double w[5] = {0.2369268850561890875142640, 0.4786286704993664680412915,
+                                0.5688888888888888888888889, 0.4786286704993664680412915,
+                                0.2369268850561890875142640};
+    sim_balance *b = ctx;
+    double ta = ode_stepper_t_old(s), tb = ode_stepper_t(s), half = 0.5 * (tb - ta);
+    double mid = 0.5 * (ta + tb), sum = 0.0, y[PENDULUM_DIM];
+    for (int i = 0; i < 5; i++) {
+        double t = mid + half * x[i];
+        if (ode_stepper_dense(s, t, y) != ODE_SUCCESS) return -1;
+        sum += w[i] * sim_power(b->p, t, y);
+    }
+    b->work += half * sum;
+    double e = pendulum_energy(b->p, ode_stepper_y(s));
+    double r = fabs(e - b->e0 - b->work) / fmax(fabs(b->e0), DBL_MIN);
+    if (r > b->worst || isnan(r)) b->worst = r;
+    return 0;
+}
+
 static double sim_energy_event(double t, const double *y, void *ctx)
 {
     (void)t;
@@ -161,13 +208,17 @@ int sim_run(const sim_spec *s, sim_result *r)
     r->n_events = s->n_events <= SIM_MAX_EVENTS ? s->n_events : SIM_MAX_EVENTS;
     sim_ode_events(s, &p, evs);
     ode_events ev = {evs, r->n_events, r->events, 0, s->t0, -1};
-    r->status = ode_solve_events(sim_rhs, &p, PENDULUM_DIM, s->t0, s->y0, s->t1, r->t, n, r->y,
-                                 &opt, &ev, &r->stats);
+    sim_balance bal = {&p, pendulum_energy(&p, s->y0), 0.0, 0.0};
+    r->energy_balance = !sim_energy_conserved(&p);
+    r->status =
+        ode_solve_observed(sim_rhs, &p, PENDULUM_DIM, s->t0, s->y0, s->t1, r->t, n, r->y, &opt, &ev,
+                           r->energy_balance ? sim_balance_step : NULL, &bal, &r->stats);
     if (s->n_events > SIM_MAX_EVENTS) r->status = ODE_BAD_INPUT;
     r->t_end = ev.t_end;
     r->stop_event = ev.stop_event;
     if (r->status == ODE_EVENT) sim_cut(r, ev.n_done);
     sim_energy(s, r);
+    r->balance_max_rel = r->energy_balance ? bal.worst : NAN;
     if (sim_sensitivities(s, r)) {
         sim_result_free(r);
         return -1;

@@ -68,6 +68,15 @@ typedef struct sim_result {
     double *energy; /* n energies */
     double energy_initial, energy_final;
     double max_rel_drift; /* max_k |E_k - E_0| / max(|E_0|, DBL_MIN) */
+    /* Where damping or forcing is on (c_x, c_theta or F0 nonzero) E is not
+    ** conserved and the drift is physics: then energy_balance is 1 and
+    ** balance_max_rel = max over the accepted steps' ends t of
+    ** |E(t) - E_0 - W(t)| / max(|E_0|, DBL_MIN), with W(t) the integral of
+    ** the power dE/dt = F(t) v - c_x v^2 - c_theta omega^2 along the
+    ** solution (5-point Gauss-Legendre per step on the dense output): the
+    ** solver's error, not the physics. 0 and NaN for a conservative run. */
+    int energy_balance;
+    double balance_max_rel;
     ode_stats stats;
     ode_status status; /* ODE_EVENT: a terminal event stopped the run at t_end */
     double seconds;    /* not set here: the caller may time the run */
@@ -88,6 +97,8 @@ typedef struct sim_result {
 /* Standard spec: standard params, y0 = 0, t in [0, 10], 1001 points,
 ** dopri5, rtol 1e-9, atol 1e-12. */
 void sim_spec_default(sim_spec *s);
+/* Whether E is conserved with these parameters: no damping, no forcing. */
+int sim_energy_conserved(const pendulum_params *p);
 void sim_spec_free(sim_spec *s); /* frees t_eval; the struct itself is the caller's */
 
 /* The output times of a spec (t_eval or the even grid) into t[n_points]. */

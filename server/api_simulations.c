@@ -159,6 +159,8 @@ static int api_sim_view(const store_sim *r, sim_spec *spec, sim_result *res)
     res->energy_initial = r->energy[0];
     res->energy_final = r->energy[1];
     res->max_rel_drift = r->energy[2];
+    res->energy_balance = !bad && !sim_energy_conserved(&spec->params);
+    res->balance_max_rel = r->energy[3];
     res->stats.nfev = (long)nfev;
     res->stats.naccept = (long)nacc;
     res->stats.nreject = (long)nrej;
@@ -346,6 +348,7 @@ static int api_sim_store_or_reply(http_request *req, const sim_spec *spec,
     rec->energy[0] = out->energy_initial;
     rec->energy[1] = out->energy_final;
     rec->energy[2] = out->max_rel_drift;
+    rec->energy[3] = out->balance_max_rel;
     rec->seconds = out->seconds;
     rec->t = out->t;
     rec->y = out->y;

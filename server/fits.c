@@ -433,6 +433,7 @@ static int fits_store_simulation(store *s, const spec_fit *f, const fit_result *
     rec.energy[0] = out.energy_initial;
     rec.energy[1] = out.energy_final;
     rec.energy[2] = out.max_rel_drift;
+    rec.energy[3] = out.balance_max_rel;
     rec.t = out.t;
     rec.y = out.y;
     rec.e = out.energy;

@@ -195,6 +195,12 @@ json_t *render_sim_result(const sim_spec *s, const sim_result *r, int with_array
     json_object_set_new(energy, "initial", render_real(r->energy_initial, &nonfinite));
     json_object_set_new(energy, "final", render_real(r->energy_final, &nonfinite));
     json_object_set_new(energy, "max_rel_drift", render_real(r->max_rel_drift, &nonfinite));
+    /* With damping or forcing the drift is physics; the balance residual
+    ** is what says how good the solution is (sim.h). */
+    json_object_set_new(energy, "check",
+                        json_string(r->energy_balance ? "balance" : "conservation"));
+    if (r->energy_balance)
+        json_object_set_new(energy, "balance_max_rel", render_real(r->balance_max_rel, &nonfinite));
     json_object_set_new(doc, "status", json_string(ode_status_name(r->status)));
     json_object_set_new(doc, "n_points", json_integer((json_int_t)r->n));
     if (with_arrays) {

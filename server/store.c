@@ -1516,7 +1516,7 @@ store_rc store_sim_insert(store *s, store_sim *r)
     store_bind_int64(&q, 5, r->status);
     store_bind_int64(&q, 6, (int64_t)n);
     store_bind_text(&q, 7, r->stats_json);
-    store_bind_doubles(&q, 8, r->energy, 3);
+    store_bind_doubles(&q, 8, r->energy, 4);
     store_bind_double(&q, 9, r->seconds);
     store_bind_doubles(&q, 10, r->t, n);
     for (int c = 0; c < 4; c++) store_bind_doubles(&q, 11 + c, r->y + (size_t)c * n, n);
@@ -1590,7 +1590,10 @@ static int store_sim_row(sqlite3_stmt *st, void *item, int full)
     out->spec_json = store_text_dup(st, SIM_COL_SPEC);
     out->stats_json = store_text_dup(st, SIM_COL_STATS);
     if (!out->spec_json || !out->stats_json) return -1;
-    if (store_column_doubles(st, SIM_COL_ENERGY, out->energy, 3)) return -1;
+    /* 4 figures, or the 3 of a row stored before the balance residual */
+    out->energy[3] = NAN;
+    int four = sqlite3_column_bytes(st, SIM_COL_ENERGY) == 4 * 8;
+    if (store_column_doubles(st, SIM_COL_ENERGY, out->energy, four ? 4 : 3)) return -1;
     return full ? store_sim_arrays(st, out) : 0;
 }
 

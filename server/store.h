@@ -129,7 +129,8 @@ typedef struct store_sim {
     char *stats_json;                         /* owned */
     int status;                               /* ode_status */
     size_t n;                                 /* points */
-    double energy[3];                         /* initial, final, max_rel_drift */
+    double energy[4]; /* initial, final, max_rel_drift, balance_max_rel (NaN without damping
+                      ** and forcing, and in rows stored before it: they read 3 values) */
     double seconds;
     double *t, *y, *e;      /* owned; NULL in summaries. y holds 4 columns of n */
     double *events;         /* owned: the events' occurrences (api_simulations.c's layout);

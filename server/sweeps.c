@@ -25,6 +25,8 @@ static void sweeps_reduce(const sim_spec *sp, const sim_result *r, sweeps_row *r
     size_t n = r->n;
     row->status = (int)r->status;
     row->drift = r->max_rel_drift;
+    /* without damping and forcing W = 0 and the residual is the drift */
+    row->balance = r->energy_balance ? r->balance_max_rel : r->max_rel_drift;
     row->t_end = r->status == ODE_EVENT ? r->t_end : n ? r->t[n - 1] : sp->t0;
     for (int c = 0; c < PENDULUM_DIM; c++) {
         double m = n ? 0.0 : NAN;
@@ -95,7 +97,7 @@ int sweeps_compute(const spec_sweep *s, team *t, sweeps_row *rows, size_t batch,
 /* ---- documents ---------------------------------------------------------------------- */
 
 /* The real-valued figures of a row: which, and k for the arrays. */
-enum { SWEEPS_T_END, SWEEPS_FINAL, SWEEPS_DRIFT, SWEEPS_MAX_ABS, SWEEPS_FIRST_T };
+enum { SWEEPS_T_END, SWEEPS_FINAL, SWEEPS_DRIFT, SWEEPS_BALANCE, SWEEPS_MAX_ABS, SWEEPS_FIRST_T };
 
 static double sweeps_figure(const sweeps_row *r, int which, size_t k)
 {
@@ -103,6 +105,7 @@ static double sweeps_figure(const sweeps_row *r, int which, size_t k)
     case SWEEPS_T_END: return r->t_end;
     case SWEEPS_FINAL: return r->final[k];
     case SWEEPS_DRIFT: return r->drift;
+    case SWEEPS_BALANCE: return r->balance;
     case SWEEPS_MAX_ABS: return r->max_abs[k];
     default: return r->first_t[k];
     }
@@ -145,6 +148,8 @@ json_t *sweeps_columns(const spec_sweep *s, const sweeps_row *rows, size_t *nonf
     }
     sweeps_add(cols, "energy_max_rel_drift",
                sweeps_real_column(rows, n, SWEEPS_DRIFT, 0, nonfinite));
+    sweeps_add(cols, "energy_balance_max_rel",
+               sweeps_real_column(rows, n, SWEEPS_BALANCE, 0, nonfinite));
     for (int c = 0; c < PENDULUM_DIM; c++) {
         snprintf(name, sizeof name, "max_abs.%s", pendulum_state_names[c]);
         sweeps_add(cols, name, sweeps_real_column(rows, n, SWEEPS_MAX_ABS, (size_t)c, nonfinite));

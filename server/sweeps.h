@@ -30,6 +30,7 @@ typedef struct sweeps_row {
     double t_end;                   /* where the run ended (t1, or a terminal event) */
     double final[PENDULUM_DIM];     /* the state at t_end */
     double drift;                   /* max relative energy drift over the output times */
+    double balance;                 /* the energy balance residual (sim.h), the drift where W = 0 */
     double max_abs[PENDULUM_DIM];   /* max |component| over the output times */
     long count[SIM_MAX_EVENTS];     /* occurrences per event */
     double first_t[SIM_MAX_EVENTS]; /* the first occurrence, NaN when none */
@@ -47,7 +48,8 @@ int sweeps_compute(const spec_sweep *s, team *t, sweeps_row *rows, size_t batch,
                    sweeps_progress_fn progress, void *ctx);
 
 /* {"y0.theta": [...], ..., "status": [...], "t_end": [...], "final.x": [...], ...,
-** "energy_max_rel_drift": [...], "max_abs.x": [...], ..., "events.NAME.count": [...],
+** "energy_max_rel_drift": [...], "energy_balance_max_rel": [...], "max_abs.x": [...], ...,
+*"events.NAME.count": [...],
 ** "events.NAME.first_t": [...]}: one entry per run in run order (nulls for
 ** non-finite values, counted in *nonfinite). */
 json_t *sweeps_columns(const spec_sweep *s, const sweeps_row *rows, size_t *nonfinite);

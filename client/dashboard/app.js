@@ -908,7 +908,7 @@
         kpi('steps', String(st.naccept), st.nreject + ' rejected'),
         kpi('f evals', String(st.nfev)),
         evs.length ? kpi('events', String(evs.reduce((n, e) => n + e.t.length, 0)), stopped ? 'stopped by ' + stopped : evs.length + ' kinds') : null,
-        kpi('energy drift', fmt(en.max_rel_drift, 1), 'max rel.'),
+        en.check === 'balance' ? kpi('energy balance', fmt(en.balance_max_rel, 1), 'max rel. residual') : kpi('energy drift', fmt(en.max_rel_drift, 1), 'max rel.'),
         kpi('solve time', s.seconds != null ? fmt(s.seconds * 1000, 1) : '–', 'ms')),
       s.spec ? specLine(sp) : null,
       h('div', { class: 'train-panel', id: 'train-panel', hidden: true }));

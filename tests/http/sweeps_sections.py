@@ -47,7 +47,7 @@ def test_sweeps(start, check):
     sid = doc.get("id", "x")
     cols = doc.get("columns", {})
     names = ["y0.theta", "params.k1", "status", "t_end", "final.x", "final.theta", "final.v", "final.omega",
-             "energy_max_rel_drift", "max_abs.x", "max_abs.theta", "max_abs.v", "max_abs.omega",
+             "energy_max_rel_drift", "energy_balance_max_rel", "max_abs.x", "max_abs.theta", "max_abs.v", "max_abs.omega",
              "events.up.count", "events.up.first_t"]
     check("POST /v1/sweeps (6 runs) -> 201, Location, grid axes and shape, every column",
           st == 201 and h.get("location") == "/v1/sweeps/" + sid and sid.startswith("swp_") and doc["n_runs"] == 6

@@ -16,6 +16,13 @@ flag: the N-th occurrence is taken from its non-terminal run). SciPy
 reports a zero of g at t0 (omega = 0 at rest starts); pendulumd does not,
 by convention, so those are dropped from SciPy's lists before comparing.
 
+Then the energy balance of the damped, forced case: SciPy integrates the
+power dE/dt = F(t) v - c_x v^2 - c_theta omega^2 (written here again) as a
+fifth state with DOP853 at 1e-12, so E(t) - E(0) - W(t) is its own solver
+error; pendulumd's energy.balance_max_rel (its quadrature on the dense
+output) must sit at its solver error too (<= 1e-8 at rtol 1e-10, every
+method) while the plain drift, the same as SciPy's, is O(1).
+
 usage: /usr/bin/python3 tests/ref/check_scipy.py BUILD_DIR
 Prints one line per check and "N passed, N failed" last; exit 1 on failure.
 """
@@ -56,7 +63,7 @@ def energy(y, p):
 
 
 PARAM_ORDER = ("M", "m", "l", "k1", "k2", "g", "c_x", "c_theta", "F0", "Omega")
-EVENT_METHODS = ("dopri5", "dop853", "tsit5", "vern7", "vern9")
+EVENT_METHODS = ("dopri5", "dop853", "tsit5", "vern7", "vern8", "vern9")
 EVENT_TOL = 1e-12
 EVENT_BOUND = 1e-8
 
@@ -141,6 +148,42 @@ def check_events(bin_path, params):
     return passed, failed
 
 
+def power(t, y, p):
+    """dE/dt: the forcing's power minus the two dampers' (docs/MODEL.md)."""
+    return p["F0"] * math.cos(p["Omega"] * t) * y[2] - p["c_x"] * y[2] ** 2 \
+        - p["c_theta"] * y[3] ** 2
+
+
+def check_balance(bin_path, p, y0, t_span):
+    n = 401
+    t_eval = np.linspace(t_span[0], t_span[1], n)
+    aug = solve_ivp(lambda t, z: rhs(t, z[:4], p) + [power(t, z[:4], p)], t_span,
+                    list(y0) + [0.0], method="DOP853", t_eval=t_eval, rtol=1e-12, atol=1e-12)
+    assert aug.success, aug.message
+    e0 = energy(y0, p)
+    es = np.array([energy(aug.y[:4, k], p) for k in range(n)])
+    s_drift = float(np.max(np.abs(es - e0))) / abs(e0)
+    s_resid = float(np.max(np.abs(es - e0 - aug.y[4]))) / abs(e0)
+    passed = failed = 0
+    for method in ("dopri5", "dop853", "tsit5", "vern7", "vern8", "vern9"):
+        spec = {"params": p, "y0": y0, "t_span": t_span, "n_points": n, "method": method,
+                "rtol": 1e-10, "atol": 1e-12}
+        en = simulate(bin_path, spec)["energy"]
+        ok = (en.get("check") == "balance" and en["balance_max_rel"] <= 1e-8
+              and s_resid <= 1e-9 and s_drift > 0.1
+              and abs(en["max_rel_drift"] - s_drift) <= 1e-6 * s_drift)
+        print(f"{'ok  ' if ok else 'FAIL'} balance damped_forced/{method}@1e-10: residual "
+              f"{en.get('balance_max_rel', float('nan')):.2e} (SciPy's own {s_resid:.1e}), "
+              f"drift {en['max_rel_drift']:.4f} vs SciPy {s_drift:.4f}, check "
+              f"{en.get('check')}")
+        passed, failed = (passed + 1, failed) if ok else (passed, failed + 1)
+    doc = simulate(bin_path, {"y0": y0, "t_span": t_span, "n_points": 11})
+    ok = doc["energy"].get("check") == "conservation" and "balance_max_rel" not in doc["energy"]
+    print(f"{'ok  ' if ok else 'FAIL'} balance: a conservative run reports "
+          f"\"{doc['energy'].get('check')}\" and no residual")
+    return (passed + 1, failed) if ok else (passed, failed + 1)
+
+
 def simulate(bin_path, spec):
     out = subprocess.run([bin_path, "simulate", "-"], input=json.dumps(spec).encode(),
                          capture_output=True, check=True)
@@ -167,7 +210,8 @@ def main():
         # times rtol of the state's scale over this span (measured here: 2x to 250x).
         scale = max(1.0, float(np.max(np.abs(ref.y))))
         for method, rtol in (("dop853", 1e-12), ("dopri5", 1e-10), ("rkf45", 1e-10),
-                             ("tsit5", 1e-10), ("vern7", 1e-12), ("vern9", 1e-12)):
+                             ("tsit5", 1e-10), ("vern7", 1e-12), ("vern8", 1e-12),
+                             ("vern9", 1e-12)):
             bound = 3000 * rtol * scale
             spec = {"params": p, "y0": y0, "t_span": t_span, "n_points": n,
                     "method": method, "rtol": rtol, "atol": rtol * 1e-2}
@@ -181,6 +225,8 @@ def main():
                   f"{err:.2e} (bound {bound:.0e})")
             passed, failed = (passed + 1, failed) if ok else (passed, failed + 1)
     p, f = check_events(bin_path, params)
+    passed, failed = passed + p, failed + f
+    p, f = check_balance(bin_path, forced, [0.1, 0.8, 0.0, 0.5], t_span)
     passed, failed = passed + p, failed + f
     print(f"scipy: {passed} passed, {failed} failed")
     return 1 if failed else 0
