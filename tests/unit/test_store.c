@@ -739,3 +739,30 @@ TEST(store_pool_lends_distinct_connections)
     tmpdb_remove(&t);
     CHECK(ok);
 }
+
+/* The energy blob holds 4 figures (balance_max_rel the 4th); a row stored
+** before it holds 3, and reads with the 4th NaN, the others intact. */
+TEST(store_sim_energy_of_older_rows_reads_three_figures)
+{
+    tmpdb t;
+    test_sim a;
+    store_sim got;
+    store *s = test_open(&t);
+    CHECK(s != NULL);
+    test_sim_init(&a, NULL);
+    a.row.energy[3] = 2.5e-10;
+    CHECK(store_sim_insert(s, &a.row) == STORE_OK);
+    CHECK(store_sim_get(s, a.row.id, 0, &got) == STORE_OK);
+    CHECK(got.energy[3] == 2.5e-10 && got.energy[2] == a.row.energy[2]);
+    store_sim_free(&got);
+    sqlite3 *db = NULL;
+    CHECK(sqlite3_open(t.path, &db) == SQLITE_OK);
+    CHECK(sqlite3_exec(db, "UPDATE simulations SET energy = substr(energy, 1, 24)", NULL, NULL,
+                       NULL) == SQLITE_OK);
+    CHECK(sqlite3_close(db) == SQLITE_OK);
+    CHECK(test_peek(t.path, "SELECT length(energy) FROM simulations", NULL) == 24);
+    CHECK(store_sim_get(s, a.row.id, 0, &got) == STORE_OK);
+    CHECK(isnan(got.energy[3]) && !memcmp(got.energy, a.row.energy, 3 * sizeof got.energy[0]));
+    store_sim_free(&got);
+    test_close(s, &t);
+}
