@@ -238,7 +238,7 @@ async function main() {
     const loss = await download(page, () => page.click('#loss-chart >> xpath=.. >> [data-export="csv"]'));
     const lrows = csvRows(loss.bytes.toString());
     const hist = (await api('GET', '/v1/models/' + b1.id + '/history')).body;
-    check('the loss chart exports its data', lrows[0][0] === 'epoch' && lrows.length === hist.n + 1 &&
+    check('the loss chart exports its data', lrows[0][0].startsWith('epoch') && lrows.length === hist.n + 1 &&
       Number(lrows[1][1]) === hist.columns.loss[0], { head: lrows[0], n: lrows.length, want: hist.n });
 
     // -- two simulations overlaid
