@@ -4,7 +4,7 @@
 ** Layout, all integers unsigned little-endian, all reals IEEE float64 LE:
 **
 **   0   magic "PNDMODEL"
-**   8   u32 version (1)
+**   8   u32 version (2; version 1 files have no info block)
 **   12  u32 flags (0)
 **   16  u64 payload length P
 **   24  payload (P bytes):
@@ -18,6 +18,12 @@
 **         u32        n_windows, then per window:
 **             f64 t_start, t_end, t0, y0[4], mu_t, s_t, mu_y[4], s_y[4]
 **             u64 n_params, then f64 x n_params (W_0, b_0, W_1, b_1, ...)
+**         the info block (version 2, 252 bytes; see model_info):
+**             u32 known (MODEL_INFO_* bits; a clear bit's part is zeros)
+**             32 bytes preset, NUL-padded
+**             f64 y0[4], t0, t1   u64 n_points
+**             u64 epochs[3] (per window: pretrain, physics, L-BFGS)   f64 seconds (TIME)
+**             f64 x 16 metrics: mae, rmse, max_abs, rel_l2, each x theta v omega
 **   24+P u32 CRC-32 of bytes [0, 24 + P)
 **
 ** Loading validates in this order: magic, size of the fixed header,
@@ -35,8 +41,10 @@
 #include "crc32.h"
 #include "msg.h"
 
-#define MODEL_HEADER  24u
-#define MODEL_TRAILER 4u
+#define MODEL_HEADER     24u
+#define MODEL_TRAILER    4u
+#define MODEL_INFO_BYTES (4u + 32u + 6u * 8u + 8u + 3u * 8u + 8u + 16u * 8u)
+#define MODEL_MAX_POINTS 1000000000ull /* far above any grid a daemon accepts */
 
 const char *model_status_name(model_status s)
 {
@@ -66,7 +74,47 @@ static void model_put_window(bytebuf *b, const pinn_window *w)
     bytebuf_f64s(b, w->net.params, w->net.n_params);
 }
 
+/* The 16 metrics in file order. */
+static void model_metrics_flat(const pinn_metrics *mt, double *v)
+{
+    memcpy(v, mt->mae, sizeof mt->mae);
+    memcpy(v + 4, mt->rmse, sizeof mt->rmse);
+    memcpy(v + 8, mt->max_abs, sizeof mt->max_abs);
+    memcpy(v + 12, mt->rel_l2, sizeof mt->rel_l2);
+}
+
+static void model_put_info(bytebuf *b, const model_info *info)
+{
+    model_info none;
+    memset(&none, 0, sizeof none);
+    const model_info *in = info ? info : &none;
+    unsigned k = in->known & MODEL_INFO_ALL;
+    char preset[32] = {0};
+    double v[16] = {0}, c[6] = {0};
+    if (k & MODEL_INFO_PRESET)
+        for (int i = 0; i < 31 && in->preset[i]; i++) preset[i] = in->preset[i];
+    if (k & MODEL_INFO_CASE) {
+        memcpy(c, in->y0, sizeof in->y0);
+        c[4] = in->t0;
+        c[5] = in->t1;
+    }
+    bytebuf_u32(b, k);
+    bytebuf_put(b, preset, sizeof preset);
+    bytebuf_f64s(b, c, 6);
+    bytebuf_u64(b, k & MODEL_INFO_CASE ? in->n_points : 0);
+    for (int i = 0; i < 3; i++) bytebuf_u64(b, k & MODEL_INFO_TRAINING ? in->epochs[i] : 0);
+    bytebuf_f64(b, k & MODEL_INFO_TIME ? in->seconds : 0);
+    if (k & MODEL_INFO_METRICS) model_metrics_flat(&in->metrics, v);
+    bytebuf_f64s(b, v, 16);
+}
+
 model_status model_save(const pinn_model *m, unsigned char **buf, size_t *len)
+{
+    return model_save_info(m, NULL, buf, len);
+}
+
+model_status model_save_info(const pinn_model *m, const model_info *info, unsigned char **buf,
+                             size_t *len)
 {
     bytebuf b;
     bytebuf_init(&b);
@@ -85,6 +133,7 @@ model_status model_save(const pinn_model *m, unsigned char **buf, size_t *len)
     bytebuf_f64s(&b, m->freq, (size_t)m->n_freq);
     bytebuf_u32(&b, (uint32_t)m->n_windows);
     for (int w = 0; w < m->n_windows; w++) model_put_window(&b, &m->windows[w]);
+    model_put_info(&b, info);
     if (!b.oom) {
         uint64_t payload = b.len - MODEL_HEADER;
         for (int i = 0; i < 8; i++) b.p[16 + i] = (unsigned char)(payload >> (8 * i));
@@ -114,8 +163,79 @@ static int model_finite(const double *v, size_t n)
     return 1;
 }
 
-/* Parse the (checksummed) payload into *m. */
-static model_status model_parse(bytebuf_reader *r, pinn_model *m, char *err, size_t es)
+/* Whether n bytes at p are all zero (reals: +0.0 only). */
+static int model_zero(const void *p, size_t n)
+{
+    const unsigned char *b = p;
+    for (size_t i = 0; i < n; i++)
+        if (b[i]) return 0;
+    return 1;
+}
+
+/* Whether every part of info that known says nothing about is zeros, and
+** the preset is NUL-padded: one file per content, so that a file loads
+** and saves again to the same bytes. */
+static int model_info_canonical(const model_info *in, const double *c, const double *v)
+{
+    size_t len = strlen(in->preset);
+    return model_zero(in->preset + len, sizeof in->preset - len) &&
+           ((in->known & MODEL_INFO_PRESET) || len == 0) &&
+           ((in->known & MODEL_INFO_CASE) || (model_zero(c, 6 * sizeof *c) && in->n_points == 0)) &&
+           ((in->known & MODEL_INFO_TRAINING) || model_zero(in->epochs, sizeof in->epochs)) &&
+           ((in->known & MODEL_INFO_TIME) || model_zero(&in->seconds, sizeof in->seconds)) &&
+           ((in->known & MODEL_INFO_METRICS) || model_zero(v, 16 * sizeof *v));
+}
+
+static int model_nonneg(const double *v, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        if (!isfinite(v[i]) || v[i] < 0) return 0;
+    return 1;
+}
+
+/* The info block of a version 2 payload into *info; NULL when it holds
+** up, else what is wrong with it. */
+static const char *model_parse_info(bytebuf_reader *r, model_info *info)
+{
+    double c[6], v[16];
+    info->known = bytebuf_get_u32(r);
+    bytebuf_get(r, info->preset, sizeof info->preset);
+    bytebuf_get_f64s(r, c, 6);
+    info->n_points = bytebuf_get_u64(r);
+    for (int i = 0; i < 3; i++) info->epochs[i] = bytebuf_get_u64(r);
+    info->seconds = bytebuf_get_f64(r);
+    if (bytebuf_get_f64s(r, v, 16) != 0 || r->overrun) return "the info block is cut short";
+    if (info->known & ~MODEL_INFO_ALL) return "the info block has unknown parts";
+    if (info->preset[sizeof info->preset - 1] != '\0') return "the preset is not terminated";
+    if (!model_info_canonical(info, c, v)) return "the info block has values in unknown parts";
+    for (size_t i = 0; info->preset[i]; i++)
+        if (info->preset[i] < 0x21 || info->preset[i] > 0x7e) return "the preset is not a name";
+    memcpy(info->y0, c, sizeof info->y0);
+    info->t0 = c[4];
+    info->t1 = c[5];
+    if ((info->known & MODEL_INFO_CASE) &&
+        (!model_finite(c, 6) || !(c[5] > c[4]) || !isfinite(c[5] - c[4]) || info->n_points < 1 ||
+         info->n_points > MODEL_MAX_POINTS))
+        return "the training case is out of range";
+    if ((info->known & MODEL_INFO_TRAINING) &&
+        (info->epochs[0] > MODEL_MAX_POINTS || info->epochs[1] > MODEL_MAX_POINTS ||
+         info->epochs[2] > MODEL_MAX_POINTS))
+        return "the epochs are out of range";
+    if ((info->known & MODEL_INFO_TIME) && !model_nonneg(&info->seconds, 1))
+        return "the training time is out of range";
+    if ((info->known & MODEL_INFO_METRICS) && !model_nonneg(v, 16))
+        return "the metrics are not finite";
+    memcpy(info->metrics.mae, v, sizeof info->metrics.mae);
+    memcpy(info->metrics.rmse, v + 4, sizeof info->metrics.rmse);
+    memcpy(info->metrics.max_abs, v + 8, sizeof info->metrics.max_abs);
+    memcpy(info->metrics.rel_l2, v + 12, sizeof info->metrics.rel_l2);
+    return NULL;
+}
+
+/* Parse the (checksummed) payload of a file of the given version into *m
+** and *info. */
+static model_status model_parse(bytebuf_reader *r, unsigned version, pinn_model *m,
+                                model_info *info, char *err, size_t es)
 {
 #define FORMAT(...)                                                                                \
     return model_fail(err, es, MODEL_EFORMAT, "model file is malformed: " __VA_ARGS__)
@@ -150,7 +270,9 @@ static model_status model_parse(bytebuf_reader *r, pinn_model *m, char *err, siz
     for (uint32_t l = 0; l <= hidden; l++)
         n_params += (size_t)sizes[l + 1] * (size_t)sizes[l] + (size_t)sizes[l + 1];
     /* every window needs 17 reals, a count and its parameters: check before allocating */
-    if (bytebuf_remaining(r) / nw < 17 * 8 + 8 + n_params * 8)
+    size_t tail = version >= 2 ? MODEL_INFO_BYTES : 0;
+    if (bytebuf_remaining(r) < tail ||
+        (bytebuf_remaining(r) - tail) / nw < 17 * 8 + 8 + n_params * 8)
         FORMAT("%zu payload bytes left for %u windows of %zu parameters", bytebuf_remaining(r), nw,
                n_params);
     m->windows = calloc(nw, sizeof *m->windows);
@@ -187,6 +309,8 @@ static model_status model_parse(bytebuf_reader *r, pinn_model *m, char *err, siz
         if (bytebuf_get_f64s(r, pw->net.params, n_params) != 0) FORMAT("window %u is cut short", w);
         if (!model_finite(pw->net.params, n_params)) FORMAT("window %u has a non-finite weight", w);
     }
+    const char *bad_info = version >= 2 ? model_parse_info(r, info) : NULL;
+    if (bad_info) FORMAT("%s", bad_info);
     if (bytebuf_remaining(r) != 0)
         FORMAT("%zu unexpected bytes after the last window", bytebuf_remaining(r));
     return MODEL_OK;
@@ -196,6 +320,15 @@ static model_status model_parse(bytebuf_reader *r, pinn_model *m, char *err, siz
 model_status model_load(const unsigned char *buf, size_t len, pinn_model **out, char *err,
                         size_t err_size)
 {
+    return model_load_info(buf, len, out, NULL, err, err_size);
+}
+
+model_status model_load_info(const unsigned char *buf, size_t len, pinn_model **out,
+                             model_info *info, char *err, size_t err_size)
+{
+    model_info scratch;
+    if (!info) info = &scratch;
+    memset(info, 0, sizeof *info);
     *out = NULL;
     if (err && err_size) err[0] = '\0';
     size_t ml = len < 8 ? len : 8;
@@ -211,9 +344,10 @@ model_status model_load(const unsigned char *buf, size_t len, pinn_model **out, 
     bytebuf_reader_init(&r, buf + 8, MODEL_HEADER - 8);
     uint32_t version = bytebuf_get_u32(&r), flags = bytebuf_get_u32(&r);
     uint64_t payload = bytebuf_get_u64(&r);
-    if (version != MODEL_VERSION)
+    if (version < 1 || version > MODEL_VERSION)
         return model_fail(err, err_size, MODEL_EVERSION,
-                          "model file version %u is not supported (this build reads version %u)",
+                          "model file version %u is not supported (this build reads versions 1 "
+                          "to %u)",
                           version, MODEL_VERSION);
     uint64_t want = (uint64_t)MODEL_HEADER + MODEL_TRAILER + payload;
     if (payload > len || want > len)
@@ -237,11 +371,13 @@ model_status model_load(const unsigned char *buf, size_t len, pinn_model **out, 
     pinn_model *m = calloc(1, sizeof *m);
     if (!m) return model_fail(err, err_size, MODEL_ENOMEM, "out of memory loading a model");
     bytebuf_reader_init(&r, buf + MODEL_HEADER, (size_t)payload);
-    model_status s = model_parse(&r, m, err, err_size);
+    model_status s = model_parse(&r, version, m, info, err, err_size);
     if (s != MODEL_OK) {
         pinn_model_free(m);
+        memset(info, 0, sizeof *info);
         return s;
     }
+    info->version = version;
     *out = m;
     return MODEL_OK;
 }

@@ -488,11 +488,13 @@ pinn_status pinn_train_from(const pinn_data *data, const pinn_config *cfg, const
     return pinn_train_finish(&tr, s);
 }
 
-/* The decoded state's finished windows and the current weights of those in
-** training, up to the first window not started, as a model. */
-pinn_status pinn_checkpoint_model(const pinn_data *data, const pinn_config *cfg,
-                                  const unsigned char *state, size_t len, pinn_model **out,
-                                  char *err, size_t err_size)
+/* The decoded state's finished windows and (unless finished_only) the
+** current weights of those in training, up to the first window not
+** started (finished_only: not finished), as a model. */
+static pinn_status pinn_checkpoint_windows(const pinn_data *data, const pinn_config *cfg,
+                                           const unsigned char *state, size_t len,
+                                           int finished_only, pinn_model **out, char *err,
+                                           size_t err_size)
 {
     pinn_trainer tr;
     pinn_train_zero(&tr, err, err_size);
@@ -505,10 +507,28 @@ pinn_status pinn_checkpoint_model(const pinn_data *data, const pinn_config *cfg,
                 memcpy(tr.done + (size_t)tr.slots[i].window * tr.n_params, tr.slots[i].net.params,
                        tr.n_params * sizeof(double));
         int k = 0;
-        while (k < cfg->windows && tr.state[k] != PINN_WIN_PENDING) k++;
+        while (k < cfg->windows && tr.state[k] != PINN_WIN_PENDING &&
+               (!finished_only || tr.state[k] == PINN_WIN_DONE))
+            k++;
         *out = k > 0 ? pinn_train_model(&tr, k) : NULL;
-        if (k == 0) msg_format(err, err_size, "checkpoint holds no trained window yet");
+        if (k == 0)
+            msg_format(err, err_size, "checkpoint holds no %s window yet",
+                       finished_only ? "finished" : "trained");
         s = *out ? PINN_OK : (k == 0 ? PINN_EBADRESUME : PINN_ENOMEM);
     }
     return pinn_train_finish(&tr, s);
+}
+
+pinn_status pinn_checkpoint_model(const pinn_data *data, const pinn_config *cfg,
+                                  const unsigned char *state, size_t len, pinn_model **out,
+                                  char *err, size_t err_size)
+{
+    return pinn_checkpoint_windows(data, cfg, state, len, 0, out, err, err_size);
+}
+
+pinn_status pinn_checkpoint_finished(const pinn_data *data, const pinn_config *cfg,
+                                     const unsigned char *state, size_t len, pinn_model **out,
+                                     char *err, size_t err_size)
+{
+    return pinn_checkpoint_windows(data, cfg, state, len, 1, out, err, err_size);
 }

@@ -115,4 +115,12 @@ pinn_status pinn_checkpoint_model(const pinn_data *data, const pinn_config *cfg,
                                   const unsigned char *state, size_t len, pinn_model **out,
                                   char *err, size_t err_size);
 
+/* pinn_checkpoint_model of only the finished windows at the start (0..k-1,
+** all finished): what a model still in training can answer for (partial
+** predictions). PINN_EBADRESUME with a sentence in err when window 0 has
+** not finished, or the state is not a checkpoint of *data and *cfg. */
+pinn_status pinn_checkpoint_finished(const pinn_data *data, const pinn_config *cfg,
+                                     const unsigned char *state, size_t len, pinn_model **out,
+                                     char *err, size_t err_size);
+
 #endif

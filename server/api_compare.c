@@ -272,12 +272,30 @@ static json_t *api_cmp_document(const api_cmp *c)
 
 /* ---- CSV ------------------------------------------------------------------------------ */
 
+/* ",v" in the shortest round-trip text (render_csv_cell), "," for a null. */
 static void api_cmp_csv_real(FILE *f, const json_t *v)
 {
-    if (json_is_number(v))
-        fprintf(f, ",%.17g", json_number_value(v));
-    else
-        fputs(",", f);
+    fputs(",", f);
+    if (json_is_integer(v))
+        fprintf(f, "%" JSON_INTEGER_FORMAT, json_integer_value(v));
+    else if (json_is_number(v))
+        render_csv_cell(f, json_number_value(v), "");
+}
+
+/* A text cell, quoted as RFC 4180 asks when it holds a comma, a quote or
+** a line break. */
+static void api_cmp_csv_text(FILE *f, const char *s)
+{
+    if (!strpbrk(s, ",\"\r\n")) {
+        fputs(s, f);
+        return;
+    }
+    fputc('"', f);
+    for (; *s; s++) {
+        if (*s == '"') fputc('"', f);
+        fputc(*s, f);
+    }
+    fputc('"', f);
 }
 
 /* The table: one row per model and component. */
@@ -294,9 +312,10 @@ static void api_cmp_csv_table(const json_t *doc, FILE *f)
         json_t *fig;
         json_object_foreach(json_object_get(row, "metrics"), k, fig) {
             const char *name = json_string_value(json_object_get(row, "name"));
-            fprintf(f, "%s,%s,%lld,%s", json_string_value(json_object_get(row, "model_id")),
-                    name ? name : "",
-                    (long long)json_integer_value(json_object_get(row, "version")), k);
+            fprintf(f, "%s,", json_string_value(json_object_get(row, "model_id")));
+            api_cmp_csv_text(f, name ? name : "");
+            fprintf(f, ",%lld,%s", (long long)json_integer_value(json_object_get(row, "version")),
+                    k);
             for (int j = 0; j < 4; j++) api_cmp_csv_real(f, json_object_get(fig, figs[j]));
             api_cmp_csv_real(f, json_object_get(row, "training_seconds"));
             api_cmp_csv_real(f, json_object_get(row, "epochs"));
@@ -318,18 +337,17 @@ static void api_cmp_csv_trajectories(const api_cmp *c, FILE *f)
             fprintf(f, ",%s.%s", c->m[i].row.id, pendulum_state_names[col]);
     fputs("\n", f);
     for (size_t k = 0; k < c->n; k++) {
-        fprintf(f, "%.17g", c->t[k]);
+        render_csv_cell(f, c->t[k], "");
         for (int col = 0; col < PENDULUM_DIM; col++) {
-            double v = c->ref[(size_t)col * c->n + k];
             if (!c->has[col]) continue;
-            if (isfinite(v))
-                fprintf(f, ",%.17g", v);
-            else
-                fputs(",", f);
+            fputs(",", f);
+            render_csv_cell(f, c->ref[(size_t)col * c->n + k], "");
         }
         for (int i = 0; i < c->n_models; i++)
-            for (int col = 0; col < PENDULUM_DIM; col++)
-                fprintf(f, ",%.17g", c->m[i].y[(size_t)col * c->n + k]);
+            for (int col = 0; col < PENDULUM_DIM; col++) {
+                fputs(",", f);
+                render_csv_cell(f, c->m[i].y[(size_t)col * c->n + k], "");
+            }
         fputs("\n", f);
     }
 }
@@ -364,12 +382,7 @@ static void api_cmp_reply(const api_cmp *c, int csv, http_response *res)
     else if (f)
         api_cmp_csv_table(doc, f);
     json_decref(doc);
-    if (!f || fclose(f)) {
-        free(buf);
-        http_problem(res, 500, "cannot render the CSV", NULL);
-        return;
-    }
-    http_reply_body(res, 200, "text/csv; charset=utf-8", buf, len);
+    api_models_reply_csv(f, &buf, &len, 0, "comparison", csv == 2 ? "-trajectories" : "", res);
 }
 
 /* The parsed body into c->spec; or -1 with res filled. */
@@ -525,7 +538,66 @@ static void api_view_sort(json_t *rows, const char *key, int desc)
     }
 }
 
-void api_compare_view(http_request *req, const store_model *rows, int n, int more,
+/* One cell of the view's CSV from a JSON value, after its comma: numbers
+** short, strings quoted when they must be, booleans as true/false, null
+** (and anything else) empty. */
+static void api_view_csv_cell(FILE *f, const json_t *v)
+{
+    if (json_is_number(v)) {
+        api_cmp_csv_real(f, v); /* writes the comma */
+        return;
+    }
+    fputs(",", f);
+    if (json_is_string(v))
+        api_cmp_csv_text(f, json_string_value(v));
+    else if (json_is_boolean(v))
+        fputs(json_is_true(v) ? "true" : "false", f);
+}
+
+/* The view's table in f: a header, then one row per model. */
+static void api_view_csv(const json_t *doc, FILE *f)
+{
+    static const char *const head[] = {"model_id",   "name",   "version",         "status",
+                                       "created_at", "epochs", "training_seconds"};
+    static const char *const stats[] = {"mae", "rmse", "max_abs", "rel_l2"};
+    const json_t *params = json_object_get(doc, "params");
+    size_t i, j;
+    json_t *row, *p;
+    for (int k = 0; k < 7; k++) fprintf(f, k ? ",%s" : "%s", head[k]);
+    json_array_foreach(params, j, p) {
+        fprintf(f, ",params.%s", json_string_value(p));
+    }
+    for (int c = 0; c < PENDULUM_DIM; c++)
+        for (int k = 0; k < 4; k++) fprintf(f, ",metrics.%s.%s", pendulum_state_names[c], stats[k]);
+    fputs("\n", f);
+    json_array_foreach(json_object_get(doc, "items"), i, row) {
+        const json_t *mt = json_object_get(row, "metrics");
+        api_cmp_csv_text(f, json_string_value(json_object_get(row, "model_id")));
+        for (int k = 1; k < 7; k++) api_view_csv_cell(f, json_object_get(row, head[k]));
+        json_array_foreach(params, j, p) {
+            api_view_csv_cell(
+                f, json_object_get(json_object_get(row, "params"), json_string_value(p)));
+        }
+        for (int c = 0; c < PENDULUM_DIM; c++)
+            for (int k = 0; k < 4; k++)
+                api_view_csv_cell(
+                    f, json_object_get(json_object_get(mt, pendulum_state_names[c]), stats[k]));
+        fputs("\n", f);
+    }
+}
+
+/* Reply with the compare view doc (released here) as CSV. */
+static void api_view_reply_csv(json_t *doc, http_response *res)
+{
+    char *buf = NULL;
+    size_t len = 0;
+    FILE *f = doc ? open_memstream(&buf, &len) : NULL;
+    if (f) api_view_csv(doc, f);
+    json_decref(doc);
+    api_models_reply_csv(f, &buf, &len, 0, "models", "-compare", res);
+}
+
+void api_compare_view(http_request *req, const store_model *rows, int n, int more, int csv,
                       http_response *res)
 {
     json_t *flat[SPEC_PAGE_MAX], *items = json_array();
@@ -550,5 +622,8 @@ void api_compare_view(http_request *req, const store_model *rows, int n, int mor
         json_object_set_new(doc, "next_cursor", json_string(cur));
     }
     if (doc && sort) json_object_set_new(doc, "sort", json_string(sort));
-    http_reply_json(res, 200, doc);
+    if (csv)
+        api_view_reply_csv(doc, res);
+    else
+        http_reply_json(res, 200, doc);
 }

@@ -28,8 +28,9 @@ int api_compare_view_of(const http_request *req, int *compare, spec_errors *err)
 /* Reply with the compare table of rows[n] (a page of the list; more: an
 ** older page exists), sorted by ?sort= (a field, "-" first for
 ** descending: metrics.rmse.theta, training_seconds, epochs, version,
-** created_at, name, params.<field>; nulls last; default the list's order). */
-void api_compare_view(http_request *req, const store_model *rows, int n, int more,
+** created_at, name, params.<field>; nulls last; default the list's order);
+** csv: as CSV, one row per model (columns in docs/API.md). */
+void api_compare_view(http_request *req, const store_model *rows, int n, int more, int csv,
                       http_response *res);
 
 #endif

@@ -442,6 +442,14 @@ void api_models_list(http_request *req, http_response *res)
     spec_status st =
         spec_parse_page(http_query(req, "limit"), http_query(req, "cursor"), &limit, &before, &err);
     if (api_compare_view_of(req, &compare, &err)) st = SPEC_INVALID;
+    spec_view view = SPEC_VIEW_FULL;
+    if (spec_parse_sim_view(http_query(req, "format"), NULL,
+                            compare ? http_header(req, "Accept") : NULL, &view, &err) != SPEC_OK)
+        st = SPEC_INVALID;
+    if (st == SPEC_OK && view == SPEC_VIEW_CSV && !compare) {
+        spec_errors_add(&err, "format", "format=csv is the compare view's: add view=compare");
+        st = SPEC_INVALID;
+    }
     if (st != SPEC_OK) {
         serve_spec_error(res, st, &err);
         return;
@@ -455,7 +463,7 @@ void api_models_list(http_request *req, http_response *res)
         return;
     }
     if (compare) {
-        api_compare_view(req, rows, count, more, res);
+        api_compare_view(req, rows, count, more, view == SPEC_VIEW_CSV, res);
         for (int i = 0; i < count; i++) store_model_free(&rows[i]);
         return;
     }
@@ -662,8 +670,73 @@ cache_entry *api_models_acquire_or_reply(http_request *req, char *id, http_respo
     return api_models_acquire_ref_or_reply(req, req->param[0], id, res, NULL);
 }
 
-cache_entry *api_models_acquire_ref_or_reply(http_request *req, const char *ref, char *id,
-                                             http_response *res, int *version)
+/* A 409: model m (status) has nothing to predict with; why: the detail. */
+static void api_model_not_ready(http_request *req, const store_model *m, const char *why,
+                                http_response *res)
+{
+    char msg[512];
+    snprintf(msg, sizeof msg, "the model is %s: predictions need a succeeded model%s%.300s",
+             m->status, why ? ", or a finished window of one in training: " : "", why ? why : "");
+    http_error(res, req, 409, msg);
+}
+
+/* The finished windows of model m in training, from its job's checkpoint
+** ckpt[len] (NULL: none saved yet): the training spec's reference is run
+** again, exactly as the job ran it (jobs_prepare), since the checkpoint
+** is tied to it by hash. NULL with res filled (409 when no window has
+** finished). */
+static pinn_model *api_model_partial_or_reply(http_request *req, const store_model *m,
+                                              const unsigned char *ckpt, size_t len,
+                                              http_response *res)
+{
+    spec_errors err = {0};
+    spec_training t;
+    sim_result ref;
+    pinn_model *pm = NULL;
+    char why[256] = "";
+    spec_limits lim = ((serve_app *)req->app)->limits;
+    lim.max_points = SIZE_MAX / 64; /* stored specs were checked when accepted */
+    memset(&t, 0, sizeof t);
+    memset(&ref, 0, sizeof ref);
+    if (!ckpt) {
+        api_model_not_ready(req, m, "no checkpoint holds a finished window yet", res);
+        return NULL;
+    }
+    json_t *root = spec_load(m->spec_json, strlen(m->spec_json), &err);
+    int ok = root && spec_parse_training(root, &lim, 0, &t, &err) == SPEC_OK &&
+             sim_run(&t.simulation, &ref) == 0 && ref.status == ODE_SUCCESS;
+    json_decref(root);
+    pinn_status st = PINN_ENOMEM;
+    if (ok) {
+        pinn_data data = {.params = t.simulation.params,
+                          .t0 = t.simulation.t0,
+                          .t1 = t.simulation.t1,
+                          .n = ref.n,
+                          .t = ref.t,
+                          .y = ref.y};
+        memcpy(data.y0, t.simulation.y0, sizeof data.y0);
+        st = pinn_checkpoint_finished(&data, &t.config, ckpt, len, &pm, why, sizeof why);
+    }
+    if (st == PINN_EBADRESUME)
+        api_model_not_ready(req, m, why, res);
+    else if (st != PINN_OK)
+        http_error(res, req, 500, "the training's checkpoint does not read back");
+    sim_result_free(&ref);
+    spec_training_free(&t);
+    return pm;
+}
+
+/* Whether a model of this status may answer with finished windows. */
+static int api_model_in_training(const char *status)
+{
+    return !strcmp(status, "running") || !strcmp(status, "queued");
+}
+
+/* api_models_acquire_ref_or_reply, and with partial (may be NULL) the
+** finished windows of a model in training into *partial (then NULL is
+** returned and res is empty). */
+static cache_entry *api_models_acquire_core(http_request *req, const char *ref, char *id,
+                                            http_response *res, int *version, pinn_model **partial)
 {
     serve_app *app = req->app;
     cache_entry *e = version ? NULL : cache_acquire(app->cache, ref); /* by id: no database */
@@ -672,21 +745,61 @@ cache_entry *api_models_acquire_ref_or_reply(http_request *req, const char *ref,
         return e;
     }
     store_model m;
+    unsigned char *ckpt = NULL;
+    size_t ckpt_len = 0;
     unsigned long long generation = cache_generation(app->cache);
     int bad = api_model_fetch_or_reply(req, ref, &m, &e, res);
     if (!bad && version) *version = m.version;
+    int training = !bad && !e && partial && api_model_in_training(m.status) && m.job_id[0];
+    if (training && store_job_checkpoint_get(api_db(req), m.job_id, &ckpt, &ckpt_len) != STORE_OK) {
+        api_models_reply_lookup_error(req, res, STORE_ERROR);
+        bad = 1;
+        store_model_free(&m);
+    }
     api_db_done(req); /* what follows computes */
     if (bad) return NULL;
     snprintf(id, STORE_ID_MAX, "%s", m.id);
-    if (!e && strcmp(m.status, "succeeded") != 0) {
-        char msg[256];
-        snprintf(msg, sizeof msg, "the model is %s: predictions need a succeeded model", m.status);
-        http_error(res, req, 409, msg);
-    } else if (!e) {
+    if (training)
+        *partial = api_model_partial_or_reply(req, &m, ckpt, ckpt_len, res);
+    else if (!e && strcmp(m.status, "succeeded") != 0)
+        api_model_not_ready(req, &m, NULL, res);
+    else if (!e)
         e = api_model_cache_or_reply(req, &m, generation, res);
-    }
+    free(ckpt);
     store_model_free(&m);
     return e;
+}
+
+cache_entry *api_models_acquire_ref_or_reply(http_request *req, const char *ref, char *id,
+                                             http_response *res, int *version)
+{
+    return api_models_acquire_core(req, ref, id, res, version, NULL);
+}
+
+int api_models_use_or_reply(http_request *req, const char *ref, int want_version, api_models_use *u,
+                            http_response *res)
+{
+    memset(u, 0, sizeof *u);
+    u->e = api_models_acquire_core(req, ref, u->id, res, want_version ? &u->version : NULL,
+                                   &u->partial);
+    const pinn_model *pm = api_models_use_model(u);
+    if (!pm) return -1;
+    u->span[0] = pm->windows[0].t_start;
+    u->span[1] = pm->windows[pm->n_windows - 1].t_end;
+    return 0;
+}
+
+const pinn_model *api_models_use_model(const api_models_use *u)
+{
+    return u->e ? cache_model(u->e) : u->partial;
+}
+
+void api_models_use_release(serve_app *app, api_models_use *u)
+{
+    if (u->e) cache_release(app->cache, u->e);
+    pinn_model_free(u->partial);
+    u->e = NULL;
+    u->partial = NULL;
 }
 
 double *api_models_predict_or_reply(http_request *req, const pinn_model *pm, const double *t,
@@ -701,28 +814,52 @@ double *api_models_predict_or_reply(http_request *req, const pinn_model *pm, con
     return y;
 }
 
-void api_models_predict(http_request *req, http_response *res)
+/* ?format=json|csv (or Accept: text/csv) of a prediction or a compare:
+** 1 for CSV, 0 for JSON; -1 with a 422 naming format in res. */
+static int api_models_csv_or_reply(http_request *req, http_response *res)
 {
-    serve_app *app = req->app;
     spec_errors err = {0};
-    spec_predict p;
-    char id[STORE_ID_MAX];
-    cache_entry *e = api_models_acquire_or_reply(req, id, res);
-    if (!e) return;
-    json_t *root = spec_load(req->body, req->body_len, &err);
-    spec_status st = root ? spec_parse_predict(root, &app->limits, &p, &err) : SPEC_MALFORMED;
-    json_decref(root);
-    if (st != SPEC_OK) {
-        if (root) spec_predict_free(&p);
-        cache_release(app->cache, e);
-        serve_spec_error(res, st, &err);
+    spec_view view;
+    if (spec_parse_sim_view(http_query(req, "format"), NULL, http_header(req, "Accept"), &view,
+                            &err) == SPEC_OK)
+        return view == SPEC_VIEW_CSV;
+    serve_spec_error(res, SPEC_INVALID, &err);
+    return -1;
+}
+
+void api_models_reply_csv(FILE *f, char **buf, size_t *len, int bad, const char *id,
+                          const char *suffix, http_response *res)
+{
+    int closed = f && fclose(f) == 0; /* *buf and *len are set by fclose */
+    if (!closed || bad) {
+        free(*buf);
+        http_problem(res, 500, "cannot render the CSV", NULL);
         return;
     }
-    double *y = api_models_predict_or_reply(req, cache_model(e), p.t, p.n, res);
-    cache_release(app->cache, e);
-    if (y) {
+    char disp[256];
+    snprintf(disp, sizeof disp, "attachment; filename=\"%s%s.csv\"", id, suffix);
+    http_reply_body(res, 200, "text/csv; charset=utf-8", *buf, *len);
+    http_set_header(res, "Content-Disposition", disp);
+}
+
+/* The prediction of u at p's times in JSON or CSV. */
+static void api_predict_reply(http_request *req, const api_models_use *u, const spec_predict *p,
+                              const unsigned char *flags, int csv, http_response *res)
+{
+    serve_app *app = req->app;
+    double *y = api_models_predict_or_reply(req, api_models_use_model(u), p->t, p->n, res);
+    if (!y) return;
+    if (csv) {
+        char *buf = NULL;
+        size_t len = 0;
+        FILE *f = open_memstream(&buf, &len);
+        int bad = f ? render_prediction_csv(p->t, y, p->n, p->extrapolate ? flags : NULL, f) : -1;
+        api_models_reply_csv(f, &buf, &len, bad, u->id, "-prediction", res);
+    } else {
         size_t nonfinite = 0, len = 0;
-        char *text = render_prediction_text(id, p.t, y, p.n, &len, &nonfinite);
+        render_prediction_extra x = {
+            {u->span[0], u->span[1]}, u->partial != NULL, p->extrapolate ? flags : NULL};
+        char *text = render_prediction_reply(u->id, p->t, y, p->n, &x, &len, &nonfinite);
         metrics_add_nonfinite(app->metrics, (long)nonfinite);
         if (text)
             http_reply_body(res, 200, "application/json", text, len);
@@ -730,7 +867,31 @@ void api_models_predict(http_request *req, http_response *res)
             http_problem(res, 500, "out of memory writing the prediction", NULL);
     }
     free(y);
-    spec_predict_free(&p);
+}
+
+void api_models_predict(http_request *req, http_response *res)
+{
+    serve_app *app = req->app;
+    spec_errors err = {0};
+    spec_predict p;
+    api_models_use u;
+    int csv = api_models_csv_or_reply(req, res);
+    if (csv < 0 || api_models_use_or_reply(req, req->param[0], 0, &u, res)) return;
+    json_t *root = spec_load(req->body, req->body_len, &err);
+    spec_status st = root ? spec_parse_predict(root, &app->limits, &p, &err) : SPEC_MALFORMED;
+    json_decref(root);
+    unsigned char *flags = st == SPEC_OK ? malloc(p.n ? p.n : 1) : NULL;
+    if (st == SPEC_OK && !flags) {
+        http_problem(res, 500, "out of memory", NULL);
+    } else if (st == SPEC_OK) {
+        st = spec_check_predict_span(p.t, p.n, p.extrapolate, u.span[0], u.span[1],
+                                     u.partial != NULL, "t", flags, &err);
+        if (st == SPEC_OK) api_predict_reply(req, &u, &p, flags, csv, res);
+    }
+    if (st != SPEC_OK) serve_spec_error(res, st, &err);
+    if (root) spec_predict_free(&p);
+    free(flags);
+    api_models_use_release(app, &u);
 }
 
 /* The reference simulation for a model: the one it was trained on, else
@@ -820,14 +981,46 @@ static json_t *api_compare_doc(const char *id, const sim_result *ref, const doub
     return doc;
 }
 
+/* The compare as CSV: t, then reference.Q, pinn.Q and abs_error.Q for
+** each state component Q. 0, or -1 on a write error. */
+static int api_compare_csv(const sim_result *ref, const double *y, FILE *f)
+{
+    static const char *const parts[] = {"reference", "pinn", "abs_error"};
+    size_t n = ref->n;
+    int bad = fputs("t", f) < 0;
+    for (int p = 0; p < 3; p++)
+        for (int c = 0; c < PENDULUM_DIM; c++)
+            bad |= fprintf(f, ",%s.%s", parts[p], pendulum_state_names[c]) < 0;
+    bad |= fputs("\n", f) < 0;
+    for (size_t k = 0; !bad && k < n; k++) {
+        bad |= render_csv_cell(f, ref->t[k], ",");
+        for (int p = 0; p < 3; p++)
+            for (int c = 0; c < PENDULUM_DIM; c++) {
+                size_t i = (size_t)c * n + k;
+                double v = p == 0 ? ref->y[i] : p == 1 ? y[i] : fabs(y[i] - ref->y[i]);
+                bad |= render_csv_cell(f, v, p == 2 && c == PENDULUM_DIM - 1 ? "\n" : ",");
+            }
+    }
+    return bad ? -1 : 0;
+}
+
 /* Predict at the reference's times and reply with both and their gap. */
 static void api_compare_reply(http_request *req, const char *id, const pinn_model *pm,
-                              const sim_result *ref, http_response *res)
+                              const sim_result *ref, int csv, http_response *res)
 {
     serve_app *app = req->app;
     size_t nonfinite = 0;
     double *y = api_models_predict_or_reply(req, pm, ref->t, ref->n, res);
     if (!y) return;
+    if (csv) {
+        char *buf = NULL;
+        size_t len = 0;
+        FILE *f = open_memstream(&buf, &len);
+        int bad = f ? api_compare_csv(ref, y, f) : -1;
+        api_models_reply_csv(f, &buf, &len, bad, id, "-compare", res);
+        free(y);
+        return;
+    }
     json_t *doc = api_compare_doc(id, ref, y, &nonfinite);
     free(y);
     metrics_add_nonfinite(app->metrics, (long)nonfinite);
@@ -840,6 +1033,8 @@ void api_models_compare(http_request *req, http_response *res)
     char id[STORE_ID_MAX];
     sim_spec spec;
     sim_result ref;
+    int csv = api_models_csv_or_reply(req, res);
+    if (csv < 0) return;
     cache_entry *e = api_models_acquire_or_reply(req, id, res);
     if (!e) return;
     if (!api_compare_spec_or_reply(req, id, cache_model(e), &spec, res)) {
@@ -848,7 +1043,7 @@ void api_models_compare(http_request *req, http_response *res)
         if (bad) {
             http_problem(res, 500, "out of memory running the reference", NULL);
         } else {
-            api_compare_reply(req, id, cache_model(e), &ref, res);
+            api_compare_reply(req, id, cache_model(e), &ref, csv, res);
             sim_result_free(&ref);
         }
     }
@@ -856,6 +1051,79 @@ void api_models_compare(http_request *req, http_response *res)
 }
 
 /* ---- export, import -------------------------------------------------------------------- */
+
+/* The metrics document of a row (render_pinn_metrics' form) into *mt; 0,
+** or -1 when a figure is missing. */
+static int api_model_metrics_of(const char *text, pinn_metrics *mt)
+{
+    json_t *doc = text ? json_loads(text, 0, NULL) : NULL;
+    int bad = !doc;
+    for (int c = 0; !bad && c < PENDULUM_DIM; c++) {
+        const json_t *o = json_object_get(doc, pendulum_state_names[c]);
+        const json_t *v[4] = {json_object_get(o, "mae"), json_object_get(o, "rmse"),
+                              json_object_get(o, "max_abs"), json_object_get(o, "rel_l2")};
+        for (int k = 0; k < 4; k++) bad |= !json_is_number(v[k]);
+        if (bad) break;
+        mt->mae[c] = json_number_value(v[0]);
+        mt->rmse[c] = json_number_value(v[1]);
+        mt->max_abs[c] = json_number_value(v[2]);
+        mt->rel_l2[c] = json_number_value(v[3]);
+    }
+    json_decref(doc);
+    return bad ? -1 : 0;
+}
+
+/* What the row of a model trained here knows for its file (model_info):
+** the training spec's preset, case and epochs, the training time and the
+** final metrics. 0, or -1 when the row is not a training's (an import, a
+** fit's model). */
+static int api_model_row_info(serve_app *app, const store_model *m, model_info *info)
+{
+    spec_errors err = {0};
+    spec_training t;
+    spec_limits lim = app->limits;
+    lim.max_points = SIZE_MAX / 64;
+    memset(&t, 0, sizeof t);
+    json_t *root = m->spec_json ? json_loads(m->spec_json, 0, NULL) : NULL;
+    int ok = root && spec_parse_training(root, &lim, 0, &t, &err) == SPEC_OK;
+    json_decref(root);
+    if (ok) spec_training_model_info(&t, info);
+    spec_training_free(&t);
+    if (!ok) return -1;
+    json_t *tim = m->timings ? json_loads(m->timings, 0, NULL) : NULL;
+    const json_t *secs = json_object_get(tim, "total_seconds");
+    if (json_is_number(secs) && json_number_value(secs) >= 0) {
+        info->seconds = json_number_value(secs);
+        info->known |= MODEL_INFO_TIME;
+    }
+    json_decref(tim);
+    if (!api_model_metrics_of(m->metrics, &info->metrics)) info->known |= MODEL_INFO_METRICS;
+    return 0;
+}
+
+/* The file to export for model m: its stored file, with what the row
+** knows added when the file itself knows nothing (a model trained here,
+** or a version 1 file); NULL (500) when it does not load. *len: its
+** size. */
+static unsigned char *api_model_file(serve_app *app, store_model *m, size_t *len)
+{
+    pinn_model *pm = NULL;
+    model_info info, row;
+    unsigned char *buf = NULL;
+    char why[256];
+    if (model_load_info(m->weights, m->weights_len, &pm, &info, why, sizeof why) != MODEL_OK)
+        return NULL;
+    if (info.known == 0 && !api_model_row_info(app, m, &row)) info = row; /* version 0 */
+    if (info.version == MODEL_VERSION) { /* as it is: nothing to add */
+        buf = m->weights;
+        *len = m->weights_len;
+        m->weights = NULL;
+    } else if (model_save_info(pm, &info, &buf, len) != MODEL_OK) {
+        buf = NULL;
+    }
+    pinn_model_free(pm);
+    return buf;
+}
 
 void api_models_export(http_request *req, http_response *res)
 {
@@ -866,20 +1134,113 @@ void api_models_export(http_request *req, http_response *res)
         serve_store_error(req->app, res, rc, "model", s);
         return;
     }
+    api_db_done(req); /* a re-encode needs no database */
+    size_t len = 0;
+    unsigned char *file = NULL;
     if (strcmp(m.status, "succeeded") != 0 || !m.weights) {
         char detail[128];
         snprintf(detail, sizeof detail, "the model is %s: only succeeded models have a file",
                  m.status);
         http_problem(res, 409, detail, NULL);
+    } else if (!(file = api_model_file(req->app, &m, &len))) {
+        http_problem(res, 500, "the stored model file does not load", NULL);
     } else {
         char disp[256];
         snprintf(disp, sizeof disp, "attachment; filename=\"%s.pndmodel\"",
                  m.name[0] ? m.name : m.id);
-        http_reply_body(res, 200, "application/octet-stream", (char *)m.weights, m.weights_len);
-        m.weights = NULL;
+        http_reply_body(res, 200, "application/octet-stream", (char *)file, len);
         http_set_header(res, "Content-Disposition", disp);
     }
     store_model_free(&m);
+}
+
+/* The simulation an imported file describes: its case when it knows it,
+** else what the file shows (the physics, window 0's anchor state, the span
+** of the windows); derived and unknown receive the names of what it did
+** not say. */
+static json_t *api_import_case(const pinn_model *p, const model_info *info, json_t *derived,
+                               json_t *unknown)
+{
+    int known = (info->known & MODEL_INFO_CASE) != 0;
+    double t0 = known ? info->t0 : p->windows[0].t_start;
+    double t1 = known ? info->t1 : p->windows[p->n_windows - 1].t_end;
+    json_t *params = json_object();
+    pendulum_params pp = p->params;
+    for (int i = 0; i < 10; i++)
+        json_object_set_new(params, pendulum_param_names[i],
+                            json_real(*pendulum_param_ref(&pp, i)));
+    json_t *sim =
+        json_pack("{s:o, s:o, s:[f, f]}", "params", params, "y0",
+                  render_components(known ? info->y0 : p->windows[0].y0, NULL), "t_span", t0, t1);
+    if (sim && known)
+        json_object_set_new(sim, "n_points", json_integer((json_int_t)info->n_points));
+    if (!known) {
+        json_array_append_new(derived, json_string("simulation.y0"));
+        json_array_append_new(derived, json_string("simulation.t_span"));
+        json_array_append_new(unknown, json_string("simulation.n_points"));
+    }
+    return sim;
+}
+
+/* The spec document of an imported file: its shape as before (source,
+** bytes, windows, hidden_layers, width, hard_ic, time_frequencies) and,
+** as a trained model's spec shows them, preset, network, training (epochs
+** per window) and simulation, with "derived" and "unknown" naming what
+** the file did not carry. */
+static json_t *api_import_spec(const pinn_model *p, const model_info *info, size_t bytes)
+{
+    json_t *derived = json_array(), *unknown = json_array();
+    json_t *spec = json_pack("{s:s, s:I, s:i, s:i, s:i, s:i, s:i, s:i}", "source", "import",
+                             "bytes", (json_int_t)bytes, "file_version", (int)info->version,
+                             "windows", p->n_windows, "hidden_layers", p->hidden_layers, "width",
+                             p->width, "hard_ic", p->hard_ic, "time_frequencies", p->n_freq);
+    json_t *tr = json_pack("{s:i}", "windows", p->n_windows);
+    if (!spec || !tr) {
+        json_decref(spec);
+        json_decref(tr);
+        json_decref(derived);
+        json_decref(unknown);
+        return NULL;
+    }
+    if (info->known & MODEL_INFO_TRAINING) {
+        json_object_set_new(tr, "pretrain_epochs", json_integer((json_int_t)info->epochs[0]));
+        json_object_set_new(tr, "physics_epochs", json_integer((json_int_t)info->epochs[1]));
+        json_object_set_new(tr, "lbfgs_iterations", json_integer((json_int_t)info->epochs[2]));
+    } else {
+        json_array_append_new(unknown, json_string("training"));
+    }
+    if (!(info->known & MODEL_INFO_TIME)) json_array_append_new(unknown, json_string("timings"));
+    if (info->known & MODEL_INFO_PRESET)
+        json_object_set_new(spec, "preset", json_string(info->preset));
+    else
+        json_array_append_new(unknown, json_string("preset"));
+    if (!(info->known & MODEL_INFO_METRICS)) json_array_append_new(unknown, json_string("metrics"));
+    json_object_set_new(
+        spec, "network",
+        json_pack("{s:i, s:i}", "hidden_layers", p->hidden_layers, "width", p->width));
+    json_object_set_new(spec, "training", tr);
+    json_object_set_new(spec, "simulation", api_import_case(p, info, derived, unknown));
+    json_object_set_new(spec, "derived", derived);
+    json_object_set_new(spec, "unknown", unknown);
+    return spec;
+}
+
+/* The metrics and timings documents of an imported file into m (left
+** NULL when it does not know them). */
+static void api_import_figures(const model_info *info, store_model *m)
+{
+    if (info->known & MODEL_INFO_METRICS) {
+        json_t *mt = render_pinn_metrics(&info->metrics);
+        if (mt && (info->known & MODEL_INFO_CASE))
+            json_object_set_new(mt, "reference_points", json_integer((json_int_t)info->n_points));
+        m->metrics = jtext_dumps(mt, NULL);
+        json_decref(mt);
+    }
+    if (info->known & MODEL_INFO_TIME) {
+        json_t *tm = json_pack("{s:f}", "total_seconds", info->seconds);
+        m->timings = jtext_dumps(tm, NULL);
+        json_decref(tm);
+    }
 }
 
 /* The imported file's model m: name from ?name, its spec (source, shape)
@@ -896,8 +1257,9 @@ static int api_import_model_or_reply(http_request *req, store_model *m, pinn_mod
         serve_spec_error(res, SPEC_INVALID, &err);
         return -1;
     }
-    model_status ms =
-        model_load((const unsigned char *)req->body, req->body_len, pm, why, sizeof why);
+    model_info info;
+    model_status ms = model_load_info((const unsigned char *)req->body, req->body_len, pm, &info,
+                                      why, sizeof why);
     if (ms != MODEL_OK) {
         spec_errors_add(&err, "body", "body: not a usable model file (%s): %s",
                         model_status_name(ms), why);
@@ -905,11 +1267,9 @@ static int api_import_model_or_reply(http_request *req, store_model *m, pinn_mod
         return -1;
     }
     const pinn_model *p = *pm;
-    json_t *spec = json_pack("{s:s, s:I, s:i, s:i, s:i, s:i, s:i}", "source", "import", "bytes",
-                             (json_int_t)req->body_len, "windows", p->n_windows, "hidden_layers",
-                             p->hidden_layers, "width", p->width, "hard_ic", p->hard_ic,
-                             "time_frequencies", p->n_freq);
+    json_t *spec = api_import_spec(p, &info, req->body_len);
     json_t *norm = render_model_normalisation(p);
+    api_import_figures(&info, m);
     m->spec_json = jtext_dumps(spec, NULL);
     m->normalisation = jtext_dumps(norm, NULL);
     json_decref(spec);

@@ -10,6 +10,8 @@
 #ifndef API_MODELS_H
 #define API_MODELS_H
 
+#include <stdio.h>
+
 #include "cache.h"
 #include "serve.h"
 #include "http.h"
@@ -48,10 +50,36 @@ cache_entry *api_models_acquire_or_reply(http_request *req, char *id, http_respo
 cache_entry *api_models_acquire_ref_or_reply(http_request *req, const char *ref, char *id,
                                              http_response *res, int *version);
 
+/* The model a prediction runs on: a succeeded one pinned in the cache,
+** or, while a job trains (running, or queued with a checkpoint), the
+** windows it has finished, loaded from the job's last checkpoint. */
+typedef struct api_models_use {
+    cache_entry *e;        /* the succeeded model, pinned; or NULL */
+    pinn_model *partial;   /* owned: the finished windows of a model in training; or NULL */
+    char id[STORE_ID_MAX]; /* the model's id */
+    int version;           /* its version (when asked for) */
+    double span[2];        /* the span it answers for: trained, or its finished windows' */
+} api_models_use;
+
+/* api_models_acquire_ref_or_reply that, for a model in training, answers
+** with its finished windows instead of 409 (a 409 says so when none has
+** finished, or no checkpoint holds one yet). want_version: read the row
+** for u->version. 0, or -1 with res filled in the request's protocol. */
+int api_models_use_or_reply(http_request *req, const char *ref, int want_version, api_models_use *u,
+                            http_response *res);
+const pinn_model *api_models_use_model(const api_models_use *u);
+void api_models_use_release(serve_app *app, api_models_use *u);
+
 /* The model's state at t[n] (4 columns of n, malloc'd: free it); or NULL
 ** with a 500 in the request's protocol in res. */
 double *api_models_predict_or_reply(http_request *req, const pinn_model *pm, const double *t,
                                     size_t n, http_response *res);
+
+/* Reply with the CSV that f, an open_memstream of *buf and *len, holds
+** (closed here; bad: a write failed, then a 500), as a download named
+** id + suffix + ".csv". f may be NULL (a 500). */
+void api_models_reply_csv(FILE *f, char **buf, size_t *len, int bad, const char *id,
+                          const char *suffix, http_response *res);
 
 /* Reply to a failed store lookup of the route's model in the request's
 ** protocol: 404 naming it, then serve_store_error on /v1, and a 503 Open

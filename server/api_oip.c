@@ -43,6 +43,13 @@ static json_t *api_oip_tensor_meta(const char *name, int width)
     return json_pack("{s:s, s:s, s:[i, i]}", "name", name, "datatype", "FP64", "shape", -1, width);
 }
 
+/* The optional output: a flag per time outside the span the model answers
+** for (with parameters.extrapolate, or when asked for by name). */
+static json_t *api_oip_flags_meta(void)
+{
+    return json_pack("{s:s, s:s, s:[i]}", "name", "extrapolated", "datatype", "BOOL", "shape", -1);
+}
+
 /* The reference of the route: {name}, or {name}@{v} on the versioned
 ** routes (/v2/models/{name}/versions/{v}/...), into ref[SPEC_REF_MAX + 1]. */
 static const char *api_oip_ref(const http_request *req, char *ref)
@@ -92,11 +99,11 @@ void api_oip_model(http_request *req, http_response *res)
     char buf[SPEC_REF_MAX + 1];
     const char *ref = api_oip_ref(req, buf);
     if (api_oip_lookup_or_reply(req, ref, res, &m)) return;
-    json_t *doc =
-        json_pack("{s:s, s:o, s:s, s:[o], s:[o], s:{s:s, s:s, s:i}}", "name", req->param[0],
-                  "versions", api_oip_versions(req, ref, &m), "platform", "pendulumd-pinn",
-                  "inputs", api_oip_tensor_meta("t", 1), "outputs", api_oip_tensor_meta("state", 4),
-                  "parameters", "id", m.id, "status", m.status, "version", m.version);
+    json_t *doc = json_pack("{s:s, s:o, s:s, s:[o], s:[o, o], s:{s:s, s:s, s:i}}", "name",
+                            req->param[0], "versions", api_oip_versions(req, ref, &m), "platform",
+                            "pendulumd-pinn", "inputs", api_oip_tensor_meta("t", 1), "outputs",
+                            api_oip_tensor_meta("state", 4), api_oip_flags_meta(), "parameters",
+                            "id", m.id, "status", m.status, "version", m.version);
     store_model_free(&m);
     http_reply_json(res, 200, doc);
 }
@@ -123,37 +130,67 @@ static json_t *api_oip_state(const double *y, size_t n, size_t *nonfinite)
                      (json_int_t)n, 4, "data", data);
 }
 
+/* outputs "extrapolated": BOOL [n], 1 where t lies outside the span. */
+static json_t *api_oip_flags(const unsigned char *flags, size_t n)
+{
+    json_t *data = json_array();
+    for (size_t k = 0; data && k < n; k++) json_array_append_new(data, json_boolean(flags[k]));
+    return json_pack("{s:s, s:s, s:[I], s:o}", "name", "extrapolated", "datatype", "BOOL", "shape",
+                     (json_int_t)n, "data", data);
+}
+
+/* The infer reply: the outputs asked for, and as parameters the span the
+** model answers for and whether it is partial (a model in training). */
+static json_t *api_oip_reply(http_request *req, const api_models_use *u,
+                             const spec_oip_options *opt, const double *y,
+                             const unsigned char *flags, size_t n, const char *rid)
+{
+    serve_app *app = req->app;
+    size_t nonfinite = 0;
+    char vtext[16];
+    snprintf(vtext, sizeof vtext, "%d", u->version);
+    json_t *outputs = json_array();
+    if (opt->state) json_array_append_new(outputs, api_oip_state(y, n, &nonfinite));
+    if (opt->extrapolated) json_array_append_new(outputs, api_oip_flags(flags, n));
+    json_t *doc = json_pack("{s:s, s:s, s:o, s:{s:[f, f], s:b}}", "model_name", req->param[0],
+                            "model_version", vtext, "outputs", outputs, "parameters", "span",
+                            u->span[0], u->span[1], "partial", u->partial != NULL);
+    if (doc && rid[0]) json_object_set_new(doc, "id", json_string(rid));
+    metrics_add_nonfinite(app->metrics, (long)nonfinite);
+    return doc;
+}
+
 void api_oip_infer(http_request *req, http_response *res)
 {
     serve_app *app = req->app;
     spec_errors err = {0};
-    char id[STORE_ID_MAX], rid[SPEC_REQUEST_ID_MAX + 1], msg[1024];
-    double *t = NULL;
+    spec_oip_options opt;
+    char rid[SPEC_REQUEST_ID_MAX + 1], msg[1024];
+    double *t = NULL, *y = NULL;
+    unsigned char *flags = NULL;
     size_t n = 0;
-    int version = 0;
-    char buf[SPEC_REF_MAX + 1], vtext[16];
-    cache_entry *e = api_models_acquire_ref_or_reply(req, api_oip_ref(req, buf), id, res, &version);
-    if (!e) return;
+    char buf[SPEC_REF_MAX + 1];
+    api_models_use u;
+    if (api_models_use_or_reply(req, api_oip_ref(req, buf), 1, &u, res)) return;
     json_t *root = spec_load(req->body, req->body_len, &err);
     spec_status st =
-        root ? spec_parse_oip_infer(root, &app->limits, &t, &n, rid, &err) : SPEC_MALFORMED;
+        root ? spec_parse_oip_infer(root, &app->limits, &t, &n, rid, &opt, &err) : SPEC_MALFORMED;
     json_decref(root);
+    if (st == SPEC_OK && !(flags = malloc(n ? n : 1))) {
+        http_oip_error(res, 500, "out of memory");
+    } else if (st == SPEC_OK) {
+        st = spec_check_predict_span(t, n, opt.extrapolate, u.span[0], u.span[1], u.partial != NULL,
+                                     "inputs[0].data", flags, &err);
+    }
     if (st != SPEC_OK) {
-        cache_release(app->cache, e);
         spec_errors_format(&err, msg, sizeof msg);
         http_oip_error(res, 400, msg);
-        return;
+    } else if (flags &&
+               (y = api_models_predict_or_reply(req, api_models_use_model(&u), t, n, res))) {
+        http_reply_json(res, 200, api_oip_reply(req, &u, &opt, y, flags, n, rid));
     }
-    double *y = api_models_predict_or_reply(req, cache_model(e), t, n, res);
-    cache_release(app->cache, e);
+    api_models_use_release(app, &u);
     free(t);
-    if (!y) return;
-    size_t nonfinite = 0;
-    snprintf(vtext, sizeof vtext, "%d", version);
-    json_t *doc = json_pack("{s:s, s:s, s:[o]}", "model_name", req->param[0], "model_version",
-                            vtext, "outputs", api_oip_state(y, n, &nonfinite));
     free(y);
-    if (doc && rid[0]) json_object_set_new(doc, "id", json_string(rid));
-    metrics_add_nonfinite(app->metrics, (long)nonfinite);
-    http_reply_json(res, 200, doc);
+    free(flags);
 }

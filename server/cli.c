@@ -616,6 +616,19 @@ static pinn_status cli_train_init(const char *path, pinn_model **m, char *why, s
     return PINN_EINVAL;
 }
 
+/* The model file of a run: the model and what it is (model_io.h): the
+** spec's preset, case and epochs and the metrics met; not the training
+** time, so that the same run writes the same bytes. */
+static model_status cli_train_save(const spec_training *spec, const pinn_metrics *met,
+                                   const pinn_model *model, unsigned char **blob, size_t *len)
+{
+    model_info info;
+    spec_training_model_info(spec, &info);
+    info.metrics = *met;
+    info.known |= MODEL_INFO_METRICS;
+    return model_save_info(model, &info, blob, len);
+}
+
 /* Train, evaluate and save; returns the exit status. */
 static int cli_train_run(const cli_train_args *a, const spec_training *spec, int threads,
                          const atomic_int *stop)
@@ -663,7 +676,7 @@ static int cli_train_run(const cli_train_args *a, const spec_training *spec, int
                 st == PINN_CANCELLED ? "interrupted" : "failed",
                 why[0] ? why : pinn_status_name(st));
     } else if (pinn_evaluate(model, fine.t, fine.y, fine.n, &met) ||
-               model_save(model, &blob, &blob_len) != MODEL_OK) {
+               cli_train_save(spec, &met, model, &blob, &blob_len) != MODEL_OK) {
         fprintf(stderr, "pendulumd train: out of memory\n");
     } else if (cli_write_file(a->out_path, blob, blob_len)) {
         fprintf(stderr, "pendulumd train: cannot write %s: %s\n", a->out_path, strerror(errno));
@@ -716,7 +729,9 @@ static void cli_predict_usage(FILE *out)
 {
     fputs("usage: pendulumd predict --model MODEL.bin [--format json|csv] [--max-points N]\n"
           "  Reads {\"t\": [...]} or {\"t_span\": [a, b], \"n_points\": N} on stdin and\n"
-          "  writes the model's state columns t, x, theta, v, omega (as simulate does).\n",
+          "  writes the model's state columns t, x, theta, v, omega (as simulate does).\n"
+          "  A time outside the model's trained span is refused (exit 2) unless the\n"
+          "  request says \"extrapolate\": true; then each point is flagged.\n",
           out);
 }
 
@@ -734,15 +749,48 @@ static pinn_model *cli_load_model(const char *path)
     return m;
 }
 
-static int cli_predict_output(const pinn_model *m, const spec_predict *req, int csv)
+/* The trajectory document, and with extrapolate its "span" and
+** "extrapolated" flags (as the daemon's reply), or CSV. */
+static int cli_predict_output(const pinn_model *m, const spec_predict *req,
+                              const unsigned char *flags, int csv)
 {
     double *y = malloc((req->n ? req->n : 1) * PENDULUM_DIM * sizeof *y);
+    const unsigned char *fl = req->extrapolate ? flags : NULL;
     int rc = -1;
-    if (y && pinn_predict(m, req->t, req->n, y, NULL) == 0)
-        rc = csv ? render_trajectory_csv(req->t, y, NULL, req->n, stdout)
-                 : cli_print_json(render_trajectory(req->t, y, req->n));
+    if (!y || pinn_predict(m, req->t, req->n, y, NULL) != 0) {
+        free(y);
+        return -1;
+    }
+    if (csv) {
+        rc = render_prediction_csv(req->t, y, req->n, fl, stdout);
+    } else {
+        json_t *doc = render_trajectory(req->t, y, req->n), *list = json_array();
+        for (size_t k = 0; fl && list && k < req->n; k++)
+            json_array_append_new(list, json_boolean(fl[k]));
+        if (doc)
+            json_object_set_new(
+                doc, "span",
+                json_pack("[f, f]", m->windows[0].t_start, m->windows[m->n_windows - 1].t_end));
+        if (doc && fl)
+            json_object_set_new(doc, "extrapolated", list);
+        else
+            json_decref(list);
+        rc = cli_print_json(doc);
+    }
     free(y);
     return rc;
+}
+
+/* The span rule (spec_check_predict_span) on req; 0, or -1 after the
+** errors are reported (exit status 2). flags receives a flag per point. */
+static int cli_predict_span(const pinn_model *m, const spec_predict *req, unsigned char *flags)
+{
+    spec_errors err = {0};
+    if (spec_check_predict_span(req->t, req->n, req->extrapolate, m->windows[0].t_start,
+                                m->windows[m->n_windows - 1].t_end, 0, "t", flags, &err) == SPEC_OK)
+        return 0;
+    cli_report_errors("predict", &err);
+    return -1;
 }
 
 int cli_predict(int argc, char **argv)
@@ -784,11 +832,15 @@ int cli_predict(int argc, char **argv)
     spec_status st = root ? spec_parse_predict(root, &lim, &req, &err) : SPEC_MALFORMED;
     json_decref(root);
     int status = 2;
-    if (st == SPEC_OK)
-        status = cli_predict_output(m, &req, csv) ? 1 : 0;
-    else if (root)
+    unsigned char *flags = st == SPEC_OK ? malloc(req.n ? req.n : 1) : NULL;
+    if (st == SPEC_OK && !flags)
+        status = 1;
+    else if (st == SPEC_OK && !cli_predict_span(m, &req, flags))
+        status = cli_predict_output(m, &req, flags, csv) ? 1 : 0;
+    else if (st != SPEC_OK && root)
         cli_report_errors("predict", &err);
     if (st == SPEC_OK || root) spec_predict_free(&req);
+    free(flags);
     pinn_model_free(m);
     return status;
 }

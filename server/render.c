@@ -357,26 +357,79 @@ static void render_put_array(jtext_buf *b, const double *v, size_t n, size_t *no
     b->len += (size_t)(p - at);
 }
 
-char *render_prediction_text(const char *model_id, const double *t, const double *y, size_t n,
-                             size_t *len, size_t *nonfinite)
+/* The prediction document up to and with "nonfinite", its brace open. */
+static void render_prediction_body(jtext_buf *b, const char *model_id, const double *t,
+                                   const double *y, size_t n, size_t *nonfinite)
 {
-    jtext_buf b = {0};
     char head[256];
     *nonfinite = 0;
     int hl =
         snprintf(head, sizeof head, "{\"model_id\":\"%s\",\"n_points\":%zu,\"t\":", model_id, n);
-    jtext_put(&b, head, (size_t)hl);
-    render_put_array(&b, t, n, nonfinite);
-    jtext_put(&b, ",\"y\":{", 6);
+    jtext_put(b, head, (size_t)hl);
+    render_put_array(b, t, n, nonfinite);
+    jtext_put(b, ",\"y\":{", 6);
     for (int c = 0; c < PENDULUM_DIM; c++) {
         const char *name = pendulum_state_names[c];
-        jtext_put(&b, c ? ",\"" : "\"", c ? 2 : 1);
-        jtext_put(&b, name, strlen(name));
-        jtext_put(&b, "\":", 2);
-        render_put_array(&b, y + (size_t)c * n, n, nonfinite);
+        jtext_put(b, c ? ",\"" : "\"", c ? 2 : 1);
+        jtext_put(b, name, strlen(name));
+        jtext_put(b, "\":", 2);
+        render_put_array(b, y + (size_t)c * n, n, nonfinite);
     }
     char tail[64];
-    int tl = snprintf(tail, sizeof tail, "},\"nonfinite\":%zu}", *nonfinite);
-    jtext_put(&b, tail, (size_t)tl);
+    int tl = snprintf(tail, sizeof tail, "},\"nonfinite\":%zu", *nonfinite);
+    jtext_put(b, tail, (size_t)tl);
+}
+
+char *render_prediction_text(const char *model_id, const double *t, const double *y, size_t n,
+                             size_t *len, size_t *nonfinite)
+{
+    jtext_buf b = {0};
+    render_prediction_body(&b, model_id, t, y, n, nonfinite);
+    jtext_put(&b, "}", 1);
     return jtext_finish(&b, len);
+}
+
+char *render_prediction_reply(const char *model_id, const double *t, const double *y, size_t n,
+                              const render_prediction_extra *x, size_t *len, size_t *nonfinite)
+{
+    jtext_buf b = {0};
+    size_t spanbad = 0;
+    render_prediction_body(&b, model_id, t, y, n, nonfinite);
+    jtext_put(&b, ",\"span\":", 8);
+    render_put_array(&b, x->span, 2, &spanbad);
+    jtext_put(&b, x->partial ? ",\"partial\":true" : ",\"partial\":false", x->partial ? 15 : 16);
+    if (x->extrapolated) {
+        jtext_put(&b, ",\"extrapolated\":[", 17);
+        char *at = jtext_reserve(&b, 1 + 6 * n);
+        if (at) {
+            char *p = at;
+            for (size_t k = 0; k < n; k++) {
+                const char *v = x->extrapolated[k] ? "true" : "false";
+                size_t vl = x->extrapolated[k] ? 4 : 5;
+                if (k) *p++ = ',';
+                memcpy(p, v, vl);
+                p += vl;
+            }
+            *p++ = ']';
+            b.len += (size_t)(p - at);
+        }
+    }
+    jtext_put(&b, "}", 1);
+    return jtext_finish(&b, len);
+}
+
+int render_prediction_csv(const double *t, const double *y, size_t n,
+                          const unsigned char *extrapolated, FILE *out)
+{
+    if (fputs(extrapolated ? "t,x,theta,v,omega,extrapolated\n" : "t,x,theta,v,omega\n", out) < 0)
+        return -1;
+    for (size_t k = 0; k < n; k++) {
+        int bad = render_csv_cell(out, t[k], ",");
+        for (int c = 0; c < PENDULUM_DIM; c++)
+            bad |= render_csv_cell(out, y[(size_t)c * n + k],
+                                   c + 1 < PENDULUM_DIM || extrapolated ? "," : "\n");
+        if (extrapolated && fputs(extrapolated[k] ? "true\n" : "false\n", out) < 0) bad = -1;
+        if (bad) return -1;
+    }
+    return 0;
 }

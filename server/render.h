@@ -101,6 +101,27 @@ json_t *render_trajectory(const double *t, const double *y, size_t n);
 char *render_prediction_text(const char *model_id, const double *t, const double *y, size_t n,
                              size_t *len, size_t *nonfinite);
 
+/* What a prediction reply says beside its columns: the span the model
+** answers for (trained, or with partial the finished windows'), and with
+** extrapolated (NULL: not asked) a flag per point outside it. */
+typedef struct render_prediction_extra {
+    double span[2];
+    int partial;
+    const unsigned char *extrapolated; /* n flags or NULL */
+} render_prediction_extra;
+
+/* render_prediction_text's document with, after "nonfinite", "span": [a,
+** b], "partial": bool and (when x->extrapolated) "extrapolated": [bool per
+** point]; byte for byte what jtext_dumps writes for it. Same ownership. */
+char *render_prediction_reply(const char *model_id, const double *t, const double *y, size_t n,
+                              const render_prediction_extra *x, size_t *len, size_t *nonfinite);
+
+/* A prediction as CSV: "t,x,theta,v,omega", plus ",extrapolated" (true or
+** false per row) when extrapolated is not NULL; cells as render_csv_cell.
+** Returns 0, or -1 on a write error. */
+int render_prediction_csv(const double *t, const double *y, size_t n,
+                          const unsigned char *extrapolated, FILE *out);
+
 /* ---- daemon requests ---- */
 
 /* {"x": v[0], "theta": v[1], "v": v[2], "omega": v[3]} (nulls counted). */

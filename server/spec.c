@@ -1095,6 +1095,22 @@ json_t *spec_training_to_json(const spec_training *t)
     return doc;
 }
 
+void spec_training_model_info(const spec_training *t, model_info *info)
+{
+    const sim_spec *s = &t->simulation;
+    memset(info, 0, sizeof *info);
+    info->known = MODEL_INFO_PRESET | MODEL_INFO_CASE | MODEL_INFO_TRAINING;
+    snprintf(info->preset, sizeof info->preset, "%s", t->preset);
+    if (!info->preset[0]) info->known &= ~(unsigned)MODEL_INFO_PRESET;
+    memcpy(info->y0, s->y0, sizeof info->y0);
+    info->t0 = s->t0;
+    info->t1 = s->t1;
+    info->n_points = s->n_points;
+    info->epochs[0] = (uint64_t)t->config.pretrain_epochs;
+    info->epochs[1] = (uint64_t)t->config.physics_epochs;
+    info->epochs[2] = (uint64_t)t->config.lbfgs_iterations;
+}
+
 /* ---- prediction requests ---------------------------------------------- */
 
 spec_status spec_parse_predict(const json_t *root, const spec_limits *lim, spec_predict *out,
@@ -1105,14 +1121,19 @@ spec_status spec_parse_predict(const json_t *root, const spec_limits *lim, spec_
         spec_limits_default(&defaults);
         lim = &defaults;
     }
-    static const char *const keys[] = {"t", "t_span", "n_points", NULL};
-    const json_t *t, *span, *np;
+    static const char *const keys[] = {"t", "t_span", "n_points", "extrapolate", NULL};
+    const json_t *t, *span, *np, *ex;
     memset(out, 0, sizeof *out);
     if (!json_is_object(root)) {
         spec_errors_add(err, "", "the prediction request must be a JSON object");
         return SPEC_INVALID;
     }
     if (spec_known_keys(root, "", keys, err)) return SPEC_INVALID;
+    if ((ex = json_object_get(root, "extrapolate")) && !json_is_boolean(ex)) {
+        spec_errors_add(err, "extrapolate", "extrapolate must be true or false");
+        return SPEC_INVALID;
+    }
+    out->extrapolate = json_is_true(ex);
     t = json_object_get(root, "t");
     span = json_object_get(root, "t_span");
     np = json_object_get(root, "n_points");
@@ -1153,6 +1174,27 @@ void spec_predict_free(spec_predict *p)
     free(p->t);
     p->t = NULL;
     p->n = 0;
+}
+
+spec_status spec_check_predict_span(const double *t, size_t n, int extrapolate, double t0,
+                                    double t1, int partial, const char *field, unsigned char *flags,
+                                    spec_errors *err)
+{
+    size_t first = n;
+    for (size_t i = 0; i < n; i++) {
+        int out = t[i] < t0 || t[i] > t1;
+        if (flags) flags[i] = (unsigned char)out;
+        if (out && first == n) first = i;
+    }
+    if (first == n || extrapolate) return SPEC_OK;
+    spec_errors_add(err, field,
+                    "%s: t[%zu] = %.17g is outside %s [%.17g, %.17g]; give \"extrapolate\": "
+                    "true to predict there anyway (each point is then flagged)",
+                    field, first, t[first],
+                    partial ? "the span of the windows finished so far"
+                            : "the span the model was trained on",
+                    t0, t1);
+    return SPEC_INVALID;
 }
 
 /* ---- daemon requests ---- */
@@ -1357,19 +1399,41 @@ static int spec_oip_input(const json_t *in, const spec_limits *lim, double **t, 
     return 0;
 }
 
+/* parameters.extrapolate into opt; -1 with err filled when it is not a
+** boolean (other parameters are the client's business, as in KServe). */
+static int spec_oip_parameters(const json_t *root, spec_oip_options *opt, spec_errors *err)
+{
+    const json_t *par = json_object_get(root, "parameters");
+    const json_t *ex = json_object_get(par, "extrapolate");
+    if (par && !json_is_object(par)) {
+        spec_errors_add(err, "parameters", "parameters must be an object");
+        return -1;
+    }
+    if (ex && !json_is_boolean(ex)) {
+        spec_errors_add(err, "parameters.extrapolate", "parameters.extrapolate must be a boolean");
+        return -1;
+    }
+    opt->extrapolate = json_is_true(ex);
+    opt->state = 1;
+    opt->extrapolated = opt->extrapolate;
+    return 0;
+}
+
 spec_status spec_parse_oip_infer(const json_t *root, const spec_limits *lim, double **t, size_t *n,
-                                 char *id, spec_errors *err)
+                                 char *id, spec_oip_options *opt, spec_errors *err)
 {
     static const char *const keys[] = {"id", "inputs", "outputs", "parameters", NULL};
     const json_t *inputs = json_object_get(root, "inputs"), *outputs, *v;
     *t = NULL;
     *n = 0;
     id[0] = '\0';
+    memset(opt, 0, sizeof *opt);
     if (!json_is_object(root)) {
         spec_errors_add(err, "", "the inference request must be a JSON object");
         return SPEC_INVALID;
     }
-    if (spec_known_keys(root, "", keys, err)) return SPEC_INVALID;
+    if (spec_known_keys(root, "", keys, err) || spec_oip_parameters(root, opt, err))
+        return SPEC_INVALID;
     if ((v = json_object_get(root, "id"))) {
         const char *s = json_string_value(v);
         if (!s || strlen(s) > SPEC_REQUEST_ID_MAX) {
@@ -1386,12 +1450,16 @@ spec_status spec_parse_oip_infer(const json_t *root, const spec_limits *lim, dou
             spec_errors_add(err, "outputs", "outputs must be an array of {\"name\": \"state\"}");
             return SPEC_INVALID;
         }
+        opt->state = opt->extrapolated = 0;
         json_array_foreach(outputs, k, o) {
             const char *nm = json_string_value(json_object_get(o, "name"));
-            if (!nm || strcmp(nm, "state") != 0) {
-                spec_errors_add(err, "outputs", "the only output is \"state\"");
+            int state = nm && !strcmp(nm, "state"), flags = nm && !strcmp(nm, "extrapolated");
+            if (!state && !flags) {
+                spec_errors_add(err, "outputs", "the outputs are \"state\" and \"extrapolated\"");
                 return SPEC_INVALID;
             }
+            opt->state |= state;
+            opt->extrapolated |= flags;
         }
     }
     const char *name = json_string_value(json_object_get(json_array_get(inputs, 0), "name"));

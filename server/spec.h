@@ -14,6 +14,7 @@
 #include <jansson.h>
 #include <stddef.h>
 
+#include "model_io.h"
 #include "pinn.h"
 #include "pinn_inv.h"
 #include "sim.h"
@@ -146,18 +147,37 @@ void spec_training_free(spec_training *t);
 /* The training spec as understood (preset expanded), for storage and echo. */
 json_t *spec_training_to_json(const spec_training *t);
 
+/* What a model file records of the training t (model_io.h): its preset,
+** its simulation's y0, span and grid, and its planned epochs per window,
+** into *info (zeroed first; known: PRESET | CASE | TRAINING). The caller
+** adds the metrics and the training time. */
+void spec_training_model_info(const spec_training *t, model_info *info);
+
 /* ---- prediction requests ---- */
 
 /* {"t": [...]} (any finite times, any order) or {"t_span": [a, b],
-** "n_points": N} (N evenly spaced times, a < b, N >= 1; N = 1 gives b). */
+** "n_points": N} (N evenly spaced times, a < b, N >= 1; N = 1 gives b),
+** and optionally "extrapolate": true (times outside the model's span are
+** answered and flagged instead of refused). */
 typedef struct spec_predict {
     size_t n;
-    double *t; /* owned: n times */
+    double *t;       /* owned: n times */
+    int extrapolate; /* 0 unless the request says true */
 } spec_predict;
 
 spec_status spec_parse_predict(const json_t *root, const spec_limits *lim, spec_predict *out,
                                spec_errors *err);
 void spec_predict_free(spec_predict *p);
+
+/* The span rule of predictions: every t[0..n) inside [t0, t1] (the span
+** the model was trained on, or with partial the span its finished windows
+** cover), unless extrapolate. SPEC_OK, or SPEC_INVALID with one error on
+** field ("t", or "inputs[0].data" on the Open Inference Protocol) giving
+** the first index outside, its time and the span. flags (may be NULL)
+** receives, for each point, 1 when it lies outside. */
+spec_status spec_check_predict_span(const double *t, size_t n, int extrapolate, double t0,
+                                    double t1, int partial, const char *field, unsigned char *flags,
+                                    spec_errors *err);
 
 /* Record an error (printf-style message). Used by the parsers and by
 ** callers that add checks of their own on top. */
@@ -217,6 +237,15 @@ spec_status spec_parse_compare(const char *value, const spec_limits *lim, size_t
 spec_status spec_parse_history_points(const char *value, const spec_limits *lim, size_t *n,
                                       spec_errors *err);
 
+/* What an infer request asks beside its times: parameters.extrapolate (a
+** boolean, default false) and which outputs ("state" and "extrapolated",
+** a BOOL tensor of [N]; without "outputs": state, and extrapolated when
+** extrapolate is true). */
+typedef struct spec_oip_options {
+    int extrapolate;
+    int state, extrapolated; /* the outputs to send */
+} spec_oip_options;
+
 /* Open Inference Protocol v2 infer body:
 **   {"id": "...", "inputs": [{"name": "t", "shape": [N, 1] or [N],
 **    "datatype": "FP64", "data": [...]}], "outputs": [{"name": "state"}],
@@ -226,7 +255,7 @@ spec_status spec_parse_history_points(const char *value, const spec_limits *lim,
 ** SPEC_REQUEST_ID_MAX + 1 bytes, "" when absent) are filled. Errors name
 ** the field ("inputs[0].shape"). */
 spec_status spec_parse_oip_infer(const json_t *root, const spec_limits *lim, double **t, size_t *n,
-                                 char *id, spec_errors *err);
+                                 char *id, spec_oip_options *opt, spec_errors *err);
 
 /* ---- measured data (datasets) ---- */
 

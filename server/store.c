@@ -88,6 +88,7 @@ enum {
     ST_JOB_FINISH,
     ST_JOB_CHECKPOINT_AT,
     ST_JOB_CHECKPOINT_DROP,
+    ST_JOB_CHECKPOINT_GET,
     ST_MODEL_FINISH,
     ST_JOB_CANCEL_REQ,
     ST_JOB_COUNTS,
@@ -431,8 +432,8 @@ static const struct {
          0},
     [ST_MODEL_IMPORT] =
         {"INSERT INTO models (id, name, version, created_at, updated_at, request_id,"
-         " spec, status, normalisation, weights) VALUES (?1, nullif(?2, ''), " MODEL_NEXT_VERSION
-         ", ?3, ?3, nullif(?4, ''), ?5, 'succeeded', ?6, ?7)",
+         " spec, status, normalisation, weights, metrics, timings) VALUES (?1, nullif(?2, "
+         "''), " MODEL_NEXT_VERSION ", ?3, ?3, nullif(?4, ''), ?5, 'succeeded', ?6, ?7, ?8, ?9)",
          0},
     [ST_JOB_INSERT] = {"INSERT INTO jobs (id, model_id, state, created_at)"
                        " VALUES (?1, ?2, 'queued', ?3)",
@@ -470,6 +471,7 @@ static const struct {
                               " WHERE id = ?1",
                               0},
     [ST_JOB_CHECKPOINT_DROP] = {"DELETE FROM checkpoints WHERE job_id = ?1", 0},
+    [ST_JOB_CHECKPOINT_GET] = {"SELECT state FROM checkpoints WHERE job_id = ?1", VALUE_COL__N},
     [ST_JOB_REQUEUE] = {"UPDATE jobs SET state = 'queued' WHERE id = ?1 AND state = 'running'", 0},
     [ST_JOB_FINISH] = {"UPDATE jobs SET state = ?2, error = ?3, finished_at = ?4 WHERE id = ?1", 0},
     [ST_MODEL_FINISH] = {"UPDATE models SET status = ?2, error = ?3, updated_at = ?4,"
@@ -1807,6 +1809,8 @@ store_rc store_model_import(store *s, store_model *m, int *replay)
     store_bind_text(&q, 5, m->spec_json);
     store_bind_text(&q, 6, m->normalisation);
     store_bind_blob(&q, 7, m->weights, m->weights_len);
+    store_bind_text(&q, 8, m->metrics);
+    store_bind_text(&q, 9, m->timings);
     if (r == STORE_OK) r = store_run(s, &q);
     if (r == STORE_OK) r = store_model_version_of(s, m);
     return store_end(s, r);
@@ -1967,6 +1971,18 @@ store_rc store_job_checkpoint(store *s, const char *job_id, const unsigned char 
         r = store_run(s, &q);
     }
     return store_end(s, r);
+}
+
+store_rc store_job_checkpoint_get(store *s, const char *job_id, unsigned char **buf, size_t *len)
+{
+    store_q q = store_query(s, ST_JOB_CHECKPOINT_GET);
+    store_bind_text(&q, 1, job_id);
+    *buf = NULL;
+    *len = 0;
+    store_rc r = store_row(s, &q);
+    if (r == STORE_OK && store_blob_dup(q.st, VALUE_COL, buf, len)) r = STORE_ERROR;
+    store_done(&q);
+    return r == STORE_NOT_FOUND ? STORE_OK : r;
 }
 
 store_rc store_job_requeue(store *s, const char *job_id)

@@ -220,7 +220,8 @@ void store_model_free(store_model *m);
 store_rc store_model_create(store *s, store_model *m, int *replay);
 
 /* Insert a succeeded model without a job (an imported file: name,
-** request_id, spec_json, normalisation and weights read from *m); the
+** request_id, spec_json, normalisation, weights, and metrics and timings
+** (NULL: unknown) read from *m); the
 ** rest as store_model_create. */
 store_rc store_model_import(store *s, store_model *m, int *replay);
 
@@ -277,6 +278,11 @@ store_rc store_job_progress(store *s, const char *job_id, const char *progress, 
 ** len bytes (see store_limit_length); the previous checkpoint then stays. */
 store_rc store_job_checkpoint(store *s, const char *job_id, const unsigned char *buf, size_t len,
                               long long epoch);
+
+/* The checkpoint job job_id saved last into *buf (malloc'd: free it) of
+** *len bytes; *buf NULL and STORE_OK when it has none. For partial
+** predictions (api_models.c): read only. */
+store_rc store_job_checkpoint_get(store *s, const char *job_id, unsigned char **buf, size_t *len);
 
 /* Put a running job back in the queue with its model (shutdown; its
 ** checkpoint stays). A job that is not running is left as it is. */

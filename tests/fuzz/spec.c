@@ -88,7 +88,8 @@ static void fuzz_parse(const json_t *root, const spec_limits *lim, spec_errors *
         double *t = NULL;
         size_t n = 0;
         char id[SPEC_REQUEST_ID_MAX + 1];
-        if (spec_parse_oip_infer(root, lim, &t, &n, id, err) == SPEC_OK)
+        spec_oip_options opt;
+        if (spec_parse_oip_infer(root, lim, &t, &n, id, &opt, err) == SPEC_OK)
             assert(n >= 1 && n <= lim->max_points && t);
         free(t);
     }

@@ -3,7 +3,7 @@
 A job of the accurate preset with three windows trains side by side on two
 threads in the daemon (--train-threads 2); `pendulumd train` trains the same
 spec on one thread. The exported model must be the offline file byte for
-byte. Then the same job is killed with -9 while windows are in training
+byte, but for the training time and metrics in its info block. Then the same job is killed with -9 while windows are in training
 (checkpoints every second), restarted, resumed from its checkpoint, and must
 again give the same bytes. The job is long enough (60,000 pretrain epochs a
 window, ~5 s on two cores) that a checkpoint always falls inside it. Loopback
@@ -18,6 +18,15 @@ SPEC = {"simulation": {"y0": [0.3, 1.0, 0, 0], "t_span": [0, 6], "n_points": 121
         "preset": "accurate", "network": {"width": 16},
         "training": {"windows": 3, "pretrain_epochs": 60000, "physics_epochs": 30,
                      "lbfgs_iterations": 1500, "n_collocation": 64, "seed": 11}}
+
+
+def networks(blob):
+    """A model file without its info block and checksum (core/model_io.c):
+    the networks, byte for byte. The info holds the training time and the
+    metrics against each run's own reference grid, which differ between
+    the daemon and `pendulumd train`; the preset, case and epochs must not."""
+    info = blob[-256:-4]
+    return blob[:-256], info[4:36], info[36:116]
 
 
 def wait(d, mid, pred, timeout):
@@ -53,7 +62,7 @@ def test_daemon_training(start, check, binary, work):
     doc = wait(d, mid, done, 300)
     st, _, got = d.request("GET", "/v1/models/%s/export" % mid)
     check("daemon job == pendulumd train, byte for byte (3 windows, 2 threads vs 1)",
-          doc["status"] == "succeeded" and got == want, (doc["status"], len(got), len(want)))
+          doc["status"] == "succeeded" and networks(got) == networks(want), (doc["status"], len(got), len(want)))
     log = d.log_text()
     check("two windows trained side by side", "windows_in_training=2" in log, log[-400:])
     # kill -9 with windows in training, then resume from the checkpoint
@@ -67,4 +76,4 @@ def test_daemon_training(start, check, binary, work):
     st, _, got = d.request("GET", "/v1/models/%s/export" % mid)
     resumed = "state=running attempt=2" in d.log_text()
     check("after kill -9 the resumed job still gives pendulumd train's bytes",
-          resumed and doc["status"] == "succeeded" and got == want, (resumed, doc["status"]))
+          resumed and doc["status"] == "succeeded" and networks(got) == networks(want), (resumed, doc["status"]))

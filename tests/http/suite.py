@@ -29,6 +29,7 @@ import sweeps_sections  # noqa: E402
 import experiments_sections  # noqa: E402
 import jobs_sections  # noqa: E402
 import runs_sections  # noqa: E402
+import predict_sections  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 BUILD = sys.argv[1] if len(sys.argv) > 1 else "build"
@@ -416,7 +417,8 @@ def test_models():
     check("OIP ready", st == 200 and doc == {"ready": True}, doc)
     st, _, doc = d.json("GET", "/v2/models/tiny-1")
     check("OIP model metadata", st == 200 and doc["inputs"] == [{"name": "t", "datatype": "FP64", "shape": [-1, 1]}]
-          and doc["outputs"] == [{"name": "state", "datatype": "FP64", "shape": [-1, 4]}], doc)
+          and doc["outputs"] == [{"name": "state", "datatype": "FP64", "shape": [-1, 4]},
+                                 {"name": "extrapolated", "datatype": "BOOL", "shape": [-1]}], doc)
     st, _, doc = d.json("GET", "/v2/models/%s/ready" % mid)
     check("OIP model ready", st == 200 and doc["ready"] is True, doc)
     inf = {"id": "req-7", "inputs": [{"name": "t", "shape": [3, 1], "datatype": "FP64", "data": [0, 0.5, 1.0]}]}
@@ -756,6 +758,7 @@ SECTIONS += [lambda fn=fn: fn(start, check) for fn in sweeps_sections.SECTIONS] 
 SECTIONS += [lambda fn=fn: fn(start, check) for fn in experiments_sections.SECTIONS]  # versions, tags, comparisons
 SECTIONS += [lambda fn=fn: fn(start, check) for fn in jobs_sections.SECTIONS]  # the job queue
 SECTIONS += [lambda fn=fn: fn(start, check) for fn in runs_sections.sections(BIN)]  # names, unstored runs, bulk deletes
+SECTIONS += [lambda fn=fn: fn(start, check, BIN, WORK) for fn in predict_sections.SECTIONS]  # spans, partial, CSV, imports
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -5,6 +5,7 @@
 ** must never crash (run under ASan and valgrind by make test).
 */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -132,12 +133,12 @@ TEST(model_io_bad_version)
     size_t la;
     CHECK(save(m, &a, &la) == 0);
     pinn_model_free(m);
-    a[8] = 2; /* version 2 */
+    a[8] = 3; /* version 3 */
     fix_crc(a, la);
     char err[200];
     model_status st = model_load(a, la, &back, err, sizeof err);
     free(a);
-    CHECK(st == MODEL_EVERSION && back == NULL && strstr(err, "version 2"));
+    CHECK(st == MODEL_EVERSION && back == NULL && strstr(err, "version 3"));
 }
 
 TEST(model_io_bad_checksum)
@@ -268,4 +269,125 @@ TEST(model_io_span_not_finite)
     free(a);
     CHECK_MSG(st == MODEL_EFORMAT && !back && strstr(err, "not finite"), "status %d: %s", (int)st,
               err);
+}
+
+/* A version 1 file of m, laid out as version 1 wrote it (no info block):
+** the version 2 file with its 252-byte info block cut, version and
+** payload length set back, re-signed. */
+static unsigned char *version1_file(const pinn_model *m, size_t *len)
+{
+    unsigned char *a = NULL;
+    size_t la;
+    if (save(m, &a, &la)) return NULL;
+    size_t lv1 = la - 252;
+    uint64_t payload = lv1 - 28;
+    a[8] = 1;
+    for (int i = 0; i < 8; i++) a[16 + i] = (unsigned char)(payload >> (8 * i));
+    fix_crc(a, lv1);
+    *len = lv1;
+    return a;
+}
+
+TEST(model_io_version1_files_still_load)
+{
+    pinn_model *m = sample_model(), *back = NULL;
+    CHECK(m);
+    size_t l1 = 0;
+    unsigned char *v1 = version1_file(m, &l1);
+    CHECK(v1);
+    model_info info;
+    char err[200] = "";
+    model_status st = model_load_info(v1, l1, &back, &info, err, sizeof err);
+    CHECK_MSG(st == MODEL_OK, "%s", err);
+    double t[3] = {0.5, 5.0, 9.0}, y1[12], y2[12];
+    CHECK(pinn_predict(m, t, 3, y1, NULL) == 0 && pinn_predict(back, t, 3, y2, NULL) == 0);
+    CHECK(memcmp(y1, y2, sizeof y1) == 0);
+    CHECK(info.version == 1 && info.known == 0 && back->n_windows == 2);
+    /* and what it says is written again as version 2, nothing known */
+    unsigned char *again = NULL;
+    size_t la = 0;
+    CHECK(model_save(back, &again, &la) == MODEL_OK && la == l1 + 252 && again[8] == 2);
+    pinn_model_free(back);
+    CHECK(model_load_info(again, la, &back, &info, err, sizeof err) == MODEL_OK);
+    CHECK(info.version == 2 && info.known == 0);
+    free(v1);
+    free(again);
+    pinn_model_free(back);
+    pinn_model_free(m);
+}
+
+static void sample_info(model_info *in)
+{
+    memset(in, 0, sizeof *in);
+    in->known = MODEL_INFO_ALL;
+    snprintf(in->preset, sizeof in->preset, "accurate");
+    in->y0[0] = 0.05, in->y0[1] = 0.1, in->t0 = 0, in->t1 = 10, in->n_points = 1001;
+    in->epochs[0] = 2000, in->epochs[1] = 1000, in->epochs[2] = 200, in->seconds = 12.5;
+    for (int c = 0; c < 4; c++) {
+        in->metrics.mae[c] = 0.001 * (c + 1);
+        in->metrics.rmse[c] = 0.002 * (c + 1);
+        in->metrics.max_abs[c] = 0.01 * (c + 1);
+        in->metrics.rel_l2[c] = 0.1 * (c + 1);
+    }
+}
+
+TEST(model_io_info_round_trip)
+{
+    pinn_model *m = sample_model(), *back = NULL;
+    CHECK(m);
+    model_info in, out;
+    sample_info(&in);
+    unsigned char *a = NULL;
+    size_t la = 0;
+    char err[200] = "";
+    CHECK(model_save_info(m, &in, &a, &la) == MODEL_OK);
+    CHECK(model_load_info(a, la, &back, &out, err, sizeof err) == MODEL_OK);
+    CHECK(out.version == 2 && out.known == MODEL_INFO_ALL && !strcmp(out.preset, "accurate"));
+    CHECK(out.y0[1] == 0.1 && out.t1 == 10 && out.n_points == 1001 && out.epochs[2] == 200);
+    CHECK(out.seconds == 12.5 && out.metrics.rel_l2[3] == in.metrics.rel_l2[3] &&
+          out.metrics.mae[0] == 0.001);
+    pinn_model_free(back);
+    /* a part not known is written as zeros and read as unknown */
+    in.known = MODEL_INFO_PRESET;
+    free(a);
+    CHECK(model_save_info(m, &in, &a, &la) == MODEL_OK);
+    CHECK(model_load_info(a, la, &back, &out, err, sizeof err) == MODEL_OK);
+    CHECK(out.known == MODEL_INFO_PRESET && out.n_points == 0 && out.metrics.mae[0] == 0);
+    pinn_model_free(back);
+    free(a);
+    pinn_model_free(m);
+}
+
+TEST(model_io_info_out_of_range)
+{
+    pinn_model *m = sample_model(), *back = NULL;
+    CHECK(m);
+    model_info in;
+    char err[200];
+    int bad = -1;
+    for (int k = 0; k < 4; k++) {
+        sample_info(&in);
+        if (k == 0) in.t1 = -1;               /* empty span */
+        if (k == 1) in.metrics.rmse[2] = NAN; /* non-finite metric */
+        if (k == 2) in.preset[0] = ' ';       /* not a name */
+        if (k == 3) in.n_points = 0;          /* no grid */
+        unsigned char *a = NULL;
+        size_t la = 0;
+        CHECK(model_save_info(m, &in, &a, &la) == MODEL_OK);
+        model_status st = model_load(a, la, &back, err, sizeof err);
+        if (st != MODEL_EFORMAT || back) bad = k;
+        free(a);
+    }
+    /* unknown bits in the known word */
+    sample_info(&in);
+    unsigned char *a = NULL;
+    size_t la = 0;
+    CHECK(model_save_info(m, &in, &a, &la) == MODEL_OK);
+    a[la - 4 - 252] = 0x3f; /* bit 32: no such part */
+    fix_crc(a, la);
+    model_status st = model_load(a, la, &back, err, sizeof err);
+    free(a);
+    pinn_model_free(m);
+    CHECK_MSG(bad < 0, "bad info case %d accepted", bad);
+    CHECK(st == MODEL_EFORMAT && strstr(err, "unknown parts"));
 }

@@ -186,3 +186,53 @@ TEST(jtext_matches_jansson)
     json_decref(deep);
     json_decref(doc);
 }
+
+TEST(render_prediction_reply_is_the_jansson_document)
+{
+    enum { N = 5 };
+    double t[N] = {-1, 0, 0.25, 2, 3}, y[4 * N];
+    unsigned char flags[N] = {1, 0, 0, 0, 1};
+    for (size_t i = 0; i < 4 * N; i++) y[i] = 0.1 * (double)i - 0.7;
+    y[7] = NAN;
+    render_prediction_extra x = {{0, 2}, 1, flags};
+    size_t len = 0, nonfinite = 0;
+    char *ours = render_prediction_reply("mdl_0123abcd", t, y, N, &x, &len, &nonfinite);
+    CHECK(ours && nonfinite == 1 && len == strlen(ours));
+    json_t *want = jansson_prediction("mdl_0123abcd", t, y, N);
+    json_object_set_new(want, "span", json_pack("[f, f]", 0.0, 2.0));
+    json_object_set_new(want, "partial", json_true());
+    json_t *fl = json_array();
+    for (int k = 0; k < N; k++) json_array_append_new(fl, json_boolean(flags[k]));
+    json_object_set_new(want, "extrapolated", fl);
+    char *via_tree = jtext_dumps(want, NULL);
+    CHECK_MSG(via_tree && strcmp(ours, via_tree) == 0, "%s\n%s", ours, via_tree ? via_tree : "");
+    free(via_tree);
+    free(ours);
+    /* without flags: no "extrapolated", partial false */
+    x.extrapolated = NULL;
+    x.partial = 0;
+    ours = render_prediction_reply("mdl_0123abcd", t, y, N, &x, &len, &nonfinite);
+    json_object_del(want, "extrapolated");
+    json_object_set_new(want, "partial", json_false());
+    via_tree = jtext_dumps(want, NULL);
+    CHECK(ours && via_tree && strcmp(ours, via_tree) == 0);
+    free(via_tree);
+    free(ours);
+    json_decref(want);
+}
+
+TEST(render_prediction_csv_cells)
+{
+    double t[2] = {0.1, 0.3}, y[8] = {0.29999999999999999, 1, 2, 3, NAN, 5, 6, 7};
+    unsigned char flags[2] = {0, 1};
+    char *buf = NULL;
+    size_t len = 0;
+    FILE *f = open_memstream(&buf, &len);
+    CHECK(f && render_prediction_csv(t, y, 2, flags, f) == 0 && fclose(f) == 0);
+    CHECK_MSG(
+        !strcmp(
+            buf,
+            "t,x,theta,v,omega,extrapolated\n0.1,0.3,2.0,,6.0,false\n0.3,1.0,3.0,5.0,7.0,true\n"),
+        "%s", buf);
+    free(buf);
+}

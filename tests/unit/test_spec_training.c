@@ -167,3 +167,68 @@ TEST(predict_requests)
     CHECK(predict_parse("{}", &p, &err) == SPEC_INVALID);
     CHECK(!strcmp(err.e[0].field, "t"));
 }
+
+TEST(predict_extrapolate_and_span)
+{
+    spec_predict p;
+    spec_errors err;
+    unsigned char flags[4];
+    CHECK(predict_parse("{\"t\":[0,1,20],\"extrapolate\":true}", &p, &err) == SPEC_OK);
+    CHECK(p.extrapolate == 1 && p.n == 3);
+    /* with extrapolate the points are flagged, not refused */
+    memset(&err, 0, sizeof err);
+    CHECK(spec_check_predict_span(p.t, p.n, p.extrapolate, 0, 10, 0, "t", flags, &err) == SPEC_OK);
+    CHECK(flags[0] == 0 && flags[1] == 0 && flags[2] == 1 && err.n == 0);
+    /* without it: 422 naming t, the first index outside, its time and the span */
+    CHECK(spec_check_predict_span(p.t, p.n, 0, 0, 10, 0, "t", flags, &err) == SPEC_INVALID);
+    CHECK(!strcmp(err.e[0].field, "t") && strstr(err.e[0].message, "t[2] = 20") &&
+          strstr(err.e[0].message, "[0, 10]") && strstr(err.e[0].message, "extrapolate"));
+    spec_predict_free(&p);
+    /* the ends belong to the span; the partial message says so */
+    CHECK(predict_parse("{\"t\":[0,10,-1e-9]}", &p, &err) == SPEC_OK && p.extrapolate == 0);
+    memset(&err, 0, sizeof err);
+    CHECK(spec_check_predict_span(p.t, 2, 0, 0, 10, 0, "t", NULL, &err) == SPEC_OK);
+    CHECK(spec_check_predict_span(p.t, 3, 0, 0, 10, 1, "t", NULL, &err) == SPEC_INVALID);
+    CHECK(strstr(err.e[0].message, "t[2]") && strstr(err.e[0].message, "finished"));
+    spec_predict_free(&p);
+    CHECK(predict_parse("{\"t\":[0],\"extrapolate\":1}", &p, &err) == SPEC_INVALID);
+    CHECK(!strcmp(err.e[0].field, "extrapolate"));
+    spec_predict_free(&p);
+}
+
+/* Parse an infer body. */
+static spec_status oip_parse(const char *text, spec_oip_options *o, spec_errors *err)
+{
+    spec_limits lim;
+    double *t = NULL;
+    size_t n = 0;
+    char id[SPEC_REQUEST_ID_MAX + 1];
+    spec_limits_default(&lim);
+    memset(err, 0, sizeof *err);
+    json_t *root = spec_load(text, strlen(text), err);
+    if (!root) return SPEC_MALFORMED;
+    spec_status st = spec_parse_oip_infer(root, &lim, &t, &n, id, o, err);
+    json_decref(root);
+    free(t);
+    return st;
+}
+
+TEST(oip_infer_extrapolate_parameter)
+{
+    spec_oip_options o;
+    spec_errors err;
+#define INPUTS "\"inputs\":[{\"name\":\"t\",\"shape\":[1],\"datatype\":\"FP64\",\"data\":[0]}]"
+    CHECK(oip_parse("{" INPUTS "}", &o, &err) == SPEC_OK);
+    CHECK(o.extrapolate == 0 && o.state == 1 && o.extrapolated == 0);
+    CHECK(oip_parse("{" INPUTS ",\"parameters\":{\"extrapolate\":true}}", &o, &err) == SPEC_OK);
+    CHECK(o.extrapolate == 1 && o.state == 1 && o.extrapolated == 1);
+    CHECK(oip_parse("{" INPUTS ",\"parameters\":{\"extrapolate\":true},"
+                    "\"outputs\":[{\"name\":\"extrapolated\"}]}",
+                    &o, &err) == SPEC_OK);
+    CHECK(o.state == 0 && o.extrapolated == 1);
+    CHECK(oip_parse("{" INPUTS ",\"parameters\":{\"extrapolate\":\"yes\"}}", &o, &err) ==
+          SPEC_INVALID);
+    CHECK(!strcmp(err.e[0].field, "parameters.extrapolate"));
+    CHECK(oip_parse("{" INPUTS ",\"outputs\":[{\"name\":\"energy\"}]}", &o, &err) == SPEC_INVALID);
+#undef INPUTS
+}
