@@ -129,8 +129,13 @@ expect 0 "$C" predict ctl-tiny --t 0,0.5,1 --csv && [ "$(head -n 1 "$TMP/out")" 
     && [ "$(wc -l < "$TMP/out")" -eq 4 ] && grep -q "^0,0.29999999999999999,1," "$TMP/out" && ok predict_csv || bad predict_csv "$(cat "$TMP/out")"
 expect 0 "$C" predict ctl-tiny --t-end 1 --n-points 3 --json && jcheck 'd["t"] == [0, 0.5, 1] and len(d["y"]["omega"]) == 3' \
     && ok predict_json || bad predict_json "$(cat "$TMP/out")"
-expect 0 "$C" predict ctl-tiny --t0 -1 --t-end -0.5 --n-points 2 --json && jcheck 'd["t"] == [-1, -0.5]' \
-    && ok predict_negative_span || bad predict_negative_span "$(cat "$TMP/out")"
+expect 1 "$C" predict ctl-tiny --t0 -1 --t-end -0.5 --n-points 2 --json && grep -q "t\[0\]" "$TMP/err" \
+    && ok predict_outside_span_refused || bad predict_outside_span_refused "$(cat "$TMP/err")"
+expect 0 "$C" predict ctl-tiny --t0 -1 --t-end -0.5 --n-points 2 --json --extrapolate \
+    && jcheck 'd["t"] == [-1, -0.5] and d["extrapolated"] == [True, True]' \
+    && ok predict_extrapolate_flags || bad predict_extrapolate_flags "$(cat "$TMP/out")"
+expect 0 "$C" predict ctl-tiny --t 0.5,3 --extrapolate && grep -q "extrapolated" "$TMP/out" \
+    && ok predict_extrapolate_table || bad predict_extrapolate_table "$(cat "$TMP/out")"
 expect 2 "$C" predict ctl-tiny --t 0,abc && ok predict_bad_times_exit_2 || bad predict_bad_times_exit_2 ""
 expect 0 "$C" compare ctl-tiny && grep -q "^reference *success" "$TMP/out" && grep -q "^component  *mae  *rmse  *max_abs  *rel_l2" "$TMP/out" && grep -Eq "^omega +[0-9]" "$TMP/out" \
     && ok compare_table || bad compare_table "$(cat "$TMP/out")"
@@ -152,7 +157,9 @@ expect 0 "$C" import "$TMP/tiny.pndmodel" --name ctl-imported && grep -q "^statu
     && ok import || bad import "$(cat "$TMP/out")"
 expect 0 "$C" predict ctl-imported --t 0,0.5 --json && "$C" predict ctl-tiny --t 0,0.5 --json > "$TMP/orig.json" \
     && jcheck "d['y'] == json.load(open('$TMP/orig.json'))['y']" && ok imported_predicts_the_same || bad imported_predicts_the_same ""
-expect 2 "$C" predict ctl-imported && grep -q "give --t-end" "$TMP/err" && ok predict_imported_needs_span || bad predict_imported_needs_span ""
+expect 0 "$C" predict ctl-imported --json && "$C" predict ctl-tiny --json > "$TMP/orig.json" \
+    && jcheck "d['t'] == json.load(open('$TMP/orig.json'))['t'] and d['y'] == json.load(open('$TMP/orig.json'))['y']" \
+    && ok predict_imported_knows_its_span || bad predict_imported_knows_its_span "$(cat "$TMP/err")"
 expect 1 "$C" import "$TMP/tiny.pndmodel" --name ctl-imported && grep -q "Conflict (409)" "$TMP/err" \
     && grep -q "^  name: a model named ctl-imported exists already" "$TMP/err" && ok import_name_taken_exit_1 || bad import_name_taken_exit_1 "$(cat "$TMP/err")"
 expect 1 "$C" import "$TMP/spec.json" && grep -q "^  body: not a usable model file" "$TMP/err" && ok import_garbage_exit_1 || bad import_garbage_exit_1 "$(cat "$TMP/err")"

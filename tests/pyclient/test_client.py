@@ -179,6 +179,16 @@ class Models(DaemonCase):
         self.assertEqual(len(p["y"]["theta"]), 11)
         p2 = self.c.predict(m["id"], {"t": [0.0, 0.5]})
         self.assertEqual(p2["t"], [0.0, 0.5])
+        self.assertEqual((p2["span"], p2["partial"]), ([0, 2], False))
+        with self.assertRaises(pc.PendulumdError) as e:
+            self.c.predict(m["id"], {"t": [0.5, 3.0]})
+        self.assertEqual(e.exception.status, 422)
+        self.assertIn("t", [f["field"] for f in e.exception.errors])
+        p3 = self.c.predict(m["id"], {"t": [0.5, 3.0]}, extrapolate=True)
+        self.assertEqual(p3["extrapolated"], [False, True])
+        text = self.c.predict(m["id"], {"t": [0.5, 3.0]}, extrapolate=True, format="csv")
+        self.assertEqual(text.splitlines()[0], "t,x,theta,v,omega,extrapolated")
+        self.assertTrue(text.splitlines()[2].endswith(",true"))
 
         cmp = self.c.compare(m["id"], n_points=21)
         self.assertEqual(len(cmp["abs_error"]["x"]), 21)
