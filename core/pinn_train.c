@@ -83,8 +83,10 @@ static void pinn_progress_fill(const pinn_trainer *t, const pinn_wtrain *w, pinn
     p->lambda_physics = w->lam_p;
     p->lr = w->last_lr;
     p->work_total = per_window * c->windows;
-    for (int k = 0; k < c->windows; k++)
+    for (int k = 0; k < c->windows; k++) {
         p->work_done += t->state[k] == PINN_WIN_DONE ? per_window : 0;
+        p->windows_done += t->state[k] == PINN_WIN_DONE;
+    }
     for (int i = 0; i < t->n_slots; i++) {
         if (!t->busy[i]) continue;
         p->work_done += pinn_train_window_work(c, &t->slots[i]);
@@ -133,6 +135,8 @@ static pinn_status pinn_train_checkpoint_if_due(pinn_trainer *t)
 {
     const pinn_hooks *h = t->hooks;
     if (!h || !h->checkpoint) return PINN_OK;
+    t->last.windows_done = 0; /* the last progress may predate a window's end */
+    for (int k = 0; k < t->cfg.windows; k++) t->last.windows_done += t->state[k] == PINN_WIN_DONE;
     if (h->checkpoint_due && !h->checkpoint_due(&t->last, h->checkpoint_ctx)) return PINN_OK;
     return pinn_train_checkpoint(t);
 }
@@ -276,6 +280,9 @@ static pinn_status pinn_train_after(pinn_trainer *t, int i, int *ckpt, int *canc
         s = pinn_train_progress(t, w);
     if (c->checkpoint_every > 0 && e % c->checkpoint_every == 0) *ckpt = 1;
     if (s == PINN_OK) pinn_train_next_phases(t, i);
+    /* A window's end is a checkpoint moment too: its final weights are then
+    ** in the state (what a partial prediction reads); the due hook decides. */
+    if (s == PINN_OK && c->checkpoint_every > 0 && !t->busy[i]) *ckpt = 1;
     return s;
 }
 

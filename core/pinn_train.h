@@ -38,6 +38,7 @@ typedef struct pinn_progress {
                               (a phase that stopped early counts whole) */
     long work_total;       /* planned over every window and phase */
     int in_training;       /* windows in training now (side by side) */
+    int windows_done;      /* windows finished (their weights final) */
 } pinn_progress;
 
 /* Return 0 to continue; non-zero stops training with PINN_CANCELLED. */

@@ -206,6 +206,7 @@ void api_fits_delete_many(http_request *req, http_response *res)
 
 void api_sweeps_delete_many(http_request *req, http_response *res)
 {
-    static const api_bulk_kind k = {STORE_T_SWEEP, SPEC_FILTER_STATE, api_sweeps_delete, NULL, NULL};
+    static const api_bulk_kind k = {STORE_T_SWEEP, SPEC_FILTER_STATE, api_sweeps_delete, NULL,
+                                    NULL};
     api_bulk_delete(req, &k, "sweep", res);
 }

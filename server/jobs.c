@@ -97,6 +97,7 @@ typedef struct jobs_train_ctx {
     struct timespec t_start, t_flush, t_ckpt, t_rate, t_due;
     long rate_epoch;
     long long stored_ckpt_epoch; /* of the last checkpoint this run stored; 0: none */
+    int ckpt_windows_done;       /* finished windows in the last checkpoint (or the resume) */
     double epochs_per_s;
     store_history_row hist[JOBS_HISTORY_MAX];
     int nhist;
@@ -221,13 +222,15 @@ static int jobs_on_progress(const pinn_progress *p, void *ctx)
     return 0;
 }
 
-/* Due every checkpoint_s seconds of training, and once when the job stops
-** (shutdown or cancel): the trainer builds the state only then. */
+/* Due every checkpoint_s seconds of training, when a window has finished
+** since the last one (so that predictions of a model in training answer
+** from it at once: api_models' partial answers read the checkpoint), and
+** once when the job stops (shutdown or cancel): the trainer builds the
+** state only then. */
 static int jobs_checkpoint_due(const pinn_progress *p, void *ctx)
 {
-    (void)p; /* the progress hook has tracked it; jobs_on_checkpoint tracks it again */
     jobs_train_ctx *r = ctx;
-    int due = atomic_load(&r->slot->cancel) != 0 ||
+    int due = atomic_load(&r->slot->cancel) != 0 || p->windows_done > r->ckpt_windows_done ||
               jobs_since(&r->t_ckpt) >= r->slot->owner->cfg.checkpoint_s;
     if (due) clock_gettime(CLOCK_MONOTONIC, &r->t_due); /* the cost is timed from here */
     return due;
@@ -247,7 +250,10 @@ static int jobs_on_checkpoint(const unsigned char *state, size_t len, const pinn
     double encode_ms = 1e3 * jobs_since(&r->t_due);
     store_rc rc = store_job_checkpoint(r->s, r->job->id, state, len, r->global);
     double ms = 1e3 * jobs_since(&r->t_due);
-    if (rc == STORE_OK) r->stored_ckpt_epoch = r->global;
+    if (rc == STORE_OK) {
+        r->stored_ckpt_epoch = r->global;
+        r->ckpt_windows_done = p->windows_done;
+    }
     if (rc == STORE_ERROR) guard_note(j->cfg.guard, store_last_fault(r->s));
     log_event(j->cfg.log, rc == STORE_OK ? LOG_INFO : LOG_WARN, "job_checkpoint",
               "job=%s model=%s epoch=%ld phase=%s windows_in_training=%d bytes=%zu ok=%d "

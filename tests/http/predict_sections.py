@@ -240,13 +240,15 @@ def test_v2_infer_resolves_by_row(start, check, binary, work):
 
 
 def test_partial_predictions(start, check, binary, work):
-    """A model caught in training: checkpoints are frequent, the first
-    partial answer (window 0 finished) is awaited, and the daemon is
+    """A model caught in training: a window's end is checkpointed at once
+    (the default interval of 30 s is never reached here: the first partial
+    answer must come within 25 s), the first partial answer (window 0
+    finished) is awaited, and the daemon is
     stopped at once (its shutdown checkpoints the job) and started again
     without workers, so that the job waits in the queue with that
     checkpoint for as long as the checks take. Each window trains for
     about a second (the stop must come before the last one ends)."""
-    args = ["--train-threads", "1", "--checkpoint-interval", "0.05"]
+    args = ["--train-threads", "1"]
     d = start("predict-partial", args=args)
     st, _, sim = d.json("POST", "/v1/simulations", SIM)
     spec = dict(TINY, simulation_id=sim["id"], name="part")
@@ -255,7 +257,7 @@ def test_partial_predictions(start, check, binary, work):
     mid = m["id"]
     st, _, doc = d.json("POST", "/v1/models/%s/predict" % mid, {"t": [0.1]})
     check("in training, no window finished yet: 409 says why", st == 409 and "checkpoint" in doc.get("detail", ""), (st, doc))
-    deadline, live = time.time() + 120, None
+    deadline, live = time.time() + 25, None
     while time.time() < deadline:
         st, _, live = d.json("POST", "/v1/models/%s/predict" % mid, {"t": [0.1]})
         if st != 409:
