@@ -561,6 +561,10 @@ def test_job_result_kept_on_full_disk():
                     training=dict(TINY_TRAINING["training"], pretrain_epochs=1500, physics_epochs=1500))
         st, _, m = d.json("POST", "/v1/models", spec)
         check("job queued", st == 202, (st, m))
+        # Filled once the worker holds the job (claiming it is a write too).
+        deadline = time.time() + 60
+        while time.time() < deadline and d.json("GET", "/v1/models/" + m["id"])[2]["status"] == "queued":
+            time.sleep(0.02)
         fs.fill()
         deadline = time.time() + 120
         while time.time() < deadline and "event=job_store_retry" not in d.log_text():
