@@ -9,11 +9,12 @@
 // is cancelled with its button; a short 10-window training reaches succeeded
 // with its loss curves (phase labels that do not overlap), PINN against RK45
 // for all four states and both phase portraits, the errors and the metrics
-// table; delete with confirmation; then measured.mjs (datasets, fits, events,
-// sweeps); an imported model; a named simulation; what a read and a write
+// table; delete with confirmation; then measured.mjs (datasets, fits and a
+// fit's place in the job queue, events, sweeps); an imported model; a named simulation; what a read and a write
 // token are offered. Saves tests/artifacts/dashboard*.png. Prints "N passed,
-// N failed" last.
+// N failed" last. The API and the pixel count come from harness.mjs.
 import { chromium } from 'playwright-core';
+import { api, ink, token, url } from './harness.mjs';
 import { measured } from './measured.mjs';
 import { mkdtempSync, mkdirSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
@@ -22,8 +23,6 @@ import { fileURLToPath } from 'node:url';
 
 const here = dirname(fileURLToPath(import.meta.url));
 const artifacts = join(here, '..', 'artifacts');
-const url = process.env.PENDULUMD_URL;
-const token = process.env.PENDULUMD_TOKEN;
 const tokens = { admin: token, write: process.env.PENDULUMD_TOKEN_WRITE, read: process.env.PENDULUMD_TOKEN_READ };
 let passed = 0, failed = 0;
 const T0 = Date.now();
@@ -34,37 +33,12 @@ function check(name, ok, detail) {
   return ok;
 }
 
-// Pixels of each canvas under `sel` close to `rgb` (the series colour).
-async function ink(page, sel, rgb) {
-  return page.evaluate(([sel, rgb]) => [...document.querySelectorAll(sel + ' canvas')].map((c) => {
-    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-    let n = 0;
-    for (let i = 0; i < d.length; i += 4)
-      if (d[i + 3] > 100 && Math.abs(d[i] - rgb[0]) + Math.abs(d[i + 1] - rgb[1]) + Math.abs(d[i + 2] - rgb[2]) < 90) n++;
-    return n;
-  }), [sel, rgb]);
-}
-
 const BLUE = [0x24, 0x57, 0xd6], AMBER = [0xd9, 0x73, 0x0d], RED = [0xe0, 0x40, 0x2b], GREY = [0x47, 0x54, 0x67];
 
 // Close the notifications (as a user would) so that they hide no chart.
 async function dismissToasts(page) {
   for (const b of await page.$$('.toast button')) await b.click().catch(() => {});
   await page.waitForFunction(() => !document.querySelector('.toast'));
-}
-
-// The API from here, for setting up and for the numbers the page must show.
-async function api(method, path, body, opts) {
-  opts = opts || {};
-  const headers = { Authorization: 'Bearer ' + (opts.token || token) };
-  if (body !== undefined) headers['Content-Type'] = opts.type || 'application/json';
-  const raw = body === undefined || opts.type ? body : JSON.stringify(body);
-  const r = await fetch(url + path, { method, headers, body: raw });
-  if (opts.bytes) return { status: r.status, body: Buffer.from(await r.arrayBuffer()) };
-  const text = await r.text();
-  let doc = null;
-  try { doc = text ? JSON.parse(text) : null; } catch (_) { doc = text; }
-  return { status: r.status, body: doc };
 }
 
 // The lists now, not at the next poll (something made through the API).

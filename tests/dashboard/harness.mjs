@@ -1,8 +1,8 @@
-// harness.mjs: what a browser test of the dashboard needs, for
-// experiments.mjs (e2e.mjs has its own copy of the same helpers and could
-// take them from here): the count of checks, the API with the suite's
-// token, the pixels of a colour in a canvas, and a headless Chromium with
-// a throw-away profile. PENDULUMD_URL and PENDULUMD_TOKEN come from run.sh.
+// harness.mjs: what a browser test of the dashboard needs (experiments.mjs
+// takes all of it, e2e.mjs the API and the pixels): the count of checks,
+// the API with the suite's token, the pixels of a colour in a canvas, and a
+// headless Chromium with a throw-away profile. PENDULUMD_URL and
+// PENDULUMD_TOKEN come from run.sh.
 import { chromium } from 'playwright-core';
 import { mkdtempSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
@@ -25,11 +25,17 @@ export function checker() {
   return { check, counts: () => n };
 }
 
-/* The API from the test, not the page: set-up and the numbers to compare. */
-export async function api(method, path, body) {
-  const headers = { Authorization: 'Bearer ' + token };
-  if (body !== undefined) headers['Content-Type'] = 'application/json';
-  const r = await fetch(url + path, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
+/* The API from the test, not the page: set-up and the numbers to compare.
+ * opts.token: another token (a scope's); opts.type: `body` is sent as is
+ * with that Content-Type (a file), else as JSON; opts.bytes: the answer as
+ * a Buffer, else parsed JSON (or its text when it is not JSON). */
+export async function api(method, path, body, opts) {
+  opts = opts || {};
+  const headers = { Authorization: 'Bearer ' + (opts.token || token) };
+  if (body !== undefined) headers['Content-Type'] = opts.type || 'application/json';
+  const raw = body === undefined || opts.type ? body : JSON.stringify(body);
+  const r = await fetch(url + path, { method, headers, body: raw });
+  if (opts.bytes) return { status: r.status, body: Buffer.from(await r.arrayBuffer()) };
   const text = await r.text();
   let doc = null;
   try { doc = text ? JSON.parse(text) : null; } catch (_) { doc = text; }
