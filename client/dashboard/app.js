@@ -511,12 +511,12 @@
   function progressBar(m, compact) {
     const p = m.progress || {};
     const frac = m.status === 'queued' ? 0 : Math.max(0, Math.min(1, p.fraction || 0));
-    const label = m.status === 'queued' ? 'waiting for a worker'
+    const label = m.status === 'queued' ? (m.queue_position != null ? '#' + m.queue_position + ' in the queue' + (compact ? '' : ' · ' + startText(m)) : 'waiting for a worker')
       : Math.round(frac * 100) + '%' + (p.eta_s != null ? ' · ETA ' + duration(p.eta_s) : '');
     return h('div', { class: 'progress', 'data-role': 'progress' },
       h('div', { class: 'bar ' + m.status, role: 'progressbar', 'aria-valuemin': 0, 'aria-valuemax': 100, 'aria-valuenow': Math.round(frac * 100) },
         h('i', { style: 'width:' + (frac * 100).toFixed(1) + '%' })),
-      h('span', { class: 'eta', text: compact ? label : label }));
+      h('span', { class: 'eta', text: label }));
   }
 
   function renderLists() {
@@ -713,9 +713,13 @@
     state.historyN = -1;
     state.compareFor = null;
     // A new item is a history entry (back and forward); the same one keeps
-    // its view state after the '?' (compare.js).
-    const url = kind ? '#' + kind + '/' + id : location.pathname;
-    if (url !== (kind ? location.hash.split('?')[0] : location.pathname + location.hash)) history.pushState(null, '', url);
+    // its view state after the '?' (compare.js), a new one only the keys
+    // that belong to the page rather than the view (the list filter).
+    const base = kind ? '#' + kind + '/' + id : '';
+    if (base !== (kind ? location.hash.split('?')[0] : location.hash.split('?')[0].replace(/^#$/, ''))) {
+      const keep = window.pendulumd.viewState ? window.pendulumd.viewState.carry() : '';
+      history.pushState(null, '', keep ? (base || '#') + '?' + keep : base || location.pathname + location.search);
+    }
     renderLists();
     const main = $('#detail');
     if (!kind) {
@@ -739,8 +743,9 @@
       } else if (VIEWS[sel.kind]) {
         await refreshView(sel, VIEWS[sel.kind]);
       } else {
-        const doc = await api('GET', '/v1/models/' + sel.id);
+        const doc = await api('GET', '/v1/models/' + sel.id);   // an id, or a name (NAME@2): URL-safe characters
         if (state.selected !== sel) return;
+        if (doc.id !== sel.id) resolved(sel, doc.id);
         const first = !state.detail || state.detail.id !== doc.id || !$('#model-view');
         const changed = first || state.detail.status !== doc.status;
         state.detail = doc;
@@ -755,6 +760,17 @@
         refreshLists().catch(() => {});
       } else showError(err, 'load ' + whatOf(sel.kind));
     }
+  }
+
+  /* A model named in the URL (#model/NAME, NAME@2, NAME@alias) is the
+   * version the name means now: from here on the selection and the URL
+   * hold its id (the view state after the '?' stays), so that the charts,
+   * the list and back and forward all go by the id. */
+  function resolved(sel, id) {
+    sel.id = id;
+    const q = location.hash.indexOf('?');
+    history.replaceState(null, '', '#' + sel.kind + '/' + id + (q < 0 ? '' : location.hash.slice(q)));
+    renderLists();
   }
 
   const whatOf = (kind) => (kind === 'sim' ? 'the simulation' : kind === 'model' ? 'the model' : (VIEWS[kind] && VIEWS[kind].what) || 'the item');
@@ -1024,9 +1040,22 @@
 
   /* -- model view -- */
 
+  /* Where a queued job stands: its place in the queue and the estimated
+   * start (documents of queued models, fits and sweeps, and GET /v1/jobs's
+   * rows, carry queue_position, estimated_start, estimated_start_in_s). */
+  function queueText(d) {
+    const pos = d.queue_position != null ? 'position ' + d.queue_position + ' in the queue' : 'in the queue';
+    return pos + ' · ' + startText(d);
+  }
+  function startText(d) {
+    if (d.estimated_start_in_s == null) return 'start not known yet';
+    const at = Date.parse(d.estimated_start);
+    return 'starts in about ' + duration(Math.max(0, d.estimated_start_in_s)) + (isFinite(at) ? ' (' + new Date(at).toLocaleTimeString() + ')' : '');
+  }
+
   function phaseText(m) {
     const p = m.progress || {};
-    if (m.status === 'queued') return 'Queued: waiting for a free worker';
+    if (m.status === 'queued') return 'Queued: ' + queueText(m);
     if (!p.phase) return 'Starting…';
     const names = { pretrain: 'data pre-training', physics: 'physics fine-tuning', lbfgs: 'L-BFGS' };
     let t = (names[p.phase] || p.phase) + ' · step ' + (p.phase_epoch || 0) + ' / ' + (p.phase_epochs_total || 0);
@@ -1036,10 +1065,11 @@
 
   function jobBlock(m) {
     const p = m.progress || {};
-    return h('div', { class: 'job', id: 'job-block' },
+    return h('div', { class: 'job', id: 'job-block', 'data-position': m.queue_position != null ? String(m.queue_position) : null,
+      'data-start-in': m.estimated_start_in_s != null ? String(m.estimated_start_in_s) : null },
       h('div', { class: 'job-line' }, h('span', null, h('b', { text: phaseText(m) })),
         h('span', { text: 'epoch ' + (p.epoch || 0) + ' / ' + (p.epochs_total || 0) + (p.epochs_per_s ? ' · ' + fmt(p.epochs_per_s, 1) + ' epochs/s' : '') })),
-      progressBar(m));
+      progressBar(m, m.status === 'queued'));   // queued: the line above says when
   }
 
   /* What a model document says about the model, trained or imported. A
@@ -1079,8 +1109,7 @@
     const head = h('section', { class: 'card', id: 'model-view', 'data-id': m.id, 'data-status': m.status, 'data-imported': info.imported ? '1' : null },
       h('div', { class: 'detail-head' },
         h('div', null,
-          h('div', { class: 'title' }, h('h1', { text: 'Model ' + (m.name || shortId(m.id)) }), h('span', { class: 'badge ' + m.status, id: 'model-status', text: m.status }),
-            info.imported ? h('span', { class: 'badge warn', text: 'imported' }) : null),
+          h('div', { class: 'title', id: 'model-title' }, modelTitle(m)),
           h('div', { class: 'sub' }, h('span', { class: 'mono', text: m.id }), info.imported ? ' · ' : ' · trained on ', simLink, ' · ' + new Date(m.created_at).toLocaleString())),
         h('div', { class: 'detail-actions' },
           active ? actionButton('write', { class: 'btn', onclick: () => cancelModel(m) }, icon('stop'), 'Cancel') : null,
@@ -1123,6 +1152,26 @@
   function updateModel(m) {
     const job = $('#job-block');
     if (job) job.replaceWith(jobBlock(m));
+    modelHeading(m);
+  }
+
+  /* The title of a model's view: the name with its version (name@v) and
+   * the aliases that point at this version, or the short id of a model
+   * without a name. */
+  function modelTitle(m) {
+    const info = modelInfo(m);
+    const label = m.name ? m.name + (m.version ? '@' + m.version : '') : shortId(m.id);
+    return [h('h1', { text: 'Model ' + label }),
+      (m.aliases || []).length ? h('span', { class: 'chips title-aliases', id: 'model-aliases', title: 'Aliases of this version' },
+        m.aliases.map((a) => h('span', { class: 'chip alias', 'data-alias': a, text: m.name + '@' + a }))) : null,
+      h('span', { class: 'badge ' + m.status, id: 'model-status', text: m.status }),
+      info.imported ? h('span', { class: 'badge warn', text: 'imported' }) : null];
+  }
+
+  /* Draw the title again (compare.js: after an alias moved). */
+  function modelHeading(m) {
+    const el = $('#model-title');
+    if (el && $('#model-view') && $('#model-view').dataset.id === m.id) el.replaceChildren(...modelTitle(m).filter(Boolean));
   }
 
   const PHASES = ['pretrain', 'physics', 'lbfgs'];
@@ -1335,7 +1384,7 @@
 
   window.pendulumd = {
     STATE, LABEL, UNIT, COLOR, REF, PINN, ACTIVE, PARAMS, state,
-    h, $, icon, iconButton, actionButton, can, fmt, duration, ago, count, shortId, kpi, chartCard, progressBar,
+    h, $, icon, iconButton, actionButton, can, fmt, duration, ago, count, shortId, kpi, chartCard, progressBar, queueText, startText, modelHeading,
     api, pagedList, loadMore, removeItem, toast, showError, confirmDialog, formErrors, numberOrNull, download,
     mount, axis, logAxis, series, clean, positive, padRange, timeChart, phaseChart, destroyCharts,
     select, refreshLists, renderLists, renderSim, eventsOf,
@@ -1368,7 +1417,7 @@
     try {
       await refreshLists();
     } catch (err) { showError(err, 'load the lists'); }
-    const m = /^#([a-z]+)\/([\w.,\/-]+)(\?.*)?$/.exec(location.hash);
+    const m = /^#([a-z]+)\/([\w.,\/@-]+)(\?.*)?$/.exec(location.hash);
     if (m && (m[1] === 'sim' || m[1] === 'model' || VIEWS[m[1]])) select(m[1], m[2]);
     schedule();
     document.body.dataset.ready = '1';

@@ -14,7 +14,8 @@
  * - Tags as chips on every list item and detail view, notes edited in
  *   place (PATCH), and the lists filtered by tag and status.
  * The view's state (tab, metric, sort, against, zoom) is in the URL
- * (state.js). Built on app.js (window.pendulumd), plots.js and state.js.
+ * (state.js), and so is the list filter (tag, status), kept from item to
+ * item. Built on app.js (window.pendulumd), plots.js and state.js.
  */
 (function () {
   'use strict';
@@ -41,7 +42,16 @@
     return { sim: [], model: [] };
   })();
   const keepPicks = () => sessionStorage.setItem(PICK_KEY, JSON.stringify(picked));
-  const filter = { tags: [], status: '' };
+  /* The list filter lives in the URL (state.js: "tag", repeated, and
+   * "status", kept from item to item); filterNow() reads it. */
+  VS.sticky(['tag', 'status']);
+  const STATUSES = ['succeeded', 'running', 'queued', 'failed', 'cancelled'];
+  const filterNow = () => {
+    const q = VS.get();
+    const status = q.get('status') || '';
+    return { tags: [...new Set(q.getAll('tag').filter(Boolean))], status: STATUSES.includes(status) ? status : '' };
+  };
+  let shownFilter = '';   // the filter the lists were last loaded with
 
   const kindOf = (id) => (/^sim_/.test(id) ? 'sim' : 'model');
   const colour = (i) => PALETTE[i % PALETTE.length];
@@ -147,6 +157,7 @@
   /* ---- the sidebar: filter, checkboxes, chips --------------------------- */
 
   function listFilter(path) {
+    const filter = filterNow();
     const q = new URLSearchParams();
     filter.tags.forEach((t) => q.append('tag', t));
     if (filter.status && (path === LIST_PATH.model || path === LIST_PATH.fit)) q.set('status', filter.status);
@@ -155,23 +166,35 @@
   }
 
   function addFilterTag(t) {
+    const filter = filterNow();
     if (filter.tags.includes(t)) return;
-    filter.tags.push(t);
+    setFilter({ tag: filter.tags.concat([t]) });
+  }
+
+  /* A new filter is a history entry: back undoes it. */
+  function setFilter(changes) {
+    VS.set(changes, true);
     applyFilter();
   }
 
   async function applyFilter() {
     renderFilter();
+    shownFilter = JSON.stringify(filterNow());
     try { await P.refreshLists(); } catch (err) { P.showError(err, 'filter the lists'); }
   }
 
   function renderFilter() {
     const box = $('#filter-tags');
     if (!box) return;
-    box.replaceChildren(chips(filter.tags, (t) => { filter.tags = filter.tags.filter((x) => x !== t); applyFilter(); }));
+    const filter = filterNow();
+    box.replaceChildren(chips(filter.tags, (t) => setFilter({ tag: filter.tags.filter((x) => x !== t) })));
+    $('#filter-status').value = filter.status;
     $('#filter-clear').hidden = !filter.tags.length && !filter.status;
     $('#filter-card').classList.toggle('active', !!(filter.tags.length || filter.status));
   }
+
+  // Back and forward (or a link followed in the page) may change the filter.
+  window.addEventListener('popstate', () => { if (JSON.stringify(filterNow()) !== shownFilter) applyFilter(); });
 
   function setupFilter() {
     const input = $('#filter-tag');
@@ -182,16 +205,12 @@
       input.value = '';
       if (t) addFilterTag(t);
     });
-    $('#filter-status').addEventListener('change', (e) => { filter.status = e.target.value; applyFilter(); });
-    $('#filter-clear').addEventListener('click', () => {
-      filter.tags = [];
-      filter.status = '';
-      $('#filter-status').value = '';
-      applyFilter();
-    });
+    $('#filter-status').addEventListener('change', (e) => setFilter({ status: e.target.value }));
+    $('#filter-clear').addEventListener('click', () => setFilter({ tag: [], status: null }));
     $('#compare-open').addEventListener('click', () => openCompare(picked.model.length >= 1 && picked.model.length >= picked.sim.length ? 'model' : 'sim'));
     $('#compare-clear').addEventListener('click', () => { picked.sim = []; picked.model = []; renderRows(); });
     renderFilter();
+    shownFilter = JSON.stringify(filterNow());
   }
 
   function toggle(kind, id, on) {
@@ -349,6 +368,7 @@
       h('nav', { class: 'tabs', role: 'tablist' }, Object.entries(tabs).map(([k, label]) => h('button', { type: 'button', role: 'tab', class: 'tab', 'data-tab': k,
         onclick: () => { VS.set({ tab: k === 'traj' ? null : k }, true); drawTab(doc); } }, label))));
     const charts = h('div', { class: 'charts', id: 'compare-charts' });
+    // Beside the charts on a wide screen, under them on a narrow one (style.css).
     const table = h('section', { class: 'card chart-card full', id: 'compare-table-card' },
       h('header', null, h('h3', { text: doc.kind === 'model' ? 'Metrics against ' + refName(doc) : 'The runs' }),
         doc.kind === 'model' ? metricPick(doc) : h('span', { class: 'note', text: 'spec fields that differ, then the solver’s figures' })),
@@ -703,6 +723,7 @@
     // The model's own aliases are in its document: read it again.
     const doc = await api('GET', '/v1/models/' + m.id);
     if (P.state.detail && P.state.detail.id === doc.id) P.state.detail.aliases = doc.aliases;
+    P.modelHeading(doc);   // the title names the version's aliases
     await versionsCard(doc);
     await P.refreshLists();
   }

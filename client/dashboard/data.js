@@ -311,7 +311,7 @@
     const p = f.progress || {};
     if (p.fraction != null) return P.progressBar(f, compact);
     const frac = p.epochs_total ? Math.max(0, Math.min(1, p.epoch / p.epochs_total)) : null;
-    const text = f.status === 'queued' ? 'waiting for a worker'
+    const text = f.status === 'queued' ? (f.queue_position != null ? '#' + f.queue_position + ' in the queue' + (compact ? '' : ' · ' + P.startText(f)) : 'waiting for a worker')
       : frac != null ? 'epoch ' + p.epoch + ' / ' + p.epochs_total + (p.loss != null ? ' · loss ' + fmt(p.loss, 3) : '')
       : p.iteration != null ? 'iteration ' + p.iteration + (p.cost != null ? ' · cost ' + fmt(p.cost, 3) : '') : 'starting…';
     const bar = frac != null
@@ -323,7 +323,7 @@
 
   function fitJob(f) {
     return h('div', { class: 'job', id: 'fit-job' },
-      h('div', { class: 'job-line' }, h('b', { text: f.status === 'queued' ? 'Queued: waiting for a free worker' : 'Fitting ' + ((f.spec && f.spec.free) || []).length + ' values' }),
+      h('div', { class: 'job-line' }, h('b', { text: f.status === 'queued' ? 'Queued: ' + P.queueText(f) : 'Fitting ' + ((f.spec && f.spec.free) || []).length + ' values' }),
         h('span', { text: f.method })),
       fitProgress(f));
   }

@@ -6,7 +6,9 @@
  * item) and, after a '?', the view's own state as a query string:
  * "#compare/mdl_a,mdl_b?tab=phase&zoom=0.5,1.25&sort=-rmse.theta".
  * Changes of the view (a tab) are history entries too; a zoom replaces the
- * current entry (a drag is no place to go back to).
+ * current entry (a drag is no place to go back to). The list filter
+ * ("tag", repeated, and "status": compare.js) is of the page, not of one
+ * view: it stays when another item is opened ("#?tag=keep" with none).
  *
  * Zoom: every time plot (x axis "t [s]") keeps its x range in "zoom";
  * drawn again (a reload, a link) it starts from it, and a zoom of one time
@@ -23,18 +25,31 @@
     return new URLSearchParams(i < 0 ? '' : location.hash.slice(i + 1));
   }
 
-  /* Set (value a string) or drop (null) keys of the view state; push: a new
-   * history entry, else the current one is replaced. */
+  /* Set (value a string, or an array: the key repeated) or drop (null,
+   * '' or []) keys of the view state; push: a new history entry, else the
+   * current one is replaced. */
   function set(changes, push) {
     const q = get();
     for (const [k, v] of Object.entries(changes)) {
-      if (v == null || v === '') q.delete(k); else q.set(k, String(v));
+      q.delete(k);
+      if (Array.isArray(v)) v.forEach((x) => q.append(k, String(x)));
+      else if (v != null && v !== '') q.set(k, String(v));
     }
     const base = location.hash.split('?')[0] || '#';
     const text = q.toString().replace(/%2C/gi, ',');
     const url = location.pathname + location.search + base + (text ? '?' + text : '');
     if (url === location.pathname + location.search + location.hash) return;
     history[push ? 'pushState' : 'replaceState'](null, '', url);
+  }
+
+  /* Keys of the page rather than of one view (the list filter): a new
+   * item keeps them (app.js's select() asks carry()), where the view's own
+   * keys (tab, zoom, ...) start afresh. */
+  const sticky = new Set();
+  function carry() {
+    const q = get(), out = new URLSearchParams();
+    for (const [k, v] of q) if (sticky.has(k)) out.append(k, v);
+    return out.toString();
   }
 
   /* ---- zoom of the time plots -------------------------------------------- */
@@ -91,7 +106,8 @@
   const viewers = [];   // f(params) of views that follow their own state (compare.js)
 
   function parse() {
-    const m = /^#([a-z]+)\/([\w.,/-]+)(\?.*)?$/.exec(location.hash);
+    // A model may be named (NAME@2): app.js resolves it to the id.
+    const m = /^#([a-z]+)\/([\w.,/@-]+)(\?.*)?$/.exec(location.hash);
     return m ? { kind: m[1], id: m[2] } : null;
   }
 
@@ -109,5 +125,5 @@
     P.select(want.kind, want.id);
   });
 
-  P.viewState = { get, set, follow: (f) => viewers.push(f), zoom: zoomOf };
+  P.viewState = { get, set, carry, sticky: (keys) => keys.forEach((k) => sticky.add(k)), follow: (f) => viewers.push(f), zoom: zoomOf };
 })();

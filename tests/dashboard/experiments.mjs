@@ -6,10 +6,15 @@
 // models overlaid (trajectories, phase portraits, errors, loss curves)
 // with the metrics table of POST /v1/comparisons, sorted; the CSV export
 // of a plot against the API's numbers and a PNG; zoom, tab and sort in the
-// URL and restored by a reload; back and forward; an alias set, moved and
-// deleted and a retraining from a version, each read back over HTTP; a tag
-// added and the lists filtered by it and by status; notes edited in place
-// and read back; two simulations overlaid. Prints "N passed, N failed".
+// URL and restored by a reload; back and forward; the title's name@v; an
+// alias set, moved and deleted (in the title too) and a retraining from a
+// version, each read back over HTTP; #model/NAME@2 and #model/NAME drawing
+// their charts; a tag added and the lists filtered by it and by status,
+// the filter kept in the URL through a reload and undone by back; notes
+// edited in place and read back; two simulations overlaid; the table
+// beside the charts on a wide screen, under them on a narrow one; a tiny
+// training queued behind a long one (the queue card against GET /v1/jobs,
+// the estimated start in its row and its view). Prints "N passed, N failed".
 import { api, checker, ink, launch, url, token } from './harness.mjs';
 import { mkdirSync, readFileSync } from 'node:fs';
 import { dirname, join } from 'node:path';
@@ -163,6 +168,8 @@ async function main() {
     await page.goForward();
     await page.waitForSelector(`#model-view[data-id="${a2.id}"]`);
     check('back and forward between the comparison and a model', true);
+    check('the model view\'s title names the version', (await page.textContent('#model-view h1')).trim() === 'Model exp-a@2' &&
+      !(await page.$('#model-title .chip')), await page.textContent('#model-title'));
 
     // -- versions and aliases, read back over HTTP
     await page.waitForSelector('#versions-table tbody tr[data-version="1"]');
@@ -182,9 +189,11 @@ async function main() {
     const al2 = (await api('GET', '/v1/models/exp-a/aliases/production')).body;
     check('alias moved: the API answers version 2', al2 && al2.version === 2 &&
       !(await page.$('#versions-table tr[data-version="1"] .chip[data-alias="production"]')), al2);
+    check('the title of version 2 shows its alias', (await page.textContent('#model-title .chip[data-alias="production"]')) === 'exp-a@production');
     await page.click('#versions-table .chip[data-alias="production"] .chip-x');
     await page.waitForFunction(() => !document.querySelector('#versions-table .chip[data-alias="production"]'));
-    check('alias deleted: the API answers 404', (await api('GET', '/v1/models/exp-a/aliases/production')).status === 404);
+    check('alias deleted: the API answers 404, the title drops it', (await api('GET', '/v1/models/exp-a/aliases/production')).status === 404 &&
+      !(await page.$('#model-title .chip')));
 
     // -- retrain from the selected version (a warm start)
     await page.check('#versions-table tr[data-version="2"] input[type=radio]');
@@ -195,6 +204,22 @@ async function main() {
     const v3 = await succeeded('exp-a@3');
     check('retrain: version 3 warm-started from version 2', v3 && v3.init_from && v3.init_from.model_id === a2.id &&
       v3.spec.training.pretrain_epochs === 50, v3 && { init_from: v3.init_from, status: v3.status });
+
+    // -- a model named in the URL (name@version, or the name): its charts drawn,
+    // the URL then holding its id
+    await page.goto(url + '/#model/exp-a@2');
+    await page.waitForSelector(`#model-view[data-id="${a2.id}"]`);
+    await page.waitForSelector('#loss-chart canvas');
+    await page.waitForSelector('#cmp-theta canvas');
+    check('#model/exp-a@2 draws version 2\'s charts, the URL then its id', (await page.evaluate(() => location.hash)) === '#model/' + a2.id &&
+      Math.max(...await ink(page, '#cmp-theta', [0xe0, 0x40, 0x2b])) > 100);
+    await page.evaluate(() => history.replaceState(null, '', '#model/exp-b'));
+    await page.reload();
+    await page.waitForSelector(`#model-view[data-id="${b1.id}"]`);
+    await page.waitForSelector('#loss-chart canvas');
+    await page.waitForSelector('#cmp-theta canvas');
+    check('#model/exp-b (a reload) draws its charts', (await page.evaluate(() => location.hash)) === '#model/' + b1.id &&
+      (await page.$$(`#model-list .item.selected[data-id="${b1.id}"]`)).length === 1);
 
     // -- tags: chips, and the lists filtered by tag and status
     await page.click(`#model-list .item[data-id="${b1.id}"]`);
@@ -215,6 +240,20 @@ async function main() {
     await page.waitForFunction(() => document.querySelectorAll('#model-list .item').length === 1);
     check('tag filter: only the tagged model listed', (await page.getAttribute('#model-list .item', 'data-id')) === b1.id &&
       (await page.$$('#sim-list .item')).length === 0);
+    await page.selectOption('#filter-status', 'failed');
+    await page.waitForFunction(() => document.querySelectorAll('#model-list .item').length === 0);
+    const fhash = await page.evaluate(() => location.hash);
+    check('the filter is in the URL with the view', fhash === '#model/' + b1.id + '?tag=keep&status=failed', fhash);
+    await page.reload();
+    await page.waitForFunction(() => document.body.dataset.ready === '1');
+    await page.waitForSelector(`#model-view[data-id="${b1.id}"]`);
+    check('a reload keeps the filter: its chip, the status, the lists', (await page.inputValue('#filter-status')) === 'failed' &&
+      (await page.$$('#filter-tags .chip[data-tag="keep"]')).length === 1 && (await page.$$('#model-list .item')).length === 0 &&
+      (await page.$$('#sim-list .item')).length === 0);
+    await page.goBack();
+    await page.waitForFunction(() => document.querySelectorAll('#model-list .item').length === 1);
+    check('back: the filter before (the tag alone)', (await page.inputValue('#filter-status')) === '' &&
+      (await page.evaluate(() => location.hash)) === '#model/' + b1.id + '?tag=keep');
     await page.click('#filter-clear');
     await page.waitForFunction(() => document.querySelectorAll('#model-list .item').length === 4);
     await page.selectOption('#filter-status', 'failed');
@@ -238,7 +277,7 @@ async function main() {
     const loss = await download(page, () => page.click('#loss-chart >> xpath=.. >> [data-export="csv"]'));
     const lrows = csvRows(loss.bytes.toString());
     const hist = (await api('GET', '/v1/models/' + b1.id + '/history')).body;
-    check('the loss chart exports its data', lrows[0][0].startsWith('epoch') && lrows.length === hist.n + 1 &&
+    check('the loss chart exports its data', /^epoch/.test(lrows[0][0]) && lrows.length === hist.n + 1 &&
       Number(lrows[1][1]) === hist.columns.loss[0], { head: lrows[0], n: lrows.length, want: hist.n });
 
     // -- two simulations overlaid
@@ -250,6 +289,46 @@ async function main() {
     await page.waitForFunction(() => document.querySelectorAll('#compare-charts canvas').length >= 4);
     check('two simulations overlaid, their differing y0 a column', (await Promise.all(PALETTE.slice(0, 2).map((c) => ink(page, '#cmp-traj-x', c)))).every((n) => Math.max(...n) > 100) &&
       await page.isVisible('#compare-metrics th[data-key="params.y0.theta"]'));
+
+    // -- the metrics table beside the charts on a wide screen, under them on a narrow one
+    const boxes = () => page.evaluate(() => ['#compare-charts', '#compare-table-card'].map((s) => {
+      const r = document.querySelector(s).getBoundingClientRect();
+      return { left: r.left, right: r.right, top: r.top, bottom: r.bottom };
+    }));
+    const [wc, wt] = await boxes();
+    check('wide screen: the table beside the charts', wt.left >= wc.right - 1 && wt.top < wc.bottom, { wc, wt });
+    await page.setViewportSize({ width: 900, height: 1000 });
+    const [nc, nt] = await boxes();
+    check('narrow screen: the table under the charts', nt.top >= nc.bottom - 1 && nt.left < nc.right, { nc, nt });
+    await page.setViewportSize({ width: 1440, height: 1000 });
+
+    // -- the queue: a long training runs, a tiny one waits behind it
+    const long = (await api('POST', '/v1/models', Object.assign({ simulation_id: sim.id, name: 'exp-long' },
+      { network: TINY.network, training: Object.assign({}, TINY.training, { pretrain_epochs: 10000000 }) }))).body;
+    const waiting = (await api('POST', '/v1/models', Object.assign({ simulation_id: sim.id, name: 'exp-waiting' }, tiny(100)))).body;
+    let jobs = null;
+    for (let i = 0; i < 100; i++) {
+      jobs = (await api('GET', '/v1/jobs')).body.items;
+      if (jobs.length === 2 && jobs[1].estimated_start_in_s != null) break;
+      await new Promise((ok) => setTimeout(ok, 100));
+    }
+    await page.evaluate(() => window.pendulumd.refreshLists());
+    const qrows = await page.$$eval('#queue-list .item', (ls) => ls.map((l) => [l.dataset.id, l.dataset.state, l.dataset.position || null]));
+    check('the job queue: the running training, then the waiting one at #1 (GET /v1/jobs)', jobs.length === 2 && jobs[0].id === long.id &&
+      jobs[1].id === waiting.id && JSON.stringify(qrows) === JSON.stringify([[long.id, 'running', null], [waiting.id, 'queued', '1']]), { qrows, jobs });
+    const qtext = await page.textContent(`#queue-list .item[data-id="${waiting.id}"] .eta`);
+    check('its row: place and estimated start', jobs[1].estimated_start_in_s != null && /^#1 · starts in about /.test(qtext), { qtext, est: jobs[1].estimated_start_in_s });
+    await page.click(`#queue-list .item[data-id="${waiting.id}"]`);
+    await page.waitForSelector(`#model-view[data-id="${waiting.id}"] #job-block[data-position="1"]`);
+    const jtext = await page.textContent('#job-block');
+    check('the queued model\'s view: position 1 and the estimated start', /Queued: position 1 in the queue · starts in about/.test(jtext) &&
+      (await page.getAttribute('#job-block', 'data-start-in')) !== null, jtext);
+    await page.screenshot({ path: join(artifacts, 'dashboard-queue.png') });
+    for (const m of [waiting, long]) await api('POST', '/v1/models/' + m.id + '/cancel');
+    for (let i = 0; i < 100 && (await api('GET', '/v1/jobs')).body.items.length; i++) await new Promise((ok) => setTimeout(ok, 50));
+    await page.evaluate(() => window.pendulumd.refreshLists());
+    await page.waitForSelector('#queue-card', { state: 'hidden' });
+    check('no jobs: the queue card goes', true);
 
     check('no script errors in the page', pageErrors.length === 0, pageErrors);
   } catch (e) {

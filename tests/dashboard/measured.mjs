@@ -129,7 +129,23 @@ export async function measured(page, t) {
   const fitId = await page.getAttribute('#fit-view', 'data-id');
   await page.waitForSelector('#fit-job');
   const jobText = await page.textContent('#fit-job');
-  check('a queued fit shows that it waits for a worker', /waiting for a (free )?worker/.test(jobText), jobText);
+  const queuedFit = (await api('GET', '/v1/fits/' + fitId)).body;
+  if ('queue_position' in queuedFit) {
+    // its place and estimated start, as the document says (no fit has run
+    // on this daemon yet, so the estimate is unknown)
+    check('a queued fit shows its place in the queue and the estimated start', queuedFit.queue_position === 1 &&
+      jobText.includes('position 1 in the queue') && (queuedFit.estimated_start_in_s == null ? /start not known yet/ : /starts in about/).test(jobText),
+    { jobText, queue_position: queuedFit.queue_position, estimated_start_in_s: queuedFit.estimated_start_in_s });
+    // the queue card: the blocker running, then the fit, as GET /v1/jobs lists them
+    await t.refresh(page);
+    const jobs = (await api('GET', '/v1/jobs')).body.items.map((j) => [j.id, j.state, j.queue_position == null ? null : String(j.queue_position)]);
+    const rows = await page.$$eval('#queue-list .item', (ls) => ls.map((l) => [l.dataset.id, l.dataset.state, l.dataset.position || null]));
+    check('the job queue lists the running training and the queued fit (GET /v1/jobs)', await page.isVisible('#queue-card') &&
+      JSON.stringify(rows) === JSON.stringify(jobs) && jobs.length === 2 && jobs[0][0] === blocker.body.id && jobs[1][0] === fitId &&
+      /#1/.test(await page.textContent(`#queue-list .item[data-id="${fitId}"]`)), { rows, jobs });
+  } else {
+    check('a queued fit shows that it waits for a worker', /waiting for a (free )?worker/.test(jobText), jobText);
+  }
   check('the list shows the fit queued', await page.waitForSelector(`#fit-list .item[data-id="${fitId}"][data-status="queued"] .progress`,
                                                                      { timeout: 15000 }).then(() => true, () => false));
   const sent = (await api('GET', '/v1/fits/' + fitId)).body.spec;
