@@ -1015,6 +1015,27 @@ void jobs_stop(jobs *j)
     free(j);
 }
 
+/* The queue as --max-queued-jobs counts it (every kind), and per kind with
+** the kinds of GET /v1/jobs. */
+static int jobs_write_queue_depth(store *s, FILE *out)
+{
+    static const char *const kinds[] = {"model", "fit", "sweep"};
+    long long n[3];
+    char labels[32];
+    if (store_queue_kinds(s, kinds, n, 3) != STORE_OK) return -1;
+    int rc = metrics_write_sample(out, "pendulumd_queue_depth", "gauge",
+                                  "Jobs waiting for a worker: trainings, fits and sweeps.", "",
+                                  (double)(n[0] + n[1] + n[2]));
+    for (int i = 0; i < 3; i++) {
+        snprintf(labels, sizeof labels, "kind=\"%s\"", kinds[i]);
+        rc |= metrics_write_sample(out, "pendulumd_queue_depth_by_kind", "gauge",
+                                   i ? NULL
+                                     : "Jobs waiting for a worker, by kind (model: a training).",
+                                   labels, (double)n[i]);
+    }
+    return rc;
+}
+
 int jobs_write_metrics(jobs *j, store *s, FILE *out)
 {
     long long counts[5];
@@ -1029,8 +1050,7 @@ int jobs_write_metrics(jobs *j, store *s, FILE *out)
         snprintf(labels, sizeof labels, "state=\"%s\"", spec_model_states[i]);
         rc |= metrics_write_sample(out, "pendulumd_jobs", "gauge", NULL, labels, (double)counts[i]);
     }
-    rc |= metrics_write_sample(out, "pendulumd_queue_depth", "gauge",
-                               "Training jobs waiting for a worker.", "", (double)counts[0]);
+    rc |= jobs_write_queue_depth(s, out);
     pthread_mutex_lock(&j->mu);
     int busy = 0;
     for (int i = 0; i < j->n; i++) {

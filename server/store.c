@@ -162,6 +162,7 @@ enum {
     /* the job queue across trainings, fits and sweeps (see its section) */
     ST_QUEUE_DEPTH,
     ST_QUEUE_LIST,
+    ST_QUEUE_KINDS,
     ST_MODEL_TOUCH_BY_JOB,
     ST__N
 };
@@ -628,6 +629,11 @@ static const struct {
                         " + (SELECT count(*) FROM fits WHERE status = 'queued')"
                         " + (SELECT count(*) FROM sweeps WHERE status = 'queued')",
                         VALUE_COL__N},
+    /* the same count per kind, as COUNTS_COLS (kind, count) */
+    [ST_QUEUE_KINDS] = {"SELECT 'model', count(*) FROM jobs WHERE state = 'queued'"
+                        " UNION ALL SELECT 'fit', count(*) FROM fits WHERE status = 'queued'"
+                        " UNION ALL SELECT 'sweep', count(*) FROM sweeps WHERE status = 'queued'",
+                        COUNTS_COL__N},
     /* running first, then the queue in the order workers claim it (fits,
     ** then sweeps, then trainings, each oldest first: jobs.c); ?2 is
     ** store_list's bound, unused (every row is read) */
@@ -2033,11 +2039,13 @@ store_rc store_job_cancel_requested(store *s, const char *job_id, int *cancel)
     return store_cancel_flag(s, ST_JOB_CANCEL_REQ, job_id, cancel);
 }
 
-store_rc store_job_counts(store *s, const char *const *names, long long *counts, int n)
+/* The (name, count) rows of query k (COUNTS_COLS) into counts[i] for
+** names[i], i < n; 0 for a name without a row. */
+static store_rc store_counts_of(store *s, int k, const char *const *names, long long *counts, int n)
 {
     int rc;
     for (int i = 0; i < n; i++) counts[i] = 0;
-    store_q q = store_query(s, ST_JOB_COUNTS);
+    store_q q = store_query(s, k);
     while ((rc = store_step(s, &q)) == SQLITE_ROW) {
         const char *state = (const char *)sqlite3_column_text(q.st, COUNTS_COL_STATE);
         for (int i = 0; i < n && state; i++)
@@ -2045,6 +2053,11 @@ store_rc store_job_counts(store *s, const char *const *names, long long *counts,
     }
     store_done(&q);
     return store_code(rc);
+}
+
+store_rc store_job_counts(store *s, const char *const *names, long long *counts, int n)
+{
+    return store_counts_of(s, ST_JOB_COUNTS, names, counts, n);
 }
 
 /* ---- history --------------------------------------------------------------------- */
@@ -2757,6 +2770,11 @@ store_rc store_queue_depth(store *s, long long *n)
     store_rc r = store_value(s, &q, &v);
     *n = r == STORE_OK ? (long long)v : 0;
     return r;
+}
+
+store_rc store_queue_kinds(store *s, const char *const *kinds, long long *counts, int n)
+{
+    return store_counts_of(s, ST_QUEUE_KINDS, kinds, counts, n);
 }
 
 store_rc store_queue_list(store *s, int max, store_queue_item **items, int *n, int *more)

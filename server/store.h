@@ -602,6 +602,11 @@ typedef struct store_queue_item {
 ** count --max-queued-jobs bounds) into *n. */
 store_rc store_queue_depth(store *s, long long *n);
 
+/* The same count per kind: counts[i] for kinds[i] ("model": trainings,
+** "fit", "sweep"), i < n, 0 for a kind that is not one of those. Their
+** sum is what store_queue_depth counts. */
+store_rc store_queue_kinds(store *s, const char *const *kinds, long long *counts, int n);
+
 /* Up to max (>= 1) jobs into a new array *items (store_queue_free it) of
 ** *n: the running ones, then the queued ones in the order the workers will
 ** claim them (fits, sweeps, trainings, oldest first each); *more = 1 when

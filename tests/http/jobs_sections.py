@@ -1,8 +1,8 @@
 """jobs_sections.py: the daemon suite's sections for the job queue
 (GET /v1/jobs, the place and estimated start of a queued job, one
---max-queued-jobs over trainings, fits and sweeps), a model's updated_at
-during training and the history's global epoch; run by suite.py with its
-start() and check().
+--max-queued-jobs over trainings, fits and sweeps, the queue depth
+metrics), a model's updated_at during training and the history's global
+epoch; run by suite.py with its start() and check().
 """
 import time
 
@@ -36,6 +36,12 @@ def test_queue_of_every_kind(start, check):
           all(i["state"] == "queued" and i["href"].endswith(i["id"]) and i["started_at"] is None
               and i["estimated_start"] is None and i["estimated_start_in_s"] is None for i in items)
           and [i["work"] for i in items] == [1, 3, 45], items)
+    text = d.request("GET", "/metrics", auth=False)[2].decode()
+    check("metrics: pendulumd_queue_depth counts every queued kind as --max-queued-jobs does, and by kind",
+          "\npendulumd_queue_depth 3\n" in text and 'pendulumd_queue_depth_by_kind{kind="model"} 1' in text
+          and 'pendulumd_queue_depth_by_kind{kind="fit"} 1' in text
+          and 'pendulumd_queue_depth_by_kind{kind="sweep"} 1' in text,
+          [ln for ln in text.splitlines() if "queue_depth" in ln])
     # each was next when it was created: a fit goes before a queued sweep,
     # a sweep before a queued training, so places move back too
     check("the queued documents carry their place: when created, and now",
