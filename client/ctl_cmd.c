@@ -1,6 +1,6 @@
 /*
-** ctl_cmd.c: shared requests and the status, list and delete subcommands
-** (see ctl_cmd.h).
+** ctl_cmd.c: shared requests and the list and delete subcommands (see
+** ctl_cmd.h).
 */
 #include "ctl_cmd.h"
 
@@ -128,34 +128,6 @@ int ctl_cmd_job_outcome(const ctl *c, const char *kind, const char *id, const js
     return CTL_EFAIL;
 }
 
-/* ---- status ----------------------------------------------------------------- */
-
-static int ctl_cmd_status_run(ctl *c, const ctl_args *a)
-{
-    char path[512];
-    if (a->npos != 1) return ctl_cmd_usage_error(c, "give one simulation or model id");
-    const char *id = a->pos[0];
-    int sim = ctl_cmd_is_simulation(id);
-    if (c->csv && !sim) return ctl_cmd_usage_error(c, "--csv is for simulations (sim_...)");
-    /* a person reading a summary needs no 1001-row trajectory */
-    const char *q = !sim ? "" : c->csv ? "?format=csv" : c->json ? "" : "?fields=summary";
-    int rc = ctl_cmd_path(c, path, sizeof path, sim ? "/v1/simulations/" : "/v1/models/", id, q);
-    return rc ? rc : ctl_cmd_show(c, path, sim ? ctl_render_sim : ctl_render_model);
-}
-
-static const ctl_flag ctl_cmd_status_flags[] = {
-    {"csv", CTL_BOOL, NULL, "", "a simulation's trajectory as CSV (t,x,theta,v,omega,energy)"},
-    {NULL, CTL_BOOL, NULL, NULL, NULL},
-};
-
-const ctl_command ctl_cmd_status = {"status",
-                                    "ID",
-                                    "a simulation (sim_...) or a model (id or name): status, "
-                                    "progress, losses, metrics",
-                                    ctl_cmd_status_flags,
-                                    NULL,
-                                    ctl_cmd_status_run};
-
 /* ---- waiting on jobs -------------------------------------------------------- */
 
 #define CTL_BUSY_RETRIES 60 /* 503s in a row before a fetch gives up (~1 s apart) */
@@ -268,6 +240,23 @@ int ctl_cmd_collect(ctl *c, const char *base, const char *filter, long long want
         if (!cursor) break;
     }
     json_decref(doc);
+    return rc;
+}
+
+int ctl_cmd_list_of(ctl *c, const char *base, const char *filter, long long limit,
+                    void (*render)(FILE *, const json_t *))
+{
+    json_t *items = json_array();
+    int rc = ctl_cmd_collect(c, base, filter, limit, items);
+    if (!rc && c->json) {
+        json_t *out = json_pack("{s:O}", "items", items);
+        json_dumpf(out, stdout, JSON_COMPACT | JSON_REAL_PRECISION(17));
+        fputc('\n', stdout);
+        json_decref(out);
+    } else if (!rc) {
+        render(stdout, items);
+    }
+    json_decref(items);
     return rc;
 }
 

@@ -1,7 +1,8 @@
 /*
 ** ctl_cmd.h: what every pendulumctl subcommand shares: the context, the
 ** exit codes, requests that report their own errors, and the subcommands
-** that work on simulations and models alike (status, list, delete).
+** that work on simulations and models alike (list, delete; status and
+** wait, which route every kind of id, are ctl_jobs.h's).
 **
 ** Exit codes are part of the interface (scripts and the Slurm job rely on
 ** them): 0 success, 1 the server refused or the job failed/was cancelled,
@@ -92,6 +93,12 @@ int ctl_cmd_is_simulation(const char *id);
 ** or ""), following next_cursor, appended to items. */
 int ctl_cmd_collect(ctl *c, const char *base, const char *filter, long long want, json_t *items);
 
+/* Up to limit items (0: all) of the collection at base as ctl_cmd_collect
+** gathers them, printed as {"items": [...]} with --json, else with render
+** (given the items array). The exit code. */
+int ctl_cmd_list_of(ctl *c, const char *base, const char *filter, long long limit,
+                    void (*render)(FILE *, const json_t *));
+
 /* The list filters of a that are in which (CTL_FILTER_* bits) as
 ** "&tag=..&tag=..&status=.." (escaped) into buf: ctl_cmd_filter_flags
 ** --tag (repeatable), --status, --name-prefix, --created-after,
@@ -154,6 +161,6 @@ int ctl_cmd_wait_opts(ctl *c, const ctl_args *a, double *interval, double *timeo
 /* The flag tables every command accepts, and the shared subcommands. */
 extern const ctl_flag ctl_cmd_global_flags[];
 extern const ctl_flag ctl_cmd_filter_flags[]; /* --tag ... --created-before (list filters) */
-extern const ctl_command ctl_cmd_status, ctl_cmd_list, ctl_cmd_delete, ctl_cmd_health;
+extern const ctl_command ctl_cmd_list, ctl_cmd_delete, ctl_cmd_health;
 
 #endif

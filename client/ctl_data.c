@@ -170,18 +170,7 @@ static int ctl_data_list(ctl *c, const ctl_args *a)
     if (ctl_args_int(a, "limit", &limit, err, sizeof err) || limit < 1)
         return ctl_cmd_usage_error(c, "%s", limit < 1 ? "--limit must be at least 1" : err);
     if (ctl_args_get(a, "all")) limit = 0;
-    json_t *items = json_array();
-    int rc = ctl_cmd_collect(c, "/v1/datasets", "", limit, items);
-    if (!rc && c->json) {
-        json_t *out = json_pack("{s:O}", "items", items);
-        json_dumpf(out, stdout, JSON_COMPACT | JSON_REAL_PRECISION(17));
-        fputc('\n', stdout);
-        json_decref(out);
-    } else if (!rc) {
-        ctl_render_dataset_list(stdout, items);
-    }
-    json_decref(items);
-    return rc;
+    return ctl_cmd_list_of(c, "/v1/datasets", "", limit, ctl_render_dataset_list);
 }
 
 static int ctl_data_get(ctl *c, const ctl_args *a)
@@ -275,7 +264,7 @@ static const ctl_job ctl_data_fit_job = {"/v1/fits/", "fit", ctl_data_fit_progre
 
 /* Follow fit id to its end (or timeout seconds, 0: never); the final
 ** document on stdout, exit 1 unless it succeeded. */
-static int ctl_data_fit_follow(ctl *c, const char *id, double interval, double timeout)
+int ctl_data_fit_follow(ctl *c, const char *id, double interval, double timeout)
 {
     json_t *last = NULL;
     int rc = ctl_cmd_follow(c, &ctl_data_fit_job, id, interval, timeout, &last);
@@ -288,7 +277,7 @@ static int ctl_data_fit_follow(ctl *c, const char *id, double interval, double t
 }
 
 /* GET a fit and print its document. */
-static int ctl_data_fit_get(ctl *c, const char *id)
+int ctl_data_fit_get(ctl *c, const char *id)
 {
     char path[512];
     json_t *doc = NULL;

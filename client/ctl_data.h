@@ -20,4 +20,12 @@
 
 extern const ctl_command ctl_data_dataset, ctl_data_fit;
 
+/* GET fit id and print its document (JSON, as `fit get`). The exit code. */
+int ctl_data_fit_get(ctl *c, const char *id);
+
+/* Follow fit id to its end (timeout 0: never) as `fit wait` does: progress
+** lines on stderr, the final document on stdout; exit 1 unless it
+** succeeded. */
+int ctl_data_fit_follow(ctl *c, const char *id, double interval, double timeout);
+
 #endif

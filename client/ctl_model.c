@@ -1,8 +1,8 @@
 /*
-** ctl_model.c: train, wait, predict, compare, cancel, export, import (see
-** ctl_model.h).
+** ctl_model.c: train, predict, compare, cancel, export, import, and
+** following a training to its end (see ctl_model.h).
 **
-** `wait` polls GET /v1/models/ID: the daemon has no push channel, and a
+** A wait polls GET /v1/models/ID: the daemon has no push channel, and a
 ** poll every half second costs it one indexed row read. A 503 (database
 ** busy, or the daemon draining before a restart) is retried quietly for a
 ** while, because a job survives a restart and so should the wait.
@@ -91,28 +91,6 @@ int ctl_model_follow(ctl *c, const char *id, double interval, double timeout)
     json_decref(last);
     return rc;
 }
-
-static int ctl_model_wait_run(ctl *c, const ctl_args *a)
-{
-    double interval, timeout;
-    if (a->npos != 1) return ctl_cmd_usage_error(c, "give one model id or name");
-    int rc = ctl_cmd_wait_opts(c, a, &interval, &timeout);
-    return rc ? rc : ctl_model_follow(c, a->pos[0], interval, timeout);
-}
-
-static const ctl_flag ctl_model_wait_flags[] = {
-    {"interval", CTL_REAL, NULL, "S", "seconds between polls (0.5)"},
-    {"timeout", CTL_REAL, NULL, "S", "give up (exit 1) after S seconds (default: never)"},
-    {NULL, CTL_BOOL, NULL, NULL, NULL},
-};
-
-const ctl_command ctl_model_wait = {
-    "wait",
-    "ID",
-    "follow a training job to its end (exit 1 if it fails or is cancelled)",
-    ctl_model_wait_flags,
-    NULL,
-    ctl_model_wait_run};
 
 /* ---- train ----------------------------------------------------------------------- */
 

@@ -91,6 +91,25 @@ const char *ctl_render_value(const json_t *v, char *buf, size_t len)
 
 /* ---- errors and raw bodies --------------------------------------------- */
 
+/* How much of detail to print: the daemon's detail for an invalid request
+** is "3 invalid fields: FIRST MESSAGE" and the field lines below list every
+** message, so the first would show twice; a detail that is one field's
+** message is left out whole. */
+static int ctl_render_detail_len(const char *detail, const json_t *errors)
+{
+    size_t n = strlen(detail), i;
+    json_t *e;
+    json_array_foreach(errors, i, e) {
+        const char *msg = json_string_value(json_object_get(e, "message"));
+        size_t m = msg ? strlen(msg) : 0;
+        if (!m) continue;
+        if (m == n && !strcmp(detail, msg)) return 0;
+        if (m + 2 <= n && !strcmp(detail + n - m, msg) && !strncmp(detail + n - m - 2, ": ", 2))
+            return (int)(n - m - 2);
+    }
+    return (int)n;
+}
+
 void ctl_render_problem(FILE *out, long status, const char *body, size_t len)
 {
     json_t *doc = json_loadb(body, len, 0, NULL);
@@ -101,8 +120,9 @@ void ctl_render_problem(FILE *out, long status, const char *body, size_t len)
         /* not JSON (a proxy's HTML page, say): its first line says enough */
         fprintf(out, "pendulumctl: HTTP %ld: %.*s\n", status, (int)strcspn(body, "\r\n"), body);
     } else {
-        fprintf(out, "pendulumctl: %s (%ld)%s%s\n", title ? title : "error", status,
-                detail ? ": " : "", detail ? detail : "");
+        int shown = detail ? ctl_render_detail_len(detail, json_object_get(doc, "errors")) : 0;
+        fprintf(out, "pendulumctl: %s (%ld)%s%.*s\n", title ? title : "error", status,
+                shown ? ": " : "", shown, shown ? detail : "");
     }
     size_t i;
     json_t *e;
@@ -258,6 +278,20 @@ static void ctl_render_progress_text(const json_t *p, char *buf, size_t len)
              ctl_get(p, "epoch", e), ctl_get(p, "epochs_total", n));
 }
 
+const char *ctl_render_queue_text(const json_t *doc, char *buf, size_t len)
+{
+    char pos[CTL_CELL], at[CTL_CELL], in[CTL_CELL];
+    const json_t *place = json_object_get(doc, "queue_position");
+    if (!json_is_integer(place)) return NULL;
+    ctl_render_value(place, pos, sizeof pos);
+    if (json_is_string(json_object_get(doc, "estimated_start")))
+        snprintf(buf, len, "position %s, estimated start %s (in %s s)", pos,
+                 ctl_get(doc, "estimated_start", at), ctl_get(doc, "estimated_start_in_s", in));
+    else
+        snprintf(buf, len, "position %s, estimated start unknown yet", pos);
+    return buf;
+}
+
 void ctl_render_model(FILE *out, const json_t *model)
 {
     char a[CTL_CELL], b[CTL_CELL], c[CTL_CELL], d[CTL_CELL], line[4 * CTL_CELL];
@@ -271,6 +305,7 @@ void ctl_render_model(FILE *out, const json_t *model)
     ctl_kv(out, "updated", ctl_get(model, "updated_at", a));
     ctl_render_progress_text(p, line, sizeof line);
     ctl_kv(out, "progress", line);
+    if (ctl_render_queue_text(model, line, sizeof line)) ctl_kv(out, "queue", line);
     if (json_is_number(json_object_get(p, "eta_s"))) {
         snprintf(line, sizeof line, "%ss (%s epochs/s)", ctl_get(p, "eta_s", a),
                  ctl_get(p, "epochs_per_s", b));

@@ -54,7 +54,12 @@ void ctl_render_sim_extras(FILE *out, const json_t *sim);
 void ctl_render_dataset(FILE *out, const json_t *ds);
 void ctl_render_dataset_list(FILE *out, const json_t *items);
 
-/* One model: status, progress, losses, metrics, error. */
+/* A queued job's place (doc: a model, fit or sweep document, or an entry
+** of GET /v1/jobs) as "position 2, estimated start TIME (in S s)" into buf
+** (len bytes): buf, or NULL when doc carries no place (not queued). */
+const char *ctl_render_queue_text(const json_t *doc, char *buf, size_t len);
+
+/* One model: status, progress, losses, queue place, metrics, error. */
 void ctl_render_model(FILE *out, const json_t *model);
 
 /* A metrics object {x: {mae, rmse, max_abs, rel_l2}, theta: ...} (the train

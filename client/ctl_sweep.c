@@ -68,6 +68,7 @@ static void ctl_sweep_render(FILE *out, const json_t *doc)
     fprintf(out, "%-10s %s of %s\n", "done",
             ctl_render_value(json_object_get(p, "runs_done"), a, sizeof a),
             ctl_render_value(json_object_get(p, "n_runs"), b, sizeof b));
+    if (ctl_render_queue_text(doc, a, sizeof a)) fprintf(out, "%-10s %s\n", "queue", a);
     if (json_object_get(doc, "seconds"))
         fprintf(out, "%-10s %s\n", "seconds",
                 ctl_render_value(json_object_get(doc, "seconds"), a, sizeof a));
@@ -97,7 +98,7 @@ static int ctl_sweep_print(ctl *c, const json_t *doc)
     return CTL_OK;
 }
 
-static int ctl_sweep_show(ctl *c, const char *id)
+int ctl_sweep_show(ctl *c, const char *id)
 {
     char path[512];
     int rc = ctl_cmd_path(c, path, sizeof path, "/v1/sweeps/", id, c->csv ? "?format=csv" : "");
@@ -125,7 +126,7 @@ static const ctl_job ctl_sweep_job = {"/v1/sweeps/", "sweep", ctl_sweep_progress
 
 /* Follow sweep id to its end, then show it (--csv: its CSV); exit 1 unless
 ** it succeeded. */
-static int ctl_sweep_follow(ctl *c, const char *id, double interval, double timeout)
+int ctl_sweep_follow(ctl *c, const char *id, double interval, double timeout)
 {
     json_t *last = NULL;
     int rc = ctl_cmd_follow(c, &ctl_sweep_job, id, interval, timeout, &last);
@@ -206,18 +207,7 @@ static int ctl_sweep_list(ctl *c, const ctl_args *a)
     if (a->npos != 1) return ctl_cmd_usage_error(c, "sweep list takes no arguments");
     if (ctl_cmd_limit(c, a, &limit) || ctl_cmd_filters(c, a, CTL_FILTER_ALL, filter, sizeof filter))
         return CTL_EUSAGE;
-    json_t *items = json_array();
-    int rc = ctl_cmd_collect(c, "/v1/sweeps", filter, limit, items);
-    if (!rc && c->json) {
-        json_t *out = json_pack("{s:O}", "items", items);
-        json_dumpf(out, stdout, JSON_COMPACT | JSON_REAL_PRECISION(17));
-        fputc('\n', stdout);
-        json_decref(out);
-    } else if (!rc) {
-        ctl_sweep_render_list(stdout, items);
-    }
-    json_decref(items);
-    return rc;
+    return ctl_cmd_list_of(c, "/v1/sweeps", filter, limit, ctl_sweep_render_list);
 }
 
 /* POST .../cancel or DELETE one sweep. */

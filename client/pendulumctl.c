@@ -6,10 +6,10 @@
 ** main finds the subcommand, parses its flags (ctl_args), sets up the HTTP
 ** layer (ctl_http) from flags over environment over defaults, and runs it.
 ** The subcommands live in ctl_sim.c (simulate, cases), ctl_model.c
-** (train, wait, predict, compare, cancel, export, import), ctl_exp.c
+** (train, predict, compare, cancel, export, import), ctl_exp.c
 ** (model versions and aliases, tag, compare of several), ctl_data.c
-** (dataset, fit), ctl_sweep.c (sweep) and ctl_cmd.c (status, list,
-** delete). See docs/CLIENT.md.
+** (dataset, fit), ctl_sweep.c (sweep), ctl_jobs.c (jobs, status, wait:
+** every kind of id) and ctl_cmd.c (list, delete). See docs/CLIENT.md.
 */
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,6 +19,7 @@
 #include "ctl_cmd.h"
 #include "ctl_data.h"
 #include "ctl_exp.h"
+#include "ctl_jobs.h"
 #include "ctl_model.h"
 #include "ctl_sim.h"
 #include "ctl_sweep.h"
@@ -26,10 +27,10 @@
 #define CTL_DEFAULT_URL "http://127.0.0.1:8080"
 
 static const ctl_command *const ctl_commands[] = {
-    &ctl_sim_simulate,  &ctl_model_train, &ctl_cmd_status,   &ctl_model_wait,   &ctl_model_predict,
-    &ctl_model_compare, &ctl_cmd_list,    &ctl_model_cancel, &ctl_cmd_delete,   &ctl_model_export,
-    &ctl_model_import,  &ctl_exp_model,   &ctl_exp_tag,      &ctl_data_dataset, &ctl_data_fit,
-    &ctl_sweep_sweep,   &ctl_sim_cases,   &ctl_cmd_health,
+    &ctl_sim_simulate,  &ctl_model_train,   &ctl_jobs_status, &ctl_jobs_wait,    &ctl_jobs_jobs,
+    &ctl_model_predict, &ctl_model_compare, &ctl_cmd_list,    &ctl_model_cancel, &ctl_cmd_delete,
+    &ctl_model_export,  &ctl_model_import,  &ctl_exp_model,   &ctl_exp_tag,      &ctl_data_dataset,
+    &ctl_data_fit,      &ctl_sweep_sweep,   &ctl_sim_cases,   &ctl_cmd_health,
 };
 #define CTL_NCOMMANDS ((int)(sizeof ctl_commands / sizeof ctl_commands[0]))
 

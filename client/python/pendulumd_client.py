@@ -332,7 +332,8 @@ class Client:
         return self.request("POST", "/v1/models", spec)
 
     def model(self, model_id):
-        """GET /v1/models/{id} (id or name): status, progress, losses, metrics."""
+        """GET /v1/models/{id} (id or name): status, progress, losses, metrics;
+        a queued one its queue_position and estimated_start (see jobs())."""
         return self.request("GET", "/v1/models/" + _q(model_id))
 
     def models(self, limit=None, cursor=None, status=None, **filters):
@@ -615,6 +616,22 @@ class Client:
         """DELETE /v1/sweeps/{id} (a running one is stopped)."""
         self.request("DELETE", "/v1/sweeps/" + _q(sweep_id))
 
+    # -- the job queue --
+
+    def jobs(self, limit=None, cursor=None):
+        """GET /v1/jobs: one page of the job queue, {"items": [...],
+        "next_cursor": str or None}: the running trainings, fits and sweeps,
+        then the queued ones in the order the workers will take them. Each
+        item: kind ("model": a training, "fit", "sweep"), id, name, state,
+        queue_position (1: the next to start; None while running), progress,
+        work, estimated_start (RFC 3339) and estimated_start_in_s (None when
+        it cannot be reckoned yet), href."""
+        return self.request("GET", "/v1/jobs", query={"limit": limit, "cursor": cursor})
+
+    def iter_jobs(self, limit=100):
+        """Every job of the queue, running first, page after page."""
+        return self._pages(lambda limit, cursor: self.jobs(limit, cursor), limit)
+
     # -- helpers --
 
     _FILTERS = ("tag", "status", "name_prefix", "created_after", "created_before")
@@ -668,6 +685,12 @@ def _floats(v):
 
 def _print_progress(m):
     p = m.get("progress") or {}
+    if m.get("status") == "queued" and m.get("queue_position"):
+        eta = m.get("estimated_start_in_s")
+        sys.stderr.write("\r%s queued    position %s%s   " % (
+            m.get("id"), m.get("queue_position"), "  starts in about %.0fs" % eta if eta is not None else ""))
+        sys.stderr.flush()
+        return
     if str(m.get("id", "")).startswith("swp_"):
         sys.stderr.write("\r%s %-9s runs %s/%s   " % (
             m.get("id"), m.get("status"), p.get("runs_done", "-"), p.get("n_runs", "-")))

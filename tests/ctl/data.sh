@@ -72,6 +72,9 @@ expect 0 "$C" fit - < "$TMP/fit.json" && jcheck 'd["id"].startswith("fit_") and 
     && ok fit_queue_stdin || bad fit_queue_stdin "$(head -c 300 "$TMP/out")"
 FIT2=$(/usr/bin/python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["id"])' "$TMP/out" 2> /dev/null)
 expect 0 "$C" fit wait "$FIT2" --interval 0.1 && jcheck 'd["status"] == "succeeded"' && ok fit_wait_id || bad fit_wait_id "$(cat "$TMP/err")"
+expect 0 "$C" status "$FIT2" && jcheck "d['id'] == '$FIT2' and d['status'] == 'succeeded'" \
+    && expect 0 "$C" wait "$FIT2" && jcheck "d['id'] == '$FIT2'" && grep -q "^fit=$FIT2 status=succeeded" "$TMP/err" \
+    && ok status_wait_route_fits || bad status_wait_route_fits "$(cat "$TMP/out") $(cat "$TMP/err")"
 /usr/bin/python3 -c 'import json, sys; d = json.load(open(sys.argv[1])); d["free"] = ["k1", "k2"]; d.pop("initial"); json.dump(d, open(sys.argv[2], "w"))' "$TMP/fit.json" "$TMP/fit_k1k2.json"
 expect 1 "$C" fit "$TMP/fit_k1k2.json" && grep -q "^  free: .*k1 + k2" "$TMP/err" && ok fit_refused_names_the_field || bad fit_refused_names_the_field "$(cat "$TMP/err")"
 /usr/bin/python3 -c 'import json, sys; d = json.load(open(sys.argv[1])); d["max_iter"] = 1; json.dump(d, open(sys.argv[2], "w"))' "$TMP/fit.json" "$TMP/fit_short.json"

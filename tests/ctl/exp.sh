@@ -32,6 +32,14 @@ expect 0 "$C" sweep "$TMP/sweep.json" --async --json && jcheck 'd["status"] in (
     && ASW=$(/usr/bin/python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["id"])' "$TMP/out") \
     && expect 0 "$C" sweep wait "$ASW" --interval 0.05 && grep -q "^sweep=$ASW status=succeeded runs_done=6 n_runs=6" "$TMP/err" \
     && grep -q "^status *succeeded" "$TMP/out" && ok sweep_wait_plain_lines || bad sweep_wait_plain_lines "$(cat "$TMP/out") $(cat "$TMP/err")"
+# status and wait route swp_ ids to the sweeps
+expect 0 "$C" status "$SWP" && grep -q "^status *succeeded" "$TMP/out" && grep -q "^runs *6 (grid)" "$TMP/out" \
+    && expect 0 "$C" status "$SWP" --json && jcheck "d['id'] == '$SWP' and d['n_runs'] == 6" \
+    && expect 0 "$C" status "$SWP" --csv && cmp -s "$TMP/out" "$TMP/offline.csv" \
+    && ok status_sweep || bad status_sweep "$(cat "$TMP/out") $(cat "$TMP/err")"
+expect 0 "$C" wait "$ASW" --interval 0.05 && grep -q "^sweep=$ASW status=succeeded runs_done=6 n_runs=6" "$TMP/err" \
+    && grep -q "^status *succeeded" "$TMP/out" && ok wait_sweep || bad wait_sweep "$(cat "$TMP/out") $(cat "$TMP/err")"
+expect 1 "$C" status swp_nosuchsweep && grep -q "Not Found (404)" "$TMP/err" && ok status_unknown_sweep_404 || bad status_unknown_sweep_404 "$(cat "$TMP/err")"
 expect 1 "$C" sweep cancel "$SWP" && grep -q "Conflict (409)" "$TMP/err" && ok sweep_cancel_ended_exit_1 || bad sweep_cancel_ended_exit_1 "$(cat "$TMP/err")"
 expect 2 "$C" sweep "$TMP/missing-sweep.json" && ok sweep_missing_file_exit_2 || bad sweep_missing_file_exit_2 ""
 printf '{"base": {"y0": [0, 0.1, 0, 0], "t_span": [0, 1]}, "vary": {"params.k9": [1]}}' > "$TMP/badsweep.json"

@@ -86,6 +86,11 @@ expect 0 "$C" simulate --case case2 --t-end 1 --n-points 3 --request-id ctl-rid-
 expect 1 "$C" simulate --n-points 0 --method nope && grep -q "^pendulumctl: Unprocessable Content (422): " "$TMP/err" \
     && grep -q "^  n_points: " "$TMP/err" && grep -q "^  method: method must be one of" "$TMP/err" \
     && ok simulate_problem_fields_exit_1 || bad simulate_problem_fields_exit_1 "$(cat "$TMP/err")"
+# the detail repeats the first field message ("2 invalid fields: ..."): said once, on its field's line
+expect 1 "$C" simulate --n-points 0 --method nope && [ "$(head -n 1 "$TMP/err")" = "pendulumctl: Unprocessable Content (422): 2 invalid fields" ] \
+    && [ "$(grep -c "n_points must be between" "$TMP/err")" -eq 1 ] && ok problem_first_field_message_once || bad problem_first_field_message_once "$(cat "$TMP/err")"
+expect 1 "$C" simulate --n-points 0 && [ "$(grep -c "n_points must be between" "$TMP/err")" -eq 1 ] \
+    && grep -q "^  n_points: n_points must be between" "$TMP/err" && ok problem_one_field_message_once || bad problem_one_field_message_once "$(cat "$TMP/err")"
 expect 1 "$C" simulate --n-points 0 --json && jcheck 'd["status"] == 422 and d["errors"][0]["field"] == "n_points"' \
     && grep -q "(422)" "$TMP/err" && ok problem_json_for_scripts || bad problem_json_for_scripts "$(cat "$TMP/out")"
 expect 2 "$C" simulate --set 'y0[7]=1' && grep -q "cannot set 'y0\[7\]'" "$TMP/err" && ok set_bad_path_exit_2 || bad set_bad_path_exit_2 "$(cat "$TMP/err")"
@@ -172,6 +177,18 @@ expect 1 "$C" export sim_nope && ok export_unknown_exit_1 || bad export_unknown_
 expect 0 "$C" train "$SIM" --hidden-layers 1 --width 8 --pretrain-epochs 5000000 --name ctl-long && ok train_long || bad train_long ""
 expect 1 "$C" wait ctl-long --timeout 0.5 --interval 0.1 && grep -q "gave up after 0.5s" "$TMP/err" \
     && ok wait_timeout_exit_1 || bad wait_timeout_exit_1 "$(cat "$TMP/err")"
+# one worker, busy with ctl-long: a second training waits in the queue
+expect 0 "$C" train "$SIM" $TINY --name ctl-queued && grep -q "^status *queued" "$TMP/out" && ok train_queued || bad train_queued "$(cat "$TMP/out")"
+expect 0 "$C" jobs && head -n 1 "$TMP/out" | grep -q "^KIND  *ID  *NAME  *STATE  *POSITION  *PROGRESS  *ESTIMATED START$" \
+    && grep -q "^model  *mdl_[0-9a-f]*  *ctl-long  *running  *-  " "$TMP/out" && grep -q "^model  *mdl_[0-9a-f]*  *ctl-queued  *queued  *1  " "$TMP/out" \
+    && ok jobs_table || bad jobs_table "$(cat "$TMP/out")"
+expect 0 "$C" jobs --json && jcheck '[(i["name"], i["state"], i["queue_position"]) for i in d["items"]] == [("ctl-long", "running", None), ("ctl-queued", "queued", 1)] and "estimated_start" in d["items"][1]' \
+    && expect 0 "$C" jobs --limit 1 --json && jcheck '[i["name"] for i in d["items"]] == ["ctl-long"]' \
+    && ok jobs_json_limit || bad jobs_json_limit "$(head -c 400 "$TMP/out")"
+expect 0 "$C" status ctl-queued && grep -Eq "^queue  *position 1, estimated start (unknown yet|20[0-9-]*T[0-9:.]*Z \(in [0-9.]* s\))$" "$TMP/out" \
+    && expect 0 "$C" status ctl-long && ! grep -q "^queue" "$TMP/out" && ok status_queue_place || bad status_queue_place "$(cat "$TMP/out")"
+expect 2 "$C" jobs extra && ok jobs_no_arguments_exit_2 || bad jobs_no_arguments_exit_2 ""
+expect 0 "$C" delete ctl-queued && ok delete_queued || bad delete_queued ""
 expect 0 "$C" cancel ctl-long && grep -q "^name *ctl-long" "$TMP/out" && ok cancel || bad cancel "$(cat "$TMP/out")"
 expect 1 "$C" wait ctl-long --interval 0.1 && grep -q "model ctl-long was cancelled" "$TMP/err" \
     && grep -q "status=cancelled" "$TMP/out" && ok wait_cancelled_exit_1 || bad wait_cancelled_exit_1 "$(cat "$TMP/out") $(cat "$TMP/err")"

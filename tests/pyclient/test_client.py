@@ -50,6 +50,17 @@ class DaemonCase(unittest.TestCase):
         cls.daemon.stop()
         cls.tmp.cleanup()
 
+    def wait_timing_out(self, job_id, timeout):
+        """What wait(progress=True) writes on stderr until its timeout."""
+        err = io.StringIO()
+        old, sys.stderr = sys.stderr, err
+        try:
+            with self.assertRaises(TimeoutError):
+                self.c.wait(job_id, progress=True, interval=0.05, timeout=timeout)
+        finally:
+            sys.stderr = old
+        return err.getvalue()
+
 
 class Simulations(DaemonCase):
     def test_health(self):
@@ -234,15 +245,9 @@ class Models(DaemonCase):
 
     def test_wait_timeout_and_progress_line(self):
         m = self.c.train(dict(LONG, simulation=SIM))
-        err = io.StringIO()
-        old, sys.stderr = sys.stderr, err
-        try:
-            with self.assertRaises(TimeoutError):
-                self.c.wait(m["id"], progress=True, interval=0.05, timeout=0.3)
-        finally:
-            sys.stderr = old
-        self.assertIn(m["id"], err.getvalue())
-        self.assertIn("epoch", err.getvalue())
+        err = self.wait_timing_out(m["id"], 0.3)
+        self.assertIn(m["id"], err)
+        self.assertIn("epoch", err)
         self.c.delete_model(m["id"])
         with self.assertRaises(pc.PendulumdError) as e:
             self.c.model(m["id"])
@@ -259,6 +264,32 @@ class Models(DaemonCase):
         with self.assertRaises(pc.PendulumdError) as e:
             self.c.import_model(b"not a model file")
         self.assertIn(e.exception.status, (400, 422))
+
+
+class Queue(DaemonCase):
+    """A daemon without workers: every job stays queued, nothing trains."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory(prefix="pyclient-")
+        cls.daemon = Daemon(BUILD, cls.tmp.name, args=["--workers", "0"]).start()
+        cls.c = pc.Client(cls.daemon.url)
+
+    def test_jobs_iter_jobs_and_queue_place(self):
+        m = self.c.train(dict(TINY, simulation=SIM, name="py-queued"))
+        w = self.c.sweep({"base": {"y0": [0, 0.1, 0, 0], "t_span": [0, 1], "n_points": 11},
+                          "vary": {"params.k1": [3, 5]}, "async": True})
+        page = self.c.jobs()
+        self.assertEqual([(i["kind"], i["id"], i["name"], i["queue_position"]) for i in page["items"]],
+                         [("sweep", w["id"], None, 1), ("model", m["id"], "py-queued", 2)])
+        self.assertIsNone(page["next_cursor"])
+        self.assertTrue(all(i["estimated_start"] is None for i in page["items"]))  # no workers
+        first = self.c.jobs(limit=1)
+        self.assertEqual([i["id"] for i in first["items"]], [w["id"]])
+        self.assertEqual([i["id"] for i in self.c.jobs(limit=1, cursor=first["next_cursor"])["items"]], [m["id"]])
+        self.assertEqual([i["id"] for i in self.c.iter_jobs(limit=1)], [w["id"], m["id"]])
+        self.assertEqual(self.c.model("py-queued")["queue_position"], 2)
+        self.assertIn("queued    position 2", self.wait_timing_out(m["id"], 0.2))
 
 
 class TokenAuth(DaemonCase):
