@@ -66,6 +66,14 @@ static long pinn_train_window_work(const pinn_config *c, const pinn_wtrain *w)
 }
 
 /* What the hooks and the report see of window slot w and the whole run. */
+/* Windows finished (their weights final in t->done). */
+static int pinn_train_windows_done(const pinn_trainer *t)
+{
+    int n = 0;
+    for (int k = 0; k < t->cfg.windows; k++) n += t->state[k] == PINN_WIN_DONE;
+    return n;
+}
+
 static void pinn_progress_fill(const pinn_trainer *t, const pinn_wtrain *w, pinn_progress *p)
 {
     const pinn_config *c = &t->cfg;
@@ -83,10 +91,8 @@ static void pinn_progress_fill(const pinn_trainer *t, const pinn_wtrain *w, pinn
     p->lambda_physics = w->lam_p;
     p->lr = w->last_lr;
     p->work_total = per_window * c->windows;
-    for (int k = 0; k < c->windows; k++) {
-        p->work_done += t->state[k] == PINN_WIN_DONE ? per_window : 0;
-        p->windows_done += t->state[k] == PINN_WIN_DONE;
-    }
+    p->windows_done = pinn_train_windows_done(t);
+    p->work_done = per_window * p->windows_done;
     for (int i = 0; i < t->n_slots; i++) {
         if (!t->busy[i]) continue;
         p->work_done += pinn_train_window_work(c, &t->slots[i]);
@@ -135,8 +141,8 @@ static pinn_status pinn_train_checkpoint_if_due(pinn_trainer *t)
 {
     const pinn_hooks *h = t->hooks;
     if (!h || !h->checkpoint) return PINN_OK;
-    t->last.windows_done = 0; /* the last progress may predate a window's end */
-    for (int k = 0; k < t->cfg.windows; k++) t->last.windows_done += t->state[k] == PINN_WIN_DONE;
+    t->last.windows_done =
+        pinn_train_windows_done(t); /* the last progress may predate a window's end */
     if (h->checkpoint_due && !h->checkpoint_due(&t->last, h->checkpoint_ctx)) return PINN_OK;
     return pinn_train_checkpoint(t);
 }
